@@ -1,0 +1,2 @@
+//! dem-broadphase: see the crate description.
+#![warn(missing_docs)]

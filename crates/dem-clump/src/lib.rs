@@ -1,0 +1,2 @@
+//! dem-clump: see the crate description.
+#![warn(missing_docs)]

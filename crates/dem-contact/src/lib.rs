@@ -1,0 +1,2 @@
+//! dem-contact: see the crate description.
+#![warn(missing_docs)]

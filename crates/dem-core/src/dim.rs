@@ -1,0 +1,362 @@
+//! The [`Dim`] trait: one source for 2D discs and 3D spheres.
+
+use glam::{DQuat, DVec2, DVec3};
+use serde::{de::DeserializeOwned, Serialize};
+use std::fmt::Debug;
+use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+
+/// Arithmetic shared by linear vectors (`DVec2`, `DVec3`) and angular vectors (`f64` in 2D,
+/// `DVec3` in 3D), so generic code can treat a 2D spin and a 3D spin alike.
+pub trait VecOps:
+    Copy
+    + Debug
+    + Default
+    + PartialEq
+    + Send
+    + Sync
+    + 'static
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Neg<Output = Self>
+    + Mul<f64, Output = Self>
+    + Div<f64, Output = Self>
+    + AddAssign
+    + SubAssign
+    + MulAssign<f64>
+    + Serialize
+    + DeserializeOwned
+{
+    /// Number of components (1, 2 or 3).
+    const COMPONENTS: usize;
+    /// The zero vector.
+    const ZERO: Self;
+    /// Scalar product.
+    fn dot(self, other: Self) -> f64;
+    /// Squared Euclidean norm.
+    #[inline]
+    fn length_squared(self) -> f64 {
+        self.dot(self)
+    }
+    /// Euclidean norm.
+    #[inline]
+    fn length(self) -> f64 {
+        self.length_squared().sqrt()
+    }
+    /// True when every component is finite.
+    fn is_finite_vec(self) -> bool;
+    /// Component-wise product.
+    fn mul_elem(self, other: Self) -> Self;
+    /// Component-wise sign: +1, -1, or 0 for an exact zero (PFC local damping needs sign(0) = 0).
+    fn sign_or_zero(self) -> Self;
+    /// Component-wise absolute value.
+    fn abs_elem(self) -> Self;
+    /// Component `i` (0-based); panics if `i >= COMPONENTS` (a programming error, not user input).
+    fn get(self, i: usize) -> f64;
+    /// Builds from components; `None` when the slice length is not `COMPONENTS`.
+    fn from_components(c: &[f64]) -> Option<Self>;
+    /// The components as a `Vec` (for reports and CSV).
+    fn to_vec(self) -> Vec<f64> {
+        (0..Self::COMPONENTS).map(|i| self.get(i)).collect()
+    }
+}
+
+fn sgn(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+impl VecOps for f64 {
+    const COMPONENTS: usize = 1;
+    const ZERO: Self = 0.0;
+    #[inline]
+    fn dot(self, o: Self) -> f64 {
+        self * o
+    }
+    fn is_finite_vec(self) -> bool {
+        self.is_finite()
+    }
+    #[inline]
+    fn mul_elem(self, o: Self) -> Self {
+        self * o
+    }
+    #[inline]
+    fn sign_or_zero(self) -> Self {
+        sgn(self)
+    }
+    #[inline]
+    fn abs_elem(self) -> Self {
+        self.abs()
+    }
+    fn get(self, i: usize) -> f64 {
+        assert!(i == 0, "component {i} of a scalar");
+        self
+    }
+    fn from_components(c: &[f64]) -> Option<Self> {
+        (c.len() == 1).then(|| c[0])
+    }
+}
+
+impl VecOps for DVec2 {
+    const COMPONENTS: usize = 2;
+    const ZERO: Self = DVec2::ZERO;
+    #[inline]
+    fn dot(self, o: Self) -> f64 {
+        DVec2::dot(self, o)
+    }
+    fn is_finite_vec(self) -> bool {
+        self.is_finite()
+    }
+    #[inline]
+    fn mul_elem(self, o: Self) -> Self {
+        self * o
+    }
+    #[inline]
+    fn sign_or_zero(self) -> Self {
+        DVec2::new(sgn(self.x), sgn(self.y))
+    }
+    #[inline]
+    fn abs_elem(self) -> Self {
+        self.abs()
+    }
+    fn get(self, i: usize) -> f64 {
+        self[i]
+    }
+    fn from_components(c: &[f64]) -> Option<Self> {
+        (c.len() == 2).then(|| DVec2::new(c[0], c[1]))
+    }
+}
+
+impl VecOps for DVec3 {
+    const COMPONENTS: usize = 3;
+    const ZERO: Self = DVec3::ZERO;
+    #[inline]
+    fn dot(self, o: Self) -> f64 {
+        DVec3::dot(self, o)
+    }
+    fn is_finite_vec(self) -> bool {
+        self.is_finite()
+    }
+    #[inline]
+    fn mul_elem(self, o: Self) -> Self {
+        self * o
+    }
+    #[inline]
+    fn sign_or_zero(self) -> Self {
+        DVec3::new(sgn(self.x), sgn(self.y), sgn(self.z))
+    }
+    #[inline]
+    fn abs_elem(self) -> Self {
+        self.abs()
+    }
+    fn get(self, i: usize) -> f64 {
+        self[i]
+    }
+    fn from_components(c: &[f64]) -> Option<Self> {
+        (c.len() == 3).then(|| DVec3::new(c[0], c[1], c[2]))
+    }
+}
+
+/// An orientation: a rotation angle in 2D (radians, counter-clockwise positive), a unit
+/// quaternion mapping body to world in 3D.
+pub trait Rotation:
+    Copy + Debug + PartialEq + Send + Sync + 'static + Serialize + DeserializeOwned
+{
+    /// No rotation.
+    const IDENTITY: Self;
+}
+
+impl Rotation for f64 {
+    const IDENTITY: Self = 0.0;
+}
+
+impl Rotation for DQuat {
+    const IDENTITY: Self = DQuat::IDENTITY;
+}
+
+/// A spatial dimension. Implemented by [`D2`] and [`D3`]; `DVec2`/`DVec3` appear only in
+/// those two impls, so everything written against `Dim` runs in both.
+pub trait Dim: Copy + Clone + Debug + Default + PartialEq + Send + Sync + 'static {
+    /// 2 or 3.
+    const N: usize;
+    /// Linear vectors: positions (m), velocities (m/s), forces (N).
+    type Vector: VecOps;
+    /// Angular vectors: spins (rad/s), torques (N m). A scalar in 2D (counter-clockwise
+    /// positive about +z), a vector in 3D.
+    type AngVector: VecOps;
+    /// Orientation (see [`Rotation`]).
+    type Rotation: Rotation;
+
+    /// `a x b`: the torque of force `b` applied at lever arm `a` (2D: the z component).
+    fn cross(a: Self::Vector, b: Self::Vector) -> Self::AngVector;
+    /// `w x r`: the velocity of a point at offset `r` on a body spinning at `w`.
+    fn ang_cross(w: Self::AngVector, r: Self::Vector) -> Self::Vector;
+    /// Rotates a body-frame vector into the world frame.
+    fn rotate(q: Self::Rotation, v: Self::Vector) -> Self::Vector;
+    /// Rotates a world angular vector into the body frame.
+    fn inverse_rotate_ang(q: Self::Rotation, w: Self::AngVector) -> Self::AngVector;
+    /// Advances an orientation by a constant spin `w` (rad/s) over `dt` (s) with the exact
+    /// exponential map (unit quaternion kept normalised in 3D).
+    fn integrate_rotation(q: Self::Rotation, w: Self::AngVector, dt: f64) -> Self::Rotation;
+    /// The unit vector "up", opposite to gravity by default: +y in 2D, +z in 3D.
+    fn up() -> Self::Vector;
+    /// Volume of a ball (m^3): a sphere 4/3 pi r^3, or a disc of out-of-plane depth `depth`
+    /// (m), pi r^2 depth. `depth` is ignored in 3D.
+    fn ball_volume(radius: f64, depth: f64) -> f64;
+    /// `I = factor * m * r^2` about a centroidal axis: 2/5 for a solid sphere, 1/2 for a disc
+    /// (a cylinder spinning about its axis).
+    const BALL_INERTIA_FACTOR: f64;
+    /// Builds a linear vector from x, y (and z in 3D; ignored in 2D).
+    fn vector(x: f64, y: f64, z: f64) -> Self::Vector;
+    /// The 3D embedding of a vector (z = 0 in 2D), for output.
+    fn to_3d(v: Self::Vector) -> DVec3;
+    /// The 3D embedding of an angular vector (about +z in 2D), for output.
+    fn ang_to_3d(w: Self::AngVector) -> DVec3;
+}
+
+/// Two dimensions: discs in the x-y plane with an out-of-plane depth.
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct D2;
+
+/// Three dimensions: spheres.
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct D3;
+
+impl Dim for D2 {
+    const N: usize = 2;
+    type Vector = DVec2;
+    type AngVector = f64;
+    type Rotation = f64;
+    const BALL_INERTIA_FACTOR: f64 = 0.5;
+
+    #[inline]
+    fn cross(a: DVec2, b: DVec2) -> f64 {
+        a.x * b.y - a.y * b.x
+    }
+    #[inline]
+    fn ang_cross(w: f64, r: DVec2) -> DVec2 {
+        DVec2::new(-w * r.y, w * r.x)
+    }
+    #[inline]
+    fn rotate(q: f64, v: DVec2) -> DVec2 {
+        let (s, c) = q.sin_cos();
+        DVec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
+    }
+    #[inline]
+    fn inverse_rotate_ang(_q: f64, w: f64) -> f64 {
+        w
+    }
+    #[inline]
+    fn integrate_rotation(q: f64, w: f64, dt: f64) -> f64 {
+        q + w * dt
+    }
+    fn up() -> DVec2 {
+        DVec2::Y
+    }
+    fn ball_volume(radius: f64, depth: f64) -> f64 {
+        std::f64::consts::PI * radius * radius * depth
+    }
+    fn vector(x: f64, y: f64, _z: f64) -> DVec2 {
+        DVec2::new(x, y)
+    }
+    fn to_3d(v: DVec2) -> DVec3 {
+        v.extend(0.0)
+    }
+    fn ang_to_3d(w: f64) -> DVec3 {
+        DVec3::new(0.0, 0.0, w)
+    }
+}
+
+impl D3 {
+    /// The exponential map of a rotation vector `theta` (rad) as a unit quaternion.
+    #[inline]
+    pub fn quat_exp(theta: DVec3) -> DQuat {
+        let angle = theta.length();
+        if angle < 1e-12 {
+            // second-order Taylor expansion keeps the unit norm to round-off
+            let h = theta * 0.5;
+            DQuat::from_xyzw(h.x, h.y, h.z, 1.0 - 0.5 * h.length_squared()).normalize()
+        } else {
+            DQuat::from_axis_angle(theta / angle, angle)
+        }
+    }
+}
+
+impl Dim for D3 {
+    const N: usize = 3;
+    type Vector = DVec3;
+    type AngVector = DVec3;
+    type Rotation = DQuat;
+    const BALL_INERTIA_FACTOR: f64 = 0.4;
+
+    #[inline]
+    fn cross(a: DVec3, b: DVec3) -> DVec3 {
+        a.cross(b)
+    }
+    #[inline]
+    fn ang_cross(w: DVec3, r: DVec3) -> DVec3 {
+        w.cross(r)
+    }
+    #[inline]
+    fn rotate(q: DQuat, v: DVec3) -> DVec3 {
+        q * v
+    }
+    #[inline]
+    fn inverse_rotate_ang(q: DQuat, w: DVec3) -> DVec3 {
+        q.inverse() * w
+    }
+    #[inline]
+    fn integrate_rotation(q: DQuat, w: DVec3, dt: f64) -> DQuat {
+        (D3::quat_exp(w * dt) * q).normalize()
+    }
+    fn up() -> DVec3 {
+        DVec3::Z
+    }
+    fn ball_volume(radius: f64, _depth: f64) -> f64 {
+        4.0 / 3.0 * std::f64::consts::PI * radius * radius * radius
+    }
+    fn vector(x: f64, y: f64, z: f64) -> DVec3 {
+        DVec3::new(x, y, z)
+    }
+    fn to_3d(v: DVec3) -> DVec3 {
+        v
+    }
+    fn ang_to_3d(w: DVec3) -> DVec3 {
+        w
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cross_2d_is_z_of_3d_cross() {
+        let a = DVec2::new(1.5, -0.3);
+        let b = DVec2::new(0.2, 2.0);
+        assert_eq!(D2::cross(a, b), a.extend(0.0).cross(b.extend(0.0)).z);
+        let w = 0.7;
+        let v3 = DVec3::new(0.0, 0.0, w).cross(a.extend(0.0));
+        assert!((D2::ang_cross(w, a) - v3.truncate()).length() < 1e-15);
+    }
+
+    #[test]
+    fn quaternion_integration_matches_axis_angle() {
+        let w = DVec3::new(0.0, 0.0, 2.0);
+        let q = D3::integrate_rotation(DQuat::IDENTITY, w, 0.25);
+        let v = D3::rotate(q, DVec3::X);
+        assert!((v - DVec3::new(0.5f64.cos(), 0.5f64.sin(), 0.0)).length() < 1e-14);
+        let tiny = D3::integrate_rotation(DQuat::IDENTITY, DVec3::new(1e-14, 0.0, 0.0), 1.0);
+        assert!((tiny.length() - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn sign_of_zero_is_zero() {
+        assert_eq!(DVec3::new(-2.0, 0.0, 3.0).sign_or_zero(), DVec3::new(-1.0, 0.0, 1.0));
+        assert_eq!(0.0f64.sign_or_zero(), 0.0);
+    }
+}

@@ -1,0 +1,2 @@
+//! dem-experiments: see the crate description.
+#![warn(missing_docs)]

@@ -1,0 +1,2 @@
+//! dem-integrator: see the crate description.
+#![warn(missing_docs)]

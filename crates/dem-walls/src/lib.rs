@@ -1,0 +1,2 @@
+//! dem-walls: see the crate description.
+#![warn(missing_docs)]

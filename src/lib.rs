@@ -1,0 +1,2 @@
+//! dem: facade.
+#![warn(missing_docs)]
