@@ -1,0 +1,170 @@
+//! Velocity Verlet (kick-drift-kick) for balls.
+
+use dem_core::{Dim, ParticleSet, VecOps};
+use rayon::prelude::*;
+
+/// Particles per parallel work item. Fixed, so that chunked reductions add in the same order
+/// whatever the thread count (bitwise-reproducible sums).
+pub const CHUNK: usize = 2048;
+
+/// Sum of `f(i)` over `0..n`, in fixed chunks of [`CHUNK`] added in order: the same bits on any
+/// number of threads.
+pub fn deterministic_sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
+    let parts: Vec<f64> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let lo = c * CHUNK;
+            let hi = (lo + CHUNK).min(n);
+            (lo..hi).map(&f).sum::<f64>()
+        })
+        .collect();
+    parts.iter().sum()
+}
+
+/// The kick and drift stages of velocity Verlet. Stateless: the scheme needs nothing beyond the
+/// particle arrays.
+#[derive(Copy, Clone, Debug, Default)]
+pub struct VelocityVerlet;
+
+impl VelocityVerlet {
+    /// `v += F/m h`, `omega += T/I h` for every particle (`h` is usually `dt/2`). Particles with
+    /// `inv_mass = 0` (fixed) do not move.
+    pub fn kick<D: Dim>(p: &mut ParticleSet<D>, h: f64) {
+        let ParticleSet { velocity, omega, force, torque, inv_mass, inv_inertia, .. } = p;
+        velocity
+            .par_chunks_mut(CHUNK)
+            .zip(force.par_chunks(CHUNK))
+            .zip(inv_mass.par_chunks(CHUNK))
+            .for_each(|((v, f), im)| {
+                for k in 0..v.len() {
+                    v[k] += f[k] * (im[k] * h);
+                }
+            });
+        omega
+            .par_chunks_mut(CHUNK)
+            .zip(torque.par_chunks(CHUNK))
+            .zip(inv_inertia.par_chunks(CHUNK))
+            .for_each(|((w, t), ii)| {
+                for k in 0..w.len() {
+                    w[k] += t[k] * (ii[k] * h);
+                }
+            });
+    }
+
+    /// As [`VelocityVerlet::kick`], and returns the work (J) done during the kick by the part
+    /// `extra_force` / `extra_torque` of the force and torque (already included in `p.force`
+    /// and `p.torque`): `W = F_extra . (v_before + v_after) / 2 * h`, exact for the discrete kick.
+    /// Used to book the energy taken out by local damping.
+    pub fn kick_with_work<D: Dim>(
+        p: &mut ParticleSet<D>,
+        h: f64,
+        extra_force: &[D::Vector],
+        extra_torque: &[D::AngVector],
+    ) -> f64 {
+        let ParticleSet { velocity, omega, force, torque, inv_mass, inv_inertia, .. } = p;
+        let lin: Vec<f64> = velocity
+            .par_chunks_mut(CHUNK)
+            .zip(force.par_chunks(CHUNK))
+            .zip(inv_mass.par_chunks(CHUNK))
+            .zip(extra_force.par_chunks(CHUNK))
+            .map(|(((v, f), im), fe)| {
+                let mut w = 0.0;
+                for k in 0..v.len() {
+                    let before = v[k];
+                    v[k] += f[k] * (im[k] * h);
+                    w += fe[k].dot(before + v[k]) * (0.5 * h);
+                }
+                w
+            })
+            .collect();
+        let ang: Vec<f64> = omega
+            .par_chunks_mut(CHUNK)
+            .zip(torque.par_chunks(CHUNK))
+            .zip(inv_inertia.par_chunks(CHUNK))
+            .zip(extra_torque.par_chunks(CHUNK))
+            .map(|(((w, t), ii), te)| {
+                let mut work = 0.0;
+                for k in 0..w.len() {
+                    let before = w[k];
+                    w[k] += t[k] * (ii[k] * h);
+                    work += te[k].dot(before + w[k]) * (0.5 * h);
+                }
+                work
+            })
+            .collect();
+        lin.iter().sum::<f64>() + ang.iter().sum::<f64>()
+    }
+
+    /// `x += v dt` and the orientation advanced by the spin over `dt`.
+    pub fn drift<D: Dim>(p: &mut ParticleSet<D>, dt: f64) {
+        let ParticleSet { position, velocity, orientation, omega, .. } = p;
+        position.par_chunks_mut(CHUNK).zip(velocity.par_chunks(CHUNK)).for_each(|(x, v)| {
+            for k in 0..x.len() {
+                x[k] += v[k] * dt;
+            }
+        });
+        orientation.par_chunks_mut(CHUNK).zip(omega.par_chunks(CHUNK)).for_each(|(q, w)| {
+            for k in 0..q.len() {
+                q[k] = D::integrate_rotation(q[k], w[k], dt);
+            }
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dem_core::{Material, MaterialId, D2, D3};
+    use glam::{DVec2, DVec3};
+
+    /// Harmonic oscillator x'' = -w^2 x integrated by kick-drift-kick: the error at a fixed
+    /// time must fall as dt^2 (ratio 4 when dt halves, within 10 %).
+    #[test]
+    fn second_order_convergence() {
+        let mat = Material::new("m", 1000.0).unwrap();
+        let run = |dt: f64| {
+            let mut p = ParticleSet::<D3>::new();
+            p.add_ball(DVec3::X, DVec3::ZERO, 0.1, &mat, MaterialId(0)).unwrap();
+            let k = p.mass[0] * 4.0; // w = 2 rad/s
+            let steps = (1.0 / dt).round() as usize;
+            p.force[0] = -p.position[0] * k;
+            for _ in 0..steps {
+                VelocityVerlet::kick(&mut p, 0.5 * dt);
+                VelocityVerlet::drift(&mut p, dt);
+                p.force[0] = -p.position[0] * k;
+                VelocityVerlet::kick(&mut p, 0.5 * dt);
+            }
+            (p.position[0].x - 2.0f64.cos()).abs()
+        };
+        let e1 = run(1e-2);
+        let e2 = run(5e-3);
+        let ratio = e1 / e2;
+        assert!((ratio - 4.0).abs() < 0.4, "error ratio {ratio} (e1 {e1:e}, e2 {e2:e})");
+    }
+
+    #[test]
+    fn kick_work_equals_kinetic_energy_change() {
+        let mat = Material::new("m", 1000.0).unwrap();
+        let mut p = ParticleSet::<D2>::with_depth(0.1).unwrap();
+        p.add_ball(DVec2::new(0.0, 0.0), DVec2::new(1.0, -2.0), 0.05, &mat, MaterialId(0))
+            .unwrap();
+        p.omega[0] = 3.0;
+        p.force[0] = DVec2::new(-4.0, 1.0);
+        p.torque[0] = -0.02;
+        let ke0 = p.kinetic_energy_translational() + p.kinetic_energy_rotational();
+        let w = VelocityVerlet::kick_with_work(&mut p, 1e-3, &[DVec2::new(-4.0, 1.0)], &[-0.02]);
+        let ke1 = p.kinetic_energy_translational() + p.kinetic_energy_rotational();
+        assert!(((ke1 - ke0) - w).abs() < 1e-15 * ke0.max(1.0), "{} vs {w}", ke1 - ke0);
+    }
+
+    #[test]
+    fn deterministic_sum_is_thread_independent() {
+        let f = |i: usize| ((i as f64) * 0.37).sin() * 1e3;
+        let n = 100_000;
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let a = one.install(|| deterministic_sum(n, f));
+        let b = two.install(|| deterministic_sum(n, f));
+        assert_eq!(a.to_bits(), b.to_bits());
+    }
+}
