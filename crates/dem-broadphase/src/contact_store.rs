@@ -1,0 +1,261 @@
+//! Pair list with contact history carried across neighbour-list rebuilds, and the pair-to-particle
+//! incidence used for a deterministic parallel force gather.
+
+use dem_core::ParticleId;
+use rayon::prelude::*;
+
+/// Above this many pairs the key sort runs in parallel.
+const PAR_SORT_MIN: usize = 16_384;
+
+/// The global identity of a pair, plus its index in a pair list. Ordered by (lo, hi, k), which
+/// is a total order over distinct entries, so sorting is deterministic even with duplicates.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
+struct PairKey {
+    lo: u64,
+    hi: u64,
+    k: u32,
+}
+
+/// The pairs of the current neighbour list with one history value `H` per pair (tangential
+/// spring, rolling spring, ... as the contact law declares), kept across rebuilds.
+///
+/// After each [`NeighborList::build`](crate::NeighborList::build) call
+/// [`sync`](Self::sync) with the new pairs and the global ids: the stored list becomes the new
+/// one and every pair that was already present, matched by its pair of *global* ids, keeps its
+/// history; new pairs start from `H::default()`. Local indices may change between syncs (storage
+/// reordered in space, particles migrated), ids may not.
+///
+/// **Orientation.** Pair `k` is stored as `[a, b]` (local indices) with `ids[a] < ids[b]`, so the
+/// history is always seen from the lower-id particle as `i`: swapping the storage positions of
+/// the two particles does not flip the sign of a tangential spring. The pairs keep the order of
+/// the input list (sorted by local index, cache friendly).
+///
+/// **Matching** costs O(P log P) for P pairs: the new (id_lo, id_hi) keys are sorted (in
+/// parallel for large P) and merged with the sorted keys kept from the previous sync, a linear
+/// walk. Duplicate keys (possible only with periodic self-images) are matched in order.
+///
+/// **Incidence.** `sync` also builds, for every particle `p` in `0..ids.len()`, the list of the
+/// pairs it belongs to in increasing pair index, as CSR: entries
+/// `incidence()[incidence_offsets()[p]..incidence_offsets()[p + 1]]`, each `k << 1 | s` with
+/// `s = 0` when `p` is the pair's first member and `1` when second. A force loop can compute one
+/// force per pair in parallel, then each particle sums its incident pair forces in this fixed
+/// order: results are bitwise identical for any thread count.
+#[derive(Clone, Debug)]
+pub struct ContactStore<H: Copy + Default> {
+    pairs: Vec<[u32; 2]>,
+    history: Vec<H>,
+    keys: Vec<PairKey>,
+    offsets: Vec<u32>,
+    incidence: Vec<u32>,
+    carried: usize,
+    new_pairs: Vec<[u32; 2]>,
+    new_history: Vec<H>,
+    new_keys: Vec<PairKey>,
+}
+
+impl<H: Copy + Default> Default for ContactStore<H> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<H: Copy + Default> ContactStore<H> {
+    /// An empty store.
+    pub fn new() -> Self {
+        Self {
+            pairs: Vec::new(),
+            history: Vec::new(),
+            keys: Vec::new(),
+            offsets: vec![0],
+            incidence: Vec::new(),
+            carried: 0,
+            new_pairs: Vec::new(),
+            new_history: Vec::new(),
+            new_keys: Vec::new(),
+        }
+    }
+
+    /// Replaces the pair list by `pairs` (local indices into `ids`), carrying the history of
+    /// every pair already present (matched by global id), and rebuilds the incidence lists for
+    /// the `ids.len()` particles.
+    ///
+    /// # Panics
+    /// If a pair index is out of range of `ids`, or there are `2^31` pairs or more.
+    pub fn sync(&mut self, pairs: &[[u32; 2]], ids: &[ParticleId]) {
+        let n = ids.len();
+        assert!(
+            pairs.len() < (1usize << 31),
+            "too many pairs for the incidence encoding"
+        );
+        self.new_pairs.clear();
+        self.new_keys.clear();
+        self.new_pairs.reserve(pairs.len());
+        self.new_keys.reserve(pairs.len());
+        for (k, &[a, b]) in pairs.iter().enumerate() {
+            assert!(
+                (a as usize) < n && (b as usize) < n,
+                "pair {k} = [{a}, {b}] is out of range of the {n} particles"
+            );
+            let (ia, ib) = (ids[a as usize].0, ids[b as usize].0);
+            let (pair, lo, hi) = if ib < ia {
+                ([b, a], ib, ia)
+            } else {
+                ([a, b], ia, ib)
+            };
+            self.new_pairs.push(pair);
+            self.new_keys.push(PairKey {
+                lo,
+                hi,
+                k: k as u32,
+            });
+        }
+        if self.new_keys.len() >= PAR_SORT_MIN {
+            self.new_keys.par_sort_unstable();
+        } else {
+            self.new_keys.sort_unstable();
+        }
+
+        self.new_history.clear();
+        self.new_history.resize(pairs.len(), H::default());
+        let (mut o, mut carried) = (0, 0);
+        for nk in &self.new_keys {
+            while o < self.keys.len() && (self.keys[o].lo, self.keys[o].hi) < (nk.lo, nk.hi) {
+                o += 1;
+            }
+            if o < self.keys.len() && (self.keys[o].lo, self.keys[o].hi) == (nk.lo, nk.hi) {
+                self.new_history[nk.k as usize] = self.history[self.keys[o].k as usize];
+                carried += 1;
+                o += 1;
+            }
+        }
+        self.carried = carried;
+        std::mem::swap(&mut self.pairs, &mut self.new_pairs);
+        std::mem::swap(&mut self.history, &mut self.new_history);
+        std::mem::swap(&mut self.keys, &mut self.new_keys);
+        self.build_incidence(n);
+    }
+
+    /// CSR by counting sort; scanning pairs in order gives each particle increasing k.
+    fn build_incidence(&mut self, n: usize) {
+        self.offsets.clear();
+        self.offsets.resize(n + 1, 0);
+        for &[a, b] in &self.pairs {
+            self.offsets[a as usize + 1] += 1;
+            self.offsets[b as usize + 1] += 1;
+        }
+        for p in 0..n {
+            self.offsets[p + 1] += self.offsets[p];
+        }
+        self.incidence.resize(2 * self.pairs.len(), 0);
+        // offsets[p] doubles as p's write cursor, then everything shifts back by one particle
+        for (k, &[a, b]) in self.pairs.iter().enumerate() {
+            for (s, p) in [(0u32, a), (1u32, b)] {
+                let c = &mut self.offsets[p as usize];
+                self.incidence[*c as usize] = (k as u32) << 1 | s;
+                *c += 1;
+            }
+        }
+        for p in (1..=n).rev() {
+            self.offsets[p] = self.offsets[p - 1];
+        }
+        self.offsets[0] = 0;
+    }
+
+    /// The pairs `[a, b]` (local indices, `ids[a] < ids[b]`), in the order given to the last
+    /// [`sync`](Self::sync).
+    pub fn pairs(&self) -> &[[u32; 2]] {
+        &self.pairs
+    }
+
+    /// The history of each pair, seen from its first member (lower global id).
+    pub fn history(&self) -> &[H] {
+        &self.history
+    }
+
+    /// Mutable history, one entry per pair.
+    pub fn history_mut(&mut self) -> &mut [H] {
+        &mut self.history
+    }
+
+    /// The pairs and their mutable history at once, for a parallel force loop
+    /// (`pairs.par_iter().zip(history.par_iter_mut())`).
+    pub fn pairs_and_history_mut(&mut self) -> (&[[u32; 2]], &mut [H]) {
+        (&self.pairs, &mut self.history)
+    }
+
+    /// Number of pairs.
+    pub fn len(&self) -> usize {
+        self.pairs.len()
+    }
+
+    /// True when there is no pair.
+    pub fn is_empty(&self) -> bool {
+        self.pairs.is_empty()
+    }
+
+    /// How many pairs of the last [`sync`](Self::sync) kept an earlier history.
+    pub fn carried_count(&self) -> usize {
+        self.carried
+    }
+
+    /// Resets the history of pair `k` to `H::default()` (e.g. when a contact opens).
+    ///
+    /// # Panics
+    /// If `k >= len()`.
+    pub fn reset_history(&mut self, k: usize) {
+        self.history[k] = H::default();
+    }
+
+    /// CSR offsets into [`incidence`](Self::incidence): `ids.len() + 1` entries of the last
+    /// sync (one entry, 0, before any sync).
+    pub fn incidence_offsets(&self) -> &[u32] {
+        &self.offsets
+    }
+
+    /// Concatenated incidence lists: entries `k << 1 | s` (pair index `k`, side `s`: 0 first
+    /// member, 1 second), increasing `k` within each particle.
+    pub fn incidence(&self) -> &[u32] {
+        &self.incidence
+    }
+
+    /// The incidence list of particle `p` (see [`incidence`](Self::incidence)).
+    ///
+    /// # Panics
+    /// If `p` is not a particle of the last sync.
+    pub fn incident(&self, p: usize) -> &[u32] {
+        &self.incidence[self.offsets[p] as usize..self.offsets[p + 1] as usize]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ids(v: &[u64]) -> Vec<ParticleId> {
+        v.iter().map(|&i| ParticleId(i)).collect()
+    }
+
+    #[test]
+    fn orientation_follows_global_ids() {
+        let mut cs = ContactStore::<f64>::new();
+        cs.sync(&[[0, 1], [1, 2]], &ids(&[7, 3, 5]));
+        assert_eq!(cs.pairs(), &[[1, 0], [1, 2]]);
+        assert_eq!(cs.incident(1), &[0, 2]); // first member of pairs 0 and 1
+        assert_eq!(cs.incident(0), &[1]);
+        assert_eq!(cs.incident(2), &[3]);
+    }
+
+    #[test]
+    fn reset_and_split_borrow() {
+        let mut cs = ContactStore::<f64>::new();
+        cs.sync(&[[0, 1]], &ids(&[0, 1]));
+        let (p, h) = cs.pairs_and_history_mut();
+        assert_eq!(p.len(), 1);
+        h[0] = 2.5;
+        cs.sync(&[[0, 1]], &ids(&[0, 1]));
+        assert_eq!(cs.history(), &[2.5]);
+        cs.reset_history(0);
+        assert_eq!(cs.history(), &[0.0]);
+        assert_eq!(cs.carried_count(), 1);
+    }
+}

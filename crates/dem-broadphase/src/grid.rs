@@ -1,0 +1,352 @@
+//! One level of the hierarchical cell grid: a counting-sorted bucket array, dense or hashed.
+
+use dem_core::{Dim, VecOps};
+use rayon::prelude::*;
+
+/// Above this many members the bucket computation runs in parallel.
+const PAR_MIN: usize = 8192;
+/// Cell coordinates are clamped to `[0, COORD_LIMIT]`. Clamping is monotone, so two points
+/// within one cell width of each other still land in the same or adjacent cells; it only
+/// merges cells that are absurdly far away (and those are distance-checked anyway).
+const COORD_LIMIT: i64 = 1 << 40;
+
+/// An axis-aligned bounding box in up to three components (unused components are 0).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub(crate) struct Aabb {
+    /// Lower corner, m.
+    pub min: [f64; 3],
+    /// Upper corner, m.
+    pub max: [f64; 3],
+}
+
+impl Aabb {
+    /// The empty box (min = +inf, max = -inf).
+    pub const EMPTY: Aabb = Aabb {
+        min: [f64::INFINITY; 3],
+        max: [f64::NEG_INFINITY; 3],
+    };
+
+    /// Grows the box to hold `x`.
+    #[inline]
+    pub fn grow<V: VecOps>(&mut self, x: V) {
+        for k in 0..V::COMPONENTS {
+            let c = x.get(k);
+            self.min[k] = self.min[k].min(c);
+            self.max[k] = self.max[k].max(c);
+        }
+    }
+
+    /// The union of two boxes (associative and commutative, so a parallel reduction is exact).
+    #[inline]
+    pub fn union(mut self, o: Aabb) -> Aabb {
+        for k in 0..3 {
+            self.min[k] = self.min[k].min(o.min[k]);
+            self.max[k] = self.max[k].max(o.max[k]);
+        }
+        self
+    }
+
+    /// True when no point was added.
+    pub fn is_empty(&self) -> bool {
+        self.min[0] > self.max[0]
+    }
+
+    /// The largest absolute coordinate, m (scales the round-off margin of the cell size).
+    pub fn max_abs(&self, n: usize) -> f64 {
+        (0..n).fold(0.0f64, |m, k| {
+            m.max(self.min[k].abs()).max(self.max[k].abs())
+        })
+    }
+}
+
+#[derive(Copy, Clone, Debug, PartialEq)]
+enum Mode {
+    /// Row-major cells over the bounding box; bucket = linear cell index.
+    Dense,
+    /// Cells hashed into `1 << bits` buckets (used when the box would need too many cells).
+    Hashed { bits: u32 },
+}
+
+/// One grid level. Members are counting-sorted by bucket; within a bucket they keep increasing
+/// particle index, so the layout (and everything derived from it) is deterministic. Positions
+/// and radii are copied into bucket order so a candidate scan reads contiguous memory.
+#[derive(Clone, Debug)]
+pub(crate) struct CellGrid<D: Dim> {
+    origin: [f64; 3],
+    inv_cell: f64,
+    dims: [i64; 3],
+    mode: Mode,
+    starts: Vec<u32>,
+    bucket_of: Vec<u32>,
+    /// Particle index of each slot.
+    pub idx: Vec<u32>,
+    /// Position of each slot, m.
+    pub pos: Vec<D::Vector>,
+    /// Radius of each slot, m.
+    pub rad: Vec<f64>,
+}
+
+impl<D: Dim> Default for CellGrid<D> {
+    fn default() -> Self {
+        Self {
+            origin: [0.0; 3],
+            inv_cell: 1.0,
+            dims: [1; 3],
+            mode: Mode::Dense,
+            starts: Vec::new(),
+            bucket_of: Vec::new(),
+            idx: Vec::new(),
+            pos: Vec::new(),
+            rad: Vec::new(),
+        }
+    }
+}
+
+#[inline]
+fn hash_cell(c: [i64; 3], bits: u32) -> u32 {
+    let mut h = (c[0] as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (c[1] as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+        ^ (c[2] as u64).wrapping_mul(0x1656_67B1_9E37_79F9);
+    h ^= h >> 29;
+    h = h.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    (h >> (64 - bits)) as u32
+}
+
+impl<D: Dim> CellGrid<D> {
+    /// Number of members.
+    pub fn len(&self) -> usize {
+        self.idx.len()
+    }
+
+    /// True when the level holds no particle.
+    pub fn is_empty(&self) -> bool {
+        self.idx.is_empty()
+    }
+
+    /// True when the level fell back to hashing (diagnostics and tests).
+    pub fn is_hashed(&self) -> bool {
+        matches!(self.mode, Mode::Hashed { .. })
+    }
+
+    /// Number of buckets (cells in dense mode).
+    pub fn bucket_count(&self) -> usize {
+        self.starts.len().saturating_sub(1)
+    }
+
+    #[inline]
+    fn coords(&self, x: D::Vector) -> [i64; 3] {
+        let mut c = [0i64; 3];
+        for (k, ck) in c.iter_mut().enumerate().take(D::N) {
+            let t = ((x.get(k) - self.origin[k]) * self.inv_cell).floor();
+            // `as` saturates; the clamp keeps dense coordinates inside the grid when round-off
+            // pushes a point on the upper face one cell out.
+            *ck = (t as i64).clamp(0, self.dims[k] - 1);
+        }
+        c
+    }
+
+    #[inline]
+    fn bucket(&self, c: [i64; 3]) -> u32 {
+        match self.mode {
+            Mode::Dense => (c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])) as u32,
+            Mode::Hashed { bits } => hash_cell(c, bits),
+        }
+    }
+
+    /// Rebuilds the level from `members` (increasing particle indices) over the box `bb` with
+    /// cells of width `cell` (m). The dense grid is used when it needs at most
+    /// `max(8 * members, 4096)` cells, otherwise the cells are hashed into about `2 * members`
+    /// buckets: memory stays O(members) however far particles fly apart.
+    pub fn rebuild(
+        &mut self,
+        members: &[u32],
+        positions: &[D::Vector],
+        radii: &[f64],
+        bb: &Aabb,
+        cell: f64,
+    ) {
+        let m = members.len();
+        self.origin = bb.min;
+        self.inv_cell = 1.0 / cell;
+        let mut dims_f = [1.0f64; 3];
+        for (k, d) in dims_f.iter_mut().enumerate().take(D::N) {
+            *d = ((bb.max[k] - bb.min[k]) * self.inv_cell).floor() + 1.0;
+        }
+        let total = dims_f[0] * dims_f[1] * dims_f[2];
+        let cap = (8 * m).clamp(4096, 1 << 31) as f64;
+        let nb = if total <= cap {
+            self.mode = Mode::Dense;
+            for k in 0..3 {
+                self.dims[k] = dims_f[k] as i64;
+            }
+            total as usize
+        } else {
+            let bits = (2 * m).max(16).next_power_of_two().trailing_zeros();
+            self.mode = Mode::Hashed { bits };
+            for k in 0..3 {
+                self.dims[k] = if k < D::N {
+                    (dims_f[k].min(COORD_LIMIT as f64)) as i64
+                } else {
+                    1
+                };
+            }
+            1usize << bits
+        };
+
+        let mut bucket_of = std::mem::take(&mut self.bucket_of);
+        bucket_of.resize(m, 0);
+        let this = &*self;
+        let bucket_of_p = |&p: &u32| this.bucket(this.coords(positions[p as usize]));
+        if m >= PAR_MIN {
+            bucket_of
+                .par_iter_mut()
+                .zip(members.par_iter())
+                .with_min_len(1024)
+                .for_each(|(b, p)| *b = bucket_of_p(p));
+        } else {
+            for (b, p) in bucket_of.iter_mut().zip(members) {
+                *b = bucket_of_p(p);
+            }
+        }
+        self.bucket_of = bucket_of;
+
+        // counting sort: count into starts[b + 1], prefix-sum, scatter with starts[b] as the
+        // cursor, then shift back by one bucket
+        self.starts.clear();
+        self.starts.resize(nb + 1, 0);
+        for &b in &self.bucket_of {
+            self.starts[b as usize + 1] += 1;
+        }
+        for b in 0..nb {
+            self.starts[b + 1] += self.starts[b];
+        }
+        self.idx.resize(m, 0);
+        self.pos.resize(m, D::Vector::ZERO);
+        self.rad.resize(m, 0.0);
+        for (&b, &p) in self.bucket_of.iter().zip(members) {
+            let s = self.starts[b as usize] as usize;
+            self.starts[b as usize] += 1;
+            self.idx[s] = p;
+            self.pos[s] = positions[p as usize];
+            self.rad[s] = radii[p as usize];
+        }
+        for b in (1..=nb).rev() {
+            self.starts[b] = self.starts[b - 1];
+        }
+        self.starts[0] = 0;
+    }
+
+    /// Calls `f(slot)` for every member in the 3^N block of cells around the cell of `x`; each
+    /// member is visited at most once. Any member within one cell width of `x` is visited.
+    #[inline]
+    pub fn for_each_candidate(&self, x: D::Vector, mut f: impl FnMut(usize)) {
+        let c = self.coords(x);
+        let zr = if D::N == 3 { -1..=1 } else { 0..=0 };
+        match self.mode {
+            Mode::Dense => {
+                // three cells adjacent in x are adjacent buckets: one contiguous slot range
+                let x_lo = (c[0] - 1).max(0);
+                let x_hi = (c[0] + 1).min(self.dims[0] - 1);
+                for dz in zr {
+                    let cz = c[2] + dz;
+                    if cz < 0 || cz >= self.dims[2] {
+                        continue;
+                    }
+                    for dy in -1..=1 {
+                        let cy = c[1] + dy;
+                        if cy < 0 || cy >= self.dims[1] {
+                            continue;
+                        }
+                        let row = self.dims[0] * (cy + self.dims[1] * cz);
+                        let lo = self.starts[(row + x_lo) as usize] as usize;
+                        let hi = self.starts[(row + x_hi + 1) as usize] as usize;
+                        for s in lo..hi {
+                            f(s);
+                        }
+                    }
+                }
+            }
+            Mode::Hashed { bits } => {
+                // distinct cells may share a bucket: visit each bucket once
+                let mut seen = [u32::MAX; 27];
+                let mut n_seen = 0;
+                for dz in zr {
+                    for dy in -1..=1 {
+                        for dx in -1..=1 {
+                            let cc = [
+                                (c[0] + dx).clamp(0, self.dims[0] - 1),
+                                (c[1] + dy).clamp(0, self.dims[1] - 1),
+                                (c[2] + dz).clamp(0, self.dims[2] - 1),
+                            ];
+                            let b = hash_cell(cc, bits);
+                            if seen[..n_seen].contains(&b) {
+                                continue;
+                            }
+                            seen[n_seen] = b;
+                            n_seen += 1;
+                            let lo = self.starts[b as usize] as usize;
+                            let hi = self.starts[b as usize + 1] as usize;
+                            for s in lo..hi {
+                                f(s);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dem_core::{DVec3, D3};
+
+    fn collect(g: &CellGrid<D3>, x: DVec3) -> Vec<u32> {
+        let mut v = Vec::new();
+        g.for_each_candidate(x, |s| v.push(g.idx[s]));
+        v.sort_unstable();
+        v
+    }
+
+    #[test]
+    fn dense_and_hashed_find_the_same_neighbours() {
+        let pos: Vec<DVec3> = (0..200)
+            .map(|i| {
+                let t = i as f64;
+                DVec3::new(
+                    (t * 0.37).sin() * 3.0,
+                    (t * 0.71).cos() * 3.0,
+                    (t * 0.13).sin(),
+                )
+            })
+            .collect();
+        let radii = vec![0.1; pos.len()];
+        let members: Vec<u32> = (0..pos.len() as u32).collect();
+        let mut bb = Aabb::EMPTY;
+        pos.iter().for_each(|&x| bb.grow(x));
+        let mut dense = CellGrid::<D3>::default();
+        dense.rebuild(&members, &pos, &radii, &bb, 0.5);
+        assert!(!dense.is_hashed());
+        // a tiny cell forces hashing; use the same cell width by comparing against brute force
+        let mut hashed = CellGrid::<D3>::default();
+        hashed.rebuild(&members, &pos, &radii, &bb, 0.01);
+        assert!(hashed.is_hashed());
+        assert!(hashed.bucket_count() <= 512);
+        for &x in &pos {
+            let near: Vec<u32> = (0..pos.len() as u32)
+                .filter(|&j| (pos[j as usize] - x).length() < 0.5)
+                .collect();
+            let cand = collect(&dense, x);
+            assert!(near.iter().all(|j| cand.contains(j)));
+            let near: Vec<u32> = (0..pos.len() as u32)
+                .filter(|&j| (pos[j as usize] - x).length() < 0.01)
+                .collect();
+            let cand = collect(&hashed, x);
+            assert!(near.iter().all(|j| cand.contains(j)));
+            let mut dedup = cand.clone();
+            dedup.dedup();
+            assert_eq!(dedup, cand, "a member was visited twice");
+        }
+    }
+}

@@ -1,0 +1,392 @@
+//! The Verlet neighbour list with a skin, built on a hierarchical cell grid.
+
+use crate::grid::{Aabb, CellGrid};
+use crate::BroadphaseError;
+use dem_core::{check_positive, Dim, VecOps, NO_BODY};
+use rayon::prelude::*;
+
+/// Most size classes of the hierarchical grid. Class `l` holds radii in
+/// `(r_max / 2^(L-l), r_max / 2^(L-1-l)]`, so eight classes cover a size ratio of 128; anything
+/// smaller than that shares the finest class (correct, just less efficient).
+pub const MAX_LEVELS: usize = 8;
+/// Particles per work item of the parallel search. Fixed, so the concatenation order (and the
+/// output) does not depend on the thread count.
+const CHUNK: usize = 512;
+/// Level tag of a particle left out of the search (non-finite position or radius).
+const EXCLUDED: u8 = u8::MAX;
+
+#[derive(Clone, Debug, Default)]
+struct ChunkBuf {
+    /// Pairs `[i, j]`, `j > i`, found by the query of `i`, in (i, j) order.
+    forward: Vec<[u32; 2]>,
+    /// Pairs `[j, i]`, `j < i`, found by the query of `i` on a coarser level (the lower index
+    /// is the larger particle), in no particular order.
+    backward: Vec<[u32; 2]>,
+}
+
+/// Running extremes of the valid particles (a commutative, associative reduction).
+#[derive(Copy, Clone)]
+struct Stats {
+    bb: Aabb,
+    r_min: f64,
+    r_max: f64,
+}
+
+impl Stats {
+    const EMPTY: Stats = Stats {
+        bb: Aabb::EMPTY,
+        r_min: f64::INFINITY,
+        r_max: f64::NEG_INFINITY,
+    };
+    fn merge(mut self, o: Stats) -> Stats {
+        self.bb = self.bb.union(o.bb);
+        self.r_min = self.r_min.min(o.r_min);
+        self.r_max = self.r_max.max(o.r_max);
+        self
+    }
+}
+
+/// A Verlet neighbour list (half list) with a skin, as in LAMMPS and LIGGGHTS.
+///
+/// [`build`](Self::build) stores every pair `(i, j)` with
+/// `|x_i - x_j|^2 < (r_i + r_j + skin)^2` (evaluated exactly so: `(x_i - x_j).length_squared()`
+/// against `((r_i + r_j) + skin)^2`), once, as `[i, j]` with `i < j`. Between builds the list
+/// stays valid (holds every touching pair) as long as no particle has moved more than
+/// `skin / 2` since the build, which [`needs_rebuild`](Self::needs_rebuild) checks.
+///
+/// * Indices `>= n_local` are ghosts (copies of particles owned by another domain): local-ghost
+///   pairs are listed, ghost-ghost pairs are not. Since ghosts come last, the lower index of a
+///   pair is always local.
+/// * Clump members sharing a body id (`body[i] == body[j] != NO_BODY`) are never paired.
+/// * Particles with a non-finite position or radius are left out (never paired).
+/// * The output is sorted lexicographically and identical for any thread count.
+/// * Radii must not change between builds without a rebuild (growing particles: rebuild).
+///
+/// See the crate documentation for the algorithm and its cost.
+#[derive(Clone, Debug)]
+pub struct NeighborList<D: Dim> {
+    skin: f64,
+    pairs: Vec<[u32; 2]>,
+    saved: Vec<D::Vector>,
+    built: bool,
+    rebuild_count: u64,
+    level_count: usize,
+    level: Vec<u8>,
+    members: Vec<Vec<u32>>,
+    grids: Vec<CellGrid<D>>,
+    chunks: Vec<ChunkBuf>,
+    backward: Vec<[u32; 2]>,
+    merged: Vec<[u32; 2]>,
+}
+
+impl<D: Dim> NeighborList<D> {
+    /// An empty list that [`needs_rebuild`](Self::needs_rebuild). `skin` (m) must be finite and
+    /// > 0; a typical choice is 10-40 % of the smallest radius (LAMMPS `neighbor` distance):
+    /// larger skins rebuild less often but list more pairs.
+    pub fn new(skin: f64) -> Result<Self, BroadphaseError> {
+        check_positive("skin", skin)?;
+        Ok(Self {
+            skin,
+            pairs: Vec::new(),
+            saved: Vec::new(),
+            built: false,
+            rebuild_count: 0,
+            level_count: 0,
+            level: Vec::new(),
+            members: Vec::new(),
+            grids: Vec::new(),
+            chunks: Vec::new(),
+            backward: Vec::new(),
+            merged: Vec::new(),
+        })
+    }
+
+    /// The skin, m.
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
+    /// The pairs of the last build: `[i, j]` local indices (`j` may be a ghost), `i < j`,
+    /// sorted lexicographically. Empty before the first build.
+    pub fn pairs(&self) -> &[[u32; 2]] {
+        &self.pairs
+    }
+
+    /// How many times [`build`](Self::build) has run.
+    pub fn rebuild_count(&self) -> u64 {
+        self.rebuild_count
+    }
+
+    /// Number of size classes (grid levels) used by the last build (0 before it, or when no
+    /// particle was valid).
+    pub fn level_count(&self) -> usize {
+        self.level_count
+    }
+
+    /// True when the list must be rebuilt before it can be trusted: never built, the particle
+    /// count changed, or some particle moved more than `skin / 2` (strictly) from its position
+    /// at the last build. A non-finite position also answers true. Runs in parallel.
+    pub fn needs_rebuild(&self, positions: &[D::Vector]) -> bool {
+        if !self.built || positions.len() != self.saved.len() {
+            return true;
+        }
+        let half = 0.5 * self.skin;
+        let limit = half * half;
+        positions
+            .par_iter()
+            .zip(self.saved.par_iter())
+            .with_min_len(4096)
+            .any(|(&x, &x0)| !((x - x0).length_squared() <= limit))
+    }
+
+    /// Rebuilds the list from `positions` (m) and `radii` (m); `n_local` particles are local,
+    /// the rest ghosts; `body` holds each particle's clump id or [`NO_BODY`] (an empty slice
+    /// means no clumps). Saves the positions for [`needs_rebuild`](Self::needs_rebuild).
+    ///
+    /// # Panics
+    /// If `radii` (or a non-empty `body`) is not as long as `positions`, if
+    /// `n_local > positions.len()`, or if there are `u32::MAX` particles or more.
+    pub fn build(&mut self, positions: &[D::Vector], radii: &[f64], n_local: usize, body: &[u32]) {
+        let n = positions.len();
+        assert_eq!(radii.len(), n, "radii and positions differ in length");
+        assert!(
+            body.is_empty() || body.len() == n,
+            "body and positions differ in length"
+        );
+        assert!(
+            n_local <= n,
+            "n_local = {n_local} exceeds the {n} particles"
+        );
+        assert!(n < u32::MAX as usize, "too many particles for u32 indices");
+        self.saved.clear();
+        self.saved.extend_from_slice(positions);
+        self.built = true;
+        self.rebuild_count += 1;
+        self.pairs.clear();
+        self.level_count = 0;
+
+        let valid = |i: usize| positions[i].is_finite_vec() && radii[i].is_finite();
+        let stats = (0..n)
+            .into_par_iter()
+            .with_min_len(4096)
+            .fold(
+                || Stats::EMPTY,
+                |mut s, i| {
+                    if valid(i) {
+                        s.bb.grow(positions[i]);
+                        s.r_min = s.r_min.min(radii[i]);
+                        s.r_max = s.r_max.max(radii[i]);
+                    }
+                    s
+                },
+            )
+            .reduce(|| Stats::EMPTY, Stats::merge);
+        if stats.bb.is_empty() {
+            return;
+        }
+
+        // size classes: depth d(r) = halvings of r_max until r is above the threshold
+        let r_top = stats.r_max;
+        let depth = |r: f64| {
+            let mut d = 0usize;
+            let mut t = 0.5 * r_top;
+            while d < MAX_LEVELS - 1 && !(r > t) {
+                d += 1;
+                t *= 0.5;
+            }
+            d
+        };
+        let levels = depth(stats.r_min) + 1;
+        self.level_count = levels;
+        self.level.resize(n, EXCLUDED);
+        self.level
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(|(i, l)| {
+                *l = if valid(i) {
+                    (levels - 1 - depth(radii[i])) as u8
+                } else {
+                    EXCLUDED
+                };
+            });
+        self.members.resize_with(levels, Vec::new);
+        self.grids.resize_with(levels, CellGrid::default);
+        let mut r_level = [f64::NEG_INFINITY; MAX_LEVELS];
+        for m in &mut self.members {
+            m.clear();
+        }
+        for (i, &l) in self.level.iter().enumerate() {
+            if l != EXCLUDED {
+                self.members[l as usize].push(i as u32);
+                r_level[l as usize] = r_level[l as usize].max(radii[i]);
+            }
+        }
+        // The cell must exceed every cutoff searched on it: a pair of classes a <= b has
+        // r_i + r_j + skin <= 2 r_max(b) + skin. The margin absorbs round-off in the cell
+        // coordinates, which grows with the coordinates' magnitude.
+        let margin = 16.0 * f64::EPSILON * stats.bb.max_abs(D::N);
+        for l in 0..levels {
+            let cell = (2.0 * r_level[l].max(0.0) + self.skin) * (1.0 + 1e-6) + margin;
+            self.grids[l].rebuild(&self.members[l], positions, radii, &stats.bb, cell);
+        }
+
+        let n_chunks = n.div_ceil(CHUNK);
+        self.chunks.resize_with(n_chunks, ChunkBuf::default);
+        let grids = &self.grids[..levels];
+        let level = &self.level;
+        let skin = self.skin;
+        self.chunks[..n_chunks]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(c, buf)| {
+                buf.forward.clear();
+                buf.backward.clear();
+                let end = ((c + 1) * CHUNK).min(n);
+                for i in c * CHUNK..end {
+                    let a = level[i];
+                    if a == EXCLUDED {
+                        continue;
+                    }
+                    search_one(
+                        i, a as usize, grids, positions, radii, n_local, body, skin, buf,
+                    );
+                }
+            });
+
+        let total: usize = self.chunks[..n_chunks]
+            .iter()
+            .map(|b| b.forward.len())
+            .sum();
+        self.pairs.reserve(total);
+        self.backward.clear();
+        for b in &self.chunks[..n_chunks] {
+            self.pairs.extend_from_slice(&b.forward);
+            self.backward.extend_from_slice(&b.backward);
+        }
+        if !self.backward.is_empty() {
+            if self.backward.len() > 16_384 {
+                self.backward.par_sort_unstable();
+            } else {
+                self.backward.sort_unstable();
+            }
+            merge_sorted(&self.pairs, &self.backward, &mut self.merged);
+            std::mem::swap(&mut self.pairs, &mut self.merged);
+        }
+    }
+}
+
+/// The query of particle `i` (class `a`): its own class for partners `j > i`, and every coarser
+/// class for all partners. Each pair is found exactly once: by its lower index when both share
+/// a class, by its smaller particle otherwise.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn search_one<D: Dim>(
+    i: usize,
+    a: usize,
+    grids: &[CellGrid<D>],
+    positions: &[D::Vector],
+    radii: &[f64],
+    n_local: usize,
+    body: &[u32],
+    skin: f64,
+    buf: &mut ChunkBuf,
+) {
+    let xi = positions[i];
+    let ri = radii[i];
+    let ghost_i = i >= n_local;
+    let body_i = if body.is_empty() { NO_BODY } else { body[i] };
+    let mark = buf.forward.len();
+    for (b, g) in grids.iter().enumerate().skip(a) {
+        if g.is_empty() || (b == a && ghost_i) {
+            continue;
+        }
+        let same = b == a;
+        g.for_each_candidate(xi, |s| {
+            let j = g.idx[s] as usize;
+            if (same && j <= i) || (ghost_i && j >= n_local) {
+                return;
+            }
+            let cut = ri + g.rad[s] + skin;
+            if (xi - g.pos[s]).length_squared() < cut * cut
+                && (body_i == NO_BODY || body[j] != body_i)
+            {
+                if j > i {
+                    buf.forward.push([i as u32, j as u32]);
+                } else {
+                    buf.backward.push([j as u32, i as u32]);
+                }
+            }
+        });
+    }
+    buf.forward[mark..].sort_unstable();
+}
+
+/// Merges two sorted, disjoint pair lists into `out`.
+fn merge_sorted(a: &[[u32; 2]], b: &[[u32; 2]], out: &mut Vec<[u32; 2]>) {
+    out.clear();
+    out.reserve(a.len() + b.len());
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        if a[i] <= b[j] {
+            out.push(a[i]);
+            i += 1;
+        } else {
+            out.push(b[j]);
+            j += 1;
+        }
+    }
+    out.extend_from_slice(&a[i..]);
+    out.extend_from_slice(&b[j..]);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dem_core::{DVec2, DVec3, D2, D3};
+
+    #[test]
+    fn skin_is_validated() {
+        assert!(NeighborList::<D3>::new(0.0).is_err());
+        assert!(NeighborList::<D3>::new(f64::NAN).is_err());
+        let e = NeighborList::<D2>::new(-1.0).unwrap_err();
+        assert!(e.to_string().contains("skin"));
+        assert_eq!(NeighborList::<D2>::new(1e-3).unwrap().skin(), 1e-3);
+    }
+
+    #[test]
+    fn two_touching_discs_and_a_far_one() {
+        let mut nl = NeighborList::<D2>::new(0.1).unwrap();
+        let x = [DVec2::ZERO, DVec2::new(2.05, 0.0), DVec2::new(10.0, 0.0)];
+        nl.build(&x, &[1.0; 3], 3, &[]);
+        assert_eq!(nl.pairs(), &[[0, 1]]);
+        assert_eq!(nl.level_count(), 1);
+    }
+
+    #[test]
+    fn size_classes_split_a_wide_distribution() {
+        let mut nl = NeighborList::<D3>::new(0.01).unwrap();
+        let x = [
+            DVec3::ZERO,
+            DVec3::new(1.06, 0.0, 0.0),
+            DVec3::new(0.0, 0.15, 0.0),
+        ];
+        nl.build(&x, &[1.0, 0.04, 0.1], 3, &[]);
+        assert_eq!(nl.level_count(), 5);
+        // 0-1: 1.06 > 1.05; 0-2: 0.15 < 1.11; 1-2: |(1.06, -0.15)| > 0.15
+        assert_eq!(nl.pairs(), &[[0, 2]]);
+    }
+
+    #[test]
+    fn non_finite_particles_are_left_out() {
+        let mut nl = NeighborList::<D3>::new(0.1).unwrap();
+        let x = [
+            DVec3::ZERO,
+            DVec3::new(f64::NAN, 0.0, 0.0),
+            DVec3::new(0.5, 0.0, 0.0),
+        ];
+        nl.build(&x, &[1.0; 3], 3, &[]);
+        assert_eq!(nl.pairs(), &[[0, 2]]);
+        assert!(nl.needs_rebuild(&x));
+    }
+}
