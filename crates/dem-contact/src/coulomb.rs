@@ -105,7 +105,13 @@ pub(crate) fn tangential<V: VecOps>(
     let e_before = spring_before.length_squared() * inv_2k;
     let total = (-force.dot(v_t) * dt - (elastic - e_before)).max(0.0);
     let damping = dash_share.min(total);
-    Tangential { force, spring, elastic, damping, slip: total - damping }
+    Tangential {
+        force,
+        spring,
+        elastic,
+        damping,
+        slip: total - damping,
+    }
 }
 
 #[cfg(test)]
@@ -130,7 +136,18 @@ mod tests {
         let (mu, fnorm, k, v, dt) = (0.5, 10.0, 1e4, 0.3, 1e-4);
         let s = DVec3::new(-mu * fnorm, 0.0, 0.0);
         let vt = DVec3::new(v, 0.0, 0.0);
-        let t = tangential(CoulombCap::Total, s, s - vt * (k * dt), vt, 0.0, k, mu, fnorm, fnorm, dt);
+        let t = tangential(
+            CoulombCap::Total,
+            s,
+            s - vt * (k * dt),
+            vt,
+            0.0,
+            k,
+            mu,
+            fnorm,
+            fnorm,
+            dt,
+        );
         assert!((t.force.length() - mu * fnorm).abs() < 1e-12);
         assert!((t.slip - mu * fnorm * v * dt).abs() < 1e-15);
         assert_eq!(t.damping, 0.0);

@@ -64,8 +64,12 @@ pub struct Dashpot {
 
 impl Dashpot {
     /// No damping.
-    pub const NONE: Dashpot =
-        Dashpot { ratio_normal: 0.0, ratio_shear: 0.0, gamma_normal: 0.0, gamma_shear: 0.0 };
+    pub const NONE: Dashpot = Dashpot {
+        ratio_normal: 0.0,
+        ratio_shear: 0.0,
+        gamma_normal: 0.0,
+        gamma_shear: 0.0,
+    };
 
     /// Normal dashpot coefficient, N s/m, for effective mass `m` (kg) and normal stiffness `k`
     /// (N/m).
@@ -93,7 +97,15 @@ impl Dashpot {
 
 /// Checks a restitution coefficient: in (0, 1].
 pub(crate) fn check_restitution(e: f64) -> Result<f64, ContactError> {
-    Ok(check_range("restitution", e, 0.0, false, 1.0, true, "must be in (0, 1]")?)
+    Ok(check_range(
+        "restitution",
+        e,
+        0.0,
+        false,
+        1.0,
+        true,
+        "must be in (0, 1]",
+    )?)
 }
 
 impl DashpotSpec {
@@ -112,7 +124,11 @@ impl DashpotSpec {
     ) -> Result<Dashpot, ContactError> {
         let from_e = |e: f64| -> Result<Dashpot, ContactError> {
             let z = restitution_scale * damping_ratio_from_restitution(check_restitution(e)?);
-            Ok(Dashpot { ratio_normal: z, ratio_shear: z, ..Dashpot::NONE })
+            Ok(Dashpot {
+                ratio_normal: z,
+                ratio_shear: z,
+                ..Dashpot::NONE
+            })
         };
         let d = match *self {
             DashpotSpec::None => Dashpot::NONE,
@@ -144,22 +160,46 @@ mod tests {
         // e = 1 is undamped
         let d = DashpotSpec::Restitution(1.0).resolve(None, 1.0).unwrap();
         assert_eq!(d, Dashpot::NONE);
-        let d = DashpotSpec::PairRestitution.resolve(Some(0.5), 1.0).unwrap();
+        let d = DashpotSpec::PairRestitution
+            .resolve(Some(0.5), 1.0)
+            .unwrap();
         assert!((d.ratio_normal - 0.2154537).abs() < 1e-6 && d.ratio_shear == d.ratio_normal);
         assert_eq!(
             DashpotSpec::PairRestitution.resolve(None, 1.0),
             Err(ContactError::PairRestitutionUnavailable)
         );
-        let e = DashpotSpec::Restitution(0.0).validate().unwrap_err().to_string();
+        let e = DashpotSpec::Restitution(0.0)
+            .validate()
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("restitution = 0"), "{e}");
         assert!(DashpotSpec::Restitution(1.01).validate().is_err());
         assert!(DashpotSpec::Restitution(f64::NAN).validate().is_err());
-        let e = DashpotSpec::Ratio { normal: -0.1, shear: 0.0 }.validate().unwrap_err();
+        let e = DashpotSpec::Ratio {
+            normal: -0.1,
+            shear: 0.0,
+        }
+        .validate()
+        .unwrap_err();
         assert!(e.to_string().contains("normal = -0.1"), "{e}");
-        assert!(DashpotSpec::Ratio { normal: 0.1, shear: f64::NAN }.validate().is_err());
-        let e = DashpotSpec::MassProportional { gamma_n: -1.0, gamma_t: 0.0 }.validate();
+        assert!(DashpotSpec::Ratio {
+            normal: 0.1,
+            shear: f64::NAN
+        }
+        .validate()
+        .is_err());
+        let e = DashpotSpec::MassProportional {
+            gamma_n: -1.0,
+            gamma_t: 0.0,
+        }
+        .validate();
         assert!(e.unwrap_err().to_string().contains("gamma_n = -1"));
-        assert!(DashpotSpec::MassProportional { gamma_n: 1.0, gamma_t: -1.0 }.validate().is_err());
+        assert!(DashpotSpec::MassProportional {
+            gamma_n: 1.0,
+            gamma_t: -1.0
+        }
+        .validate()
+        .is_err());
         let mut bad = Dashpot::NONE;
         bad.gamma_shear = f64::INFINITY;
         assert!(bad.validate().is_err());
@@ -168,9 +208,12 @@ mod tests {
     #[test]
     fn mass_proportional_coefficient_is_m_gamma() {
         // LAMMPS gran/hooke/history: F = m_eff gamma_n v_n
-        let d = DashpotSpec::MassProportional { gamma_n: 6657.938, gamma_t: 3328.969 }
-            .resolve(None, 1.0)
-            .unwrap();
+        let d = DashpotSpec::MassProportional {
+            gamma_n: 6657.938,
+            gamma_t: 3328.969,
+        }
+        .resolve(None, 1.0)
+        .unwrap();
         let m = 8.37758e-5 / 2.0;
         assert!((d.normal_coefficient(m, 1e4) - m * 6657.938).abs() < 1e-15);
         assert!((d.shear_coefficient(m, 2857.0) - m * 3328.969).abs() < 1e-15);

@@ -1,8 +1,12 @@
 //! The Hertz-Mindlin law (no-slip Mindlin tangential spring) ([`HertzMindlin`]).
 
 use crate::coulomb::{rotate_into_plane, tangential};
-use crate::{ContactError, ContactInput, ContactLaw, ContactOutput, CoulombCap, Dashpot, DashpotSpec};
-use dem_core::{check_non_negative, check_positive, check_range, Dim, Material, PairProperties, VecOps};
+use crate::{
+    ContactError, ContactInput, ContactLaw, ContactOutput, CoulombCap, Dashpot, DashpotSpec,
+};
+use dem_core::{
+    check_non_negative, check_positive, check_range, Dim, Material, PairProperties, VecOps,
+};
 use serde::{Deserialize, Serialize};
 
 /// `sqrt(5/6)`: the factor between the Tsuji/LIGGGHTS Hertz damping and the critical damping
@@ -139,7 +143,15 @@ impl HertzParams {
 
 fn checked_elastic(m: &Material) -> Result<(f64, f64), ContactError> {
     let e = check_positive("youngs_modulus", m.youngs_modulus)?;
-    let nu = check_range("poisson_ratio", m.poisson_ratio, -1.0, false, 0.5, false, "must be in (-1, 0.5)")?;
+    let nu = check_range(
+        "poisson_ratio",
+        m.poisson_ratio,
+        -1.0,
+        false,
+        0.5,
+        false,
+        "must be in (-1, 0.5)",
+    )?;
     Ok((e, nu))
 }
 
@@ -210,14 +222,20 @@ impl<D: Dim> ContactLaw<D> for HertzMindlin {
         // 4/3 E* sqrt(R d) d = (2/3) S_n d
         let f_el = 2.0 / 3.0 * s_n * d;
         let f_raw = f_el + p.damping.normal_coefficient(m, s_n) * vn;
-        let f_n = if p.allow_tension { f_raw } else { f_raw.max(0.0) };
+        let f_n = if p.allow_tension {
+            f_raw
+        } else {
+            f_raw.max(0.0)
+        };
         let damping_n = ((f_n - f_el) * vn * dt).max(0.0);
 
         let xi = rotate_into_plane(history.shear_displacement, n);
         let before = xi * (-s_t);
         let trial = before - vt * (s_t * dt);
         let c_t = p.damping.shear_coefficient(m, s_t);
-        let t = tangential(p.cap, before, trial, vt, c_t, s_t, p.friction, f_n, f_el, dt);
+        let t = tangential(
+            p.cap, before, trial, vt, c_t, s_t, p.friction, f_n, f_el, dt,
+        );
         // S_t > 0 whenever d R > 0; guard the underflow case
         let inv = if s_t > 0.0 { -1.0 / s_t } else { 0.0 };
         history.shear_displacement = t.spring * inv;
@@ -236,7 +254,9 @@ impl<D: Dim> ContactLaw<D> for HertzMindlin {
 
     #[inline]
     fn swap_history(history: &HertzHistory<D>) -> HertzHistory<D> {
-        HertzHistory { shear_displacement: -history.shear_displacement }
+        HertzHistory {
+            shear_displacement: -history.shear_displacement,
+        }
     }
 
     #[inline]
@@ -252,7 +272,10 @@ mod tests {
     use dem_core::{DVec3, D3};
 
     fn mat(e: f64, nu: f64) -> Material {
-        Material::new("m", 2500.0).unwrap().with_elastic(e, nu).unwrap()
+        Material::new("m", 2500.0)
+            .unwrap()
+            .with_elastic(e, nu)
+            .unwrap()
     }
 
     /// E*, G* of identical spheres: E/(2(1-nu^2)), E/(4(2-nu)(1+nu)); rigid wall drops b's term.
@@ -270,8 +293,13 @@ mod tests {
         assert!((w.g_star - 2.0 * p.g_star).abs() < 1e-6);
         // S_n = 2 E* sqrt(R d), S_t = 8 G* sqrt(R d)
         let (sn, st) = w.stiffness(0.01, 1e-4);
-        assert!((sn - 2.0 * w.e_star * 1e-3).abs() < 1e-6 && (st - 8.0 * w.g_star * 1e-3).abs() < 1e-6);
-        assert_eq!(<HertzMindlin as ContactLaw<D3>>::max_stiffness(&law, &w, 0.01, 1e-4), sn.max(st));
+        assert!(
+            (sn - 2.0 * w.e_star * 1e-3).abs() < 1e-6 && (st - 8.0 * w.g_star * 1e-3).abs() < 1e-6
+        );
+        assert_eq!(
+            <HertzMindlin as ContactLaw<D3>>::max_stiffness(&law, &w, 0.01, 1e-4),
+            sn.max(st)
+        );
     }
 
     /// Bad Young's modulus, Poisson's ratio, friction and restitution are rejected by name.
@@ -289,14 +317,31 @@ mod tests {
             let mut m = mat(1e7, 0.3);
             m.youngs_modulus = e;
             m.poisson_ratio = nu;
-            let err = <HertzMindlin as ContactLaw<D3>>::pair_params(&law, &mat(1e7, 0.3), Some(&m), &pair)
-                .unwrap_err();
+            let err = <HertzMindlin as ContactLaw<D3>>::pair_params(
+                &law,
+                &mat(1e7, 0.3),
+                Some(&m),
+                &pair,
+            )
+            .unwrap_err();
             assert!(err.to_string().contains(field), "{err}");
         }
-        let bad = PairProperties { friction: -1.0, ..pair };
-        assert!(<HertzMindlin as ContactLaw<D3>>::pair_params(&law, &mat(1e7, 0.3), None, &bad).is_err());
-        let bad = PairProperties { restitution: 2.0, ..pair };
-        assert!(<HertzMindlin as ContactLaw<D3>>::pair_params(&law, &mat(1e7, 0.3), None, &bad).is_err());
+        let bad = PairProperties {
+            friction: -1.0,
+            ..pair
+        };
+        assert!(
+            <HertzMindlin as ContactLaw<D3>>::pair_params(&law, &mat(1e7, 0.3), None, &bad)
+                .is_err()
+        );
+        let bad = PairProperties {
+            restitution: 2.0,
+            ..pair
+        };
+        assert!(
+            <HertzMindlin as ContactLaw<D3>>::pair_params(&law, &mat(1e7, 0.3), None, &bad)
+                .is_err()
+        );
         assert!(HertzParams::direct(-1.0, 1.0, 0.1, DashpotSpec::None).is_err());
         assert!(HertzParams::direct(1.0, 0.0, 0.1, DashpotSpec::None).is_err());
         assert!(HertzParams::direct(1.0, 1.0, f64::NAN, DashpotSpec::None).is_err());

@@ -71,7 +71,15 @@ pub trait ContactLaw<D: Dim>: Clone + Debug + Send + Sync + 'static {
     type Params: Copy + Debug + Send + Sync + 'static;
     /// What the contact remembers between steps (e.g. the shear spring). `Default` is the
     /// history of a fresh contact; the caller resets it when the contact opens.
-    type History: Copy + Debug + Default + PartialEq + Send + Sync + 'static + Serialize + DeserializeOwned;
+    type History: Copy
+        + Debug
+        + Default
+        + PartialEq
+        + Send
+        + Sync
+        + 'static
+        + Serialize
+        + DeserializeOwned;
 
     /// Parameters for a contact between materials `a` and `b` with pair properties `pair`.
     /// `b = None` is a rigid body (a wall of infinite stiffness).

@@ -1,7 +1,9 @@
 //! The linear spring-dashpot law with an incremental shear spring ([`LinearSpringDashpot`]).
 
 use crate::coulomb::{rotate_into_plane, tangential};
-use crate::{ContactError, ContactInput, ContactLaw, ContactOutput, CoulombCap, Dashpot, DashpotSpec};
+use crate::{
+    ContactError, ContactInput, ContactLaw, ContactOutput, CoulombCap, Dashpot, DashpotSpec,
+};
 use dem_core::{check_non_negative, check_positive, Dim, Material, PairProperties, VecOps};
 use serde::{Deserialize, Serialize};
 
@@ -83,7 +85,12 @@ pub struct LinearParams {
 impl LinearParams {
     /// Contact stiffnesses given directly (N/m, > 0), friction (>= 0) and a dashpot spec
     /// ([`DashpotSpec::PairRestitution`] is refused here: there is no pair); no tension, total cap.
-    pub fn direct(kn: f64, ks: f64, friction: f64, damping: DashpotSpec) -> Result<Self, ContactError> {
+    pub fn direct(
+        kn: f64,
+        ks: f64,
+        friction: f64,
+        damping: DashpotSpec,
+    ) -> Result<Self, ContactError> {
         let p = Self {
             kn,
             ks,
@@ -180,14 +187,20 @@ impl<D: Dim> ContactLaw<D> for LinearSpringDashpot {
 
         let f_el = p.kn * input.overlap;
         let f_raw = f_el + p.damping.normal_coefficient(m, p.kn) * vn;
-        let f_n = if p.allow_tension { f_raw } else { f_raw.max(0.0) };
+        let f_n = if p.allow_tension {
+            f_raw
+        } else {
+            f_raw.max(0.0)
+        };
         // (f_n - f_el) is the dashpot's share; >= 0 power also when the clamp holds it
         let damping_n = ((f_n - f_el) * vn * dt).max(0.0);
 
         let before = rotate_into_plane(history.shear_force, n);
         let trial = before - vt * (p.ks * dt);
         let c_t = p.damping.shear_coefficient(m, p.ks);
-        let t = tangential(p.cap, before, trial, vt, c_t, p.ks, p.friction, f_n, f_el, dt);
+        let t = tangential(
+            p.cap, before, trial, vt, c_t, p.ks, p.friction, f_n, f_el, dt,
+        );
         history.shear_force = t.spring;
 
         ContactOutput {
@@ -203,7 +216,9 @@ impl<D: Dim> ContactLaw<D> for LinearSpringDashpot {
 
     #[inline]
     fn swap_history(history: &LinearHistory<D>) -> LinearHistory<D> {
-        LinearHistory { shear_force: -history.shear_force }
+        LinearHistory {
+            shear_force: -history.shear_force,
+        }
     }
 
     #[inline]
@@ -218,7 +233,10 @@ mod tests {
     use dem_core::{DVec2, DVec3, D2, D3};
 
     fn mat(kn: f64, ks: f64) -> Material {
-        Material::new("m", 1000.0).unwrap().with_stiffness(kn, ks).unwrap()
+        Material::new("m", 1000.0)
+            .unwrap()
+            .with_stiffness(kn, ks)
+            .unwrap()
     }
 
     /// PFC series stiffness: two 450 kN/m particles make a 225 kN/m contact (exact).
@@ -230,7 +248,8 @@ mod tests {
         let p = <LinearSpringDashpot as ContactLaw<D3>>::pair_params(&law, &a, Some(&a), &pair)
             .unwrap();
         assert_eq!((p.kn, p.ks), (225e3, 150e3));
-        let w = <LinearSpringDashpot as ContactLaw<D2>>::pair_params(&law, &a, None, &pair).unwrap();
+        let w =
+            <LinearSpringDashpot as ContactLaw<D2>>::pair_params(&law, &a, None, &pair).unwrap();
         assert_eq!((w.kn, w.ks), (450e3, 300e3));
         let s = mat(1e6, 1e6);
         let ws = <LinearSpringDashpot as ContactLaw<D2>>::pair_params(&law, &a, Some(&s), &pair)
@@ -254,22 +273,37 @@ mod tests {
         );
         assert!(LinearParams::direct(1.0, 1.0, 0.2, DashpotSpec::Restitution(1.5)).is_err());
         assert!(LinearSpringDashpot::new()
-            .with_dashpot(DashpotSpec::Ratio { normal: -1.0, shear: 0.0 })
+            .with_dashpot(DashpotSpec::Ratio {
+                normal: -1.0,
+                shear: 0.0
+            })
             .is_err());
         // materials and pairs built by struct literal are re-checked
         let law = LinearSpringDashpot::new();
         let mut bad = mat(1e5, 1e5);
         bad.normal_stiffness = -5.0;
-        let pair = PairProperties { friction: 0.5, restitution: 0.5, rolling_friction: 0.0 };
+        let pair = PairProperties {
+            friction: 0.5,
+            restitution: 0.5,
+            rolling_friction: 0.0,
+        };
         let e = <LinearSpringDashpot as ContactLaw<D3>>::pair_params(&law, &bad, None, &pair);
         assert!(e.unwrap_err().to_string().contains("normal_stiffness = -5"));
         let good = mat(1e5, 1e5);
-        let bad_pair = PairProperties { restitution: 0.0, ..pair };
+        let bad_pair = PairProperties {
+            restitution: 0.0,
+            ..pair
+        };
         let e = <LinearSpringDashpot as ContactLaw<D3>>::pair_params(&law, &good, None, &bad_pair);
         assert!(e.unwrap_err().to_string().contains("restitution = 0"));
-        let bad_pair = PairProperties { friction: f64::NAN, ..pair };
-        assert!(<LinearSpringDashpot as ContactLaw<D3>>::pair_params(&law, &good, None, &bad_pair)
-            .is_err());
+        let bad_pair = PairProperties {
+            friction: f64::NAN,
+            ..pair
+        };
+        assert!(
+            <LinearSpringDashpot as ContactLaw<D3>>::pair_params(&law, &good, None, &bad_pair)
+                .is_err()
+        );
     }
 
     /// Static loading: F_n = kn d, shear spring = -ks u (Coetzee & Els 2009 eq. 1-2), exact.
@@ -291,11 +325,21 @@ mod tests {
         assert!((out.normal_force - 10.0).abs() < 1e-12);
         assert!((out.force.y + 10.0).abs() < 1e-12);
         assert!((out.force.x + 5e4 * 1e-7).abs() < 1e-15);
-        assert!((out.elastic_energy - (0.5 * 1e5 * 1e-8 + 0.5 * (5e-3f64).powi(2) / 5e4)).abs() < 1e-15);
+        assert!(
+            (out.elastic_energy - (0.5 * 1e5 * 1e-8 + 0.5 * (5e-3f64).powi(2) / 5e4)).abs() < 1e-15
+        );
         assert_eq!(h.shear_force, out.force - DVec2::new(0.0, -10.0));
         // tension clamp: a fast receding contact has zero normal force
-        let pd = LinearParams::direct(1e5, 5e4, 0.5, DashpotSpec::Ratio { normal: 0.5, shear: 0.5 })
-            .unwrap();
+        let pd = LinearParams::direct(
+            1e5,
+            5e4,
+            0.5,
+            DashpotSpec::Ratio {
+                normal: 0.5,
+                shear: 0.5,
+            },
+        )
+        .unwrap();
         let mut h3 = LinearHistory::<D3>::default();
         let rec = ContactInput::<D3> {
             normal: DVec3::Z,

@@ -40,7 +40,10 @@ pub struct RollingParams<P> {
 impl<P> RollingParams<P> {
     /// Pairs `base` with rolling friction `mu_r` (>= 0).
     pub fn new(base: P, rolling_friction: f64) -> Result<Self, ContactError> {
-        Ok(Self { base, rolling_friction: check_non_negative("rolling_friction", rolling_friction)? })
+        Ok(Self {
+            base,
+            rolling_friction: check_non_negative("rolling_friction", rolling_friction)?,
+        })
     }
 }
 
@@ -82,7 +85,8 @@ impl<D: Dim, L: ContactLaw<D>> ContactLaw<D> for RollingResistance<L> {
 
     #[inline]
     fn max_stiffness(&self, params: &Self::Params, effective_radius: f64, overlap: f64) -> f64 {
-        self.base.max_stiffness(&params.base, effective_radius, overlap)
+        self.base
+            .max_stiffness(&params.base, effective_radius, overlap)
     }
 }
 
@@ -96,8 +100,11 @@ mod tests {
     #[test]
     fn constant_torque_opposes_spin() {
         let law = RollingResistance::new(LinearSpringDashpot::new());
-        let p = RollingParams::new(LinearParams::direct(1e5, 1e5, 0.5, DashpotSpec::None).unwrap(), 0.1)
-            .unwrap();
+        let p = RollingParams::new(
+            LinearParams::direct(1e5, 1e5, 0.5, DashpotSpec::None).unwrap(),
+            0.1,
+        )
+        .unwrap();
         let mut h = Default::default();
         let input = ContactInput::<D2> {
             normal: DVec2::Y,
@@ -124,10 +131,21 @@ mod tests {
         let out = law.compute(&p, &input3, &mut h3);
         assert_eq!(out.rolling_torque, DVec3::ZERO);
         assert_eq!(out.rolling_dissipation, 0.0);
-        assert!(RollingParams::new((), -0.1).unwrap_err().to_string().contains("rolling_friction = -0.1"));
-        let pair = PairProperties { friction: 0.5, restitution: 1.0, rolling_friction: f64::NAN };
+        assert!(RollingParams::new((), -0.1)
+            .unwrap_err()
+            .to_string()
+            .contains("rolling_friction = -0.1"));
+        let pair = PairProperties {
+            friction: 0.5,
+            restitution: 1.0,
+            rolling_friction: f64::NAN,
+        };
         let m = Material::new("m", 1000.0).unwrap();
-        assert!(<RollingResistance<LinearSpringDashpot> as ContactLaw<D3>>::pair_params(&law, &m, None, &pair)
-            .is_err());
+        assert!(
+            <RollingResistance<LinearSpringDashpot> as ContactLaw<D3>>::pair_params(
+                &law, &m, None, &pair
+            )
+            .is_err()
+        );
     }
 }
