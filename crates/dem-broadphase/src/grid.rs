@@ -113,22 +113,19 @@ fn hash_cell(c: [i64; 3], bits: u32) -> u32 {
 }
 
 impl<D: Dim> CellGrid<D> {
-    /// Number of members.
-    pub fn len(&self) -> usize {
-        self.idx.len()
-    }
-
     /// True when the level holds no particle.
     pub fn is_empty(&self) -> bool {
         self.idx.is_empty()
     }
 
-    /// True when the level fell back to hashing (diagnostics and tests).
+    /// True when the level fell back to hashing.
+    #[cfg(test)]
     pub fn is_hashed(&self) -> bool {
         matches!(self.mode, Mode::Hashed { .. })
     }
 
     /// Number of buckets (cells in dense mode).
+    #[cfg(test)]
     pub fn bucket_count(&self) -> usize {
         self.starts.len().saturating_sub(1)
     }

@@ -378,6 +378,34 @@ mod tests {
     }
 
     #[test]
+    fn far_apart_clusters_hash_in_linear_memory() {
+        let mut x = Vec::new();
+        for c in 0..4 {
+            for i in 0..250 {
+                let t = i as f64;
+                let off = 1e6 * c as f64;
+                x.push(DVec3::new(
+                    off + (t * 0.3).sin() * 0.05,
+                    -off + (t * 0.7).cos() * 0.05,
+                    0.01 * (t * 0.11).sin(),
+                ));
+            }
+        }
+        let r: Vec<f64> = (0..x.len())
+            .map(|i| 1e-3 * (1.0 + 9.0 * ((i * 37) % 100) as f64 / 100.0))
+            .collect();
+        let mut nl = NeighborList::<D3>::new(1e-4).unwrap();
+        nl.build(&x, &r, x.len(), &[]);
+        let buckets: usize = nl.grids[..nl.level_count]
+            .iter()
+            .map(|g| g.bucket_count())
+            .sum();
+        assert!(nl.level_count >= 4);
+        assert!(nl.grids.iter().any(|g| g.is_hashed()));
+        assert!(buckets <= 8 * 4096, "{buckets} buckets for 1000 particles");
+    }
+
+    #[test]
     fn non_finite_particles_are_left_out() {
         let mut nl = NeighborList::<D3>::new(0.1).unwrap();
         let x = [
