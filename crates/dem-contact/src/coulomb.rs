@@ -13,6 +13,12 @@ pub enum CoulombCap {
     /// total tangential force, spring plus dashpot. When `|F_t| > mu F_n` the total is scaled back
     /// to the cap and the stored spring is reset so that spring + dashpot equals the capped
     /// force (LAMMPS: `shear = (cap/|ft|)(shear + dashpot/kt) - dashpot/kt`).
+    ///
+    /// Energy caveat (a property of the LAMMPS rule, kept for fidelity): when the shear dashpot
+    /// alone exceeds the cap (`c_t |v_t| > mu F_n`, e.g. at first touch or as `F_n -> 0` at
+    /// separation) the reset stores a spring force of about `c_t |v_t| - mu F_n` that no work
+    /// supplied; the reported elastic energy then includes it while dissipations stay >= 0, so an
+    /// energy ledger shows a gain of up to `(c_t |v_t| - mu F_n)^2 / (2 k_t)` per contact.
     #[default]
     Total,
     /// PFC: `F_n` is the elastic normal force `k_n overlap` and only the shear spring is capped;
