@@ -134,9 +134,10 @@ impl<D: Dim> CellGrid<D> {
     fn coords(&self, x: D::Vector) -> [i64; 3] {
         let mut c = [0i64; 3];
         for (k, ck) in c.iter_mut().enumerate().take(D::N) {
-            let t = ((x.get(k) - self.origin[k]) * self.inv_cell).floor();
-            // `as` saturates; the clamp keeps dense coordinates inside the grid when round-off
-            // pushes a point on the upper face one cell out.
+            // x >= origin (the box holds every point), so truncation is the floor; `as`
+            // saturates, and the clamp keeps a point that round-off pushes one cell out of the
+            // box (either face) inside it
+            let t = (x.get(k) - self.origin[k]) * self.inv_cell;
             *ck = (t as i64).clamp(0, self.dims[k] - 1);
         }
         c
@@ -173,19 +174,16 @@ impl<D: Dim> CellGrid<D> {
         let cap = (8 * m).clamp(4096, 1 << 31) as f64;
         let nb = if total <= cap {
             self.mode = Mode::Dense;
-            for k in 0..3 {
-                self.dims[k] = dims_f[k] as i64;
+            for (d, f) in self.dims.iter_mut().zip(dims_f) {
+                *d = f as i64;
             }
             total as usize
         } else {
             let bits = (2 * m).max(16).next_power_of_two().trailing_zeros();
             self.mode = Mode::Hashed { bits };
-            for k in 0..3 {
-                self.dims[k] = if k < D::N {
-                    (dims_f[k].min(COORD_LIMIT as f64)) as i64
-                } else {
-                    1
-                };
+            for (d, f) in self.dims.iter_mut().zip(dims_f) {
+                // dims_f is 1 in the unused components
+                *d = f.min(COORD_LIMIT as f64) as i64;
             }
             1usize << bits
         };
@@ -233,64 +231,117 @@ impl<D: Dim> CellGrid<D> {
         self.starts[0] = 0;
     }
 
-    /// Calls `f(slot)` for every member in the 3^N block of cells around the cell of `x`; each
-    /// member is visited at most once. Any member within one cell width of `x` is visited.
+    /// The slot ranges of the 3^N block of cells around the cell of `x`: every member within
+    /// one cell width of `x` is in one of them, and no slot is in two. Each range carries a
+    /// flag: `true` when the caller must keep only partners of higher index than the query.
+    ///
+    /// With `half` (a query by a member of this grid, in a dense grid) only the own cell
+    /// (flagged) and the 13 (3D) or 4 (2D) cells "after" it are listed: every pair of members
+    /// in adjacent cells is then seen from exactly one side, and pairs inside a cell from the
+    /// lower index. A hashed grid cannot tell colliding cells apart, so there `half` lists the
+    /// full block, all flagged, and the lower index finds each pair.
     #[inline]
-    pub fn for_each_candidate(&self, x: D::Vector, mut f: impl FnMut(usize)) {
+    pub fn candidates(&self, x: D::Vector, half: bool, out: &mut SlotRanges) {
+        out.n = 0;
         let c = self.coords(x);
-        let zr = if D::N == 3 { -1..=1 } else { 0..=0 };
+        let three = D::N == 3;
         match self.mode {
             Mode::Dense => {
+                let dims = self.dims;
+                let lin = |cx: i64, cy: i64, cz: i64| (cx + dims[0] * (cy + dims[1] * cz)) as usize;
                 // three cells adjacent in x are adjacent buckets: one contiguous slot range
                 let x_lo = (c[0] - 1).max(0);
-                let x_hi = (c[0] + 1).min(self.dims[0] - 1);
-                for dz in zr {
-                    let cz = c[2] + dz;
-                    if cz < 0 || cz >= self.dims[2] {
-                        continue;
+                let x_hi = (c[0] + 1).min(dims[0] - 1);
+                let row = |cy: i64, cz: i64, out: &mut SlotRanges| {
+                    if cy >= 0 && cy < dims[1] && cz >= 0 && cz < dims[2] {
+                        out.push(
+                            self.starts[lin(x_lo, cy, cz)],
+                            self.starts[lin(x_hi, cy, cz) + 1],
+                            false,
+                        );
                     }
-                    for dy in -1..=1 {
-                        let cy = c[1] + dy;
-                        if cy < 0 || cy >= self.dims[1] {
-                            continue;
+                };
+                if half {
+                    let own = lin(c[0], c[1], c[2]);
+                    out.push(self.starts[own], self.starts[own + 1], true);
+                    if c[0] + 1 < dims[0] {
+                        out.push(self.starts[own + 1], self.starts[own + 2], false);
+                    }
+                    row(c[1] + 1, c[2], out);
+                    if three {
+                        for dy in -1..=1 {
+                            row(c[1] + dy, c[2] + 1, out);
                         }
-                        let row = self.dims[0] * (cy + self.dims[1] * cz);
-                        let lo = self.starts[(row + x_lo) as usize] as usize;
-                        let hi = self.starts[(row + x_hi + 1) as usize] as usize;
-                        for s in lo..hi {
-                            f(s);
+                    }
+                } else {
+                    let zr = if three { -1..=1 } else { 0..=0 };
+                    for dz in zr {
+                        for dy in -1..=1 {
+                            row(c[1] + dy, c[2] + dz, out);
                         }
                     }
                 }
             }
             Mode::Hashed { bits } => {
-                // distinct cells may share a bucket: visit each bucket once
+                // distinct cells may share a bucket: list each bucket once
                 let mut seen = [u32::MAX; 27];
                 let mut n_seen = 0;
+                let zr = if three { -1..=1 } else { 0..=0 };
                 for dz in zr {
                     for dy in -1..=1 {
                         for dx in -1..=1 {
-                            let cc = [
-                                (c[0] + dx).clamp(0, self.dims[0] - 1),
-                                (c[1] + dy).clamp(0, self.dims[1] - 1),
-                                (c[2] + dz).clamp(0, self.dims[2] - 1),
-                            ];
+                            let cc = [c[0] + dx, c[1] + dy, c[2] + dz];
+                            // no member lies outside the clamped coordinate range
+                            if (0..3).any(|k| cc[k] < 0 || cc[k] >= self.dims[k]) {
+                                continue;
+                            }
                             let b = hash_cell(cc, bits);
                             if seen[..n_seen].contains(&b) {
                                 continue;
                             }
                             seen[n_seen] = b;
                             n_seen += 1;
-                            let lo = self.starts[b as usize] as usize;
-                            let hi = self.starts[b as usize + 1] as usize;
-                            for s in lo..hi {
-                                f(s);
-                            }
+                            let lo = self.starts[b as usize];
+                            let hi = self.starts[b as usize + 1];
+                            out.push(lo, hi, half);
                         }
                     }
                 }
             }
         }
+    }
+}
+
+/// Up to 27 half-open slot ranges `[lo, hi)` of a [`CellGrid`], each with its "higher index
+/// only" flag (the first `n` are used).
+#[derive(Copy, Clone, Debug)]
+pub(crate) struct SlotRanges {
+    r: [(u32, u32, bool); 27],
+    n: usize,
+}
+
+impl Default for SlotRanges {
+    fn default() -> Self {
+        Self {
+            r: [(0, 0, false); 27],
+            n: 0,
+        }
+    }
+}
+
+impl SlotRanges {
+    #[inline]
+    fn push(&mut self, lo: u32, hi: u32, check: bool) {
+        if hi > lo {
+            self.r[self.n] = (lo, hi, check);
+            self.n += 1;
+        }
+    }
+
+    /// The used ranges.
+    #[inline]
+    pub fn as_slice(&self) -> &[(u32, u32, bool)] {
+        &self.r[..self.n]
     }
 }
 
@@ -301,7 +352,11 @@ mod tests {
 
     fn collect(g: &CellGrid<D3>, x: DVec3) -> Vec<u32> {
         let mut v = Vec::new();
-        g.for_each_candidate(x, |s| v.push(g.idx[s]));
+        let mut r = SlotRanges::default();
+        g.candidates(x, false, &mut r);
+        for &(lo, hi, _) in r.as_slice() {
+            v.extend_from_slice(&g.idx[lo as usize..hi as usize]);
+        }
         v.sort_unstable();
         v
     }

@@ -1,6 +1,6 @@
 //! The Verlet neighbour list with a skin, built on a hierarchical cell grid.
 
-use crate::grid::{Aabb, CellGrid};
+use crate::grid::{Aabb, CellGrid, SlotRanges};
 use crate::BroadphaseError;
 use dem_core::{check_positive, Dim, VecOps, NO_BODY};
 use rayon::prelude::*;
@@ -19,9 +19,9 @@ const EXCLUDED: u8 = u8::MAX;
 struct ChunkBuf {
     /// Pairs `[i, j]`, `j > i`, found by the query of `i`, in (i, j) order.
     forward: Vec<[u32; 2]>,
-    /// Pairs `[j, i]`, `j < i`, found by the query of `i` on a coarser level (the lower index
-    /// is the larger particle), in no particular order.
-    backward: Vec<[u32; 2]>,
+    /// Pairs `[j, i]`, `j < i`, found by the query of `i` (a neighbour cell of `i` on its own
+    /// level, or a coarser level), packed as `j << 32 | i`, in no particular order.
+    backward: Vec<u64>,
 }
 
 /// Running extremes of the valid particles (a commutative, associative reduction).
@@ -75,13 +75,13 @@ pub struct NeighborList<D: Dim> {
     members: Vec<Vec<u32>>,
     grids: Vec<CellGrid<D>>,
     chunks: Vec<ChunkBuf>,
-    backward: Vec<[u32; 2]>,
+    backward: Vec<u64>,
     merged: Vec<[u32; 2]>,
 }
 
 impl<D: Dim> NeighborList<D> {
     /// An empty list that [`needs_rebuild`](Self::needs_rebuild). `skin` (m) must be finite and
-    /// > 0; a typical choice is 10-40 % of the smallest radius (LAMMPS `neighbor` distance):
+    /// positive; a typical choice is 10-40 % of the smallest radius (LAMMPS `neighbor` distance):
     /// larger skins rebuild less often but list more pairs.
     pub fn new(skin: f64) -> Result<Self, BroadphaseError> {
         check_positive("skin", skin)?;
@@ -136,7 +136,10 @@ impl<D: Dim> NeighborList<D> {
             .par_iter()
             .zip(self.saved.par_iter())
             .with_min_len(4096)
-            .any(|(&x, &x0)| !((x - x0).length_squared() <= limit))
+            .any(|(&x, &x0)| {
+                let d2 = (x - x0).length_squared();
+                d2 > limit || d2.is_nan()
+            })
     }
 
     /// Rebuilds the list from `positions` (m) and `radii` (m); `n_local` particles are local,
@@ -190,7 +193,7 @@ impl<D: Dim> NeighborList<D> {
         let depth = |r: f64| {
             let mut d = 0usize;
             let mut t = 0.5 * r_top;
-            while d < MAX_LEVELS - 1 && !(r > t) {
+            while d < MAX_LEVELS - 1 && r <= t {
                 d += 1;
                 t *= 0.5;
             }
@@ -210,8 +213,9 @@ impl<D: Dim> NeighborList<D> {
                     EXCLUDED
                 };
             });
-        self.members.resize_with(levels, Vec::new);
-        self.grids.resize_with(levels, CellGrid::default);
+        // all MAX_LEVELS slots are kept, so their buffers survive a build with fewer classes
+        self.members.resize_with(MAX_LEVELS, Vec::new);
+        self.grids.resize_with(MAX_LEVELS, CellGrid::default);
         let mut r_level = [f64::NEG_INFINITY; MAX_LEVELS];
         for m in &mut self.members {
             m.clear();
@@ -226,9 +230,10 @@ impl<D: Dim> NeighborList<D> {
         // r_i + r_j + skin <= 2 r_max(b) + skin. The margin absorbs round-off in the cell
         // coordinates, which grows with the coordinates' magnitude.
         let margin = 16.0 * f64::EPSILON * stats.bb.max_abs(D::N);
-        for l in 0..levels {
-            let cell = (2.0 * r_level[l].max(0.0) + self.skin) * (1.0 + 1e-6) + margin;
-            self.grids[l].rebuild(&self.members[l], positions, radii, &stats.bb, cell);
+        let by_level = self.grids.iter_mut().zip(&self.members).zip(r_level);
+        for ((grid, members), r_l) in by_level.take(levels) {
+            let cell = (2.0 * r_l.max(0.0) + self.skin) * (1.0 + 1e-6) + margin;
+            grid.rebuild(members, positions, radii, &stats.bb, cell);
         }
 
         let n_chunks = n.div_ceil(CHUNK);
@@ -242,9 +247,9 @@ impl<D: Dim> NeighborList<D> {
             .for_each(|(c, buf)| {
                 buf.forward.clear();
                 buf.backward.clear();
-                let end = ((c + 1) * CHUNK).min(n);
-                for i in c * CHUNK..end {
-                    let a = level[i];
+                let start = c * CHUNK;
+                let end = (start + CHUNK).min(n);
+                for (i, &a) in (start..end).zip(&level[start..end]) {
                     if a == EXCLUDED {
                         continue;
                     }
@@ -297,47 +302,56 @@ fn search_one<D: Dim>(
     let ghost_i = i >= n_local;
     let body_i = if body.is_empty() { NO_BODY } else { body[i] };
     let mark = buf.forward.len();
+    let mut ranges = SlotRanges::default();
     for (b, g) in grids.iter().enumerate().skip(a) {
-        if g.is_empty() || (b == a && ghost_i) {
+        if g.is_empty() {
             continue;
         }
         let same = b == a;
-        g.for_each_candidate(xi, |s| {
-            let j = g.idx[s] as usize;
-            if (same && j <= i) || (ghost_i && j >= n_local) {
-                return;
-            }
-            let cut = ri + g.rad[s] + skin;
-            if (xi - g.pos[s]).length_squared() < cut * cut
-                && (body_i == NO_BODY || body[j] != body_i)
-            {
-                if j > i {
-                    buf.forward.push([i as u32, j as u32]);
-                } else {
-                    buf.backward.push([j as u32, i as u32]);
+        g.candidates(xi, same, &mut ranges);
+        for &(lo, hi, check) in ranges.as_slice() {
+            let (lo, hi) = (lo as usize, hi as usize);
+            let higher_only = same & check;
+            let slots = g.idx[lo..hi].iter().zip(&g.pos[lo..hi]).zip(&g.rad[lo..hi]);
+            for ((&j, &xj), &rj) in slots {
+                let j = j as usize;
+                let cut = ri + rj + skin;
+                // non-short-circuit `&`: one well-predicted branch (most candidates are too
+                // far) instead of unpredictable index tests per candidate
+                let hit = ((xi - xj).length_squared() < cut * cut)
+                    & (!higher_only | (j > i))
+                    & (!ghost_i | (j < n_local));
+                if hit && (body_i == NO_BODY || body[j] != body_i) {
+                    if j > i {
+                        buf.forward.push([i as u32, j as u32]);
+                    } else {
+                        buf.backward.push((j as u64) << 32 | i as u64);
+                    }
                 }
             }
-        });
+        }
     }
     buf.forward[mark..].sort_unstable();
 }
 
-/// Merges two sorted, disjoint pair lists into `out`.
-fn merge_sorted(a: &[[u32; 2]], b: &[[u32; 2]], out: &mut Vec<[u32; 2]>) {
+/// Merges two sorted, disjoint pair lists into `out`; `b` is packed as `lo << 32 | hi`.
+fn merge_sorted(a: &[[u32; 2]], b: &[u64], out: &mut Vec<[u32; 2]>) {
+    let unpack = |k: u64| [(k >> 32) as u32, k as u32];
     out.clear();
     out.reserve(a.len() + b.len());
     let (mut i, mut j) = (0, 0);
     while i < a.len() && j < b.len() {
-        if a[i] <= b[j] {
+        let pb = unpack(b[j]);
+        if a[i] <= pb {
             out.push(a[i]);
             i += 1;
         } else {
-            out.push(b[j]);
+            out.push(pb);
             j += 1;
         }
     }
     out.extend_from_slice(&a[i..]);
-    out.extend_from_slice(&b[j..]);
+    out.extend(b[j..].iter().map(|&k| unpack(k)));
 }
 
 #[cfg(test)]
