@@ -314,19 +314,10 @@ impl<D: Dim> CellGrid<D> {
 
 /// Up to 27 half-open slot ranges `[lo, hi)` of a [`CellGrid`], each with its "higher index
 /// only" flag (the first `n` are used).
-#[derive(Copy, Clone, Debug)]
+#[derive(Copy, Clone, Debug, Default)]
 pub(crate) struct SlotRanges {
     r: [(u32, u32, bool); 27],
     n: usize,
-}
-
-impl Default for SlotRanges {
-    fn default() -> Self {
-        Self {
-            r: [(0, 0, false); 27],
-            n: 0,
-        }
-    }
 }
 
 impl SlotRanges {

@@ -25,23 +25,27 @@
 //! `w_l = 2 r_max(l) + s` (plus a round-off margin). Every pair of classes `a <= b` is searched
 //! on the coarser grid `b`: a particle of class `a` scans the `3^N` cells of grid `b` around it,
 //! which holds every partner of class `b` since `r_i + r_j + s <= w_b`. Each pair is found
-//! once, by the lower index within a class and by the smaller particle across classes
-//! (Ogarko & Luding 2012, *A fast multilevel algorithm for contact detection of arbitrarily
-//! polydisperse objects*, Comput. Phys. Commun. 183). With size ratio 1 this is the classic
-//! single linked-cell grid.
+//! once: across classes by the smaller particle; within a class by a half stencil (the own
+//! cell, where the lower index takes the pair, plus the 13 cells in 3D, 4 in 2D, that come
+//! "after" it), which halves the distance tests of the full 27-cell block (Ogarko & Luding
+//! 2012, *A fast multilevel algorithm for contact detection of arbitrarily polydisperse
+//! objects*, Comput. Phys. Commun. 183, 931). With size ratio below 2 this is the classic
+//! single linked-cell grid (LAMMPS `bin`).
 //!
 //! **Unbounded domain.** The bounding box is recomputed each build. A level uses a dense
 //! row-major grid over the box when that needs at most `max(8 m, 4096)` cells for its `m`
 //! particles; otherwise (particles flown far apart) its cells are hashed into about `2 m`
-//! buckets, so memory stays O(n) and the cells keep their width (no coarsening, so a dense bed
-//! with one escaped particle is not slowed down).
+//! buckets, so memory stays O(n) and the cells keep their width: unlike a capped dense grid
+//! that coarsens its cells, a dense bed with one escaped particle is not slowed down. Hashed
+//! grids search the full 27-cell block (colliding cells share a bucket, so the half stencil
+//! would see some pairs twice) and let the lower index take each pair.
 //!
 //! **Layout and parallelism.** Each grid counting-sorts its particles by cell and copies
 //! positions and radii into that order, so a scan reads contiguous memory (in a dense grid, the
 //! three cells adjacent in x are one slot range). The queries run in parallel over fixed chunks
-//! of 512 particles, each chunk appending to its own reused buffer; the buffers are concatenated
-//! in chunk order, and cross-class pairs whose lower index is the larger particle are sorted
-//! and merged in. The output is therefore sorted and independent of the thread count. Buffers
+//! of 512 particles, each chunk appending to its own reused buffer. A pair found by its higher
+//! index (half stencil, or across classes) is set aside; the chunk buffers are concatenated in
+//! chunk order and the set-aside pairs sorted (as `u64` keys) and merged in. The output is therefore sorted and independent of the thread count. Buffers
 //! are kept between builds: in steady state a build allocates nothing.
 //!
 //! **Ghosts and clumps.** Indices `>= n_local` are ghosts (copies owned by another domain):

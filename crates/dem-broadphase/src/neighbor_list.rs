@@ -281,9 +281,10 @@ impl<D: Dim> NeighborList<D> {
     }
 }
 
-/// The query of particle `i` (class `a`): its own class for partners `j > i`, and every coarser
-/// class for all partners. Each pair is found exactly once: by its lower index when both share
-/// a class, by its smaller particle otherwise.
+/// The query of particle `i` (class `a`): its own class with the half stencil (see
+/// [`CellGrid::candidates`]), and every coarser class with the full block. Each pair is found
+/// exactly once: within a class by the half-stencil rule, across classes by its smaller
+/// particle. Pairs with `j > i` go straight to the output, the others are set aside.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn search_one<D: Dim>(

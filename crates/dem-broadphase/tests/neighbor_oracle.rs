@@ -9,6 +9,7 @@ use dem_broadphase::NeighborList;
 use dem_core::{Dim, VecOps, D2, D3};
 use proptest::prelude::*;
 
+#[allow(clippy::too_many_arguments)]
 fn check<D: Dim>(
     seed: u64,
     n: usize,
@@ -17,8 +18,16 @@ fn check<D: Dim>(
     ghost_frac: f64,
     clump_frac: f64,
     skin_factor: f64,
+    outliers: usize,
 ) -> Result<(), TestCaseError> {
-    let s = scene::<D>(seed, n, ratio, clustered, ghost_frac, clump_frac);
+    let mut s = scene::<D>(seed, n, ratio, clustered, ghost_frac, clump_frac);
+    // a few particles flown far away force the hashed grids (and pairs among the outliers)
+    let mut rng = Rng(seed ^ 0x5eed);
+    let far = rng.vector::<D>(1e4);
+    for k in 0..outliers.min(n) {
+        let i = rng.below(n as u64) as usize;
+        s.x[i] = far * (1.0 + (k % 2) as f64) + rng.vector::<D>(2e-3);
+    }
     let skin = 1e-3 * skin_factor;
     let mut nl = NeighborList::<D>::new(skin).unwrap();
     nl.build(&s.x, &s.r, s.n_local, &s.body);
@@ -32,22 +41,24 @@ fn check<D: Dim>(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(96))]
+    #![proptest_config(ProptestConfig::with_cases(128))]
 
     #[test]
     fn matches_oracle_3d(
         seed in any::<u64>(), n in 0usize..400, ratio in 1.0f64..10.0, clustered in any::<bool>(),
         ghost_frac in 0.0f64..0.5, clump_frac in 0.0f64..0.5, skin_factor in 0.01f64..2.0,
+        outliers in prop_oneof![Just(0usize), 1usize..6],
     ) {
-        check::<D3>(seed, n, ratio, clustered, ghost_frac, clump_frac, skin_factor)?;
+        check::<D3>(seed, n, ratio, clustered, ghost_frac, clump_frac, skin_factor, outliers)?;
     }
 
     #[test]
     fn matches_oracle_2d(
         seed in any::<u64>(), n in 0usize..400, ratio in 1.0f64..10.0, clustered in any::<bool>(),
         ghost_frac in 0.0f64..0.5, clump_frac in 0.0f64..0.5, skin_factor in 0.01f64..2.0,
+        outliers in prop_oneof![Just(0usize), 1usize..6],
     ) {
-        check::<D2>(seed, n, ratio, clustered, ghost_frac, clump_frac, skin_factor)?;
+        check::<D2>(seed, n, ratio, clustered, ghost_frac, clump_frac, skin_factor, outliers)?;
     }
 
     /// Monodisperse and exactly-two-size scenes sit on the class boundaries.
