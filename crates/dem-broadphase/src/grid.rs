@@ -231,79 +231,97 @@ impl<D: Dim> CellGrid<D> {
         self.starts[0] = 0;
     }
 
-    /// The slot ranges of the 3^N block of cells around the cell of `x`: every member within
-    /// one cell width of `x` is in one of them, and no slot is in two. Each range carries a
-    /// flag: `true` when the caller must keep only partners of higher index than the query.
-    ///
-    /// With `half` (a query by a member of this grid, in a dense grid) only the own cell
-    /// (flagged) and the 13 (3D) or 4 (2D) cells "after" it are listed: every pair of members
-    /// in adjacent cells is then seen from exactly one side, and pairs inside a cell from the
-    /// lower index. A hashed grid cannot tell colliding cells apart, so there `half` lists the
-    /// full block, all flagged, and the lower index finds each pair.
+    /// True for a dense grid (where [`half_stencil`](Self::half_stencil) applies).
+    pub fn is_dense(&self) -> bool {
+        self.mode == Mode::Dense
+    }
+
+    /// The half stencil of a dense grid, for a query by one of its own members at `x`: the own
+    /// cell (flagged: the lower index takes the pair) and the 13 (3D) or 4 (2D) neighbour
+    /// cells that come after it in (z, y, x) order. Each pair of members in the same or
+    /// adjacent cells is then seen from exactly one side: half the distance tests of the full
+    /// 27-cell block. (A hashed grid cannot use it: cells that share a bucket would be seen
+    /// from both sides.)
     #[inline]
-    pub fn candidates(&self, x: D::Vector, half: bool, out: &mut SlotRanges) {
+    pub fn half_stencil(&self, x: D::Vector, out: &mut SlotRanges) {
+        debug_assert!(self.is_dense());
         out.n = 0;
         let c = self.coords(x);
-        let three = D::N == 3;
+        let d = self.dims;
+        let lin = |cx: i64, cy: i64, cz: i64| (cx + d[0] * (cy + d[1] * cz)) as usize;
+        let x_lo = (c[0] - 1).max(0);
+        let x_hi = (c[0] + 1).min(d[0] - 1);
+        // a row of three cells adjacent in x is one contiguous slot range
+        let row = |cy: i64, cz: i64, out: &mut SlotRanges| {
+            if cy >= 0 && cy < d[1] && cz < d[2] {
+                let a = self.starts[lin(x_lo, cy, cz)];
+                let b = self.starts[lin(x_hi, cy, cz) + 1];
+                out.push(a, b, false);
+            }
+        };
+        let own = lin(c[0], c[1], c[2]);
+        out.push(self.starts[own], self.starts[own + 1], true);
+        if c[0] + 1 < d[0] {
+            out.push(self.starts[own + 1], self.starts[own + 2], false);
+        }
+        row(c[1] + 1, c[2], out);
+        if D::N == 3 {
+            for dy in -1..=1 {
+                row(c[1] + dy, c[2] + 1, out);
+            }
+        }
+    }
+
+    /// The slot ranges of the cells that meet the box `[x - reach, x + reach]` (per axis),
+    /// clipped to the 3^N block around the cell of `x`: every member within `reach` of `x` is
+    /// in one of them, and no slot is in two. `reach` (m) should not exceed the cell width,
+    /// where the clip loses nothing; it then spans 2 cells per axis for most points (8 in 3D
+    /// rather than 27), which is what makes small-on-coarse queries cheap. Every range gets the
+    /// flag `higher_only`.
+    #[inline]
+    pub fn candidates(&self, x: D::Vector, reach: f64, higher_only: bool, out: &mut SlotRanges) {
+        out.n = 0;
+        let mut lo = [0i64; 3];
+        let mut hi = [0i64; 3];
+        let r = reach * self.inv_cell;
+        for k in 0..D::N {
+            // truncation equals the floor wherever the clamp to >= 0 does not take over
+            let t = (x.get(k) - self.origin[k]) * self.inv_cell;
+            let top = self.dims[k] - 1;
+            let c = (t as i64).clamp(0, top);
+            lo[k] = ((t - r) as i64).max(c - 1).clamp(0, top);
+            hi[k] = ((t + r) as i64).min(c + 1).clamp(0, top);
+        }
         match self.mode {
             Mode::Dense => {
-                let dims = self.dims;
-                let lin = |cx: i64, cy: i64, cz: i64| (cx + dims[0] * (cy + dims[1] * cz)) as usize;
-                // three cells adjacent in x are adjacent buckets: one contiguous slot range
-                let x_lo = (c[0] - 1).max(0);
-                let x_hi = (c[0] + 1).min(dims[0] - 1);
-                let row = |cy: i64, cz: i64, out: &mut SlotRanges| {
-                    if cy >= 0 && cy < dims[1] && cz >= 0 && cz < dims[2] {
-                        out.push(
-                            self.starts[lin(x_lo, cy, cz)],
-                            self.starts[lin(x_hi, cy, cz) + 1],
-                            false,
-                        );
-                    }
-                };
-                if half {
-                    let own = lin(c[0], c[1], c[2]);
-                    out.push(self.starts[own], self.starts[own + 1], true);
-                    if c[0] + 1 < dims[0] {
-                        out.push(self.starts[own + 1], self.starts[own + 2], false);
-                    }
-                    row(c[1] + 1, c[2], out);
-                    if three {
-                        for dy in -1..=1 {
-                            row(c[1] + dy, c[2] + 1, out);
-                        }
-                    }
-                } else {
-                    let zr = if three { -1..=1 } else { 0..=0 };
-                    for dz in zr {
-                        for dy in -1..=1 {
-                            row(c[1] + dy, c[2] + dz, out);
-                        }
+                let d = self.dims;
+                let lin = |cx: i64, cy: i64, cz: i64| (cx + d[0] * (cy + d[1] * cz)) as usize;
+                // cells adjacent in x are adjacent buckets: one contiguous slot range per row
+                for cz in lo[2]..=hi[2] {
+                    for cy in lo[1]..=hi[1] {
+                        let a = self.starts[lin(lo[0], cy, cz)];
+                        let b = self.starts[lin(hi[0], cy, cz) + 1];
+                        out.push(a, b, higher_only);
                     }
                 }
             }
             Mode::Hashed { bits } => {
-                // distinct cells may share a bucket: list each bucket once
+                // distinct cells may share a bucket: list each bucket once. At load factor
+                // <= 1/2 most buckets are empty, so only occupied ones (identified by their
+                // first slot) go through the duplicate check.
                 let mut seen = [u32::MAX; 27];
                 let mut n_seen = 0;
-                let zr = if three { -1..=1 } else { 0..=0 };
-                for dz in zr {
-                    for dy in -1..=1 {
-                        for dx in -1..=1 {
-                            let cc = [c[0] + dx, c[1] + dy, c[2] + dz];
-                            // no member lies outside the clamped coordinate range
-                            if (0..3).any(|k| cc[k] < 0 || cc[k] >= self.dims[k]) {
+                for cz in lo[2]..=hi[2] {
+                    for cy in lo[1]..=hi[1] {
+                        for cx in lo[0]..=hi[0] {
+                            let b = hash_cell([cx, cy, cz], bits) as usize;
+                            let (a, e) = (self.starts[b], self.starts[b + 1]);
+                            if e == a || seen[..n_seen].contains(&a) {
                                 continue;
                             }
-                            let b = hash_cell(cc, bits);
-                            if seen[..n_seen].contains(&b) {
-                                continue;
-                            }
-                            seen[n_seen] = b;
+                            seen[n_seen] = a;
                             n_seen += 1;
-                            let lo = self.starts[b as usize];
-                            let hi = self.starts[b as usize + 1];
-                            out.push(lo, hi, half);
+                            out.push(a, e, higher_only);
                         }
                     }
                 }
@@ -312,8 +330,8 @@ impl<D: Dim> CellGrid<D> {
     }
 }
 
-/// Up to 27 half-open slot ranges `[lo, hi)` of a [`CellGrid`], each with its "higher index
-/// only" flag (the first `n` are used).
+/// Up to 27 half-open slot ranges `[lo, hi)` of a [`CellGrid`], each with a flag: `true` when
+/// only partners of higher index than the query count (the first `n` are used).
 #[derive(Copy, Clone, Debug, Default)]
 pub(crate) struct SlotRanges {
     r: [(u32, u32, bool); 27],
@@ -322,9 +340,9 @@ pub(crate) struct SlotRanges {
 
 impl SlotRanges {
     #[inline]
-    fn push(&mut self, lo: u32, hi: u32, check: bool) {
+    fn push(&mut self, lo: u32, hi: u32, higher_only: bool) {
         if hi > lo {
-            self.r[self.n] = (lo, hi, check);
+            self.r[self.n] = (lo, hi, higher_only);
             self.n += 1;
         }
     }
@@ -341,10 +359,10 @@ mod tests {
     use super::*;
     use dem_core::{DVec3, D3};
 
-    fn collect(g: &CellGrid<D3>, x: DVec3) -> Vec<u32> {
+    fn collect(g: &CellGrid<D3>, x: DVec3, reach: f64) -> Vec<u32> {
         let mut v = Vec::new();
         let mut r = SlotRanges::default();
-        g.candidates(x, false, &mut r);
+        g.candidates(x, reach, false, &mut r);
         for &(lo, hi, _) in r.as_slice() {
             v.extend_from_slice(&g.idx[lo as usize..hi as usize]);
         }
@@ -380,12 +398,12 @@ mod tests {
             let near: Vec<u32> = (0..pos.len() as u32)
                 .filter(|&j| (pos[j as usize] - x).length() < 0.5)
                 .collect();
-            let cand = collect(&dense, x);
+            let cand = collect(&dense, x, 0.5);
             assert!(near.iter().all(|j| cand.contains(j)));
             let near: Vec<u32> = (0..pos.len() as u32)
                 .filter(|&j| (pos[j as usize] - x).length() < 0.01)
                 .collect();
-            let cand = collect(&hashed, x);
+            let cand = collect(&hashed, x, 0.01);
             assert!(near.iter().all(|j| cand.contains(j)));
             let mut dedup = cand.clone();
             dedup.dedup();

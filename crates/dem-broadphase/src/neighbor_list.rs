@@ -19,8 +19,8 @@ const EXCLUDED: u8 = u8::MAX;
 struct ChunkBuf {
     /// Pairs `[i, j]`, `j > i`, found by the query of `i`, in (i, j) order.
     forward: Vec<[u32; 2]>,
-    /// Pairs `[j, i]`, `j < i`, found by the query of `i` (a neighbour cell of `i` on its own
-    /// level, or a coarser level), packed as `j << 32 | i`, in no particular order.
+    /// Pairs `[j, i]`, `j < i`, found by the query of `i` (half stencil, or a coarser class),
+    /// packed as `j << 32 | i`, in no particular order.
     backward: Vec<u64>,
 }
 
@@ -238,7 +238,11 @@ impl<D: Dim> NeighborList<D> {
 
         let n_chunks = n.div_ceil(CHUNK);
         self.chunks.resize_with(n_chunks, ChunkBuf::default);
-        let grids = &self.grids[..levels];
+        let lv = Levels {
+            grids: &self.grids[..levels],
+            r_max: &r_level,
+            margin,
+        };
         let level = &self.level;
         let skin = self.skin;
         self.chunks[..n_chunks]
@@ -254,7 +258,7 @@ impl<D: Dim> NeighborList<D> {
                         continue;
                     }
                     search_one(
-                        i, a as usize, grids, positions, radii, n_local, body, skin, buf,
+                        i, a as usize, &lv, positions, radii, n_local, body, skin, buf,
                     );
                 }
             });
@@ -281,16 +285,26 @@ impl<D: Dim> NeighborList<D> {
     }
 }
 
-/// The query of particle `i` (class `a`): its own class with the half stencil (see
-/// [`CellGrid::candidates`]), and every coarser class with the full block. Each pair is found
-/// exactly once: within a class by the half-stencil rule, across classes by its smaller
-/// particle. Pairs with `j > i` go straight to the output, the others are set aside.
+/// What a query needs to know of each class: its grid, its largest radius (m) and the
+/// round-off margin of the reach (m).
+struct Levels<'a, D: Dim> {
+    grids: &'a [CellGrid<D>],
+    r_max: &'a [f64; MAX_LEVELS],
+    margin: f64,
+}
+
+/// The query of particle `i` (class `a`): its own class with the half stencil (dense grid) or
+/// for partners `j > i` (hashed grid), then every coarser class for all partners, reaching
+/// `r_i + r_max(b) + skin` (plus the margin; at most the cell width of `b`). Each pair is
+/// found exactly once: within a class by the half-stencil or lower-index rule, across classes
+/// by its smaller particle. Pairs with `j > i` go straight to the output, the others are set
+/// aside.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn search_one<D: Dim>(
     i: usize,
     a: usize,
-    grids: &[CellGrid<D>],
+    levels: &Levels<'_, D>,
     positions: &[D::Vector],
     radii: &[f64],
     n_local: usize,
@@ -304,15 +318,25 @@ fn search_one<D: Dim>(
     let body_i = if body.is_empty() { NO_BODY } else { body[i] };
     let mark = buf.forward.len();
     let mut ranges = SlotRanges::default();
-    for (b, g) in grids.iter().enumerate().skip(a) {
+    for (b, g) in levels.grids.iter().enumerate().skip(a) {
         if g.is_empty() {
             continue;
         }
         let same = b == a;
-        g.candidates(xi, same, &mut ranges);
-        for &(lo, hi, check) in ranges.as_slice() {
+        if same && g.is_dense() {
+            g.half_stencil(xi, &mut ranges);
+        } else {
+            // within a hashed class the lower index takes the pair, and a ghost has only
+            // ghosts above it
+            if same && ghost_i {
+                continue;
+            }
+            let reach =
+                (ri.max(0.0) + levels.r_max[b].max(0.0) + skin) * (1.0 + 1e-6) + levels.margin;
+            g.candidates(xi, reach, same, &mut ranges);
+        }
+        for &(lo, hi, higher_only) in ranges.as_slice() {
             let (lo, hi) = (lo as usize, hi as usize);
-            let higher_only = same & check;
             let slots = g.idx[lo..hi].iter().zip(&g.pos[lo..hi]).zip(&g.rad[lo..hi]);
             for ((&j, &xj), &rj) in slots {
                 let j = j as usize;

@@ -72,3 +72,29 @@ fn bed_of_80k_spheres() {
         );
     }
 }
+
+/// A polydisperse cloud (radii log-uniform over a ratio of 10) against a monodisperse one with
+/// the same count and solid fraction: the multilevel grid keeps the cost per particle close.
+#[test]
+#[ignore]
+fn polydisperse_ratio_10() {
+    for ratio in [1.0, 5.0, 10.0] {
+        let s = common::scene::<D3>(5, 80_000, ratio, false, 0.0, 0.0);
+        let mut nl = NeighborList::<D3>::new(0.2e-3).unwrap();
+        let perm = spatial_order::<D3>(&s.x, 4e-3).unwrap();
+        let x: Vec<_> = perm.iter().map(|&p| s.x[p as usize]).collect();
+        let r: Vec<_> = perm.iter().map(|&p| s.r[p as usize]).collect();
+        nl.build(&x, &r, x.len(), &[]);
+        let reps = 10;
+        let t = Instant::now();
+        for _ in 0..reps {
+            nl.build(&x, &r, x.len(), &[]);
+        }
+        println!(
+            "ratio {ratio}: {} pairs, {} levels, build {:.2} ms",
+            nl.pairs().len(),
+            nl.level_count(),
+            t.elapsed().as_secs_f64() / reps as f64 * 1e3
+        );
+    }
+}
