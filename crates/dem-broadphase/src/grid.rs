@@ -410,4 +410,54 @@ mod tests {
             assert_eq!(dedup, cand, "a member was visited twice");
         }
     }
+
+    #[test]
+    fn half_stencil_sees_each_close_pair_exactly_once() {
+        use dem_core::{DVec2, D2};
+        fn run<D: Dim>(pos: Vec<D::Vector>, cell: f64) {
+            let radii = vec![0.0; pos.len()];
+            let members: Vec<u32> = (0..pos.len() as u32).collect();
+            let mut bb = Aabb::EMPTY;
+            pos.iter().for_each(|&x| bb.grow(x));
+            let mut g = CellGrid::<D>::default();
+            g.rebuild(&members, &pos, &radii, &bb, cell);
+            assert!(g.is_dense());
+            let mut seen = std::collections::HashMap::new();
+            let mut r = SlotRanges::default();
+            for (p, &x) in pos.iter().enumerate() {
+                g.half_stencil(x, &mut r);
+                for &(lo, hi, higher_only) in r.as_slice() {
+                    for s in lo as usize..hi as usize {
+                        let q = g.idx[s] as usize;
+                        if q == p || (higher_only && q < p) {
+                            continue;
+                        }
+                        *seen.entry((p.min(q), p.max(q))).or_insert(0) += 1;
+                    }
+                }
+            }
+            assert!(seen.values().all(|&c| c == 1), "a pair seen twice");
+            for p in 0..pos.len() {
+                for q in p + 1..pos.len() {
+                    if (pos[p] - pos[q]).length() < cell {
+                        assert!(seen.contains_key(&(p, q)), "missed {p}-{q}");
+                    }
+                }
+            }
+        }
+        let p3: Vec<DVec3> = (0..300)
+            .map(|i| {
+                let t = i as f64;
+                DVec3::new((t * 0.37).sin(), (t * 0.71).cos(), (t * 0.13).sin()) * 2.0
+            })
+            .collect();
+        run::<D3>(p3, 0.4);
+        let p2: Vec<DVec2> = (0..300)
+            .map(|i| {
+                let t = i as f64;
+                DVec2::new((t * 0.37).sin(), (t * 1.71).cos()) * 2.0
+            })
+            .collect();
+        run::<D2>(p2, 0.3);
+    }
 }

@@ -23,30 +23,43 @@
 //! class `l` holding radii in `(r_max / 2^(L-l), r_max / 2^(L-1-l)]` (at most
 //! [`MAX_LEVELS`]); each class gets its own grid with cell width
 //! `w_l = 2 r_max(l) + s` (plus a round-off margin). Every pair of classes `a <= b` is searched
-//! on the coarser grid `b`: a particle of class `a` scans the `3^N` cells of grid `b` around it,
-//! which holds every partner of class `b` since `r_i + r_j + s <= w_b`. Each pair is found
-//! once: across classes by the smaller particle; within a class by a half stencil (the own
-//! cell, where the lower index takes the pair, plus the 13 cells in 3D, 4 in 2D, that come
-//! "after" it), which halves the distance tests of the full 27-cell block (Ogarko & Luding
-//! 2012, *A fast multilevel algorithm for contact detection of arbitrarily polydisperse
-//! objects*, Comput. Phys. Commun. 183, 931). With size ratio below 2 this is the classic
-//! single linked-cell grid (LAMMPS `bin`).
+//! on the coarser grid `b`, which holds every partner of class `b` within one cell since
+//! `r_i + r_j + s <= w_b`:
 //!
-//! **Unbounded domain.** The bounding box is recomputed each build. A level uses a dense
+//! * across classes (`a < b`) the smaller particle queries the cells of grid `b` that meet the
+//!   box of half-width `r_i + r_max(b) + s` around it: for a small particle that box is about
+//!   one coarse cell wide, so it spans 2 cells per axis (8 in 3D) instead of the 27-cell block;
+//! * within a class, a half stencil: the own cell, where the lower index takes the pair, plus
+//!   the 13 cells in 3D (4 in 2D) that come "after" it, which halves the distance tests of the
+//!   full block.
+//!
+//! Each pair is thus found exactly once (Ogarko & Luding 2012, *A fast multilevel algorithm for
+//! contact detection of arbitrarily polydisperse objects*, Comput. Phys. Commun. 183, 931).
+//! With a size ratio below 2 there is one class: the classic linked-cell list (LAMMPS `bin`).
+//! The cost stays linear in n at any size ratio; at ratio 10 a build costs about 2-3 times a
+//! monodisperse build of the same count (the small particles' queries of the coarse classes).
+//!
+//! **Unbounded domain.** The bounding box is recomputed each build. A class uses a dense
 //! row-major grid over the box when that needs at most `max(8 m, 4096)` cells for its `m`
-//! particles; otherwise (particles flown far apart) its cells are hashed into about `2 m`
-//! buckets, so memory stays O(n) and the cells keep their width: unlike a capped dense grid
-//! that coarsens its cells, a dense bed with one escaped particle is not slowed down. Hashed
-//! grids search the full 27-cell block (colliding cells share a bucket, so the half stencil
-//! would see some pairs twice) and let the lower index take each pair.
+//! particles; otherwise (particles flown far apart, or a sparse class) its cells are hashed
+//! into about `2 m` buckets, so memory stays O(n) and the cells keep their width: unlike a
+//! capped dense grid that coarsens its cells, a dense bed with one escaped particle is not
+//! slowed down. Within a hashed class the lower index takes each pair over the full block
+//! (colliding cells share a bucket, so a half stencil would see some pairs twice).
 //!
 //! **Layout and parallelism.** Each grid counting-sorts its particles by cell and copies
 //! positions and radii into that order, so a scan reads contiguous memory (in a dense grid, the
 //! three cells adjacent in x are one slot range). The queries run in parallel over fixed chunks
 //! of 512 particles, each chunk appending to its own reused buffer. A pair found by its higher
 //! index (half stencil, or across classes) is set aside; the chunk buffers are concatenated in
-//! chunk order and the set-aside pairs sorted (as `u64` keys) and merged in. The output is therefore sorted and independent of the thread count. Buffers
-//! are kept between builds: in steady state a build allocates nothing.
+//! chunk order and the set-aside pairs sorted (as `u64` keys) and merged in. The output is
+//! therefore sorted and independent of the thread count. Buffers are kept between builds: in
+//! steady state a build allocates nothing. Storing the particles in cell order (see
+//! [`spatial_order`]) roughly halves the build time of a bed, by memory locality.
+//!
+//! **Cost, for the record** (`tests/timing.rs`, one thread of a shared 2-core Xeon VM, noisy):
+//! 85 k spheres of radius 2 mm, skin 0.8 mm, 250 k pairs: a build takes 35-50 ms in cell
+//! order, [`ContactStore::sync`] 8-14 ms, [`NeighborList::needs_rebuild`] under 1 ms.
 //!
 //! **Ghosts and clumps.** Indices `>= n_local` are ghosts (copies owned by another domain):
 //! local-ghost pairs are listed, ghost-ghost pairs are not. Members of one clump
