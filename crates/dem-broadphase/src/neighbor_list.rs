@@ -123,6 +123,13 @@ impl<D: Dim> NeighborList<D> {
         self.level_count
     }
 
+    /// Marks the list stale, so the next [`needs_rebuild`](Self::needs_rebuild) answers true:
+    /// call it when radii change or particles are added, removed or reordered in storage
+    /// (a reorder alone also trips the displacement test, but only by accident of positions).
+    pub fn invalidate(&mut self) {
+        self.built = false;
+    }
+
     /// True when the list must be rebuilt before it can be trusted: never built, the particle
     /// count changed, or some particle moved more than `skin / 2` (strictly) from its position
     /// at the last build. A non-finite position also answers true. Runs in parallel.
@@ -400,6 +407,9 @@ mod tests {
         nl.build(&x, &[1.0; 3], 3, &[]);
         assert_eq!(nl.pairs(), &[[0, 1]]);
         assert_eq!(nl.level_count(), 1);
+        assert!(!nl.needs_rebuild(&x));
+        nl.invalidate();
+        assert!(nl.needs_rebuild(&x));
     }
 
     #[test]
