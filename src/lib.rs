@@ -1,2 +1,69 @@
-//! dem: facade.
+//! # dem
+//!
+//! The facade of the DEM workspace: a [`World`] that wires particles ([`dem_core`]), a contact
+//! law ([`dem_contact`]), the neighbour search ([`dem_broadphase`]), walls ([`dem_walls`]) and
+//! time stepping ([`dem_integrator`]) into a simulation, in 2D or 3D from one source.
+//!
+//! | stage | crate | what it does |
+//! | --- | --- | --- |
+//! | storage | `dem-core` | `Dim` (D2 discs with depth, D3 spheres), SoA `ParticleSet`, materials |
+//! | contact laws | `dem-contact` | linear spring-dashpot (PFC), Hertz-Mindlin, rolling resistance |
+//! | neighbours | `dem-broadphase` | cell grid, Verlet list with skin, history carried by global id |
+//! | walls | `dem-walls` | planes, segments, prescribed motion, recorded load |
+//! | stepping | `dem-integrator` | velocity Verlet, PFC local damping, stable time step |
+//!
+//! A step: half kick, drift, rebuild the neighbour list if a particle moved more than half the
+//! skin, pair forces in parallel into a per-pair buffer, a gather per particle in a fixed order
+//! (bitwise the same on any number of threads), walls, local damping, half kick.
+//!
+//! ```
+//! use dem::prelude::*;
+//!
+//! /// A ball dropped on a floor comes to rest on it, in either dimension.
+//! fn settle<D: Dim>() -> f64 {
+//!     let mut mats = MaterialTable::new();
+//!     let m = mats
+//!         .add(Material::new("glass", 2500.0).unwrap().with_restitution(0.5).unwrap())
+//!         .unwrap();
+//!     let mut w = World::<D, LinearSpringDashpot>::new(
+//!         LinearSpringDashpot::default(),
+//!         mats,
+//!         WorldConfig::default(),
+//!     )
+//!     .unwrap();
+//!     w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, D::up()).unwrap(), m)).unwrap();
+//!     w.add_ball(D::up() * 0.02, D::Vector::ZERO, 0.01, m).unwrap();
+//!     w.run(20_000).unwrap();
+//!     w.particles.position[0].dot(D::up())
+//! }
+//! // rests at r minus the static overlap m g / k (k: particle and wall springs in series)
+//! assert!((settle::<D2>() - 0.01).abs() < 1e-3);
+//! assert!((settle::<D3>() - 0.01).abs() < 1e-3);
+//! ```
 #![warn(missing_docs)]
+
+mod config;
+mod error;
+mod kernels;
+mod ledger;
+mod world;
+
+pub use config::WorldConfig;
+pub use error::SimulationError;
+pub use ledger::EnergyLedger;
+pub use world::World;
+
+pub use dem_broadphase;
+pub use dem_contact;
+pub use dem_core;
+pub use dem_integrator;
+pub use dem_walls;
+
+/// The items most programs need.
+pub mod prelude {
+    pub use crate::{EnergyLedger, SimulationError, World, WorldConfig};
+    pub use dem_contact::{ContactLaw, LinearSpringDashpot};
+    pub use dem_core::prelude::*;
+    pub use dem_integrator::LocalDamping;
+    pub use dem_walls::{Wall, WallShape};
+}

@@ -14,11 +14,11 @@ pub enum CoulombCap {
     /// to the cap and the stored spring is reset so that spring + dashpot equals the capped
     /// force (LAMMPS: `shear = (cap/|ft|)(shear + dashpot/kt) - dashpot/kt`).
     ///
-    /// Energy caveat (a property of the LAMMPS rule, kept for fidelity): when the shear dashpot
-    /// alone exceeds the cap (`c_t |v_t| > mu F_n`, e.g. at first touch or as `F_n -> 0` at
-    /// separation) the reset stores a spring force of about `c_t |v_t| - mu F_n` that no work
-    /// supplied; the reported elastic energy then includes it while dissipations stay >= 0, so an
-    /// energy ledger shows a gain of up to `(c_t |v_t| - mu F_n)^2 / (2 k_t)` per contact.
+    /// One departure from LAMMPS, for energy consistency: when the shear dashpot alone reaches
+    /// the cap (`c_t |v_t| >= mu F_n`, e.g. at first touch or as `F_n -> 0` at separation) the
+    /// LAMMPS reset would store a spring force of `c_t |v_t| - mu F_n` pointing against the
+    /// dashpot, energy that no work supplied. Here the spring is emptied instead and the capped
+    /// force is all dashpot, so the energy ledger closes.
     #[default]
     Total,
     /// PFC: `F_n` is the elastic normal force `k_n overlap` and only the shear spring is capped;
@@ -102,6 +102,23 @@ pub(crate) fn tangential<V: VecOps>(
         };
     }
     // slipping: c2 > cap^2 >= 0, so the division is safe
+    if let CoulombCap::Total = mode {
+        let d2 = dash.length_squared();
+        if d2 >= cap * cap {
+            // the dashpot alone saturates the cap: empty the spring (see `CoulombCap::Total`)
+            let force = if d2 > 0.0 { dash * (cap / d2.sqrt()) } else { V::ZERO };
+            let e_before = spring_before.length_squared() * inv_2k;
+            let total = (-force.dot(v_t) * dt + e_before).max(0.0);
+            let damping = (dash_power * dt).min(total);
+            return Tangential {
+                force,
+                spring: V::ZERO,
+                elastic: 0.0,
+                damping,
+                slip: total - damping,
+            };
+        }
+    }
     let scaled = capped * (cap / c2.sqrt());
     let (force, spring, dash_share) = match mode {
         CoulombCap::Total => (scaled, scaled - dash, dash_power * dt),

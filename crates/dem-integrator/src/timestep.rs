@@ -13,10 +13,12 @@ pub struct TimeStep {
 }
 
 impl TimeStep {
-    /// The default safety factor, 0.2: PFC and LIGGGHTS users run at 10-20 % of the critical
-    /// step of the stiffest contact, which leaves room for the shorter rotational limit of the
-    /// shear spring (`2 sqrt(m/(7 k_s))` for two equal spheres) and for multi-contact stiffening.
-    pub const DEFAULT_SAFETY: f64 = 0.2;
+    /// The default safety factor, 0.1: about 16 steps per undamped linear contact
+    /// (`t_c = pi sqrt(m*/k)` against `dt = 0.1 x 2 sqrt(m*/k)`), the low end of the 10-50
+    /// steps per contact DEM practice asks for. It leaves room for the shorter rotational limit
+    /// of the shear spring (`2 sqrt(m/(7 k_s))` for two equal spheres) and for multi-contact
+    /// stiffening; the energy error of one collision is then about 1 %.
+    pub const DEFAULT_SAFETY: f64 = 0.1;
 
     /// `dt = safety * limit`, safety in (0, 1].
     pub fn from_limit(limit: f64, safety: f64) -> Result<Self, IntegratorError> {

@@ -2,6 +2,7 @@
 
 use dem_core::{Dim, ParticleSet, VecOps};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Particles per parallel work item. Fixed, so that chunked reductions add in the same order
 /// whatever the thread count (bitwise-reproducible sums).
@@ -95,19 +96,34 @@ impl VelocityVerlet {
         lin.iter().sum::<f64>() + ang.iter().sum::<f64>()
     }
 
-    /// `x += v dt` and the orientation advanced by the spin over `dt`.
-    pub fn drift<D: Dim>(p: &mut ParticleSet<D>, dt: f64) {
+    /// `x += v dt` and the orientation advanced by the spin over `dt`. Returns the smallest
+    /// index whose new position is not finite (checked in the same pass, so the check costs no
+    /// extra memory traffic), or `None`.
+    pub fn drift<D: Dim>(p: &mut ParticleSet<D>, dt: f64) -> Option<usize> {
         let ParticleSet { position, velocity, orientation, omega, .. } = p;
-        position.par_chunks_mut(CHUNK).zip(velocity.par_chunks(CHUNK)).for_each(|(x, v)| {
-            for k in 0..x.len() {
-                x[k] += v[k] * dt;
-            }
-        });
+        let bad = AtomicUsize::new(usize::MAX);
+        position.par_chunks_mut(CHUNK).zip(velocity.par_chunks(CHUNK)).enumerate().for_each(
+            |(c, (x, v))| {
+                let mut ok = true;
+                for k in 0..x.len() {
+                    x[k] += v[k] * dt;
+                    ok &= x[k].is_finite_vec();
+                }
+                if !ok {
+                    let first = x.iter().position(|x| !x.is_finite_vec()).unwrap_or(0);
+                    bad.fetch_min(c * CHUNK + first, Ordering::Relaxed);
+                }
+            },
+        );
         orientation.par_chunks_mut(CHUNK).zip(omega.par_chunks(CHUNK)).for_each(|(q, w)| {
             for k in 0..q.len() {
                 q[k] = D::integrate_rotation(q[k], w[k], dt);
             }
         });
+        match bad.into_inner() {
+            usize::MAX => None,
+            i => Some(i),
+        }
     }
 }
 

@@ -27,6 +27,10 @@ pub struct Wall<D: Dim> {
     pub torque: D::AngVector,
     /// Number of particles touching the wall in the last step.
     pub contacts: usize,
+    /// A rigid wall has infinite stiffness: the contact takes the particle's own stiffness
+    /// (linear) or the particle's elastic term only (Hertz). Default false: the wall material's
+    /// stiffness combines in series with the particle's, as PFC walls do.
+    pub rigid: bool,
 }
 
 impl<D: Dim> Wall<D> {
@@ -40,6 +44,7 @@ impl<D: Dim> Wall<D> {
             force: D::Vector::ZERO,
             torque: D::AngVector::ZERO,
             contacts: 0,
+            rigid: false,
         }
     }
 
@@ -47,6 +52,12 @@ impl<D: Dim> Wall<D> {
     pub fn with_velocity(mut self, v: D::Vector) -> Result<Self, crate::WallError> {
         self.velocity = check_vector("wall velocity", v)?;
         Ok(self)
+    }
+
+    /// Makes the wall rigid (see [`Wall::rigid`]).
+    pub fn rigid(mut self) -> Self {
+        self.rigid = true;
+        self
     }
 
     /// Advances the wall by its velocity over `dt` (s).

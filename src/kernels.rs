@@ -1,0 +1,320 @@
+//! The hot loops: pair forces, the deterministic gather onto particles, wall contacts.
+//!
+//! Pair forces are computed in parallel into a per-pair buffer and then summed per particle in
+//! the fixed order of the contact store's incidence lists, so the result has the same bits on any
+//! number of threads.
+
+use dem_contact::{ContactInput, ContactLaw};
+use dem_core::{Dim, ParticleId, ParticleSet, VecOps};
+use dem_walls::Wall;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Pairs per parallel work item (fixed, so reductions add in a fixed order).
+pub(crate) const PAIR_CHUNK: usize = 4096;
+
+/// Force and torques of one pair for one step.
+#[derive(Copy, Clone, Debug)]
+pub(crate) struct PairForce<D: Dim> {
+    /// Force on the first particle, N (the second gets the opposite).
+    pub force: D::Vector,
+    /// Torque on the first particle about its centre, N m.
+    pub torque_a: D::AngVector,
+    /// Torque on the second particle about its centre, N m.
+    pub torque_b: D::AngVector,
+}
+
+impl<D: Dim> Default for PairForce<D> {
+    fn default() -> Self {
+        Self { force: D::Vector::ZERO, torque_a: D::AngVector::ZERO, torque_b: D::AngVector::ZERO }
+    }
+}
+
+/// Reductions over a chunk of contacts.
+#[derive(Copy, Clone, Debug, Default)]
+pub(crate) struct ContactStats {
+    pub elastic: f64,
+    pub dashpot: f64,
+    pub slip: f64,
+    pub rolling: f64,
+    /// Work done on the particles by moving walls, J.
+    pub wall_work: f64,
+    pub touching: usize,
+    /// Largest overlap / smaller radius in the chunk, and the contact index where it occurs.
+    pub worst_ratio: f64,
+    pub worst_index: usize,
+    pub worst_overlap: f64,
+}
+
+impl ContactStats {
+    pub fn merge(&mut self, o: &ContactStats) {
+        self.elastic += o.elastic;
+        self.dashpot += o.dashpot;
+        self.slip += o.slip;
+        self.rolling += o.rolling;
+        self.wall_work += o.wall_work;
+        self.touching += o.touching;
+        if o.worst_ratio > self.worst_ratio {
+            self.worst_ratio = o.worst_ratio;
+            self.worst_index = o.worst_index;
+            self.worst_overlap = o.worst_overlap;
+        }
+    }
+}
+
+/// Everything the pair kernel reads.
+pub(crate) struct PairCtx<'a, D: Dim, L: ContactLaw<D>> {
+    pub law: &'a L,
+    pub params: &'a [L::Params],
+    pub n_materials: usize,
+    pub p: &'a ParticleSet<D>,
+    pub dt: f64,
+}
+
+/// Computes every pair force into `out`, updating histories; returns per-chunk stats in `stats`.
+pub(crate) fn pair_forces<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
+    ctx: &PairCtx<'_, D, L>,
+    pairs: &[[u32; 2]],
+    history: &mut [L::History],
+    out: &mut [PairForce<D>],
+    stats: &mut [ContactStats],
+) {
+    let p = ctx.p;
+    let (pos, vel, omega, rad, im, mat) =
+        (&p.position, &p.velocity, &p.omega, &p.radius, &p.inv_mass, &p.material);
+    pairs
+        .par_chunks(PAIR_CHUNK)
+        .zip(history.par_chunks_mut(PAIR_CHUNK))
+        .zip(out.par_chunks_mut(PAIR_CHUNK))
+        .zip(stats.par_iter_mut())
+        .enumerate()
+        .for_each(|(c, (((pc, hc), oc), st))| {
+            let mut s = ContactStats::default();
+            for k in 0..pc.len() {
+                let [a, b] = pc[k];
+                let (a, b) = (a as usize, b as usize);
+                let d = pos[b] - pos[a];
+                let (ra, rb) = (rad[a], rad[b]);
+                let rsum = ra + rb;
+                let dist2 = d.length_squared();
+                if dist2 >= rsum * rsum {
+                    hc[k] = L::History::default();
+                    oc[k] = PairForce::default();
+                    continue;
+                }
+                let dist = dist2.sqrt();
+                let overlap = rsum - dist;
+                let ratio = overlap / ra.min(rb);
+                if ratio > s.worst_ratio || dist == 0.0 {
+                    s.worst_ratio = if dist == 0.0 { f64::INFINITY } else { ratio };
+                    s.worst_index = c * PAIR_CHUNK + k;
+                    s.worst_overlap = overlap;
+                }
+                let ims = im[a] + im[b];
+                if dist == 0.0 || ims == 0.0 {
+                    oc[k] = PairForce::default();
+                    continue;
+                }
+                s.touching += 1;
+                let n = d / dist;
+                let la = n * (ra - 0.5 * overlap);
+                let lb = n * -(rb - 0.5 * overlap);
+                let va = vel[a] + D::ang_cross(omega[a], la);
+                let vb = vel[b] + D::ang_cross(omega[b], lb);
+                let input = ContactInput::<D> {
+                    normal: n,
+                    overlap,
+                    relative_velocity: va - vb,
+                    relative_omega: omega[a] - omega[b],
+                    effective_mass: 1.0 / ims,
+                    effective_radius: ra * rb / rsum,
+                    dt: ctx.dt,
+                };
+                let prm = &ctx.params[mat[a].0 as usize * ctx.n_materials + mat[b].0 as usize];
+                let r = ctx.law.compute(prm, &input, &mut hc[k]);
+                oc[k] = PairForce {
+                    force: r.force,
+                    torque_a: D::cross(la, r.force) + r.rolling_torque,
+                    torque_b: D::cross(lb, -r.force) - r.rolling_torque,
+                };
+                if TRACK {
+                    s.elastic += r.elastic_energy;
+                    s.dashpot += r.damping_dissipation;
+                    s.slip += r.slip_dissipation;
+                    s.rolling += r.rolling_dissipation;
+                }
+            }
+            *st = s;
+        });
+}
+
+/// Sets `force = m g + sum of pair forces`, `torque = sum of pair torques` per particle, in the
+/// fixed incidence order. Returns the index of a particle whose force or torque is non-finite.
+pub(crate) fn gather<D: Dim>(
+    p: &mut ParticleSet<D>,
+    gravity: D::Vector,
+    out: &[PairForce<D>],
+    offsets: &[u32],
+    incidence: &[u32],
+) -> Option<(usize, &'static str)> {
+    const C: usize = 2048;
+    let ParticleSet { force, torque, mass, .. } = p;
+    let bad = AtomicUsize::new(usize::MAX);
+    force.par_chunks_mut(C).zip(torque.par_chunks_mut(C)).zip(mass.par_chunks(C)).enumerate().for_each(
+        |(c, ((fc, tc), mc))| {
+            let mut ok = true;
+            for k in 0..fc.len() {
+                let i = c * C + k;
+                let mut f = gravity * mc[k];
+                let mut t = D::AngVector::ZERO;
+                let (lo, hi) = (offsets[i] as usize, offsets[i + 1] as usize);
+                for &e in &incidence[lo..hi] {
+                    let pf = &out[(e >> 1) as usize];
+                    if e & 1 == 0 {
+                        f += pf.force;
+                        t += pf.torque_a;
+                    } else {
+                        f -= pf.force;
+                        t += pf.torque_b;
+                    }
+                }
+                fc[k] = f;
+                tc[k] = t;
+                ok &= f.is_finite_vec() & t.is_finite_vec();
+            }
+            if !ok {
+                let first = (0..fc.len())
+                    .find(|&k| !(fc[k].is_finite_vec() && tc[k].is_finite_vec()))
+                    .unwrap_or(0);
+                bad.fetch_min(c * C + first, Ordering::Relaxed);
+            }
+        },
+    );
+    match bad.into_inner() {
+        usize::MAX => None,
+        i if !p.force[i].is_finite_vec() => Some((i, "force")),
+        i => Some((i, "torque")),
+    }
+}
+
+/// Candidate particles of one wall and their contact histories, matched by global id.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct WallContacts<H> {
+    /// Local particle indices, sorted by global id.
+    pub particles: Vec<u32>,
+    /// Their global ids (sorted).
+    pub ids: Vec<ParticleId>,
+    pub history: Vec<H>,
+    /// Wall displacement since the candidates were built, m.
+    pub moved: f64,
+}
+
+impl<H: Copy + Default> WallContacts<H> {
+    /// Rebuilds the candidate list (particles closer than `r + skin` to the wall), carrying
+    /// history over by global id.
+    pub fn rebuild<D: Dim>(&mut self, wall: &Wall<D>, p: &ParticleSet<D>, skin: f64) {
+        let mut cand: Vec<(ParticleId, u32)> = (0..p.len())
+            .filter(|&i| wall.shape.distance(p.position[i]).0 < p.radius[i] + skin)
+            .map(|i| (p.id[i], i as u32))
+            .collect();
+        cand.sort_unstable();
+        let mut history = Vec::with_capacity(cand.len());
+        let mut j = 0;
+        for &(id, _) in &cand {
+            while j < self.ids.len() && self.ids[j] < id {
+                j += 1;
+            }
+            if j < self.ids.len() && self.ids[j] == id {
+                history.push(self.history[j]);
+            } else {
+                history.push(H::default());
+            }
+        }
+        self.ids = cand.iter().map(|c| c.0).collect();
+        self.particles = cand.iter().map(|c| c.1).collect();
+        self.history = history;
+        self.moved = 0.0;
+    }
+}
+
+/// Force on one particle from one wall.
+#[derive(Copy, Clone, Debug)]
+pub(crate) struct WallForce<D: Dim> {
+    pub force: D::Vector,
+    pub torque: D::AngVector,
+    pub point: D::Vector,
+    pub touching: bool,
+}
+
+/// Computes the contacts of one wall with its candidates. Sequential: a wall has few contacts
+/// compared with the particle pairs, and the fixed order keeps the wall load reproducible.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn wall_forces<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
+    law: &L,
+    params: &[L::Params],
+    wall: &Wall<D>,
+    wc: &mut WallContacts<L::History>,
+    p: &ParticleSet<D>,
+    dt: f64,
+    out: &mut Vec<WallForce<D>>,
+    stats: &mut ContactStats,
+) {
+    out.clear();
+    for k in 0..wc.particles.len() {
+        let i = wc.particles[k] as usize;
+        let x = p.position[i];
+        let r = p.radius[i];
+        let Some(c) = wall.shape.contact(x, r) else {
+            wc.history[k] = L::History::default();
+            out.push(WallForce {
+                force: D::Vector::ZERO,
+                torque: D::AngVector::ZERO,
+                point: x,
+                touching: false,
+            });
+            continue;
+        };
+        let ratio = c.overlap / r;
+        if ratio > stats.worst_ratio {
+            stats.worst_ratio = ratio;
+            stats.worst_index = k;
+            stats.worst_overlap = c.overlap;
+        }
+        if p.inv_mass[i] == 0.0 {
+            out.push(WallForce {
+                force: D::Vector::ZERO,
+                torque: D::AngVector::ZERO,
+                point: x,
+                touching: false,
+            });
+            continue;
+        }
+        stats.touching += 1;
+        let lever = c.normal * (r - 0.5 * c.overlap);
+        let v = p.velocity[i] + D::ang_cross(p.omega[i], lever) - wall.velocity;
+        let input = ContactInput::<D> {
+            normal: c.normal,
+            overlap: c.overlap,
+            relative_velocity: v,
+            relative_omega: p.omega[i],
+            effective_mass: p.mass[i],
+            effective_radius: r,
+            dt,
+        };
+        let prm = &params[p.material[i].0 as usize];
+        let res = law.compute(prm, &input, &mut wc.history[k]);
+        if TRACK {
+            stats.elastic += res.elastic_energy;
+            stats.dashpot += res.damping_dissipation;
+            stats.slip += res.slip_dissipation;
+            stats.rolling += res.rolling_dissipation;
+            stats.wall_work += res.force.dot(wall.velocity) * dt;
+        }
+        out.push(WallForce {
+            force: res.force,
+            torque: D::cross(lever, res.force) + res.rolling_torque,
+            point: x + lever,
+            touching: true,
+        });
+    }
+}

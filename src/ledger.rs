@@ -1,0 +1,76 @@
+//! The energy ledger.
+
+use serde::{Deserialize, Serialize};
+
+/// Energy bookkeeping of a run, J. Positive dissipation is energy taken out of the particles;
+/// `work_walls` is the work done on the particles by moving walls.
+///
+/// Closure: `kinetic + potential + elastic + dissipated - work_walls` should stay equal to its
+/// initial value. [`EnergyLedger::closure_error`] is the largest deviation seen, relative to the
+/// largest `kinetic + elastic + |potential|` seen (potential measured from its initial value,
+/// so the choice of origin does not matter).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EnergyLedger {
+    /// Translational kinetic energy, J.
+    pub kinetic_translational: f64,
+    /// Rotational kinetic energy, J.
+    pub kinetic_rotational: f64,
+    /// Gravitational potential energy relative to the initial state, J.
+    pub potential: f64,
+    /// Elastic energy in contact springs, J.
+    pub elastic: f64,
+    /// Cumulative dissipation by viscous dashpots, J.
+    pub dissipated_dashpot: f64,
+    /// Cumulative dissipation by Coulomb slip, J.
+    pub dissipated_slip: f64,
+    /// Cumulative dissipation by rolling resistance, J.
+    pub dissipated_rolling: f64,
+    /// Cumulative dissipation by PFC local damping, J.
+    pub dissipated_local_damping: f64,
+    /// Cumulative work of moving walls on the particles, J.
+    pub work_walls: f64,
+    /// `kinetic + potential + elastic` at the start, J.
+    pub initial_total: f64,
+    /// Largest `kinetic + elastic + |potential|` seen, J: the scale of `closure_error`.
+    pub scale: f64,
+    /// Largest relative closure error seen.
+    pub closure_error: f64,
+    /// Whether `initial_total` has been set.
+    pub started: bool,
+}
+
+impl EnergyLedger {
+    /// Kinetic + potential + elastic, J.
+    pub fn mechanical(&self) -> f64 {
+        self.kinetic_translational + self.kinetic_rotational + self.potential + self.elastic
+    }
+
+    /// Total dissipation, J.
+    pub fn dissipated(&self) -> f64 {
+        self.dissipated_dashpot
+            + self.dissipated_slip
+            + self.dissipated_rolling
+            + self.dissipated_local_damping
+    }
+
+    /// The current closure residual, J: mechanical + dissipated - wall work - initial.
+    pub fn residual(&self) -> f64 {
+        self.mechanical() + self.dissipated() - self.work_walls - self.initial_total
+    }
+
+    /// Records the current state: updates the scale and the largest closure error.
+    pub fn close(&mut self) {
+        if !self.started {
+            self.initial_total = self.mechanical();
+            self.started = true;
+        }
+        let s = self.kinetic_translational
+            + self.kinetic_rotational
+            + self.elastic
+            + self.potential.abs();
+        self.scale = self.scale.max(s);
+        if self.scale > 0.0 {
+            self.closure_error = self.closure_error.max(self.residual().abs() / self.scale);
+        }
+    }
+}

@@ -1,0 +1,631 @@
+//! [`World`]: particles, walls, a contact law and the stages that step them.
+
+use crate::kernels::{
+    gather, pair_forces, wall_forces, ContactStats, PairCtx, PairForce, WallContacts, WallForce,
+    PAIR_CHUNK,
+};
+use crate::{EnergyLedger, SimulationError, WorldConfig};
+use dem_broadphase::{ContactStore, NeighborList};
+use dem_contact::ContactLaw;
+use dem_core::{
+    check_vector, Dim, Material, MaterialId, MaterialTable, ParticleSet, VecOps,
+};
+use dem_integrator::{deterministic_sum, LocalDamping, TimeStep, VelocityVerlet};
+use dem_walls::Wall;
+
+/// A DEM scene and its time stepping, generic over the dimension `D` and the contact law `L`
+/// (so a scene pays for exactly the law it uses: no rolling resistance unless `L` is a
+/// `RollingResistance<_>`, no wall loop without walls, no damping pass without local damping).
+///
+/// One step is velocity Verlet (see `dem_integrator`): half kick, drift, neighbour-list rebuild if
+/// a particle moved more than half the skin, contact forces (pairs in parallel, then a gather in
+/// fixed order, then walls), PFC local damping, half kick.
+pub struct World<D: Dim, L: ContactLaw<D>> {
+    /// The particles. Adding particles between steps is allowed; the neighbour list is rebuilt.
+    pub particles: ParticleSet<D>,
+    /// The walls (see [`World::add_wall`]).
+    pub walls: Vec<Wall<D>>,
+    materials: MaterialTable,
+    law: L,
+    config: WorldConfig<D>,
+    pair_overrides: Vec<(MaterialId, MaterialId, L::Params)>,
+    wall_overrides: Vec<(MaterialId, MaterialId, L::Params)>,
+    pair_params: Vec<L::Params>,
+    wall_params: Vec<Vec<L::Params>>,
+    wall_contacts: Vec<WallContacts<L::History>>,
+    wall_out: Vec<WallForce<D>>,
+    neighbors: NeighborList<D>,
+    contacts: ContactStore<L::History>,
+    pair_out: Vec<PairForce<D>>,
+    pair_stats: Vec<ContactStats>,
+    damp_force: Vec<D::Vector>,
+    damp_torque: Vec<D::AngVector>,
+    dt: Option<f64>,
+    limit: f64,
+    time: f64,
+    steps: u64,
+    ready: bool,
+    ledger: EnergyLedger,
+    potential_origin: f64,
+    touching_pairs: usize,
+    touching_wall: usize,
+    skin: f64,
+}
+
+impl<D: Dim, L: ContactLaw<D>> World<D, L> {
+    /// An empty world with contact law `law`, the materials `materials` and configuration
+    /// `config` (gravity, damping, skin, checks).
+    pub fn new(
+        law: L,
+        materials: MaterialTable,
+        config: WorldConfig<D>,
+    ) -> Result<Self, SimulationError> {
+        config.validate()?;
+        for m in materials.materials() {
+            m.validate()?;
+        }
+        let neighbors = NeighborList::new(config.skin.unwrap_or(1.0))?;
+        let particles = ParticleSet::with_depth(config.depth)?;
+        Ok(Self {
+            particles,
+            walls: Vec::new(),
+            materials,
+            law,
+            config,
+            pair_overrides: Vec::new(),
+            wall_overrides: Vec::new(),
+            pair_params: Vec::new(),
+            wall_params: Vec::new(),
+            wall_contacts: Vec::new(),
+            wall_out: Vec::new(),
+            neighbors,
+            contacts: ContactStore::new(),
+            pair_out: Vec::new(),
+            pair_stats: Vec::new(),
+            damp_force: Vec::new(),
+            damp_torque: Vec::new(),
+            dt: None,
+            limit: f64::INFINITY,
+            time: 0.0,
+            steps: 0,
+            ready: false,
+            ledger: EnergyLedger::default(),
+            potential_origin: 0.0,
+            touching_pairs: 0,
+            touching_wall: 0,
+            skin: config.skin.unwrap_or(1.0),
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &WorldConfig<D> {
+        &self.config
+    }
+
+    /// The material table.
+    pub fn materials(&self) -> &MaterialTable {
+        &self.materials
+    }
+
+    /// The contact law.
+    pub fn law(&self) -> &L {
+        &self.law
+    }
+
+    /// Adds a ball of material `material` (its density sets the mass). Returns its index.
+    pub fn add_ball(
+        &mut self,
+        position: D::Vector,
+        velocity: D::Vector,
+        radius: f64,
+        material: MaterialId,
+    ) -> Result<usize, SimulationError> {
+        let m: &Material = self.materials.get(material)?;
+        let i = self.particles.add_ball(position, velocity, radius, m, material)?;
+        self.ready = false;
+        Ok(i)
+    }
+
+    /// Adds a wall; its material must be in the table. Returns its index.
+    pub fn add_wall(&mut self, wall: Wall<D>) -> Result<usize, SimulationError> {
+        self.materials.get(wall.material)?;
+        self.walls.push(wall);
+        self.wall_contacts.push(WallContacts::default());
+        self.ready = false;
+        Ok(self.walls.len() - 1)
+    }
+
+    /// Replaces the parameters the law derives from materials for particle pairs of materials
+    /// (a, b), e.g. a contact stiffness given directly as LIGGGHTS `hooke/stiffness` does.
+    pub fn set_pair_params(&mut self, a: MaterialId, b: MaterialId, params: L::Params) {
+        self.pair_overrides.retain(|(x, y, _)| !((*x == a && *y == b) || (*x == b && *y == a)));
+        self.pair_overrides.push((a, b, params));
+        self.ready = false;
+    }
+
+    /// Replaces the parameters for contacts of particles of material `particle` with walls of
+    /// material `wall`.
+    pub fn set_wall_params(&mut self, particle: MaterialId, wall: MaterialId, params: L::Params) {
+        self.wall_overrides.retain(|(x, y, _)| !(*x == particle && *y == wall));
+        self.wall_overrides.push((particle, wall, params));
+        self.ready = false;
+    }
+
+    /// Sets the time step (s). It is checked against the stable limit before the next step; a
+    /// step above the limit is refused with an error naming both numbers.
+    pub fn set_dt(&mut self, dt: f64) -> Result<(), SimulationError> {
+        dem_core::check_positive("dt", dt)?;
+        self.dt = Some(dt);
+        self.ready = false;
+        Ok(())
+    }
+
+    /// Sets gravity (m/s^2).
+    pub fn set_gravity(&mut self, g: D::Vector) -> Result<(), SimulationError> {
+        self.config.gravity = check_vector("gravity", g)?;
+        Ok(())
+    }
+
+    /// Sets or removes PFC local damping.
+    pub fn set_local_damping(&mut self, d: Option<LocalDamping>) {
+        self.config.local_damping = d;
+        self.ready = false;
+    }
+
+    /// The time step in use (s): the one set, or `safety x` the stable limit.
+    pub fn dt(&mut self) -> Result<f64, SimulationError> {
+        self.prepare()?;
+        Ok(self.dt.unwrap_or(self.config.safety_factor * self.limit))
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The energy ledger (all zero unless `track_energy` is set in the configuration).
+    pub fn ledger(&self) -> &EnergyLedger {
+        &self.ledger
+    }
+
+    /// The neighbour-list skin in use, m (see [`WorldConfig::skin`]).
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
+    /// Number of neighbour-list rebuilds so far.
+    pub fn neighbor_rebuilds(&self) -> u64 {
+        self.neighbors.rebuild_count()
+    }
+
+    /// Particle pairs touching at the last force evaluation.
+    pub fn touching_pairs(&self) -> usize {
+        self.touching_pairs
+    }
+
+    /// Particle-wall contacts at the last force evaluation.
+    pub fn touching_wall_contacts(&self) -> usize {
+        self.touching_wall
+    }
+
+    /// Coordination number: `2 x touching particle pairs / N` (wall contacts left out, as
+    /// LAMMPS `contact/atom` counts).
+    pub fn coordination_number(&self) -> f64 {
+        if self.particles.is_empty() {
+            0.0
+        } else {
+            2.0 * self.touching_pairs as f64 / self.particles.len() as f64
+        }
+    }
+
+    fn resolve_params(&mut self) -> Result<(), SimulationError> {
+        let n = self.materials.len();
+        let mats = self.materials.materials();
+        let mut pp = Vec::with_capacity(n * n);
+        for a in 0..n {
+            for b in 0..n {
+                let (ia, ib) = (MaterialId(a as u16), MaterialId(b as u16));
+                let over = self
+                    .pair_overrides
+                    .iter()
+                    .find(|(x, y, _)| (*x == ia && *y == ib) || (*x == ib && *y == ia));
+                pp.push(match over {
+                    Some(o) => o.2,
+                    None => self.law.pair_params(
+                        &mats[a],
+                        Some(&mats[b]),
+                        self.materials.pair(ia, ib),
+                    )?,
+                });
+            }
+        }
+        let mut wp = Vec::with_capacity(self.walls.len());
+        for w in &self.walls {
+            let mut row = Vec::with_capacity(n);
+            for (a, ma) in mats.iter().enumerate() {
+                let ia = MaterialId(a as u16);
+                let over = self.wall_overrides.iter().find(|(x, y, _)| *x == ia && *y == w.material);
+                row.push(match over {
+                    Some(o) => o.2,
+                    None => {
+                        let mw = self.materials.get(w.material)?;
+                        let b = if w.rigid { None } else { Some(mw) };
+                        self.law.pair_params(ma, b, self.materials.pair(ia, w.material))?
+                    }
+                });
+            }
+            wp.push(row);
+        }
+        self.pair_params = pp;
+        self.wall_params = wp;
+        Ok(())
+    }
+
+    /// The stable time-step limit of the scene (s) and what sets it: the smallest critical step
+    /// `2 sqrt(m*/k)` over every material pair present (lightest and smallest particle of each
+    /// material) and every wall, with k the law's stiffer of normal and tangential stiffness
+    /// (Hertz: at an overlap of `expected_overlap_fraction` of the effective radius).
+    pub fn stable_time_step(&mut self) -> Result<(f64, String), SimulationError> {
+        self.resolve_params()?;
+        let n = self.materials.len();
+        let mut m_min = vec![f64::INFINITY; n];
+        let mut r_min = vec![f64::INFINITY; n];
+        for i in 0..self.particles.len() {
+            let k = self.particles.material[i].0 as usize;
+            if k >= n {
+                return Err(SimulationError::UnknownMaterial {
+                    what: format!("particle {}", i),
+                    id: k as u16,
+                    count: n,
+                });
+            }
+            m_min[k] = m_min[k].min(self.particles.mass[i]);
+            r_min[k] = r_min[k].min(self.particles.radius[i]);
+        }
+        let frac = self.config.expected_overlap_fraction;
+        let mut best = (f64::INFINITY, String::from("no contacts possible"));
+        for a in 0..n {
+            if !m_min[a].is_finite() {
+                continue;
+            }
+            for b in a..n {
+                if !m_min[b].is_finite() {
+                    continue;
+                }
+                let m = m_min[a] * m_min[b] / (m_min[a] + m_min[b]);
+                let r = r_min[a] * r_min[b] / (r_min[a] + r_min[b]);
+                let dt = self.law.critical_time_step(&self.pair_params[a * n + b], m, r, frac * r);
+                if dt < best.0 {
+                    best = (dt, format!("contact of materials {a} and {b}, m* = {m:e} kg"));
+                }
+            }
+            for (w, row) in self.wall_params.iter().enumerate() {
+                let (m, r) = (m_min[a], r_min[a]);
+                let dt = self.law.critical_time_step(&row[a], m, r, frac * r);
+                if dt < best.0 {
+                    best = (dt, format!("contact of material {a} with wall {w}, m* = {m:e} kg"));
+                }
+            }
+        }
+        Ok(best)
+    }
+
+    /// Resolves parameters, checks the time step, builds neighbour lists and evaluates the
+    /// forces of the current state. Called by the first [`World::step`]; call it directly to
+    /// see forces before stepping.
+    pub fn prepare(&mut self) -> Result<(), SimulationError> {
+        if self.ready {
+            return Ok(());
+        }
+        let (limit, reason) = self.stable_time_step()?;
+        self.limit = limit;
+        if let Some(dt) = self.dt {
+            if limit.is_finite() {
+                TimeStep::checked(dt, limit, &reason)?;
+            }
+        } else if !limit.is_finite() {
+            // nothing can touch: any step is stable; take one that moves a particle by at most
+            // a tenth of its radius per step at 1 m/s
+            self.limit = (self.particles.radius.iter().cloned().fold(f64::INFINITY, f64::min)
+                * 0.1)
+                .min(1e-3)
+                / self.config.safety_factor;
+        }
+        let n = self.particles.len();
+        let skin = match self.config.skin {
+            Some(s) => s,
+            None if n > 0 => 0.4 * self.particles.radius.iter().sum::<f64>() / n as f64,
+            None => 1.0,
+        };
+        if skin != self.skin {
+            self.neighbors = NeighborList::new(skin)?;
+            self.skin = skin;
+        }
+        let tracked_damping = self.config.track_energy && self.config.local_damping.is_some();
+        self.damp_force = if tracked_damping { vec![D::Vector::ZERO; n] } else { Vec::new() };
+        self.damp_torque = if tracked_damping { vec![D::AngVector::ZERO; n] } else { Vec::new() };
+        self.rebuild_neighbors();
+        self.ready = true;
+        let dt = self.dt.unwrap_or(self.config.safety_factor * self.limit);
+        let stats = self.compute_forces(dt)?;
+        if self.config.track_energy && !self.ledger.started {
+            self.potential_origin = self.gravity_potential();
+            self.update_ledger(&stats);
+        }
+        Ok(())
+    }
+
+    fn rebuild_neighbors(&mut self) {
+        let p = &self.particles;
+        let n = p.len();
+        self.neighbors.build(&p.position, &p.radius, n, &p.body);
+        self.contacts.sync(self.neighbors.pairs(), &p.id);
+        let np = self.contacts.len();
+        self.pair_out.resize(np, PairForce::default());
+        self.pair_stats.resize(np.div_ceil(PAIR_CHUNK), ContactStats::default());
+        for (w, wc) in self.walls.iter().zip(self.wall_contacts.iter_mut()) {
+            wc.rebuild(w, p, self.skin);
+        }
+    }
+
+    fn gravity_potential(&self) -> f64 {
+        let p = &self.particles;
+        let g = self.config.gravity;
+        -deterministic_sum(p.len(), |i| p.mass[i] * g.dot(p.position[i]))
+    }
+
+    /// Forces at the current positions with the current velocities. On error the velocities are
+    /// untouched.
+    fn compute_forces(&mut self, dt: f64) -> Result<ContactStats, SimulationError> {
+        if self.config.track_energy {
+            self.compute_forces_impl::<true>(dt)
+        } else {
+            self.compute_forces_impl::<false>(dt)
+        }
+    }
+
+    fn compute_forces_impl<const TRACK: bool>(
+        &mut self,
+        dt: f64,
+    ) -> Result<ContactStats, SimulationError> {
+        let n_mat = self.materials.len();
+        {
+            let ctx = PairCtx {
+                law: &self.law,
+                params: &self.pair_params,
+                n_materials: n_mat,
+                p: &self.particles,
+                dt,
+            };
+            let (pairs, hist) = self.contacts.pairs_and_history_mut();
+            pair_forces::<D, L, TRACK>(&ctx, pairs, hist, &mut self.pair_out, &mut self.pair_stats);
+        }
+        let mut stats = ContactStats::default();
+        for s in &self.pair_stats {
+            stats.merge(s);
+        }
+        self.touching_pairs = stats.touching;
+        let limit = self.config.max_overlap_fraction;
+        if stats.worst_ratio > limit {
+            let [a, b] = self.contacts.pairs()[stats.worst_index];
+            let (a, b) = (a as usize, b as usize);
+            return Err(SimulationError::ExcessiveOverlap {
+                step: self.steps,
+                particle: self.particles.id[a],
+                other: format!("particle {}", self.particles.id[b].0),
+                overlap: stats.worst_overlap,
+                radius: self.particles.radius[a].min(self.particles.radius[b]),
+                limit_fraction: limit,
+            });
+        }
+        let gravity = self.config.gravity;
+        if let Some((i, q)) = gather(
+            &mut self.particles,
+            gravity,
+            &self.pair_out,
+            self.contacts.incidence_offsets(),
+            self.contacts.incidence(),
+        ) {
+            return Err(SimulationError::NonFinite {
+                step: self.steps,
+                particle: self.particles.id[i],
+                quantity: q,
+            });
+        }
+        self.touching_wall = 0;
+        for w in 0..self.walls.len() {
+            let mut ws = ContactStats::default();
+            wall_forces::<D, L, TRACK>(
+                &self.law,
+                &self.wall_params[w],
+                &self.walls[w],
+                &mut self.wall_contacts[w],
+                &self.particles,
+                dt,
+                &mut self.wall_out,
+                &mut ws,
+            );
+            if ws.worst_ratio > limit {
+                let i = self.wall_contacts[w].particles[ws.worst_index] as usize;
+                return Err(SimulationError::ExcessiveOverlap {
+                    step: self.steps,
+                    particle: self.particles.id[i],
+                    other: format!("wall {w}"),
+                    overlap: ws.worst_overlap,
+                    radius: self.particles.radius[i],
+                    limit_fraction: limit,
+                });
+            }
+            let wall = &mut self.walls[w];
+            let mut wf = D::Vector::ZERO;
+            let mut wt = D::AngVector::ZERO;
+            for (k, f) in self.wall_out.iter().enumerate() {
+                if !f.touching {
+                    continue;
+                }
+                let i = self.wall_contacts[w].particles[k] as usize;
+                self.particles.force[i] += f.force;
+                self.particles.torque[i] += f.torque;
+                wf -= f.force;
+                wt += D::cross(f.point - wall.torque_origin, -f.force);
+                if !(f.force.is_finite_vec() && f.torque.is_finite_vec()) {
+                    return Err(SimulationError::NonFinite {
+                        step: self.steps,
+                        particle: self.particles.id[i],
+                        quantity: "wall force",
+                    });
+                }
+            }
+            wall.force = wf;
+            wall.torque = wt;
+            wall.contacts = ws.touching;
+            self.touching_wall += ws.touching;
+            stats.merge(&ws);
+        }
+        if let Some(d) = self.config.local_damping {
+            self.apply_local_damping::<TRACK>(d);
+        }
+        Ok(stats)
+    }
+
+    fn apply_local_damping<const TRACK: bool>(&mut self, d: LocalDamping) {
+        use rayon::prelude::*;
+        let ParticleSet { force, torque, velocity, omega, .. } = &mut self.particles;
+        if TRACK {
+            force
+                .par_iter_mut()
+                .zip(velocity.par_iter())
+                .zip(self.damp_force.par_iter_mut())
+                .for_each(|((f, v), df)| {
+                    *df = d.force(*f, *v);
+                    *f += *df;
+                });
+            torque
+                .par_iter_mut()
+                .zip(omega.par_iter())
+                .zip(self.damp_torque.par_iter_mut())
+                .for_each(|((t, w), dt)| {
+                    *dt = d.force(*t, *w);
+                    *t += *dt;
+                });
+        } else {
+            force.par_iter_mut().zip(velocity.par_iter()).for_each(|(f, v)| *f += d.force(*f, *v));
+            torque.par_iter_mut().zip(omega.par_iter()).for_each(|(t, w)| *t += d.force(*t, *w));
+        }
+    }
+
+    fn half_kick(&mut self, h: f64) {
+        if self.config.track_energy && self.config.local_damping.is_some() {
+            let w = VelocityVerlet::kick_with_work(
+                &mut self.particles,
+                h,
+                &self.damp_force,
+                &self.damp_torque,
+            );
+            self.ledger.dissipated_local_damping -= w;
+        } else {
+            VelocityVerlet::kick(&mut self.particles, h);
+        }
+    }
+
+    fn update_ledger(&mut self, stats: &ContactStats) {
+        let p = &self.particles;
+        let l = &mut self.ledger;
+        l.kinetic_translational = p.kinetic_energy_translational();
+        l.kinetic_rotational = p.kinetic_energy_rotational();
+        l.elastic = stats.elastic;
+        if l.started {
+            l.dissipated_dashpot += stats.dashpot;
+            l.dissipated_slip += stats.slip;
+            l.dissipated_rolling += stats.rolling;
+            l.work_walls += stats.wall_work;
+        }
+        let pe = {
+            let g = self.config.gravity;
+            -deterministic_sum(p.len(), |i| p.mass[i] * g.dot(p.position[i]))
+        };
+        l.potential = pe - self.potential_origin;
+        l.close();
+    }
+
+    /// Advances one time step. On error the state is left readable: positions are those of the
+    /// failed step (finite), velocities at the half step.
+    pub fn step(&mut self) -> Result<(), SimulationError> {
+        self.prepare()?;
+        let dt = self.dt.unwrap_or(self.config.safety_factor * self.limit);
+        let h = 0.5 * dt;
+        self.half_kick(h);
+        if let Some(i) = VelocityVerlet::drift(&mut self.particles, dt) {
+            return Err(SimulationError::NonFinite {
+                step: self.steps,
+                particle: self.particles.id[i],
+                quantity: "position",
+            });
+        }
+        let mut wall_moved = false;
+        for (w, wc) in self.walls.iter_mut().zip(self.wall_contacts.iter_mut()) {
+            if w.velocity != D::Vector::ZERO {
+                w.advance(dt);
+                wc.moved += w.velocity.length() * dt;
+                wall_moved |= wc.moved > 0.5 * self.skin;
+            }
+        }
+        self.time += dt;
+        if self.neighbors.needs_rebuild(&self.particles.position) {
+            self.rebuild_neighbors();
+        } else if wall_moved {
+            for (w, wc) in self.walls.iter().zip(self.wall_contacts.iter_mut()) {
+                if wc.moved > 0.5 * self.skin {
+                    wc.rebuild(w, &self.particles, self.skin);
+                }
+            }
+        }
+        let stats = self.compute_forces(dt)?;
+        self.half_kick(h);
+        self.steps += 1;
+        if self.config.track_energy {
+            self.update_ledger(&stats);
+        }
+        Ok(())
+    }
+
+    /// Runs `n` steps, stopping at the first error.
+    pub fn run(&mut self, n: u64) -> Result<(), SimulationError> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// A hash of the dynamic state (positions, velocities, spins, orientations, forces, time),
+    /// for determinism tests: FNV-1a over the raw bits in storage order.
+    pub fn state_hash(&self) -> u64 {
+        let mut h: u64 = 0xcbf29ce484222325;
+        let mut eat = |x: f64| {
+            for b in x.to_bits().to_le_bytes() {
+                h ^= b as u64;
+                h = h.wrapping_mul(0x100000001b3);
+            }
+        };
+        let p = &self.particles;
+        for i in 0..p.len() {
+            for v in [p.position[i], p.velocity[i], p.force[i]] {
+                for c in 0..D::Vector::COMPONENTS {
+                    eat(v.get(c));
+                }
+            }
+            for w in [p.omega[i], p.torque[i]] {
+                for c in 0..D::AngVector::COMPONENTS {
+                    eat(w.get(c));
+                }
+            }
+        }
+        eat(self.time);
+        h
+    }
+}

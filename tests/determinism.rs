@@ -1,0 +1,66 @@
+//! Determinism: the same scene stepped on 1 and on 2 threads gives identical state bits
+//! (the pair forces are gathered in a fixed order, and every reduction adds fixed chunks in
+//! order).
+
+mod common;
+use common::material;
+use dem::prelude::*;
+
+fn scene<D: Dim>() -> World<D, LinearSpringDashpot> {
+    let mut mats = MaterialTable::new();
+    let m = mats.add(material(1e5, 0.5, 0.5)).unwrap();
+    let mut cfg = WorldConfig::<D>::default();
+    cfg.local_damping = Some(LocalDamping::new(0.1).unwrap());
+    let mut w = World::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
+    let (x, y) = (D::vector(1.0, 0.0, 0.0), D::up());
+    w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, y).unwrap(), m)).unwrap();
+    w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, x).unwrap(), m)).unwrap();
+    w.add_wall(Wall::new(WallShape::plane(x * 0.2, -x).unwrap(), m)).unwrap();
+    let z = if D::N == 3 { D::vector(0.0, 1.0, 0.0) } else { D::Vector::ZERO };
+    if D::N == 3 {
+        w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, z).unwrap(), m)).unwrap();
+        w.add_wall(Wall::new(WallShape::plane(z * 0.05, -z).unwrap(), m)).unwrap();
+    }
+    // a jittered lattice, sizes 2-3.5 mm
+    let mut s: u64 = 12345;
+    let mut rnd = || {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let nz = if D::N == 3 { 6 } else { 1 };
+    for i in 0..25 {
+        for j in 0..30 {
+            for k in 0..nz {
+                let r = 0.002 + 0.0015 * rnd();
+                let p = x * (0.006 + 0.0075 * i as f64 + 0.001 * rnd())
+                    + y * (0.006 + 0.0075 * j as f64)
+                    + z * (0.006 + 0.0075 * k as f64);
+                let v = x * (rnd() - 0.5) + y * (rnd() - 0.5) + z * (rnd() - 0.5);
+                w.add_ball(p, v, r, m).unwrap();
+            }
+        }
+    }
+    w
+}
+
+fn hash_on<D: Dim>(threads: usize) -> u64 {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let mut w = scene::<D>();
+        w.run(1500).unwrap();
+        assert!(w.neighbor_rebuilds() > 1);
+        eprintln!("{}D touching {} rebuilds {} t {}", D::N, w.touching_pairs(), w.neighbor_rebuilds(), w.time());
+        assert!(w.touching_pairs() > 10);
+        w.state_hash()
+    })
+}
+
+#[test]
+fn same_bits_on_one_and_two_threads_3d() {
+    assert_eq!(hash_on::<D3>(1), hash_on::<D3>(2));
+}
+
+#[test]
+fn same_bits_on_one_and_two_threads_2d() {
+    assert_eq!(hash_on::<D2>(1), hash_on::<D2>(2));
+}
