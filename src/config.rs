@@ -27,6 +27,10 @@ pub struct WorldConfig<D: Dim> {
     /// Default time step = this x the stable limit, in (0, 1]. Default 0.1
     /// ([`TimeStep::DEFAULT_SAFETY`]).
     pub safety_factor: f64,
+    /// Reorder the particle storage in space-filling (Morton) order at every neighbour-list
+    /// rebuild, for cache locality. Ids stay with their particles, but *indices change*: find a
+    /// particle by `particles.id`. Default false, so indices stay as the user added them.
+    pub spatial_sort: bool,
     /// Out-of-plane depth of 2D discs, m (sets their mass and inertia). Default 1 m. Unused in 3D.
     pub depth: f64,
 }
@@ -41,6 +45,7 @@ impl<D: Dim> Default for WorldConfig<D> {
             track_energy: false,
             expected_overlap_fraction: 0.01,
             safety_factor: TimeStep::DEFAULT_SAFETY,
+            spatial_sort: false,
             depth: 1.0,
         }
     }

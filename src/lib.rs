@@ -42,6 +42,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod bench_scene;
 mod config;
 mod error;
 mod kernels;

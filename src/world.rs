@@ -208,6 +208,11 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         self.touching_pairs
     }
 
+    /// Candidate pairs in the neighbour list (touching or within the skin).
+    pub fn neighbor_pairs(&self) -> usize {
+        self.contacts.len()
+    }
+
     /// Particle-wall contacts at the last force evaluation.
     pub fn touching_wall_contacts(&self) -> usize {
         self.touching_wall
@@ -361,6 +366,18 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     }
 
     fn rebuild_neighbors(&mut self) {
+        if self.config.spatial_sort && self.particles.len() > 1 {
+            let cell = 2.0 * self.particles.max_radius() + self.skin;
+            if let Ok(order) = dem_broadphase::spatial_order::<D>(&self.particles.position, cell) {
+                self.particles.permute(&order);
+                if !self.damp_force.is_empty() {
+                    let f: Vec<_> = order.iter().map(|&k| self.damp_force[k as usize]).collect();
+                    let t: Vec<_> = order.iter().map(|&k| self.damp_torque[k as usize]).collect();
+                    self.damp_force = f;
+                    self.damp_torque = t;
+                }
+            }
+        }
         let p = &self.particles;
         let n = p.len();
         self.neighbors.build(&p.position, &p.radius, n, &p.body);

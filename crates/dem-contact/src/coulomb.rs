@@ -71,7 +71,7 @@ pub(crate) fn rotate_into_plane<V: VecOps>(s: V, n: V) -> V {
 /// of the spring's energy (so a ledger closes in that step), split into a dashpot share (at most
 /// `c_t |v_t|^2 dt`) and the slip remainder.
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 pub(crate) fn tangential<V: VecOps>(
     mode: CoulombCap,
     spring_before: V,

@@ -204,7 +204,7 @@ impl<D: Dim> ContactLaw<D> for HertzMindlin {
         Ok(p)
     }
 
-    #[inline]
+    #[inline(always)]
     fn compute(
         &self,
         p: &HertzParams,

@@ -172,7 +172,7 @@ impl<D: Dim> ContactLaw<D> for LinearSpringDashpot {
         Ok(p)
     }
 
-    #[inline]
+    #[inline(always)]
     fn compute(
         &self,
         p: &LinearParams,
