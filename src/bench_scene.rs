@@ -53,16 +53,26 @@ pub enum BedError {
 /// starting with `#` are skipped.
 pub fn read_xyzr(path: &Path) -> Result<Vec<(DVec3, f64)>, BedError> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| BedError::Io { path: name.clone(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| BedError::Io {
+        path: name.clone(),
+        source,
+    })?;
     let mut out = Vec::new();
     for (k, line) in text.lines().enumerate() {
         let t = line.trim();
         if t.is_empty() || t.starts_with('#') {
             continue;
         }
-        let v: Vec<f64> = t.split_whitespace().filter_map(|s| s.parse().ok()).collect();
+        let v: Vec<f64> = t
+            .split_whitespace()
+            .filter_map(|s| s.parse().ok())
+            .collect();
         if v.len() != 4 || t.split_whitespace().count() != 4 {
-            return Err(BedError::Parse { path: name, line: k + 1, text: t.to_string() });
+            return Err(BedError::Parse {
+                path: name,
+                line: k + 1,
+                text: t.to_string(),
+            });
         }
         out.push((DVec3::new(v[0], v[1], v[2]), v[3]));
     }
@@ -99,7 +109,10 @@ pub fn settled_bed_world(
         BENCH_KN,
         BENCH_KT,
         BENCH_MU,
-        DashpotSpec::MassProportional { gamma_n: BENCH_GAMMA_N, gamma_t: BENCH_GAMMA_T },
+        DashpotSpec::MassProportional {
+            gamma_n: BENCH_GAMMA_N,
+            gamma_t: BENCH_GAMMA_T,
+        },
     )?;
     w.set_pair_params(m, m, params);
     w.set_wall_params(m, m, params);

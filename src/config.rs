@@ -54,7 +54,10 @@ impl<D: Dim> Default for WorldConfig<D> {
 impl<D: Dim> WorldConfig<D> {
     /// No gravity, otherwise the defaults.
     pub fn zero_gravity() -> Self {
-        Self { gravity: D::Vector::ZERO, ..Self::default() }
+        Self {
+            gravity: D::Vector::ZERO,
+            ..Self::default()
+        }
     }
 
     /// Checks every field, naming the one it rejects.
@@ -76,7 +79,15 @@ impl<D: Dim> WorldConfig<D> {
             true,
             "must be in (0, 1]",
         )?;
-        check_range("safety_factor", self.safety_factor, 0.0, false, 1.0, true, "must be in (0, 1]")?;
+        check_range(
+            "safety_factor",
+            self.safety_factor,
+            0.0,
+            false,
+            1.0,
+            true,
+            "must be in (0, 1]",
+        )?;
         check_positive("depth", self.depth)?;
         Ok(())
     }

@@ -26,7 +26,11 @@ pub(crate) struct PairForce<D: Dim> {
 
 impl<D: Dim> Default for PairForce<D> {
     fn default() -> Self {
-        Self { force: D::Vector::ZERO, torque_a: D::AngVector::ZERO, torque_b: D::AngVector::ZERO }
+        Self {
+            force: D::Vector::ZERO,
+            torque_a: D::AngVector::ZERO,
+            torque_b: D::AngVector::ZERO,
+        }
     }
 }
 
@@ -80,8 +84,14 @@ pub(crate) fn pair_forces<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
     stats: &mut [ContactStats],
 ) {
     let p = ctx.p;
-    let (pos, vel, omega, rad, im, mat) =
-        (&p.position, &p.velocity, &p.omega, &p.radius, &p.inv_mass, &p.material);
+    let (pos, vel, omega, rad, im, mat) = (
+        &p.position,
+        &p.velocity,
+        &p.omega,
+        &p.radius,
+        &p.inv_mass,
+        &p.material,
+    );
     pairs
         .par_chunks(PAIR_CHUNK)
         .zip(history.par_chunks_mut(PAIR_CHUNK))
@@ -158,10 +168,19 @@ pub(crate) fn gather<D: Dim>(
     incidence: &[u32],
 ) -> Option<(usize, &'static str)> {
     const C: usize = 2048;
-    let ParticleSet { force, torque, mass, .. } = p;
+    let ParticleSet {
+        force,
+        torque,
+        mass,
+        ..
+    } = p;
     let bad = AtomicUsize::new(usize::MAX);
-    force.par_chunks_mut(C).zip(torque.par_chunks_mut(C)).zip(mass.par_chunks(C)).enumerate().for_each(
-        |(c, ((fc, tc), mc))| {
+    force
+        .par_chunks_mut(C)
+        .zip(torque.par_chunks_mut(C))
+        .zip(mass.par_chunks(C))
+        .enumerate()
+        .for_each(|(c, ((fc, tc), mc))| {
             let mut ok = true;
             for k in 0..fc.len() {
                 let i = c * C + k;
@@ -188,8 +207,7 @@ pub(crate) fn gather<D: Dim>(
                     .unwrap_or(0);
                 bad.fetch_min(c * C + first, Ordering::Relaxed);
             }
-        },
-    );
+        });
     match bad.into_inner() {
         usize::MAX => None,
         i if !p.force[i].is_finite_vec() => Some((i, "force")),

@@ -7,9 +7,7 @@ use crate::kernels::{
 use crate::{EnergyLedger, SimulationError, WorldConfig};
 use dem_broadphase::{ContactStore, NeighborList};
 use dem_contact::ContactLaw;
-use dem_core::{
-    check_vector, Dim, Material, MaterialId, MaterialTable, ParticleSet, VecOps,
-};
+use dem_core::{check_vector, Dim, Material, MaterialId, MaterialTable, ParticleSet, VecOps};
 use dem_integrator::{deterministic_sum, LocalDamping, TimeStep, VelocityVerlet};
 use dem_walls::Wall;
 
@@ -121,7 +119,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         material: MaterialId,
     ) -> Result<usize, SimulationError> {
         let m: &Material = self.materials.get(material)?;
-        let i = self.particles.add_ball(position, velocity, radius, m, material)?;
+        let i = self
+            .particles
+            .add_ball(position, velocity, radius, m, material)?;
         self.ready = false;
         Ok(i)
     }
@@ -138,7 +138,8 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     /// Replaces the parameters the law derives from materials for particle pairs of materials
     /// (a, b), e.g. a contact stiffness given directly as LIGGGHTS `hooke/stiffness` does.
     pub fn set_pair_params(&mut self, a: MaterialId, b: MaterialId, params: L::Params) {
-        self.pair_overrides.retain(|(x, y, _)| !((*x == a && *y == b) || (*x == b && *y == a)));
+        self.pair_overrides
+            .retain(|(x, y, _)| !((*x == a && *y == b) || (*x == b && *y == a)));
         self.pair_overrides.push((a, b, params));
         self.ready = false;
     }
@@ -146,7 +147,8 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     /// Replaces the parameters for contacts of particles of material `particle` with walls of
     /// material `wall`.
     pub fn set_wall_params(&mut self, particle: MaterialId, wall: MaterialId, params: L::Params) {
-        self.wall_overrides.retain(|(x, y, _)| !(*x == particle && *y == wall));
+        self.wall_overrides
+            .retain(|(x, y, _)| !(*x == particle && *y == wall));
         self.wall_overrides.push((particle, wall, params));
         self.ready = false;
     }
@@ -254,13 +256,17 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             let mut row = Vec::with_capacity(n);
             for (a, ma) in mats.iter().enumerate() {
                 let ia = MaterialId(a as u16);
-                let over = self.wall_overrides.iter().find(|(x, y, _)| *x == ia && *y == w.material);
+                let over = self
+                    .wall_overrides
+                    .iter()
+                    .find(|(x, y, _)| *x == ia && *y == w.material);
                 row.push(match over {
                     Some(o) => o.2,
                     None => {
                         let mw = self.materials.get(w.material)?;
                         let b = if w.rigid { None } else { Some(mw) };
-                        self.law.pair_params(ma, b, self.materials.pair(ia, w.material))?
+                        self.law
+                            .pair_params(ma, b, self.materials.pair(ia, w.material))?
                     }
                 });
             }
@@ -304,16 +310,24 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 }
                 let m = m_min[a] * m_min[b] / (m_min[a] + m_min[b]);
                 let r = r_min[a] * r_min[b] / (r_min[a] + r_min[b]);
-                let dt = self.law.critical_time_step(&self.pair_params[a * n + b], m, r, frac * r);
+                let dt = self
+                    .law
+                    .critical_time_step(&self.pair_params[a * n + b], m, r, frac * r);
                 if dt < best.0 {
-                    best = (dt, format!("contact of materials {a} and {b}, m* = {m:e} kg"));
+                    best = (
+                        dt,
+                        format!("contact of materials {a} and {b}, m* = {m:e} kg"),
+                    );
                 }
             }
             for (w, row) in self.wall_params.iter().enumerate() {
                 let (m, r) = (m_min[a], r_min[a]);
                 let dt = self.law.critical_time_step(&row[a], m, r, frac * r);
                 if dt < best.0 {
-                    best = (dt, format!("contact of material {a} with wall {w}, m* = {m:e} kg"));
+                    best = (
+                        dt,
+                        format!("contact of material {a} with wall {w}, m* = {m:e} kg"),
+                    );
                 }
             }
         }
@@ -336,7 +350,12 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         } else if !limit.is_finite() {
             // nothing can touch: any step is stable; take one that moves a particle by at most
             // a tenth of its radius per step at 1 m/s
-            self.limit = (self.particles.radius.iter().cloned().fold(f64::INFINITY, f64::min)
+            self.limit = (self
+                .particles
+                .radius
+                .iter()
+                .cloned()
+                .fold(f64::INFINITY, f64::min)
                 * 0.1)
                 .min(1e-3)
                 / self.config.safety_factor;
@@ -352,8 +371,16 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             self.skin = skin;
         }
         let tracked_damping = self.config.track_energy && self.config.local_damping.is_some();
-        self.damp_force = if tracked_damping { vec![D::Vector::ZERO; n] } else { Vec::new() };
-        self.damp_torque = if tracked_damping { vec![D::AngVector::ZERO; n] } else { Vec::new() };
+        self.damp_force = if tracked_damping {
+            vec![D::Vector::ZERO; n]
+        } else {
+            Vec::new()
+        };
+        self.damp_torque = if tracked_damping {
+            vec![D::AngVector::ZERO; n]
+        } else {
+            Vec::new()
+        };
         self.rebuild_neighbors();
         self.ready = true;
         let dt = self.dt.unwrap_or(self.config.safety_factor * self.limit);
@@ -372,7 +399,10 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 self.particles.permute(&order);
                 if !self.damp_force.is_empty() {
                     let f: Vec<_> = order.iter().map(|&k| self.damp_force[k as usize]).collect();
-                    let t: Vec<_> = order.iter().map(|&k| self.damp_torque[k as usize]).collect();
+                    let t: Vec<_> = order
+                        .iter()
+                        .map(|&k| self.damp_torque[k as usize])
+                        .collect();
                     self.damp_force = f;
                     self.damp_torque = t;
                 }
@@ -384,7 +414,8 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         self.contacts.sync(self.neighbors.pairs(), &p.id);
         let np = self.contacts.len();
         self.pair_out.resize(np, PairForce::default());
-        self.pair_stats.resize(np.div_ceil(PAIR_CHUNK), ContactStats::default());
+        self.pair_stats
+            .resize(np.div_ceil(PAIR_CHUNK), ContactStats::default());
         for (w, wc) in self.walls.iter().zip(self.wall_contacts.iter_mut()) {
             wc.rebuild(w, p, self.skin);
         }
@@ -512,7 +543,13 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
 
     fn apply_local_damping<const TRACK: bool>(&mut self, d: LocalDamping) {
         use rayon::prelude::*;
-        let ParticleSet { force, torque, velocity, omega, .. } = &mut self.particles;
+        let ParticleSet {
+            force,
+            torque,
+            velocity,
+            omega,
+            ..
+        } = &mut self.particles;
         if TRACK {
             force
                 .par_iter_mut()
@@ -531,8 +568,14 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                     *t += *dt;
                 });
         } else {
-            force.par_iter_mut().zip(velocity.par_iter()).for_each(|(f, v)| *f += d.force(*f, *v));
-            torque.par_iter_mut().zip(omega.par_iter()).for_each(|(t, w)| *t += d.force(*t, *w));
+            force
+                .par_iter_mut()
+                .zip(velocity.par_iter())
+                .for_each(|(f, v)| *f += d.force(*f, *v));
+            torque
+                .par_iter_mut()
+                .zip(omega.par_iter())
+                .for_each(|(t, w)| *t += d.force(*t, *w));
         }
     }
 

@@ -9,22 +9,35 @@ use dem::prelude::*;
 fn scene<D: Dim>() -> World<D, LinearSpringDashpot> {
     let mut mats = MaterialTable::new();
     let m = mats.add(material(1e5, 0.5, 0.5)).unwrap();
-    let mut cfg = WorldConfig::<D>::default();
-    cfg.local_damping = Some(LocalDamping::new(0.1).unwrap());
+    let cfg = WorldConfig::<D> {
+        local_damping: Some(LocalDamping::new(0.1).unwrap()),
+        ..WorldConfig::<D>::default()
+    };
     let mut w = World::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
     let (x, y) = (D::vector(1.0, 0.0, 0.0), D::up());
-    w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, y).unwrap(), m)).unwrap();
-    w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, x).unwrap(), m)).unwrap();
-    w.add_wall(Wall::new(WallShape::plane(x * 0.2, -x).unwrap(), m)).unwrap();
-    let z = if D::N == 3 { D::vector(0.0, 1.0, 0.0) } else { D::Vector::ZERO };
+    w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, y).unwrap(), m))
+        .unwrap();
+    w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, x).unwrap(), m))
+        .unwrap();
+    w.add_wall(Wall::new(WallShape::plane(x * 0.2, -x).unwrap(), m))
+        .unwrap();
+    let z = if D::N == 3 {
+        D::vector(0.0, 1.0, 0.0)
+    } else {
+        D::Vector::ZERO
+    };
     if D::N == 3 {
-        w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, z).unwrap(), m)).unwrap();
-        w.add_wall(Wall::new(WallShape::plane(z * 0.05, -z).unwrap(), m)).unwrap();
+        w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, z).unwrap(), m))
+            .unwrap();
+        w.add_wall(Wall::new(WallShape::plane(z * 0.05, -z).unwrap(), m))
+            .unwrap();
     }
     // a jittered lattice, sizes 2-3.5 mm
     let mut s: u64 = 12345;
     let mut rnd = || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (s >> 11) as f64 / (1u64 << 53) as f64
     };
     let nz = if D::N == 3 { 6 } else { 1 };
@@ -44,12 +57,21 @@ fn scene<D: Dim>() -> World<D, LinearSpringDashpot> {
 }
 
 fn hash_on<D: Dim>(threads: usize) -> u64 {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     pool.install(|| {
         let mut w = scene::<D>();
         w.run(1500).unwrap();
         assert!(w.neighbor_rebuilds() > 1);
-        eprintln!("{}D touching {} rebuilds {} t {}", D::N, w.touching_pairs(), w.neighbor_rebuilds(), w.time());
+        eprintln!(
+            "{}D touching {} rebuilds {} t {}",
+            D::N,
+            w.touching_pairs(),
+            w.neighbor_rebuilds(),
+            w.time()
+        );
         assert!(w.touching_pairs() > 10);
         w.state_hash()
     })

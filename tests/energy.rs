@@ -18,14 +18,23 @@ fn total(w: &World<impl Dim, LinearSpringDashpot>) -> f64 {
 fn bouncing<D: Dim>(pair: bool) {
     let mut mats = MaterialTable::new();
     let m = mats.add(material(1e5, 0.0, 1.0)).unwrap();
-    let mut cfg = WorldConfig::<D>::default();
-    cfg.track_energy = true;
-    cfg.depth = 0.01;
-    let mut w = World::<D, LinearSpringDashpot>::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
-    w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, D::up()).unwrap(), m)).unwrap();
-    w.add_ball(D::up() * 0.012, D::Vector::ZERO, 0.01, m).unwrap();
+    let cfg = WorldConfig::<D> {
+        track_energy: true,
+        depth: 0.01,
+        ..WorldConfig::<D>::default()
+    };
+    let mut w =
+        World::<D, LinearSpringDashpot>::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
+    w.add_wall(Wall::new(
+        WallShape::plane(D::Vector::ZERO, D::up()).unwrap(),
+        m,
+    ))
+    .unwrap();
+    w.add_ball(D::up() * 0.012, D::Vector::ZERO, 0.01, m)
+        .unwrap();
     if pair {
-        w.add_ball(D::up() * 0.04, D::Vector::ZERO, 0.01, m).unwrap();
+        w.add_ball(D::up() * 0.04, D::Vector::ZERO, 0.01, m)
+            .unwrap();
     }
     // about 1600 steps per contact
     let (limit, _) = w.stable_time_step().unwrap();
@@ -46,7 +55,11 @@ fn bouncing<D: Dim>(pair: bool) {
         }
     }
     assert!(samples > 10_000);
-    assert!(worst < 1e-6, "{}D pair={pair}: relative energy drift {worst:e}", D::N);
+    assert!(
+        worst < 1e-6,
+        "{}D pair={pair}: relative energy drift {worst:e}",
+        D::N
+    );
     assert!(w.ledger().dissipated() == 0.0);
 }
 
@@ -72,16 +85,29 @@ fn bouncing_pair_conserves_energy_2d() {
 fn ledger_closes<D: Dim>(safety: f64) -> f64 {
     let mut mats = MaterialTable::new();
     let m = mats.add(material(1e5, 0.5, 0.5)).unwrap();
-    let mut cfg = WorldConfig::<D>::default();
-    cfg.track_energy = true;
-    cfg.local_damping = Some(LocalDamping::new(0.3).unwrap());
-    cfg.depth = 0.01;
-    let mut w = World::<D, LinearSpringDashpot>::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
-    w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, D::up()).unwrap(), m)).unwrap();
+    let cfg = WorldConfig::<D> {
+        track_energy: true,
+        local_damping: Some(LocalDamping::new(0.3).unwrap()),
+        depth: 0.01,
+        ..WorldConfig::<D>::default()
+    };
+    let mut w =
+        World::<D, LinearSpringDashpot>::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
+    w.add_wall(Wall::new(
+        WallShape::plane(D::Vector::ZERO, D::up()).unwrap(),
+        m,
+    ))
+    .unwrap();
     let side = D::vector(1.0, 0.0, 0.0);
     for k in 0..20 {
         let x = side * (0.004 * ((k * 7 % 5) as f64 - 2.0));
-        w.add_ball(D::up() * (0.015 + 0.021 * k as f64) + x, side * 0.1, 0.01, m).unwrap();
+        w.add_ball(
+            D::up() * (0.015 + 0.021 * k as f64) + x,
+            side * 0.1,
+            0.01,
+            m,
+        )
+        .unwrap();
     }
     let (limit, _) = w.stable_time_step().unwrap();
     w.set_dt(safety * limit).unwrap();

@@ -9,10 +9,18 @@ use dem::prelude::*;
 
 fn run(pair: bool) {
     let (r, v, young, nu, rho) = (0.01, 1.0, 1e8, 0.3, 2500.0);
-    let mat = Material::new("h", rho).unwrap().with_elastic(young, nu).unwrap();
+    let mat = Material::new("h", rho)
+        .unwrap()
+        .with_elastic(young, nu)
+        .unwrap();
     let mass = rho * D3::ball_volume(r, 1.0);
     let (m_eff, r_eff, e_star, v_rel) = if pair {
-        (mass / 2.0, r / 2.0, young / (2.0 * (1.0 - nu * nu)), 2.0 * v)
+        (
+            mass / 2.0,
+            r / 2.0,
+            young / (2.0 * (1.0 - nu * nu)),
+            2.0 * v,
+        )
     } else {
         (mass, r, young / (1.0 - nu * nu), v)
     };
@@ -24,18 +32,26 @@ fn run(pair: bool) {
     let law = HertzMindlin::new().with_dashpot(DashpotSpec::None).unwrap();
     let mut w = World::<D3, _>::new(law, mats, WorldConfig::zero_gravity()).unwrap();
     if pair {
-        w.add_ball(DVec3::new(0.0, 0.0, -r), DVec3::new(0.0, 0.0, v), r, m).unwrap();
-        w.add_ball(DVec3::new(0.0, 0.0, r), DVec3::new(0.0, 0.0, -v), r, m).unwrap();
+        w.add_ball(DVec3::new(0.0, 0.0, -r), DVec3::new(0.0, 0.0, v), r, m)
+            .unwrap();
+        w.add_ball(DVec3::new(0.0, 0.0, r), DVec3::new(0.0, 0.0, -v), r, m)
+            .unwrap();
     } else {
-        w.add_wall(Wall::new(WallShape::plane(DVec3::ZERO, DVec3::Z).unwrap(), m).rigid()).unwrap();
-        w.add_ball(DVec3::new(0.0, 0.0, r), DVec3::new(0.0, 0.0, -v), r, m).unwrap();
+        w.add_wall(Wall::new(WallShape::plane(DVec3::ZERO, DVec3::Z).unwrap(), m).rigid())
+            .unwrap();
+        w.add_ball(DVec3::new(0.0, 0.0, r), DVec3::new(0.0, 0.0, -v), r, m)
+            .unwrap();
     }
     w.set_dt(dt).unwrap();
     let mut steps = 0u64;
     let mut peak: f64 = 0.0;
     loop {
         w.step().unwrap();
-        let f = if pair { w.particles.force[1].z } else { w.particles.force[0].z };
+        let f = if pair {
+            w.particles.force[1].z
+        } else {
+            w.particles.force[0].z
+        };
         if w.touching_pairs() + w.touching_wall_contacts() > 0 {
             steps += 1;
             peak = peak.max(f.abs());
@@ -45,8 +61,14 @@ fn run(pair: bool) {
         assert!(steps < 100_000);
     }
     let dur = steps as f64 * dt;
-    assert!((dur - tc).abs() < 0.01 * tc, "pair={pair}: duration {dur} vs {tc}");
-    assert!((peak - fmax).abs() < 0.01 * fmax, "pair={pair}: peak force {peak} vs {fmax}");
+    assert!(
+        (dur - tc).abs() < 0.01 * tc,
+        "pair={pair}: duration {dur} vs {tc}"
+    );
+    assert!(
+        (peak - fmax).abs() < 0.01 * fmax,
+        "pair={pair}: peak force {peak} vs {fmax}"
+    );
     let e = w.particles.velocity[0].z.abs() / v;
     assert!((e - 1.0).abs() < 1e-3, "undamped Hertz restitution {e}");
 }

@@ -18,13 +18,20 @@ fn check<D: Dim>(pair: bool) {
         let mat = material(k, 0.0, e);
         let mass = 2500.0 * D::ball_volume(r, 1.0);
         // pair: two particle springs in series (k/2) and m* = m/2; wall: rigid, k and m
-        let (m_eff, k_c, v_rel) = if pair { (mass / 2.0, k / 2.0, 2.0 * v) } else { (mass, k, v) };
+        let (m_eff, k_c, v_rel) = if pair {
+            (mass / 2.0, k / 2.0, 2.0 * v)
+        } else {
+            (mass, k, v)
+        };
         let zeta = damping_ratio_from_restitution(e);
         let tc = linear_contact_duration(m_eff, k_c, zeta);
         let dt = tc / 400.0;
         let got = impact::<D, _>(linear_tension(), mat, r, v, dt, pair);
         let e_exact = linear_restitution(zeta);
-        assert!((e_exact - e).abs() < 1e-12, "closed form round trip {e_exact} vs {e}");
+        assert!(
+            (e_exact - e).abs() < 1e-12,
+            "closed form round trip {e_exact} vs {e}"
+        );
         assert!(
             (got.restitution - e).abs() < 5e-3 * e,
             "{}D pair={pair} e={e}: measured restitution {}",
@@ -85,8 +92,16 @@ fn clamped_dashpot_rebounds_faster_than_the_tensile_closed_form() {
         tc / 400.0,
         false,
     );
-    assert!(got.restitution > e * 1.02, "restitution {} should exceed {e}", got.restitution);
-    assert!(got.duration < tc - got.dt, "duration {} should be below {tc}", got.duration);
+    assert!(
+        got.restitution > e * 1.02,
+        "restitution {} should exceed {e}",
+        got.restitution
+    );
+    assert!(
+        got.duration < tc - got.dt,
+        "duration {} should be below {tc}",
+        got.duration
+    );
 }
 
 /// The integration error of velocity Verlet shrinks as dt^2: the rebound position a fixed time
@@ -104,9 +119,12 @@ fn integration_error_is_second_order() {
         let dt = tc / n;
         let mut mats = MaterialTable::new();
         let m = mats.add(material(k, 0.0, 1.0)).unwrap();
-        let mut w = World::<D3, _>::new(linear_tension(), mats, WorldConfig::zero_gravity()).unwrap();
-        w.add_wall(Wall::new(WallShape::plane(DVec3::ZERO, DVec3::Z).unwrap(), m).rigid()).unwrap();
-        w.add_ball(DVec3::new(0.0, 0.0, r), DVec3::new(0.0, 0.0, -v), r, m).unwrap();
+        let mut w =
+            World::<D3, _>::new(linear_tension(), mats, WorldConfig::zero_gravity()).unwrap();
+        w.add_wall(Wall::new(WallShape::plane(DVec3::ZERO, DVec3::Z).unwrap(), m).rigid())
+            .unwrap();
+        w.add_ball(DVec3::new(0.0, 0.0, r), DVec3::new(0.0, 0.0, -v), r, m)
+            .unwrap();
         w.set_dt(dt).unwrap();
         w.run((t_end / dt).round() as u64).unwrap();
         (w.particles.position[0].z - exact).abs()
@@ -114,6 +132,9 @@ fn integration_error_is_second_order() {
     let (e1, e2, e3) = (err(25.0), err(50.0), err(100.0));
     for (a, b) in [(e1, e2), (e2, e3)] {
         let ratio = a / b;
-        assert!((3.4..4.6).contains(&ratio), "error ratio {ratio} ({e1:e}, {e2:e}, {e3:e})");
+        assert!(
+            (3.4..4.6).contains(&ratio),
+            "error ratio {ratio} ({e1:e}, {e2:e}, {e3:e})"
+        );
     }
 }

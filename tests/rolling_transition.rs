@@ -18,7 +18,8 @@ fn run<D: Dim>(inertia_ratio: f64) {
         WorldConfig::default(),
     )
     .unwrap();
-    w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, D::up()).unwrap(), m).rigid()).unwrap();
+    w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, D::up()).unwrap(), m).rigid())
+        .unwrap();
     let mass = 2500.0 * D::ball_volume(r, 1.0);
     let sink = mass * g / k; // static overlap on a rigid floor
     let x = D::vector(1.0, 0.0, 0.0);
@@ -37,9 +38,17 @@ fn run<D: Dim>(inertia_ratio: f64) {
         }
     }
     let t_stick = t_stick.expect("never rolled");
-    assert!((t_stick - t_star).abs() < 0.02 * t_star, "{}D: t* {t_stick} vs {t_star}", D::N);
+    assert!(
+        (t_stick - t_star).abs() < 0.02 * t_star,
+        "{}D: t* {t_stick} vs {t_star}",
+        D::N
+    );
     let v = w.particles.velocity[0].dot(x);
-    assert!((v - v_roll).abs() < 0.01 * v_roll, "{}D: rolling speed {v} vs {v_roll}", D::N);
+    assert!(
+        (v - v_roll).abs() < 0.01 * v_roll,
+        "{}D: rolling speed {v} vs {v_roll}",
+        D::N
+    );
     let _ = dt;
 }
 

@@ -18,7 +18,10 @@ pub fn material(k: f64, friction: f64, restitution: f64) -> Material {
 
 /// A linear law that lets the dashpot pull (so the closed forms of the damped oscillator hold).
 pub fn linear_tension() -> LinearSpringDashpot {
-    LinearSpringDashpot::new().with_tension(true).with_dashpot(DashpotSpec::PairRestitution).unwrap()
+    LinearSpringDashpot::new()
+        .with_tension(true)
+        .with_dashpot(DashpotSpec::PairRestitution)
+        .unwrap()
 }
 
 /// What one head-on impact measured.
@@ -42,8 +45,10 @@ pub fn impact<D: Dim, L: ContactLaw<D>>(
 ) -> Impact {
     let mut mats = MaterialTable::new();
     let m = mats.add(mat).unwrap();
-    let mut cfg = WorldConfig::<D>::zero_gravity();
-    cfg.skin = Some(0.1 * r);
+    let cfg = WorldConfig::<D> {
+        skin: Some(0.1 * r),
+        ..WorldConfig::<D>::zero_gravity()
+    };
     let mut w = World::<D, L>::new(law, mats, cfg).unwrap();
     let up = D::up();
     if pair {
@@ -51,7 +56,8 @@ pub fn impact<D: Dim, L: ContactLaw<D>>(
         w.add_ball(up * -r, up * v, r, m).unwrap();
         w.add_ball(up * r, up * -v, r, m).unwrap();
     } else {
-        w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, up).unwrap(), m).rigid()).unwrap();
+        w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, up).unwrap(), m).rigid())
+            .unwrap();
         w.add_ball(up * r, up * -v, r, m).unwrap();
     }
     w.set_dt(dt).unwrap();
