@@ -106,7 +106,11 @@ pub(crate) fn tangential<V: VecOps>(
         let d2 = dash.length_squared();
         if d2 >= cap * cap {
             // the dashpot alone saturates the cap: empty the spring (see `CoulombCap::Total`)
-            let force = if d2 > 0.0 { dash * (cap / d2.sqrt()) } else { V::ZERO };
+            let force = if d2 > 0.0 {
+                dash * (cap / d2.sqrt())
+            } else {
+                V::ZERO
+            };
             let e_before = spring_before.length_squared() * inv_2k;
             let total = (-force.dot(v_t) * dt + e_before).max(0.0);
             let damping = (dash_power * dt).min(total);

@@ -75,14 +75,25 @@ impl Dashpot {
     /// (N/m).
     #[inline]
     pub fn normal_coefficient(&self, m: f64, k: f64) -> f64 {
-        2.0 * self.ratio_normal * (m * k).sqrt() + m * self.gamma_normal
+        // the branch is the same for every contact of a pair type: it skips a square root
+        let viscous = if self.ratio_normal != 0.0 {
+            2.0 * self.ratio_normal * (m * k).sqrt()
+        } else {
+            0.0
+        };
+        viscous + m * self.gamma_normal
     }
 
     /// Shear dashpot coefficient, N s/m, for effective mass `m` (kg) and shear stiffness `k`
     /// (N/m).
     #[inline]
     pub fn shear_coefficient(&self, m: f64, k: f64) -> f64 {
-        2.0 * self.ratio_shear * (m * k).sqrt() + m * self.gamma_shear
+        let viscous = if self.ratio_shear != 0.0 {
+            2.0 * self.ratio_shear * (m * k).sqrt()
+        } else {
+            0.0
+        };
+        viscous + m * self.gamma_shear
     }
 
     /// Checks every field is finite and >= 0.

@@ -273,14 +273,20 @@ impl Dim for D2 {
 
 impl D3 {
     /// The exponential map of a rotation vector `theta` (rad) as a unit quaternion.
+    ///
+    /// For the small angles of one time step (|theta| < 1e-2 rad) the Taylor series
+    /// `(cos(a/2), sin(a/2) theta/a)` to `a^4` is used: its truncation error is below 1e-13,
+    /// and it needs no trigonometric call in the hot drift loop.
     #[inline]
     pub fn quat_exp(theta: DVec3) -> DQuat {
-        let angle = theta.length();
-        if angle < 1e-12 {
-            // second-order Taylor expansion keeps the unit norm to round-off
-            let h = theta * 0.5;
-            DQuat::from_xyzw(h.x, h.y, h.z, 1.0 - 0.5 * h.length_squared()).normalize()
+        let a2 = theta.length_squared();
+        if a2 < 1e-4 {
+            // cos(a/2) = 1 - a^2/8 + a^4/384; sin(a/2)/a = 1/2 - a^2/48 + a^4/3840
+            let c = 1.0 - a2 / 8.0 + a2 * a2 / 384.0;
+            let s = 0.5 - a2 / 48.0 + a2 * a2 / 3840.0;
+            DQuat::from_xyzw(theta.x * s, theta.y * s, theta.z * s, c)
         } else {
+            let angle = a2.sqrt();
             DQuat::from_axis_angle(theta / angle, angle)
         }
     }
@@ -352,11 +358,24 @@ mod tests {
         assert!((v - DVec3::new(0.5f64.cos(), 0.5f64.sin(), 0.0)).length() < 1e-14);
         let tiny = D3::integrate_rotation(DQuat::IDENTITY, DVec3::new(1e-14, 0.0, 0.0), 1.0);
         assert!((tiny.length() - 1.0).abs() < 1e-15);
+        // the Taylor branch agrees with the trigonometric one near its switch-over
+        for a in [1e-6, 1e-3, 9.9e-3] {
+            let t = DVec3::new(0.3, -0.5, 0.8).normalize() * a;
+            let exact = DQuat::from_axis_angle(t / a, a);
+            let q = D3::quat_exp(t);
+            assert!(
+                (q - exact).length() < 1e-15,
+                "angle {a}: {q:?} vs {exact:?}"
+            );
+        }
     }
 
     #[test]
     fn sign_of_zero_is_zero() {
-        assert_eq!(DVec3::new(-2.0, 0.0, 3.0).sign_or_zero(), DVec3::new(-1.0, 0.0, 1.0));
+        assert_eq!(
+            DVec3::new(-2.0, 0.0, 3.0).sign_or_zero(),
+            DVec3::new(-1.0, 0.0, 1.0)
+        );
         assert_eq!(0.0f64.sign_or_zero(), 0.0);
     }
 }

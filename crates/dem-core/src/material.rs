@@ -5,7 +5,9 @@ use crate::CoreError;
 use serde::{Deserialize, Serialize};
 
 /// Index of a material in a [`MaterialTable`].
-#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(
+    Copy, Clone, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+)]
 pub struct MaterialId(pub u16);
 
 /// One material: a particle material or a wall material (steel, glass).
@@ -166,7 +168,9 @@ impl MaterialTable {
     pub fn add(&mut self, m: Material) -> Result<MaterialId, CoreError> {
         m.validate()?;
         if self.materials.len() >= u16::MAX as usize {
-            return Err(CoreError::TooManyMaterials { max: u16::MAX as usize });
+            return Err(CoreError::TooManyMaterials {
+                max: u16::MAX as usize,
+            });
         }
         let n_old = self.materials.len();
         self.materials.push(m);
@@ -213,7 +217,10 @@ impl MaterialTable {
     pub fn get(&self, id: MaterialId) -> Result<&Material, CoreError> {
         self.materials
             .get(id.0 as usize)
-            .ok_or(CoreError::UnknownMaterial { id: id.0, count: self.materials.len() })
+            .ok_or(CoreError::UnknownMaterial {
+                id: id.0,
+                count: self.materials.len(),
+            })
     }
 
     /// The pair properties of (a, b); both ids must be valid (checked when particles are added).
@@ -245,12 +252,26 @@ mod tests {
     #[test]
     fn pair_defaults_and_overrides() {
         let mut t = MaterialTable::new();
-        let corn = t.add(Material::new("corn", 855.0).unwrap().with_friction(0.4).unwrap()).unwrap();
-        let steel =
-            t.add(Material::new("steel", 7850.0).unwrap().with_friction(0.6).unwrap()).unwrap();
+        let corn = t
+            .add(
+                Material::new("corn", 855.0)
+                    .unwrap()
+                    .with_friction(0.4)
+                    .unwrap(),
+            )
+            .unwrap();
+        let steel = t
+            .add(
+                Material::new("steel", 7850.0)
+                    .unwrap()
+                    .with_friction(0.6)
+                    .unwrap(),
+            )
+            .unwrap();
         assert_eq!(t.pair(corn, steel).friction, 0.4);
         let mu = 14.9f64.to_radians().tan();
-        t.set_pair(corn, steel, PairProperties::new(mu, 1.0, 0.0).unwrap()).unwrap();
+        t.set_pair(corn, steel, PairProperties::new(mu, 1.0, 0.0).unwrap())
+            .unwrap();
         assert_eq!(t.pair(steel, corn).friction, mu);
         assert_eq!(t.pair(corn, corn).friction, 0.4);
         // adding a third keeps the override
@@ -262,13 +283,36 @@ mod tests {
 
     #[test]
     fn bad_material_fields_are_named() {
-        assert!(Material::new("x", 0.0).unwrap_err().to_string().contains("density = 0"));
+        assert!(Material::new("x", 0.0)
+            .unwrap_err()
+            .to_string()
+            .contains("density = 0"));
         let m = Material::new("x", 1.0).unwrap();
-        assert!(m.clone().with_stiffness(-1.0, 1.0).unwrap_err().to_string().contains("normal_stiffness"));
-        assert!(m.clone().with_elastic(1e7, 0.5).unwrap_err().to_string().contains("poisson_ratio = 0.5"));
+        assert!(m
+            .clone()
+            .with_stiffness(-1.0, 1.0)
+            .unwrap_err()
+            .to_string()
+            .contains("normal_stiffness"));
+        assert!(m
+            .clone()
+            .with_elastic(1e7, 0.5)
+            .unwrap_err()
+            .to_string()
+            .contains("poisson_ratio = 0.5"));
         assert!(m.clone().with_elastic(1e7, -1.0).is_err());
-        assert!(m.clone().with_friction(-0.1).unwrap_err().to_string().contains("friction = -0.1"));
-        assert!(m.clone().with_restitution(0.0).unwrap_err().to_string().contains("restitution = 0"));
+        assert!(m
+            .clone()
+            .with_friction(-0.1)
+            .unwrap_err()
+            .to_string()
+            .contains("friction = -0.1"));
+        assert!(m
+            .clone()
+            .with_restitution(0.0)
+            .unwrap_err()
+            .to_string()
+            .contains("restitution = 0"));
         assert!(m.clone().with_restitution(1.01).is_err());
         assert!(m.with_rolling_friction(f64::NAN).is_err());
     }

@@ -115,7 +115,14 @@ impl<D: Dim> ParticleSet<D> {
         material_id: MaterialId,
     ) -> Result<usize, CoreError> {
         let id = ParticleId(self.next_id);
-        self.add_ball_with_id(id, position, velocity, radius, material.density, material_id)
+        self.add_ball_with_id(
+            id,
+            position,
+            velocity,
+            radius,
+            material.density,
+            material_id,
+        )
     }
 
     /// Adds a ball with an explicit global id and density (kg/m^3), e.g. a particle arriving from
@@ -200,12 +207,20 @@ impl<D: Dim> ParticleSet<D> {
 
     /// Translational kinetic energy, J.
     pub fn kinetic_energy_translational(&self) -> f64 {
-        self.mass.iter().zip(&self.velocity).map(|(m, v)| 0.5 * m * v.length_squared()).sum()
+        self.mass
+            .iter()
+            .zip(&self.velocity)
+            .map(|(m, v)| 0.5 * m * v.length_squared())
+            .sum()
     }
 
     /// Rotational kinetic energy, J.
     pub fn kinetic_energy_rotational(&self) -> f64 {
-        self.inertia.iter().zip(&self.omega).map(|(i, w)| 0.5 * i * w.length_squared()).sum()
+        self.inertia
+            .iter()
+            .zip(&self.omega)
+            .map(|(i, w)| 0.5 * i * w.length_squared())
+            .sum()
     }
 
     /// Total mass, kg.
@@ -229,10 +244,18 @@ mod tests {
     fn add_rejects_bad_input_by_name() {
         let m = Material::new("m", 1000.0).unwrap();
         let mut s = ParticleSet::<D3>::new();
-        let e = s.add_ball(DVec3::ZERO, DVec3::ZERO, -0.1, &m, MaterialId(0)).unwrap_err();
+        let e = s
+            .add_ball(DVec3::ZERO, DVec3::ZERO, -0.1, &m, MaterialId(0))
+            .unwrap_err();
         assert!(e.to_string().contains("radius = -0.1"), "{e}");
         let e = s
-            .add_ball(DVec3::new(f64::NAN, 0.0, 0.0), DVec3::ZERO, 0.1, &m, MaterialId(0))
+            .add_ball(
+                DVec3::new(f64::NAN, 0.0, 0.0),
+                DVec3::ZERO,
+                0.1,
+                &m,
+                MaterialId(0),
+            )
             .unwrap_err();
         assert!(e.to_string().contains("position"), "{e}");
         assert!(s.is_empty());
@@ -244,8 +267,14 @@ mod tests {
         let m = Material::new("m", 1000.0).unwrap();
         let mut s = ParticleSet::<D2>::with_depth(0.5).unwrap();
         for k in 0..4 {
-            s.add_ball(DVec2::new(k as f64, 0.0), DVec2::ZERO, 0.1 + k as f64 * 0.01, &m, MaterialId(0))
-                .unwrap();
+            s.add_ball(
+                DVec2::new(k as f64, 0.0),
+                DVec2::ZERO,
+                0.1 + k as f64 * 0.01,
+                &m,
+                MaterialId(0),
+            )
+            .unwrap();
         }
         s.permute(&[3, 1, 0, 2]);
         assert_eq!(s.id[0], ParticleId(3));

@@ -7,7 +7,11 @@ pub fn check_finite(field: &'static str, value: f64) -> Result<f64, CoreError> {
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(CoreError::InvalidParameter { field, value, requirement: "must be finite" })
+        Err(CoreError::InvalidParameter {
+            field,
+            value,
+            requirement: "must be finite",
+        })
     }
 }
 
@@ -16,7 +20,11 @@ pub fn check_positive(field: &'static str, value: f64) -> Result<f64, CoreError>
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
-        Err(CoreError::InvalidParameter { field, value, requirement: "must be finite and > 0" })
+        Err(CoreError::InvalidParameter {
+            field,
+            value,
+            requirement: "must be finite and > 0",
+        })
     }
 }
 
@@ -25,7 +33,11 @@ pub fn check_non_negative(field: &'static str, value: f64) -> Result<f64, CoreEr
     if value.is_finite() && value >= 0.0 {
         Ok(value)
     } else {
-        Err(CoreError::InvalidParameter { field, value, requirement: "must be finite and >= 0" })
+        Err(CoreError::InvalidParameter {
+            field,
+            value,
+            requirement: "must be finite and >= 0",
+        })
     }
 }
 
@@ -40,12 +52,24 @@ pub fn check_range(
     hi_inclusive: bool,
     requirement: &'static str,
 ) -> Result<f64, CoreError> {
-    let above = if lo_inclusive { value >= lo } else { value > lo };
-    let below = if hi_inclusive { value <= hi } else { value < hi };
+    let above = if lo_inclusive {
+        value >= lo
+    } else {
+        value > lo
+    };
+    let below = if hi_inclusive {
+        value <= hi
+    } else {
+        value < hi
+    };
     if value.is_finite() && above && below {
         Ok(value)
     } else {
-        Err(CoreError::InvalidParameter { field, value, requirement })
+        Err(CoreError::InvalidParameter {
+            field,
+            value,
+            requirement,
+        })
     }
 }
 
@@ -54,7 +78,10 @@ pub fn check_vector<V: VecOps>(field: &'static str, v: V) -> Result<V, CoreError
     if v.is_finite_vec() {
         Ok(v)
     } else {
-        Err(CoreError::NonFiniteVector { field, value: v.to_vec() })
+        Err(CoreError::NonFiniteVector {
+            field,
+            value: v.to_vec(),
+        })
     }
 }
 
@@ -65,11 +92,22 @@ mod tests {
     #[test]
     fn messages_name_field_and_value() {
         let e = check_positive("radius", -0.5).unwrap_err();
-        assert_eq!(e.to_string(), "invalid radius = -0.5: must be finite and > 0");
+        assert_eq!(
+            e.to_string(),
+            "invalid radius = -0.5: must be finite and > 0"
+        );
         assert!(check_positive("radius", f64::NAN).is_err());
         assert!(check_non_negative("friction", 0.0).is_ok());
         assert!(check_non_negative("friction", -1e-9).is_err());
-        let r = check_range("restitution", 0.0, 0.0, false, 1.0, true, "must be in (0, 1]");
+        let r = check_range(
+            "restitution",
+            0.0,
+            0.0,
+            false,
+            1.0,
+            true,
+            "must be in (0, 1]",
+        );
         assert!(r.unwrap_err().to_string().contains("restitution = 0"));
         assert!(check_range("restitution", 1.0, 0.0, false, 1.0, true, "").is_ok());
         let e = check_vector("position", glam::DVec3::new(0.0, f64::INFINITY, 0.0)).unwrap_err();
