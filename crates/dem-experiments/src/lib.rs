@@ -73,6 +73,7 @@
 //! - [`output`]: [`write_csv`], [`CsvWriter`], [`LinePlot`] (PNG, text drawn with an embedded font, so no system
 //!   fonts are needed), [`Progress`];
 //! - [`experiment`]: [`Experiment`], [`run_main`];
+//! - [`impact`]: the scene of the `impact` program (one collision), shared by its example and its tests;
 //! - [`fidelity`]: [`Fidelity`]; [`clock`]: the program's wall clock; [`error`]: [`ExperimentError`].
 #![warn(missing_docs)]
 
@@ -81,6 +82,7 @@ pub mod clock;
 pub mod error;
 pub mod experiment;
 pub mod fidelity;
+pub mod impact;
 pub mod metric;
 pub mod ordered_map;
 pub mod output;
