@@ -278,14 +278,15 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     }
 
     /// The stable time-step limit of the scene (s) and what sets it: the smallest critical step
-    /// `2 sqrt(m*/k)` over every material pair present (lightest and smallest particle of each
-    /// material) and every wall, with k the law's stiffer of normal and tangential stiffness
+    /// `2 sqrt(m*/k)` over every material pair that can touch (lightest and smallest particle of
+    /// each material; a material with a single particle has no self pair) and every wall, with k the law's stiffer of normal and tangential stiffness
     /// (Hertz: at an overlap of `expected_overlap_fraction` of the effective radius).
     pub fn stable_time_step(&mut self) -> Result<(f64, String), SimulationError> {
         self.resolve_params()?;
         let n = self.materials.len();
         let mut m_min = vec![f64::INFINITY; n];
         let mut r_min = vec![f64::INFINITY; n];
+        let mut count = vec![0usize; n];
         for i in 0..self.particles.len() {
             let k = self.particles.material[i].0 as usize;
             if k >= n {
@@ -295,6 +296,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                     count: n,
                 });
             }
+            count[k] += 1;
             m_min[k] = m_min[k].min(self.particles.mass[i]);
             r_min[k] = r_min[k].min(self.particles.radius[i]);
         }
@@ -305,7 +307,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 continue;
             }
             for b in a..n {
-                if !m_min[b].is_finite() {
+                // a material pair is possible only with two particles (a lone ball of a
+                // material cannot touch another of the same material)
+                if !m_min[b].is_finite() || (a == b && count[a] < 2) {
                     continue;
                 }
                 let m = m_min[a] * m_min[b] / (m_min[a] + m_min[b]);

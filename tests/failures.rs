@@ -18,6 +18,8 @@ fn world() -> (World<D3, LinearSpringDashpot>, MaterialId) {
 fn time_step_above_the_stable_limit_is_refused_naming_both() {
     let (mut w, m) = world();
     w.add_ball(DVec3::ZERO, DVec3::ZERO, 0.01, m).unwrap();
+    w.add_ball(DVec3::new(1.0, 0.0, 0.0), DVec3::ZERO, 0.01, m)
+        .unwrap();
     let (limit, _) = w.stable_time_step().unwrap();
     // two particles of kn = 1e5 in series (5e4 N/m), m* = m/2
     let mass = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * 1e-6;

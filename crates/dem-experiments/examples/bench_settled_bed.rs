@@ -34,7 +34,11 @@ fn resolve_bed(p: &PathBuf) -> PathBuf {
     if p.exists() || p.components().count() > 1 {
         return p.clone();
     }
-    for dir in ["../shared/peer-bench", "../../shared/peer-bench", "shared/peer-bench"] {
+    for dir in [
+        "../shared/peer-bench",
+        "../../shared/peer-bench",
+        "shared/peer-bench",
+    ] {
         let c = PathBuf::from(dir).join(p);
         if c.exists() {
             return c;
@@ -47,7 +51,8 @@ fn main() {
     let cli: Cli = parse_or_exit();
     run_main("bench_settled_bed", &cli.common, |exp| {
         let path = resolve_bed(&cli.bed);
-        let bed = read_xyzr(&path).map_err(|e| ExperimentError::bad_flag("--bed", path.display(), e.to_string()))?;
+        let bed = read_xyzr(&path)
+            .map_err(|e| ExperimentError::bad_flag("--bed", path.display(), e.to_string()))?;
         let (lx, ly) = match &cli.box_ {
             Some(s) => {
                 let v = vector("--box", s, 2)?;
@@ -83,14 +88,19 @@ fn main() {
         let ke = world.particles.kinetic_energy_translational()
             + world.particles.kinetic_energy_rotational();
         let mut report = exp.report(3);
-        report.particles(n).stepping(cli.warmup + cli.steps, BENCH_DT);
+        report
+            .particles(n)
+            .stepping(cli.warmup + cli.steps, BENCH_DT);
         report
             .metric("particle_steps_per_s", n as f64 * cli.steps as f64 / timed)
             .metric("seconds_per_step", timed / cli.steps as f64)
             .metric("contacts_per_particle", world.coordination_number())
             .metric("kinetic_energy_j", ke)
             .metric("neighbor_rebuilds", world.neighbor_rebuilds() as f64)
-            .metric("timed_neighbor_rebuilds", (world.neighbor_rebuilds() - rebuilds_before) as f64)
+            .metric(
+                "timed_neighbor_rebuilds",
+                (world.neighbor_rebuilds() - rebuilds_before) as f64,
+            )
             .metric("wall_contacts", world.touching_wall_contacts() as f64)
             .metric("neighbor_pairs", world.neighbor_pairs() as f64);
         // contacts per particle of the same bed and law in the peers (peer-bench README table)

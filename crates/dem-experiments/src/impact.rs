@@ -514,17 +514,8 @@ fn linear_setup<D: Dim>(cfg: &ImpactConfig) -> Result<Setup<D, LinearSpringDashp
     let law = LinearSpringDashpot::new().with_tension(cfg.allow_tension);
     let (pair_params, wall_params) = match cfg.target {
         Target::Particle => (Some(direct), None),
-        // With one particle no particle-particle contact can happen, but the World's stable limit still takes
-        // the self pair of the particle's material (m* = m/2, so a limit 1/sqrt(2) of the wall contact's). A soft
-        // stand-in for that impossible contact keeps the World's limit the contract's: the wall contact's.
-        Target::Wall => (
-            Some(LinearParams {
-                kn: direct.kn * 1e-3,
-                ks: direct.ks * 1e-3,
-                ..direct
-            }),
-            Some(direct),
-        ),
+        // a lone particle has no self pair in the World's stable limit: only the wall contact counts
+        Target::Wall => (None, Some(direct)),
     };
     Ok(Setup {
         law,

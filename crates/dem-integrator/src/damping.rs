@@ -22,7 +22,15 @@ impl LocalDamping {
 
     /// Validated: 0 <= alpha < 1.
     pub fn new(alpha: f64) -> Result<Self, IntegratorError> {
-        check_range("local_damping_alpha", alpha, 0.0, true, 1.0, false, "must be in [0, 1)")?;
+        check_range(
+            "local_damping_alpha",
+            alpha,
+            0.0,
+            true,
+            1.0,
+            false,
+            "must be in [0, 1)",
+        )?;
         Ok(Self { alpha })
     }
 
@@ -44,7 +52,10 @@ mod tests {
         let f = d.force(DVec3::new(2.0, -1.0, 4.0), DVec3::new(1.0, 1.0, 0.0));
         assert_eq!(f, DVec3::new(-1.4, -0.7, 0.0));
         assert!((d.force(3.0f64, -1.0) - 2.1).abs() < 1e-15);
-        assert!(LocalDamping::new(1.0).unwrap_err().to_string().contains("local_damping_alpha = 1"));
+        assert!(LocalDamping::new(1.0)
+            .unwrap_err()
+            .to_string()
+            .contains("local_damping_alpha = 1"));
         assert!(LocalDamping::new(-0.1).is_err());
         assert!(LocalDamping::new(0.0).is_ok());
     }

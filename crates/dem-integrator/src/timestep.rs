@@ -23,8 +23,19 @@ impl TimeStep {
     /// `dt = safety * limit`, safety in (0, 1].
     pub fn from_limit(limit: f64, safety: f64) -> Result<Self, IntegratorError> {
         check_positive("stable_time_step", limit)?;
-        check_range("safety_factor", safety, 0.0, false, 1.0, true, "must be in (0, 1]")?;
-        Ok(Self { dt: safety * limit, limit })
+        check_range(
+            "safety_factor",
+            safety,
+            0.0,
+            false,
+            1.0,
+            true,
+            "must be in (0, 1]",
+        )?;
+        Ok(Self {
+            dt: safety * limit,
+            limit,
+        })
     }
 
     /// Checks a requested `dt` (> 0) against the stable `limit`; `reason` says what sets the limit.
@@ -32,7 +43,11 @@ impl TimeStep {
         check_positive("dt", dt)?;
         check_positive("stable_time_step", limit)?;
         if dt > limit {
-            return Err(IntegratorError::UnstableTimeStep { dt, limit, reason: reason.to_string() });
+            return Err(IntegratorError::UnstableTimeStep {
+                dt,
+                limit,
+                reason: reason.to_string(),
+            });
         }
         Ok(Self { dt, limit })
     }
@@ -48,7 +63,10 @@ mod tests {
         let s = e.to_string();
         assert!(s.contains("2e-5") && s.contains("1e-5"), "{s}");
         assert!(TimeStep::checked(1e-5, 1e-5, "").is_ok());
-        assert!(TimeStep::checked(-1.0, 1e-5, "").unwrap_err().to_string().contains("dt = -1"));
+        assert!(TimeStep::checked(-1.0, 1e-5, "")
+            .unwrap_err()
+            .to_string()
+            .contains("dt = -1"));
         assert!(TimeStep::checked(f64::NAN, 1e-5, "").is_err());
         let t = TimeStep::from_limit(1e-4, 0.2).unwrap();
         assert!((t.dt - 2e-5).abs() < 1e-20);

@@ -31,7 +31,15 @@ impl VelocityVerlet {
     /// `v += F/m h`, `omega += T/I h` for every particle (`h` is usually `dt/2`). Particles with
     /// `inv_mass = 0` (fixed) do not move.
     pub fn kick<D: Dim>(p: &mut ParticleSet<D>, h: f64) {
-        let ParticleSet { velocity, omega, force, torque, inv_mass, inv_inertia, .. } = p;
+        let ParticleSet {
+            velocity,
+            omega,
+            force,
+            torque,
+            inv_mass,
+            inv_inertia,
+            ..
+        } = p;
         velocity
             .par_chunks_mut(CHUNK)
             .zip(force.par_chunks(CHUNK))
@@ -62,7 +70,15 @@ impl VelocityVerlet {
         extra_force: &[D::Vector],
         extra_torque: &[D::AngVector],
     ) -> f64 {
-        let ParticleSet { velocity, omega, force, torque, inv_mass, inv_inertia, .. } = p;
+        let ParticleSet {
+            velocity,
+            omega,
+            force,
+            torque,
+            inv_mass,
+            inv_inertia,
+            ..
+        } = p;
         let lin: Vec<f64> = velocity
             .par_chunks_mut(CHUNK)
             .zip(force.par_chunks(CHUNK))
@@ -100,10 +116,19 @@ impl VelocityVerlet {
     /// index whose new position is not finite (checked in the same pass, so the check costs no
     /// extra memory traffic), or `None`.
     pub fn drift<D: Dim>(p: &mut ParticleSet<D>, dt: f64) -> Option<usize> {
-        let ParticleSet { position, velocity, orientation, omega, .. } = p;
+        let ParticleSet {
+            position,
+            velocity,
+            orientation,
+            omega,
+            ..
+        } = p;
         let bad = AtomicUsize::new(usize::MAX);
-        position.par_chunks_mut(CHUNK).zip(velocity.par_chunks(CHUNK)).enumerate().for_each(
-            |(c, (x, v))| {
+        position
+            .par_chunks_mut(CHUNK)
+            .zip(velocity.par_chunks(CHUNK))
+            .enumerate()
+            .for_each(|(c, (x, v))| {
                 let mut ok = true;
                 for k in 0..x.len() {
                     x[k] += v[k] * dt;
@@ -113,13 +138,15 @@ impl VelocityVerlet {
                     let first = x.iter().position(|x| !x.is_finite_vec()).unwrap_or(0);
                     bad.fetch_min(c * CHUNK + first, Ordering::Relaxed);
                 }
-            },
-        );
-        orientation.par_chunks_mut(CHUNK).zip(omega.par_chunks(CHUNK)).for_each(|(q, w)| {
-            for k in 0..q.len() {
-                q[k] = D::integrate_rotation(q[k], w[k], dt);
-            }
-        });
+            });
+        orientation
+            .par_chunks_mut(CHUNK)
+            .zip(omega.par_chunks(CHUNK))
+            .for_each(|(q, w)| {
+                for k in 0..q.len() {
+                    q[k] = D::integrate_rotation(q[k], w[k], dt);
+                }
+            });
         match bad.into_inner() {
             usize::MAX => None,
             i => Some(i),
@@ -140,7 +167,8 @@ mod tests {
         let mat = Material::new("m", 1000.0).unwrap();
         let run = |dt: f64| {
             let mut p = ParticleSet::<D3>::new();
-            p.add_ball(DVec3::X, DVec3::ZERO, 0.1, &mat, MaterialId(0)).unwrap();
+            p.add_ball(DVec3::X, DVec3::ZERO, 0.1, &mat, MaterialId(0))
+                .unwrap();
             let k = p.mass[0] * 4.0; // w = 2 rad/s
             let steps = (1.0 / dt).round() as usize;
             p.force[0] = -p.position[0] * k;
@@ -155,30 +183,49 @@ mod tests {
         let e1 = run(1e-2);
         let e2 = run(5e-3);
         let ratio = e1 / e2;
-        assert!((ratio - 4.0).abs() < 0.4, "error ratio {ratio} (e1 {e1:e}, e2 {e2:e})");
+        assert!(
+            (ratio - 4.0).abs() < 0.4,
+            "error ratio {ratio} (e1 {e1:e}, e2 {e2:e})"
+        );
     }
 
     #[test]
     fn kick_work_equals_kinetic_energy_change() {
         let mat = Material::new("m", 1000.0).unwrap();
         let mut p = ParticleSet::<D2>::with_depth(0.1).unwrap();
-        p.add_ball(DVec2::new(0.0, 0.0), DVec2::new(1.0, -2.0), 0.05, &mat, MaterialId(0))
-            .unwrap();
+        p.add_ball(
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, -2.0),
+            0.05,
+            &mat,
+            MaterialId(0),
+        )
+        .unwrap();
         p.omega[0] = 3.0;
         p.force[0] = DVec2::new(-4.0, 1.0);
         p.torque[0] = -0.02;
         let ke0 = p.kinetic_energy_translational() + p.kinetic_energy_rotational();
         let w = VelocityVerlet::kick_with_work(&mut p, 1e-3, &[DVec2::new(-4.0, 1.0)], &[-0.02]);
         let ke1 = p.kinetic_energy_translational() + p.kinetic_energy_rotational();
-        assert!(((ke1 - ke0) - w).abs() < 1e-15 * ke0.max(1.0), "{} vs {w}", ke1 - ke0);
+        assert!(
+            ((ke1 - ke0) - w).abs() < 1e-15 * ke0.max(1.0),
+            "{} vs {w}",
+            ke1 - ke0
+        );
     }
 
     #[test]
     fn deterministic_sum_is_thread_independent() {
         let f = |i: usize| ((i as f64) * 0.37).sin() * 1e3;
         let n = 100_000;
-        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-        let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let two = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
         let a = one.install(|| deterministic_sum(n, f));
         let b = two.install(|| deterministic_sum(n, f));
         assert_eq!(a.to_bits(), b.to_bits());

@@ -43,9 +43,14 @@ impl<D: Dim> WallShape<D> {
         check_vector("plane normal", normal)?;
         let len = normal.length();
         if len <= 0.0 || !len.is_finite() {
-            return Err(WallError::ZeroLength { field: "plane normal" });
+            return Err(WallError::ZeroLength {
+                field: "plane normal",
+            });
         }
-        Ok(Self::Plane { point, normal: normal / len })
+        Ok(Self::Plane {
+            point,
+            normal: normal / len,
+        })
     }
 
     /// A segment from `a` to `b` (distinct points).
@@ -94,7 +99,11 @@ impl<D: Dim> WallShape<D> {
                 }
             }
         };
-        Some(WallContact { normal, overlap: r - d, wall_point: q })
+        Some(WallContact {
+            normal,
+            overlap: r - d,
+            wall_point: q,
+        })
     }
 
     /// Moves the shape by `delta` (m).
