@@ -12,7 +12,7 @@
 //!   the disc radii (see [`HertzMindlin`]); the disc's `--depth` sets its mass and inertia.
 //! - Damping from `--restitution` with the same critical damping ratio in shear as in normal
 //!   ([`DashpotSpec::Restitution`]; Hertz: the Tsuji form of LIGGGHTS), Coulomb cap on the whole normal force
-//!   ([`CoulombCap::Total`]), `--allow-tension` lets the normal dashpot pull.
+//!   ([`dem::dem_contact::CoulombCap::Total`]), `--allow-tension` lets the normal dashpot pull.
 //!
 //! ## Frame
 //! 3D: the wall is the plane z = 0 with normal +z, the particle starts just out of contact above it (a gap of
