@@ -623,8 +623,13 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         self.prepare()?;
         let dt = self.dt.unwrap_or(self.config.safety_factor * self.limit);
         let h = 0.5 * dt;
-        self.half_kick(h);
-        if let Some(i) = VelocityVerlet::drift(&mut self.particles, dt) {
+        let bad = if self.config.track_energy && self.config.local_damping.is_some() {
+            self.half_kick(h);
+            VelocityVerlet::drift(&mut self.particles, dt)
+        } else {
+            VelocityVerlet::kick_drift(&mut self.particles, h, dt)
+        };
+        if let Some(i) = bad {
             return Err(SimulationError::NonFinite {
                 step: self.steps,
                 particle: self.particles.id[i],

@@ -112,6 +112,57 @@ impl VelocityVerlet {
         lin.iter().sum::<f64>() + ang.iter().sum::<f64>()
     }
 
+    /// A half kick by `h` followed by a drift by `dt`, fused into one pass over the particle
+    /// arrays (the same arithmetic as [`VelocityVerlet::kick`] then [`VelocityVerlet::drift`],
+    /// so the same bits). Returns the smallest index whose new position is not finite.
+    pub fn kick_drift<D: Dim>(p: &mut ParticleSet<D>, h: f64, dt: f64) -> Option<usize> {
+        let ParticleSet {
+            position,
+            velocity,
+            omega,
+            orientation,
+            force,
+            torque,
+            inv_mass,
+            inv_inertia,
+            ..
+        } = p;
+        let bad = AtomicUsize::new(usize::MAX);
+        position
+            .par_chunks_mut(CHUNK)
+            .zip(velocity.par_chunks_mut(CHUNK))
+            .zip(force.par_chunks(CHUNK))
+            .zip(inv_mass.par_chunks(CHUNK))
+            .enumerate()
+            .for_each(|(c, (((x, v), f), im))| {
+                let mut ok = true;
+                for k in 0..x.len() {
+                    v[k] += f[k] * (im[k] * h);
+                    x[k] += v[k] * dt;
+                    ok &= x[k].is_finite_vec();
+                }
+                if !ok {
+                    let first = x.iter().position(|x| !x.is_finite_vec()).unwrap_or(0);
+                    bad.fetch_min(c * CHUNK + first, Ordering::Relaxed);
+                }
+            });
+        orientation
+            .par_chunks_mut(CHUNK)
+            .zip(omega.par_chunks_mut(CHUNK))
+            .zip(torque.par_chunks(CHUNK))
+            .zip(inv_inertia.par_chunks(CHUNK))
+            .for_each(|(((q, w), t), ii)| {
+                for k in 0..q.len() {
+                    w[k] += t[k] * (ii[k] * h);
+                    q[k] = D::integrate_rotation(q[k], w[k], dt);
+                }
+            });
+        match bad.into_inner() {
+            usize::MAX => None,
+            i => Some(i),
+        }
+    }
+
     /// `x += v dt` and the orientation advanced by the spin over `dt`. Returns the smallest
     /// index whose new position is not finite (checked in the same pass, so the check costs no
     /// extra memory traffic), or `None`.
@@ -187,6 +238,32 @@ mod tests {
             (ratio - 4.0).abs() < 0.4,
             "error ratio {ratio} (e1 {e1:e}, e2 {e2:e})"
         );
+    }
+
+    #[test]
+    fn fused_kick_drift_gives_the_same_bits() {
+        let mat = Material::new("m", 1000.0).unwrap();
+        let mut a = ParticleSet::<D3>::new();
+        for k in 0..5000 {
+            let x = DVec3::new(k as f64 * 0.1, (k as f64).sin(), 0.0);
+            a.add_ball(
+                x,
+                DVec3::new(0.3, -0.1, k as f64 * 1e-3),
+                0.01,
+                &mat,
+                MaterialId(0),
+            )
+            .unwrap();
+            a.force[k] = DVec3::new((k as f64).cos(), 0.5, -1.0);
+            a.torque[k] = DVec3::new(1e-6, -2e-6, (k as f64) * 1e-9);
+        }
+        let mut b = a.clone();
+        VelocityVerlet::kick(&mut a, 5e-4);
+        assert!(VelocityVerlet::drift(&mut a, 1e-3).is_none());
+        assert!(VelocityVerlet::kick_drift(&mut b, 5e-4, 1e-3).is_none());
+        assert_eq!(a, b);
+        b.velocity[4000].x = f64::NAN;
+        assert_eq!(VelocityVerlet::kick_drift(&mut b, 5e-4, 1e-3), Some(4000));
     }
 
     #[test]
