@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 sizes=${1:-"5000 20000 80000"}; warm=${2:-1000}; steps=${3:-5000}
 peer=../shared/peer-bench/run-peer.sh
 cargo build --release -q -p dem-experiments --example bench_settled_bed
-bin=target/release/examples/bench_settled_bed
+bin=${CARGO_TARGET_DIR:-target}/release/examples/bench_settled_bed
 out=$(mktemp -d)
 printf '| code | N | threads/ranks | M particle-steps/s | contacts per particle |\n| --- | --- | --- | --- | --- |\n'
 for n in $sizes; do

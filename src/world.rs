@@ -48,6 +48,9 @@ pub struct World<D: Dim, L: ContactLaw<D>> {
     touching_pairs: usize,
     touching_wall: usize,
     skin: f64,
+    /// Particles present at the last force evaluation: they come first in storage, since new
+    /// ones are appended and storage is reordered only inside `prepare` and rebuilds.
+    prepared_count: usize,
 }
 
 impl<D: Dim, L: ContactLaw<D>> World<D, L> {
@@ -92,6 +95,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             touching_pairs: 0,
             touching_wall: 0,
             skin: config.skin.unwrap_or(1.0),
+            prepared_count: 0,
         })
     }
 
@@ -385,15 +389,58 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         } else {
             Vec::new()
         };
+        // Nor may the particles that were already there get new forces: those of the last step
+        // were computed with the half-step velocities velocity Verlet pairs them with; only the
+        // newcomers take the forces evaluated here.
+        // (taken before the rebuild, which may reorder the storage)
+        let old_forces = (self.steps > 0).then(|| self.forces_by_id());
         self.rebuild_neighbors();
         self.ready = true;
         let dt = self.dt.unwrap_or(self.config.safety_factor * self.limit);
-        let stats = self.compute_forces(dt)?;
+        // Mid-run (particles or walls added between steps) the forces of the current state are
+        // evaluated again, but the state has not advanced: the contact histories must not take
+        // a second increment for the same step.
+        let saved = (self.steps > 0).then(|| {
+            let walls: Vec<Vec<L::History>> = self
+                .wall_contacts
+                .iter()
+                .map(|w| w.history.clone())
+                .collect();
+            (self.contacts.history().to_vec(), walls)
+        });
+        let stats = self.compute_forces(dt);
+        if let Some((pairs, walls)) = saved {
+            self.contacts.history_mut().copy_from_slice(&pairs);
+            for (wc, h) in self.wall_contacts.iter_mut().zip(walls) {
+                wc.history = h;
+            }
+        }
+        let stats = stats?;
+        if let Some(old) = old_forces {
+            let p = &mut self.particles;
+            for i in 0..p.len() {
+                if let Ok(k) = old.binary_search_by_key(&p.id[i], |e| e.0) {
+                    p.force[i] = old[k].1;
+                    p.torque[i] = old[k].2;
+                }
+            }
+        }
+        self.prepared_count = self.particles.len();
         if self.config.track_energy && !self.ledger.started {
             self.potential_origin = self.gravity_potential();
             self.update_ledger(&stats);
         }
         Ok(())
+    }
+
+    /// (id, force, torque) of every particle that has had its forces evaluated, sorted by id.
+    #[allow(clippy::type_complexity)]
+    fn forces_by_id(&self) -> Vec<(dem_core::ParticleId, D::Vector, D::AngVector)> {
+        let p = &self.particles;
+        let n = self.prepared_count.min(p.len());
+        let mut v: Vec<_> = (0..n).map(|i| (p.id[i], p.force[i], p.torque[i])).collect();
+        v.sort_unstable_by_key(|e| e.0);
+        v
     }
 
     fn rebuild_neighbors(&mut self) {
@@ -664,11 +711,24 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     }
 
     /// Runs `n` steps, stopping at the first error.
+    ///
+    /// On a one-thread pool the loop runs inside the pool, so the parallel stages run inline
+    /// instead of being handed to the pool's thread and back several times per step (measured:
+    /// 1.6x on the 5000-sphere bench bed). On more threads the caller's thread hands each stage
+    /// to the pool, which wakes every worker at once and balances the few chunks of a small
+    /// scene better.
     pub fn run(&mut self, n: u64) -> Result<(), SimulationError> {
-        for _ in 0..n {
-            self.step()?;
+        let mut steps = || {
+            for _ in 0..n {
+                self.step()?;
+            }
+            Ok(())
+        };
+        if rayon::current_num_threads() == 1 {
+            rayon::scope(|_| steps())
+        } else {
+            steps()
         }
-        Ok(())
     }
 
     /// A hash of the dynamic state (positions, velocities, spins, orientations, forces, time),

@@ -86,3 +86,26 @@ fn same_bits_on_one_and_two_threads_3d() {
 fn same_bits_on_one_and_two_threads_2d() {
     assert_eq!(hash_on::<D2>(1), hash_on::<D2>(2));
 }
+
+/// Adding a particle between steps re-evaluates the forces of the current state; the contact
+/// histories of the existing contacts must not take a second increment for that step. A ball
+/// added far away changes nothing, so the run must match one without it, bit for bit (positions
+/// of the original particles).
+#[test]
+fn adding_a_far_particle_mid_run_changes_nothing() {
+    let run = |add: bool| {
+        let mut w = scene::<D3>();
+        w.run(300).unwrap();
+        if add {
+            let m = w.particles.material[0];
+            w.add_ball(DVec3::new(0.1, 0.025, 10.0), DVec3::ZERO, 0.003, m)
+                .unwrap();
+        }
+        w.run(300).unwrap();
+        let n = w.particles.len() - usize::from(add);
+        w.particles.position[..n].to_vec()
+    };
+    let (a, b) = (run(false), run(true));
+    let diff = a.iter().zip(&b).filter(|(x, y)| x != y).count();
+    assert_eq!(diff, 0, "{diff} of {} particles differ", a.len());
+}

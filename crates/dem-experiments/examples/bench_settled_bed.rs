@@ -69,19 +69,22 @@ fn main() {
         let mut world = settled_bed_world(&bed, lx, ly).run_failed("building the scene")?;
         let n = world.particles.len();
         let progress = exp.progress(cli.warmup + cli.steps, "stepping");
-        for k in 0..cli.warmup {
-            world.step().run_failed("warm-up")?;
-            if k % 100 == 0 {
-                progress.set_position(k);
-            }
+        // in blocks of 100 steps, so the progress bar moves; `World::run` steps inside the pool
+        let mut done = 0;
+        while done < cli.warmup {
+            let n = (cli.warmup - done).min(100);
+            world.run(n).run_failed("warm-up")?;
+            done += n;
+            progress.set_position(done);
         }
         let rebuilds_before = world.neighbor_rebuilds();
         let t0 = Instant::now();
-        for k in 0..cli.steps {
-            world.step().run_failed("timed run")?;
-            if k % 100 == 0 {
-                progress.set_position(cli.warmup + k);
-            }
+        let mut done = 0;
+        while done < cli.steps {
+            let n = (cli.steps - done).min(100);
+            world.run(n).run_failed("timed run")?;
+            done += n;
+            progress.set_position(cli.warmup + done);
         }
         let timed = t0.elapsed().as_secs_f64();
         progress.finish();
