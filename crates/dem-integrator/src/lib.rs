@@ -50,3 +50,8 @@ pub use damping::LocalDamping;
 pub use error::IntegratorError;
 pub use timestep::TimeStep;
 pub use verlet::{deterministic_sum, VelocityVerlet, CHUNK};
+
+/// The items most programs need.
+pub mod prelude {
+    pub use crate::{IntegratorError, LocalDamping, TimeStep, VelocityVerlet};
+}

@@ -38,3 +38,8 @@ mod wall;
 pub use error::WallError;
 pub use shape::{WallContact, WallShape};
 pub use wall::Wall;
+
+/// The items most programs need.
+pub mod prelude {
+    pub use crate::{Wall, WallContact, WallError, WallShape};
+}
