@@ -264,6 +264,18 @@ pub(crate) struct WallForce<D: Dim> {
     pub touching: bool,
 }
 
+impl<D: Dim> WallForce<D> {
+    /// No contact for the candidate at `x`.
+    fn none(x: D::Vector) -> Self {
+        Self {
+            force: D::Vector::ZERO,
+            torque: D::AngVector::ZERO,
+            point: x,
+            touching: false,
+        }
+    }
+}
+
 /// Computes the contacts of one wall with its candidates. Sequential: a wall has few contacts
 /// compared with the particle pairs, and the fixed order keeps the wall load reproducible.
 #[allow(clippy::too_many_arguments)]
@@ -284,12 +296,7 @@ pub(crate) fn wall_forces<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
         let r = p.radius[i];
         let Some(c) = wall.shape.contact(x, r) else {
             wc.history[k] = L::History::default();
-            out.push(WallForce {
-                force: D::Vector::ZERO,
-                torque: D::AngVector::ZERO,
-                point: x,
-                touching: false,
-            });
+            out.push(WallForce::none(x));
             continue;
         };
         let ratio = c.overlap / r;
@@ -299,12 +306,7 @@ pub(crate) fn wall_forces<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
             stats.worst_overlap = c.overlap;
         }
         if p.inv_mass[i] == 0.0 {
-            out.push(WallForce {
-                force: D::Vector::ZERO,
-                torque: D::AngVector::ZERO,
-                point: x,
-                touching: false,
-            });
+            out.push(WallForce::none(x));
             continue;
         }
         stats.touching += 1;
