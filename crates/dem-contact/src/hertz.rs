@@ -5,7 +5,7 @@ use crate::{
     ContactError, ContactInput, ContactLaw, ContactOutput, CoulombCap, Dashpot, DashpotSpec,
 };
 use dem_core::{
-    check_non_negative, check_positive, check_range, Dim, Material, PairProperties, VecOps,
+    check_non_negative, check_poisson, check_positive, Dim, Material, PairProperties, VecOps,
 };
 use serde::{Deserialize, Serialize};
 
@@ -143,15 +143,7 @@ impl HertzParams {
 
 fn checked_elastic(m: &Material) -> Result<(f64, f64), ContactError> {
     let e = check_positive("youngs_modulus", m.youngs_modulus)?;
-    let nu = check_range(
-        "poisson_ratio",
-        m.poisson_ratio,
-        -1.0,
-        false,
-        0.5,
-        false,
-        "must be in (-1, 0.5)",
-    )?;
+    let nu = check_poisson(m.poisson_ratio)?;
     Ok((e, nu))
 }
 

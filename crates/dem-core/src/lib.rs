@@ -41,7 +41,9 @@ pub use error::CoreError;
 pub use glam::{DQuat, DVec2, DVec3};
 pub use material::{Material, MaterialId, MaterialTable, PairProperties};
 pub use particles::{ParticleId, ParticleSet, NO_BODY};
-pub use validate::{check_finite, check_non_negative, check_positive, check_range, check_vector};
+pub use validate::{
+    check_finite, check_non_negative, check_poisson, check_positive, check_range, check_vector,
+};
 
 /// The items most programs need.
 pub mod prelude {

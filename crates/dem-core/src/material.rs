@@ -1,6 +1,6 @@
 //! Materials and the properties of material pairs.
 
-use crate::validate::{check_non_negative, check_positive, check_range};
+use crate::validate::{check_non_negative, check_poisson, check_positive, check_range};
 use crate::CoreError;
 use serde::{Deserialize, Serialize};
 
@@ -66,15 +66,7 @@ impl Material {
     /// Sets Young's modulus (Pa) and Poisson's ratio.
     pub fn with_elastic(mut self, youngs: f64, poisson: f64) -> Result<Self, CoreError> {
         self.youngs_modulus = check_positive("youngs_modulus", youngs)?;
-        self.poisson_ratio = check_range(
-            "poisson_ratio",
-            poisson,
-            -1.0,
-            false,
-            0.5,
-            false,
-            "must be in (-1, 0.5)",
-        )?;
+        self.poisson_ratio = check_poisson(poisson)?;
         Ok(self)
     }
 
@@ -102,15 +94,7 @@ impl Material {
         check_positive("normal_stiffness", self.normal_stiffness)?;
         check_positive("shear_stiffness", self.shear_stiffness)?;
         check_positive("youngs_modulus", self.youngs_modulus)?;
-        check_range(
-            "poisson_ratio",
-            self.poisson_ratio,
-            -1.0,
-            false,
-            0.5,
-            false,
-            "must be in (-1, 0.5)",
-        )?;
+        check_poisson(self.poisson_ratio)?;
         check_non_negative("friction", self.friction)?;
         check_restitution(self.restitution)?;
         check_non_negative("rolling_friction", self.rolling_friction)?;

@@ -73,6 +73,20 @@ pub fn check_range(
     }
 }
 
+/// A Poisson's ratio, in (-1, 0.5) (the range where an isotropic solid is stable and
+/// compressible).
+pub fn check_poisson(value: f64) -> Result<f64, CoreError> {
+    check_range(
+        "poisson_ratio",
+        value,
+        -1.0,
+        false,
+        0.5,
+        false,
+        "must be in (-1, 0.5)",
+    )
+}
+
 /// Every component of `v` must be finite.
 pub fn check_vector<V: VecOps>(field: &'static str, v: V) -> Result<V, CoreError> {
     if v.is_finite_vec() {
