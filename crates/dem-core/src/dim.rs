@@ -202,6 +202,37 @@ pub trait Dim: Copy + Clone + Debug + Default + PartialEq + Send + Sync + 'stati
     /// Advances an orientation by a constant spin `w` (rad/s) over `dt` (s) with the exact
     /// exponential map (unit quaternion kept normalised in 3D).
     fn integrate_rotation(q: Self::Rotation, w: Self::AngVector, dt: f64) -> Self::Rotation;
+    /// Torque-free rotation over `dt` (s) of a rigid body with world angular momentum
+    /// `l_world` (kg m^2/s, constant in a torque-free drift) and inverse principal moments
+    /// `inv_principal` (1/(kg m^2); 0 locks rotation about that principal axis). `q` maps the
+    /// body's principal frame to the world.
+    ///
+    /// 2D: `q + L/I dt`, exact. 3D: the symmetric splitting of Dullweber, Leimkuhler &
+    /// McLachlan (1997, J. Chem. Phys. 107, 5840), the rotation part of NO_SQUISH (Miller et
+    /// al. 2002): `R1(dt/2) R2(dt/2) R3(dt) R2(dt/2) R1(dt/2)`, each `Rk` the exact free rotation
+    /// about principal axis k alone. Second order, symplectic, time-reversible; it conserves the
+    /// world angular momentum to round-off and keeps the kinetic energy error bounded, for any
+    /// (asymmetric) inertia.
+    fn free_rotation(
+        q: Self::Rotation,
+        l_world: Self::AngVector,
+        inv_principal: Self::AngVector,
+        dt: f64,
+    ) -> Self::Rotation;
+    /// World angular velocity (rad/s) of a body with orientation `q`, world angular momentum
+    /// `l_world` and inverse principal moments `inv_principal`: `q (I^-1 (q^-1 L))`.
+    fn body_omega(
+        q: Self::Rotation,
+        l_world: Self::AngVector,
+        inv_principal: Self::AngVector,
+    ) -> Self::AngVector;
+    /// World angular momentum (kg m^2/s) of a body with orientation `q`, principal moments
+    /// `principal` and world angular velocity `omega`: `q (I (q^-1 w))`.
+    fn body_angular_momentum(
+        q: Self::Rotation,
+        omega: Self::AngVector,
+        principal: Self::AngVector,
+    ) -> Self::AngVector;
     /// The unit vector "up", opposite to gravity by default: +y in 2D, +z in 3D.
     fn up() -> Self::Vector;
     /// Volume of a ball (m^3): a sphere 4/3 pi r^3, or a disc of out-of-plane depth `depth`
@@ -253,6 +284,15 @@ impl Dim for D2 {
     #[inline]
     fn integrate_rotation(q: f64, w: f64, dt: f64) -> f64 {
         q + w * dt
+    }
+    fn free_rotation(q: f64, l_world: f64, inv_principal: f64, dt: f64) -> f64 {
+        q + l_world * inv_principal * dt
+    }
+    fn body_omega(_q: f64, l_world: f64, inv_principal: f64) -> f64 {
+        l_world * inv_principal
+    }
+    fn body_angular_momentum(_q: f64, omega: f64, principal: f64) -> f64 {
+        omega * principal
     }
     fn up() -> DVec2 {
         DVec2::Y
@@ -319,6 +359,34 @@ impl Dim for D3 {
     fn integrate_rotation(q: DQuat, w: DVec3, dt: f64) -> DQuat {
         (D3::quat_exp(w * dt) * q).normalize()
     }
+    fn free_rotation(q: DQuat, l_world: DVec3, inv_principal: DVec3, dt: f64) -> DQuat {
+        let mut q = q;
+        let mut l = q.inverse() * l_world;
+        let h = 0.5 * dt;
+        for (axis, t) in [(0, h), (1, h), (2, dt), (1, h), (0, h)] {
+            // free rotation about body axis `axis` at rate w = L_k / I_k: the body turns by
+            // +w t about the axis, so its body-frame angular momentum turns by -w t
+            let angle = l[axis] * inv_principal[axis] * t;
+            if angle == 0.0 {
+                continue;
+            }
+            let (s, c) = angle.sin_cos();
+            let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+            let (la, lb) = (l[a], l[b]);
+            l[a] = c * la + s * lb;
+            l[b] = -s * la + c * lb;
+            let mut e = DVec3::ZERO;
+            e[axis] = 1.0;
+            q *= DQuat::from_axis_angle(e, angle);
+        }
+        q.normalize()
+    }
+    fn body_omega(q: DQuat, l_world: DVec3, inv_principal: DVec3) -> DVec3 {
+        q * ((q.inverse() * l_world) * inv_principal)
+    }
+    fn body_angular_momentum(q: DQuat, omega: DVec3, principal: DVec3) -> DVec3 {
+        q * ((q.inverse() * omega) * principal)
+    }
     fn up() -> DVec3 {
         DVec3::Z
     }
@@ -368,6 +436,42 @@ mod tests {
                 "angle {a}: {q:?} vs {exact:?}"
             );
         }
+    }
+
+    #[test]
+    fn free_rotation_about_a_principal_axis_is_exact() {
+        // spin about body axis 2 (I = 2): angle = L/I t = 3/2 * 0.4 = 0.6 rad
+        let l = DVec3::new(0.0, 3.0, 0.0);
+        let inv = DVec3::new(1.0, 0.5, 1.0 / 3.0);
+        let q = D3::free_rotation(DQuat::IDENTITY, l, inv, 0.4);
+        let exact = DQuat::from_axis_angle(DVec3::Y, 0.6);
+        assert!((q - exact).length() < 1e-15, "{q:?}");
+        assert!((D2::free_rotation(0.1, 3.0, 0.5, 0.4) - 0.7).abs() < 1e-15);
+    }
+
+    #[test]
+    fn free_rotation_conserves_world_momentum_and_bounds_energy() {
+        // asymmetric body tumbling: L_world is invariant of every sub-rotation
+        let inv = DVec3::new(1.0, 0.5, 0.25);
+        let q0 = DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 0.7);
+        let l = q0 * DVec3::new(0.3, 2.0, 0.1);
+        let energy = |q: DQuat| {
+            let lb = q.inverse() * l;
+            0.5 * (lb * lb * inv).element_sum()
+        };
+        let e0 = energy(q0);
+        let mut q = q0;
+        let mut worst = 0.0f64;
+        for _ in 0..10_000 {
+            q = D3::free_rotation(q, l, inv, 1e-3);
+            worst = worst.max((energy(q) / e0 - 1.0).abs());
+        }
+        // world momentum from the body frame: q (q^-1 L) must give back L
+        let w = D3::body_omega(q, l, inv);
+        let back = D3::body_angular_momentum(q, w, DVec3::ONE / inv);
+        assert!((back - l).length() < 1e-12 * l.length());
+        // O(dt^2) energy error, bounded (no drift) over 10 s of tumbling
+        assert!(worst < 1e-5, "energy error {worst:e}");
     }
 
     #[test]

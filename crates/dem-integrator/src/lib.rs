@@ -1,12 +1,16 @@
 //! # dem-integrator
 //!
-//! Time stepping of spheres and discs.
+//! Time stepping of spheres, discs and rigid bodies.
 //!
 //! * [`VelocityVerlet`] — the kick-drift-kick form used by LAMMPS and LIGGGHTS, which has the same
 //!   trajectory as PFC's central-difference scheme: `v(t+dt/2) = v(t) + F(t)/m dt/2`,
 //!   `x(t+dt) = x(t) + v(t+dt/2) dt`, forces at `x(t+dt)` with the half-step velocity, then
 //!   `v(t+dt) = v(t+dt/2) + F(t+dt)/m dt/2`. Second order in `dt`. The 2D rotation angle and the
 //!   3D unit quaternion are advanced with the exact exponential map of the half-step spin.
+//! * [`RigidBody`] — clumps and machines: the same kick-drift-kick for the centre of mass, and
+//!   for rotation the world angular momentum kicked by the torque and the orientation drifted by
+//!   the symmetric NO_SQUISH splitting of exact principal-axis rotations
+//!   (`dem_core::Dim::free_rotation`), second order and right for asymmetric inertia.
 //! * [`LocalDamping`] — PFC local damping (Coetzee & Els 2009, eq. 3), on every translational and
 //!   rotational degree of freedom: `F_d = -alpha |F| sign(v)` per component.
 //! * [`TimeStep`] — the stable-time-step check: a requested `dt` above the stable limit is refused
@@ -43,15 +47,17 @@
 
 mod damping;
 mod error;
+mod rigid;
 mod timestep;
 mod verlet;
 
 pub use damping::LocalDamping;
 pub use error::IntegratorError;
+pub use rigid::RigidBody;
 pub use timestep::TimeStep;
 pub use verlet::{deterministic_sum, VelocityVerlet, CHUNK};
 
 /// The items most programs need.
 pub mod prelude {
-    pub use crate::{IntegratorError, LocalDamping, TimeStep, VelocityVerlet};
+    pub use crate::{IntegratorError, LocalDamping, RigidBody, TimeStep, VelocityVerlet};
 }
