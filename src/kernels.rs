@@ -58,10 +58,17 @@ impl ContactStats {
         self.rolling += o.rolling;
         self.wall_work += o.wall_work;
         self.touching += o.touching;
-        if o.worst_ratio > self.worst_ratio {
-            self.worst_ratio = o.worst_ratio;
-            self.worst_index = o.worst_index;
-            self.worst_overlap = o.worst_overlap;
+        self.note_overlap(o.worst_ratio, o.worst_index, o.worst_overlap);
+    }
+
+    /// Keeps the largest overlap ratio, and of equal ratios the lowest contact index, so the
+    /// worst contact is the same whatever order the chunks are merged in.
+    #[inline(always)]
+    pub fn note_overlap(&mut self, ratio: f64, index: usize, overlap: f64) {
+        if ratio > self.worst_ratio || (ratio == self.worst_ratio && index < self.worst_index) {
+            self.worst_ratio = ratio;
+            self.worst_index = index;
+            self.worst_overlap = overlap;
         }
     }
 }
@@ -75,6 +82,70 @@ pub(crate) struct PairCtx<'a, D: Dim, L: ContactLaw<D>> {
     pub dt: f64,
 }
 
+/// Evaluates pair `k` = (`a`, `b`): the force and torques if the two touch (and can move),
+/// updating the history and the chunk stats `s`. Shared by the buffered and the fused kernels,
+/// so both compute the same bits.
+#[inline(always)]
+pub(crate) fn eval_pair<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
+    ctx: &PairCtx<'_, D, L>,
+    k: usize,
+    a: usize,
+    b: usize,
+    hist: &mut L::History,
+    s: &mut ContactStats,
+) -> Option<PairForce<D>> {
+    let p = ctx.p;
+    let d = p.position[b] - p.position[a];
+    let (ra, rb) = (p.radius[a], p.radius[b]);
+    let rsum = ra + rb;
+    let dist2 = d.length_squared();
+    if dist2 >= rsum * rsum {
+        *hist = L::History::default();
+        return None;
+    }
+    let dist = dist2.sqrt();
+    let overlap = rsum - dist;
+    let ratio = if dist == 0.0 {
+        f64::INFINITY
+    } else {
+        overlap / ra.min(rb)
+    };
+    s.note_overlap(ratio, k, overlap);
+    let ims = p.inv_mass[a] + p.inv_mass[b];
+    if dist == 0.0 || ims == 0.0 {
+        return None;
+    }
+    s.touching += 1;
+    let n = d / dist;
+    let la = n * (ra - 0.5 * overlap);
+    let lb = n * -(rb - 0.5 * overlap);
+    let (wa, wb) = (p.omega[a], p.omega[b]);
+    let va = p.velocity[a] + D::ang_cross(wa, la);
+    let vb = p.velocity[b] + D::ang_cross(wb, lb);
+    let input = ContactInput::<D> {
+        normal: n,
+        overlap,
+        relative_velocity: va - vb,
+        relative_omega: wa - wb,
+        effective_mass: 1.0 / ims,
+        effective_radius: ra * rb / rsum,
+        dt: ctx.dt,
+    };
+    let prm = &ctx.params[p.material[a].0 as usize * ctx.n_materials + p.material[b].0 as usize];
+    let r = ctx.law.compute(prm, &input, hist);
+    if TRACK {
+        s.elastic += r.elastic_energy;
+        s.dashpot += r.damping_dissipation;
+        s.slip += r.slip_dissipation;
+        s.rolling += r.rolling_dissipation;
+    }
+    Some(PairForce {
+        force: r.force,
+        torque_a: D::cross(la, r.force) + r.rolling_torque,
+        torque_b: D::cross(lb, -r.force) - r.rolling_torque,
+    })
+}
+
 /// Computes every pair force into `out`, updating histories; returns per-chunk stats in `stats`.
 pub(crate) fn pair_forces<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
     ctx: &PairCtx<'_, D, L>,
@@ -83,15 +154,6 @@ pub(crate) fn pair_forces<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
     out: &mut [PairForce<D>],
     stats: &mut [ContactStats],
 ) {
-    let p = ctx.p;
-    let (pos, vel, omega, rad, im, mat) = (
-        &p.position,
-        &p.velocity,
-        &p.omega,
-        &p.radius,
-        &p.inv_mass,
-        &p.material,
-    );
     pairs
         .par_chunks(PAIR_CHUNK)
         .zip(history.par_chunks_mut(PAIR_CHUNK))
@@ -102,57 +164,15 @@ pub(crate) fn pair_forces<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
             let mut s = ContactStats::default();
             for k in 0..pc.len() {
                 let [a, b] = pc[k];
-                let (a, b) = (a as usize, b as usize);
-                let d = pos[b] - pos[a];
-                let (ra, rb) = (rad[a], rad[b]);
-                let rsum = ra + rb;
-                let dist2 = d.length_squared();
-                if dist2 >= rsum * rsum {
-                    hc[k] = L::History::default();
-                    oc[k] = PairForce::default();
-                    continue;
-                }
-                let dist = dist2.sqrt();
-                let overlap = rsum - dist;
-                let ratio = overlap / ra.min(rb);
-                if ratio > s.worst_ratio || dist == 0.0 {
-                    s.worst_ratio = if dist == 0.0 { f64::INFINITY } else { ratio };
-                    s.worst_index = c * PAIR_CHUNK + k;
-                    s.worst_overlap = overlap;
-                }
-                let ims = im[a] + im[b];
-                if dist == 0.0 || ims == 0.0 {
-                    oc[k] = PairForce::default();
-                    continue;
-                }
-                s.touching += 1;
-                let n = d / dist;
-                let la = n * (ra - 0.5 * overlap);
-                let lb = n * -(rb - 0.5 * overlap);
-                let va = vel[a] + D::ang_cross(omega[a], la);
-                let vb = vel[b] + D::ang_cross(omega[b], lb);
-                let input = ContactInput::<D> {
-                    normal: n,
-                    overlap,
-                    relative_velocity: va - vb,
-                    relative_omega: omega[a] - omega[b],
-                    effective_mass: 1.0 / ims,
-                    effective_radius: ra * rb / rsum,
-                    dt: ctx.dt,
-                };
-                let prm = &ctx.params[mat[a].0 as usize * ctx.n_materials + mat[b].0 as usize];
-                let r = ctx.law.compute(prm, &input, &mut hc[k]);
-                oc[k] = PairForce {
-                    force: r.force,
-                    torque_a: D::cross(la, r.force) + r.rolling_torque,
-                    torque_b: D::cross(lb, -r.force) - r.rolling_torque,
-                };
-                if TRACK {
-                    s.elastic += r.elastic_energy;
-                    s.dashpot += r.damping_dissipation;
-                    s.slip += r.slip_dissipation;
-                    s.rolling += r.rolling_dissipation;
-                }
+                oc[k] = eval_pair::<D, L, TRACK>(
+                    ctx,
+                    c * PAIR_CHUNK + k,
+                    a as usize,
+                    b as usize,
+                    &mut hc[k],
+                    &mut s,
+                )
+                .unwrap_or_default();
             }
             *st = s;
         });
@@ -184,7 +204,7 @@ pub(crate) fn gather<D: Dim>(
             let mut ok = true;
             for k in 0..fc.len() {
                 let i = c * C + k;
-                let mut f = gravity * mc[k];
+                let mut f = gravity * mc[k] + D::Vector::ZERO;
                 let mut t = D::AngVector::ZERO;
                 let (lo, hi) = (offsets[i] as usize, offsets[i + 1] as usize);
                 for &e in &incidence[lo..hi] {

@@ -45,6 +45,7 @@
 pub mod bench_scene;
 mod config;
 mod error;
+mod fused;
 mod kernels;
 mod ledger;
 mod world;

@@ -4,6 +4,7 @@ use crate::kernels::{
     gather, pair_forces, wall_forces, ContactStats, PairCtx, PairForce, WallContacts, WallForce,
     PAIR_CHUNK,
 };
+use crate::fused::{fused_forces, BlockPlan};
 use crate::{EnergyLedger, SimulationError, WorldConfig};
 use dem_broadphase::{ContactStore, NeighborList};
 use dem_contact::ContactLaw;
@@ -36,6 +37,7 @@ pub struct World<D: Dim, L: ContactLaw<D>> {
     contacts: ContactStore<L::History>,
     pair_out: Vec<PairForce<D>>,
     pair_stats: Vec<ContactStats>,
+    blocks: BlockPlan,
     damp_force: Vec<D::Vector>,
     damp_torque: Vec<D::AngVector>,
     dt: Option<f64>,
@@ -83,6 +85,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             contacts: ContactStore::new(),
             pair_out: Vec::new(),
             pair_stats: Vec::new(),
+            blocks: BlockPlan::default(),
             damp_force: Vec::new(),
             damp_torque: Vec::new(),
             dt: None,
@@ -493,7 +496,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         dt: f64,
     ) -> Result<ContactStats, SimulationError> {
         let n_mat = self.materials.len();
-        {
+        let gravity = self.config.gravity;
+        let (stats, bad) = if TRACK {
+            // buffered: per-chunk energy sums in a fixed order, then the gather
             let ctx = PairCtx {
                 law: &self.law,
                 params: &self.pair_params,
@@ -503,12 +508,59 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             };
             let (pairs, hist) = self.contacts.pairs_and_history_mut();
             pair_forces::<D, L, TRACK>(&ctx, pairs, hist, &mut self.pair_out, &mut self.pair_stats);
-        }
-        let mut stats = ContactStats::default();
-        for s in &self.pair_stats {
-            stats.merge(s);
-        }
+            let mut stats = ContactStats::default();
+            for s in &self.pair_stats {
+                stats.merge(s);
+            }
+            let bad = gather(
+                &mut self.particles,
+                gravity,
+                &self.pair_out,
+                self.contacts.incidence_offsets(),
+                self.contacts.incidence(),
+            );
+            (stats, bad)
+        } else {
+            // fused: the same bits without the buffer pass (see `fused`)
+            let n = self.particles.len();
+            let workers = rayon::current_num_threads();
+            if !self.blocks.fits(n, self.contacts.len(), workers) {
+                self.blocks.build(n, self.contacts.pairs(), workers);
+            }
+            let mut force = std::mem::take(&mut self.particles.force);
+            let mut torque = std::mem::take(&mut self.particles.torque);
+            let ctx = PairCtx {
+                law: &self.law,
+                params: &self.pair_params,
+                n_materials: n_mat,
+                p: &self.particles,
+                dt,
+            };
+            let (pairs, hist) = self.contacts.pairs_and_history_mut();
+            let (stats, bad) = fused_forces::<D, L>(
+                &ctx,
+                &self.blocks,
+                pairs,
+                hist,
+                &mut self.pair_out,
+                &mut force,
+                &mut torque,
+                gravity,
+            );
+            self.particles.force = force;
+            self.particles.torque = torque;
+            let bad = bad.map(|i| {
+                let q = if self.particles.force[i].is_finite_vec() {
+                    "torque"
+                } else {
+                    "force"
+                };
+                (i, q)
+            });
+            (stats, bad)
+        };
         self.touching_pairs = stats.touching;
+        let mut stats = stats;
         let limit = self.config.max_overlap_fraction;
         if stats.worst_ratio > limit {
             let [a, b] = self.contacts.pairs()[stats.worst_index];
@@ -522,14 +574,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 limit_fraction: limit,
             });
         }
-        let gravity = self.config.gravity;
-        if let Some((i, q)) = gather(
-            &mut self.particles,
-            gravity,
-            &self.pair_out,
-            self.contacts.incidence_offsets(),
-            self.contacts.incidence(),
-        ) {
+        if let Some((i, q)) = bad {
             return Err(SimulationError::NonFinite {
                 step: self.steps,
                 particle: self.particles.id[i],

@@ -1,0 +1,382 @@
+//! The fused pair-force kernel: contact forces summed straight onto the particles, with no
+//! per-pair force buffer and no separate gather pass, and the same bits as the buffered path.
+//!
+//! The gather of [`crate::kernels::gather`] adds each particle's contributions in ascending pair
+//! index, starting from `m g`. A sequential loop over the pairs in index order that adds each
+//! force to both particles as it goes produces exactly that order, so it gives the same bits
+//! without the 72-byte buffer entry per pair and the second pass over it.
+//!
+//! In parallel the particles are cut into contiguous blocks, one per worker. The neighbour list
+//! is sorted by the lower local index of each pair (the pair's *owner*), so the pairs owned by
+//! a block form a contiguous range, and the other particle of a pair is in the same block or a
+//! later one. A pair whose particles lie in two blocks (a *cross* pair) is evaluated first, in a
+//! parallel pass, into the buffer; then every block, in parallel, starts its particles at `m g`,
+//! adds the cross contributions it receives from earlier blocks (all of lower pair index than
+//! its own range), and walks its own pair range in order, evaluating internal pairs and adding
+//! the buffered owner side of its cross pairs. Every particle thus receives its contributions in
+//! ascending pair index whatever the number of blocks: the result is the same bits on any number
+//! of threads, and with one block it is the plain sequential loop.
+//!
+//! Adding a zero contribution (a candidate pair not touching) leaves a sum unchanged unless the
+//! sum is `-0.0`; sums start at `m g + 0.0` and `+0.0`, which are never `-0.0`, and a sum of such
+//! values is never `-0.0` in round-to-nearest, so skipping the zeros (here) and adding them (in
+//! the gather) agree bit for bit.
+
+use crate::kernels::{eval_pair, ContactStats, PairCtx, PairForce};
+use dem_contact::ContactLaw;
+use dem_core::{Dim, VecOps};
+
+/// Particles per block below which one block is used (splitting a small scene costs more in
+/// hand-offs than it gains).
+const MIN_BLOCK: usize = 2048;
+
+/// The block partition of the particles and their pairs, rebuilt with the neighbour list.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct BlockPlan {
+    /// Particle boundaries: block `t` is `particles[t]..particles[t + 1]`.
+    particles: Vec<usize>,
+    /// Pair boundaries: block `t` owns pairs `pairs[t]..pairs[t + 1]`.
+    pairs: Vec<usize>,
+    /// Per block, the cross pairs it owns (ascending).
+    cross_owned: Vec<Vec<u32>>,
+    /// Per block, the cross pairs whose non-owner particle it holds (ascending; all below the
+    /// block's own pair range).
+    incoming: Vec<Vec<u32>>,
+    /// Number of pairs the plan was built for.
+    n_pairs: usize,
+}
+
+impl BlockPlan {
+    /// Number of blocks.
+    pub fn blocks(&self) -> usize {
+        self.particles.len().saturating_sub(1)
+    }
+
+    /// Whether the plan fits `n` particles, `n_pairs` pairs and `workers` threads.
+    pub fn fits(&self, n: usize, n_pairs: usize, workers: usize) -> bool {
+        self.particles.last() == Some(&n)
+            && self.n_pairs == n_pairs
+            && self.blocks() == (n / MIN_BLOCK).clamp(1, workers.max(1))
+    }
+
+    /// Cuts `n` particles into blocks for `workers` threads (blocks of at least
+    /// [`MIN_BLOCK`] particles). `pairs` must be sorted by owner (the lower of the two local
+    /// indices), as the neighbour list emits them.
+    pub fn build(&mut self, n: usize, pairs: &[[u32; 2]], workers: usize) {
+        self.build_blocks(n, pairs, (n / MIN_BLOCK).clamp(1, workers.max(1)));
+    }
+
+    /// Cuts `n` particles into `t` blocks.
+    fn build_blocks(&mut self, n: usize, pairs: &[[u32; 2]], t: usize) {
+        let t = t.clamp(1, n.max(1));
+        self.particles = (0..=t).map(|b| b * n / t).collect();
+        let owner = |p: &[u32; 2]| p[0].min(p[1]) as usize;
+        debug_assert!(pairs.windows(2).all(|w| owner(&w[0]) <= owner(&w[1])));
+        self.pairs = self
+            .particles
+            .iter()
+            .map(|&lo| pairs.partition_point(|p| owner(p) < lo))
+            .collect();
+        self.cross_owned = vec![Vec::new(); t];
+        self.incoming = vec![Vec::new(); t];
+        let block_of = |i: usize| self.particles.partition_point(|&lo| lo <= i) - 1;
+        for b in 0..t {
+            let hi = self.particles[b + 1];
+            for (k, p) in pairs
+                .iter()
+                .enumerate()
+                .take(self.pairs[b + 1])
+                .skip(self.pairs[b])
+            {
+                let other = p[0].max(p[1]) as usize;
+                if other >= hi {
+                    self.cross_owned[b].push(k as u32);
+                    self.incoming[block_of(other)].push(k as u32);
+                }
+            }
+        }
+        self.n_pairs = pairs.len();
+    }
+}
+
+/// Everything a block needs, split off the shared arrays.
+struct BlockSlices<'a, D: Dim, H> {
+    /// First particle of the block.
+    p0: usize,
+    /// First pair of the block.
+    k0: usize,
+    force: &'a mut [D::Vector],
+    torque: &'a mut [D::AngVector],
+    history: &'a mut [H],
+    out: &'a mut [PairForce<D>],
+}
+
+/// `s.split_at_mut(at)`, or two empty slices for an array a pass does not use.
+fn split<T>(s: &mut [T], at: usize) -> (&mut [T], &mut [T]) {
+    if s.is_empty() {
+        (&mut [], &mut [])
+    } else {
+        s.split_at_mut(at)
+    }
+}
+
+/// Splits the arrays at the block boundaries `lo..hi` and runs `f` on each block, in parallel
+/// by recursive halving (no allocation).
+fn for_each_block<'a, D: Dim, H: Send, R: Send>(
+    plan: &BlockPlan,
+    lo: usize,
+    hi: usize,
+    s: BlockSlices<'a, D, H>,
+    f: &(impl Fn(usize, BlockSlices<'a, D, H>) -> R + Sync),
+    merge: &(impl Fn(R, R) -> R + Sync),
+) -> R {
+    if hi - lo == 1 {
+        return f(lo, s);
+    }
+    let mid = (lo + hi) / 2;
+    let (pm, km) = (plan.particles[mid] - s.p0, plan.pairs[mid] - s.k0);
+    let (f1, f2) = split(s.force, pm);
+    let (t1, t2) = split(s.torque, pm);
+    let (h1, h2) = split(s.history, km);
+    let (o1, o2) = split(s.out, km);
+    let left = BlockSlices {
+        p0: s.p0,
+        k0: s.k0,
+        force: f1,
+        torque: t1,
+        history: h1,
+        out: o1,
+    };
+    let right = BlockSlices {
+        p0: plan.particles[mid],
+        k0: plan.pairs[mid],
+        force: f2,
+        torque: t2,
+        history: h2,
+        out: o2,
+    };
+    let (a, b) = rayon::join(
+        || for_each_block(plan, lo, mid, left, f, merge),
+        || for_each_block(plan, mid, hi, right, f, merge),
+    );
+    merge(a, b)
+}
+
+/// Contact forces summed onto `force` / `torque` (which are overwritten: `m g` plus the pair
+/// contributions), histories updated. Returns the stats and the lowest index of a particle with
+/// a non-finite force or torque. `out` is scratch of one entry per pair.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
+    ctx: &PairCtx<'_, D, L>,
+    plan: &BlockPlan,
+    pairs: &[[u32; 2]],
+    history: &mut [L::History],
+    out: &mut [PairForce<D>],
+    force: &mut [D::Vector],
+    torque: &mut [D::AngVector],
+    gravity: D::Vector,
+) -> (ContactStats, Option<usize>) {
+    let t = plan.blocks();
+    let merge_stats = |mut a: ContactStats, b: ContactStats| {
+        a.merge(&b);
+        a
+    };
+    // pass 1: the cross pairs, into the buffer
+    let mut stats = ContactStats::default();
+    if t > 1 {
+        let slices = BlockSlices {
+            p0: 0,
+            k0: 0,
+            force: &mut [],
+            torque: &mut [],
+            history: &mut *history,
+            out: &mut *out,
+        };
+        // force/torque are not touched in this pass: each block gets empty slices
+        stats = for_each_block(
+            plan,
+            0,
+            t,
+            slices,
+            &|b, s: BlockSlices<'_, D, L::History>| {
+            let mut st = ContactStats::default();
+            for &k in &plan.cross_owned[b] {
+                let k = k as usize;
+                let [i, j] = pairs[k];
+                s.out[k - s.k0] = eval_pair::<D, L, false>(
+                    ctx,
+                    k,
+                    i as usize,
+                    j as usize,
+                    &mut s.history[k - s.k0],
+                    &mut st,
+                )
+                .unwrap_or_default();
+            }
+            st
+        },
+            &merge_stats,
+        );
+    }
+    // pass 2: every block sums its particles
+    let out_ro: &[PairForce<D>] = out;
+    let mass = &ctx.p.mass;
+    let slices = BlockSlices {
+        p0: 0,
+        k0: 0,
+        force,
+        torque,
+        history,
+        out: &mut [],
+    };
+    let (st2, bad) = for_each_block(
+        plan,
+        0,
+        t,
+        slices,
+        &|b, s: BlockSlices<'_, D, L::History>| {
+            let (p0, k0) = (s.p0, s.k0);
+            let phi = plan.particles[b + 1];
+            for (k, f) in s.force.iter_mut().enumerate() {
+                *f = gravity * mass[p0 + k] + D::Vector::ZERO;
+            }
+            for w in s.torque.iter_mut() {
+                *w = D::AngVector::ZERO;
+            }
+            for &k in &plan.incoming[b] {
+                let [i, j] = pairs[k as usize];
+                let pf = &out_ro[k as usize];
+                let (i, j) = (i as usize, j as usize);
+                // the non-owner (higher index) is ours
+                if j > i {
+                    s.force[j - p0] -= pf.force;
+                    s.torque[j - p0] += pf.torque_b;
+                } else {
+                    s.force[i - p0] += pf.force;
+                    s.torque[i - p0] += pf.torque_a;
+                }
+            }
+            let mut st = ContactStats::default();
+            for k in plan.pairs[b]..plan.pairs[b + 1] {
+                let [i, j] = pairs[k];
+                let (i, j) = (i as usize, j as usize);
+                if i.max(j) >= phi {
+                    // cross pair: evaluated in pass 1; add our (owner) side only
+                    let pf = &out_ro[k];
+                    if i < j {
+                        s.force[i - p0] += pf.force;
+                        s.torque[i - p0] += pf.torque_a;
+                    } else {
+                        s.force[j - p0] -= pf.force;
+                        s.torque[j - p0] += pf.torque_b;
+                    }
+                    continue;
+                }
+                let Some(pf) =
+                    eval_pair::<D, L, false>(ctx, k, i, j, &mut s.history[k - k0], &mut st)
+                else {
+                    continue;
+                };
+                s.force[i - p0] += pf.force;
+                s.torque[i - p0] += pf.torque_a;
+                s.force[j - p0] -= pf.force;
+                s.torque[j - p0] += pf.torque_b;
+            }
+            let bad = (0..s.force.len())
+                .find(|&k| !(s.force[k].is_finite_vec() && s.torque[k].is_finite_vec()))
+                .map(|k| p0 + k);
+            (st, bad)
+        },
+        &|(a, ba): (ContactStats, Option<usize>), (b, bb)| {
+            (merge_stats(a, b), ba.or(bb))
+        },
+    );
+    stats.merge(&st2);
+    (stats, bad)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernels::{gather, pair_forces};
+    use dem_broadphase::{ContactStore, NeighborList};
+    use dem_contact::{DashpotSpec, LinearParams, LinearSpringDashpot};
+    use dem_core::{Material, MaterialId, ParticleSet, D3};
+    use glam::DVec3;
+
+    /// The fused kernel on 1 to 5 blocks gives the bits of the buffered kernel plus gather.
+    #[test]
+    fn fused_matches_buffered_for_any_block_count() {
+        let mat = Material::new("m", 2500.0).unwrap();
+        let mut p = ParticleSet::<D3>::new();
+        let mut s: u64 = 7;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for i in 0..10 {
+            for j in 0..10 {
+                for k in 0..6 {
+                    let x = DVec3::new(i as f64, j as f64, k as f64) * 0.0019;
+                    let jit = DVec3::new(rnd(), rnd(), rnd()) * 2e-4;
+                    let v = DVec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5);
+                    let n = p.add_ball(x + jit, v, 0.001, &mat, MaterialId(0)).unwrap();
+                    p.omega[n] = DVec3::new(rnd(), rnd(), rnd()) * 10.0;
+                }
+            }
+        }
+        let mut nl = NeighborList::<D3>::new(3e-4).unwrap();
+        nl.build(&p.position, &p.radius, p.len(), &p.body);
+        let law = LinearSpringDashpot::new();
+        let params = [LinearParams::direct(1e4, 3e3, 0.4, DashpotSpec::Restitution(0.5)).unwrap()];
+        let g = DVec3::new(0.0, 0.0, -9.81);
+        let run_buffered = |p: &mut ParticleSet<D3>, store: &mut ContactStore<_>| {
+            let ctx = PairCtx { law: &law, params: &params, n_materials: 1, p: &*p, dt: 1e-5 };
+            let np = store.len();
+            let mut out = vec![PairForce::default(); np];
+            let mut st = vec![ContactStats::default(); np.div_ceil(crate::kernels::PAIR_CHUNK)];
+            let (pairs, hist) = store.pairs_and_history_mut();
+            pair_forces::<D3, _, false>(&ctx, pairs, hist, &mut out, &mut st);
+            let offsets = store.incidence_offsets().to_vec();
+            let inc = store.incidence().to_vec();
+            gather(p, g, &out, &offsets, &inc);
+        };
+        let mut reference = p.clone();
+        let mut ref_store = ContactStore::new();
+        ref_store.sync(nl.pairs(), &p.id);
+        // two evaluations, so the second sees carried tangential springs
+        run_buffered(&mut reference, &mut ref_store);
+        run_buffered(&mut reference, &mut ref_store);
+        let mut touching = 0;
+        for t in 1..=5 {
+            let mut q = p.clone();
+            let mut store = ContactStore::new();
+            store.sync(nl.pairs(), &q.id);
+            let mut plan = BlockPlan::default();
+            plan.build_blocks(q.len(), store.pairs(), t);
+            assert_eq!(plan.blocks(), t);
+            let mut out = vec![PairForce::default(); store.len()];
+            for _ in 0..2 {
+                let mut force = std::mem::take(&mut q.force);
+                let mut torque = std::mem::take(&mut q.torque);
+                let ctx = PairCtx { law: &law, params: &params, n_materials: 1, p: &q, dt: 1e-5 };
+                let (pairs, hist) = store.pairs_and_history_mut();
+                let (st, bad) =
+                    fused_forces(&ctx, &plan, pairs, hist, &mut out, &mut force, &mut torque, g);
+                assert!(bad.is_none());
+                touching = st.touching;
+                q.force = force;
+                q.torque = torque;
+            }
+            if t > 1 {
+                assert!(plan.cross_owned.iter().map(Vec::len).sum::<usize>() > 0);
+            }
+            for i in 0..q.len() {
+                assert_eq!(q.force[i].to_array().map(f64::to_bits), reference.force[i].to_array().map(f64::to_bits), "{t} blocks, particle {i}");
+                assert_eq!(q.torque[i].to_array().map(f64::to_bits), reference.torque[i].to_array().map(f64::to_bits), "{t} blocks, particle {i}");
+            }
+            assert_eq!(store.history(), ref_store.history());
+        }
+        assert!(touching > 200, "only {touching} contacts");
+    }
+}
