@@ -135,6 +135,39 @@ impl<H: Copy + Default> ContactStore<H> {
         self.build_incidence(n);
     }
 
+    /// Restores a store saved as its [`history`](Self::history) for the neighbour-list pairs
+    /// `pairs` over particles `ids`: the pairs are synced as at a rebuild, then the saved
+    /// histories replace the carried ones, entry for entry. Refuses a history of the wrong
+    /// length.
+    pub fn restore(
+        &mut self,
+        pairs: &[[u32; 2]],
+        ids: &[ParticleId],
+        history: Vec<H>,
+    ) -> Result<(), crate::BroadphaseError> {
+        if history.len() != pairs.len() {
+            return Err(crate::BroadphaseError::BadState(format!(
+                "{} saved contact histories for {} pairs",
+                history.len(),
+                pairs.len()
+            )));
+        }
+        if let Some(p) = pairs
+            .iter()
+            .find(|p| p[0] as usize >= ids.len() || p[1] as usize >= ids.len())
+        {
+            return Err(crate::BroadphaseError::BadState(format!(
+                "pair [{}, {}] indexes beyond the {} particles",
+                p[0],
+                p[1],
+                ids.len()
+            )));
+        }
+        self.sync(pairs, ids);
+        self.history = history;
+        Ok(())
+    }
+
     /// CSR by counting sort; scanning pairs in order gives each particle increasing k.
     fn build_incidence(&mut self, n: usize) {
         self.offsets.clear();

@@ -12,4 +12,7 @@ pub enum BroadphaseError {
     /// A scalar input (skin, cell size) outside its range, reported by a `dem_core` validator.
     #[error(transparent)]
     Core(#[from] CoreError),
+    /// A saved state (from a checkpoint file) that is inconsistent.
+    #[error("bad neighbour-list state: {0}")]
+    BadState(String),
 }

@@ -109,7 +109,7 @@ mod spatial_order;
 
 pub use contact_store::ContactStore;
 pub use error::BroadphaseError;
-pub use neighbor_list::{NeighborList, MAX_LEVELS};
+pub use neighbor_list::{NeighborList, NeighborState, MAX_LEVELS};
 pub use spatial_order::spatial_order;
 
 /// The items most programs need.

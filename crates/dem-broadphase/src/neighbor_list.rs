@@ -112,6 +112,44 @@ impl<D: Dim> NeighborList<D> {
         &self.pairs
     }
 
+    /// The list's persistent state (skin, pairs, positions at the last build, rebuild count),
+    /// for a checkpoint. The grids are scratch and are not part of it.
+    pub fn state(&self) -> NeighborState<D> {
+        NeighborState {
+            skin: self.skin,
+            pairs: self.pairs.clone(),
+            saved: self.saved.clone(),
+            built: self.built,
+            rebuild_count: self.rebuild_count,
+            level_count: self.level_count,
+        }
+    }
+
+    /// A list restored from [`state`](Self::state): it answers
+    /// [`needs_rebuild`](Self::needs_rebuild) and [`pairs`](Self::pairs) exactly as the list it
+    /// was saved from, so a resumed run rebuilds at the same steps. Refuses a bad skin or a
+    /// pair that indexes beyond the saved positions.
+    pub fn from_state(state: NeighborState<D>) -> Result<Self, BroadphaseError> {
+        let mut list = Self::new(state.skin)?;
+        let n = state.saved.len();
+        if let Some(p) = state
+            .pairs
+            .iter()
+            .find(|p| p[0] as usize >= n || p[1] as usize >= n)
+        {
+            return Err(BroadphaseError::BadState(format!(
+                "pair [{}, {}] indexes beyond the {n} saved positions",
+                p[0], p[1]
+            )));
+        }
+        list.pairs = state.pairs;
+        list.saved = state.saved;
+        list.built = state.built;
+        list.rebuild_count = state.rebuild_count;
+        list.level_count = state.level_count;
+        Ok(list)
+    }
+
     /// How many times [`build`](Self::build) has run.
     pub fn rebuild_count(&self) -> u64 {
         self.rebuild_count
@@ -388,6 +426,27 @@ fn merge_sorted(a: &[[u32; 2]], b: &[u64], out: &mut Vec<[u32; 2]>) {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn state_round_trips_and_bad_state_is_refused() {
+        use dem_core::D2;
+        let x: Vec<glam::DVec2> = (0..4)
+            .map(|i| glam::DVec2::new(i as f64 * 2.05e-3, 0.0))
+            .collect();
+        let mut list = NeighborList::<D2>::new(1e-4).unwrap();
+        list.build(&x, &[1e-3; 4], 4, &[]);
+        let back = NeighborList::<D2>::from_state(list.state()).unwrap();
+        assert_eq!(back.pairs(), list.pairs());
+        assert_eq!(back.rebuild_count(), 1);
+        assert!(!back.needs_rebuild(&x));
+        let mut moved = x.clone();
+        moved[2].x += 0.6e-4; // more than skin/2
+        assert!(back.needs_rebuild(&moved));
+        let mut bad = list.state();
+        bad.pairs.push([1, 9]);
+        let e = NeighborList::<D2>::from_state(bad).unwrap_err();
+        assert!(e.to_string().contains("[1, 9]"), "{e}");
+    }
+
     use super::*;
     use dem_core::{DVec2, DVec3, D2, D3};
 
@@ -466,4 +525,22 @@ mod tests {
         assert_eq!(nl.pairs(), &[[0, 2]]);
         assert!(nl.needs_rebuild(&x));
     }
+}
+
+/// The persistent part of a [`NeighborList`] (see [`NeighborList::state`]).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
+pub struct NeighborState<D: Dim> {
+    /// Skin, m.
+    pub skin: f64,
+    /// The half list, sorted.
+    pub pairs: Vec<[u32; 2]>,
+    /// Positions at the last build, m.
+    pub saved: Vec<D::Vector>,
+    /// Whether the list has been built (and not invalidated since).
+    pub built: bool,
+    /// Builds so far.
+    pub rebuild_count: u64,
+    /// Grid levels of the last build.
+    pub level_count: usize,
 }
