@@ -52,6 +52,17 @@ pub enum SimulationError {
         /// The allowed fraction.
         limit_fraction: f64,
     },
+    /// A checkpoint that cannot be read or does not fit the scene.
+    #[error("bad checkpoint: {0}")]
+    BadCheckpoint(String),
+    /// A file could not be read or written.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The system's message.
+        message: String,
+    },
     /// A material id used by a particle or a wall that the table does not hold.
     #[error("{what} uses material {id}, but the table holds {count} materials")]
     UnknownMaterial {

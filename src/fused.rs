@@ -199,22 +199,22 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
             t,
             slices,
             &|b, s: BlockSlices<'_, D, L::History>| {
-            let mut st = ContactStats::default();
-            for &k in &plan.cross_owned[b] {
-                let k = k as usize;
-                let [i, j] = pairs[k];
-                s.out[k - s.k0] = eval_pair::<D, L, false>(
-                    ctx,
-                    k,
-                    i as usize,
-                    j as usize,
-                    &mut s.history[k - s.k0],
-                    &mut st,
-                )
-                .unwrap_or_default();
-            }
-            st
-        },
+                let mut st = ContactStats::default();
+                for &k in &plan.cross_owned[b] {
+                    let k = k as usize;
+                    let [i, j] = pairs[k];
+                    s.out[k - s.k0] = eval_pair::<D, L, false>(
+                        ctx,
+                        k,
+                        i as usize,
+                        j as usize,
+                        &mut s.history[k - s.k0],
+                        &mut st,
+                    )
+                    .unwrap_or_default();
+                }
+                st
+            },
             &merge_stats,
         );
     }
@@ -287,9 +287,7 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
                 .map(|k| p0 + k);
             (st, bad)
         },
-        &|(a, ba): (ContactStats, Option<usize>), (b, bb)| {
-            (merge_stats(a, b), ba.or(bb))
-        },
+        &|(a, ba): (ContactStats, Option<usize>), (b, bb)| (merge_stats(a, b), ba.or(bb)),
     );
     stats.merge(&st2);
     (stats, bad)
@@ -311,7 +309,9 @@ mod tests {
         let mut p = ParticleSet::<D3>::new();
         let mut s: u64 = 7;
         let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
         for i in 0..10 {
@@ -331,7 +331,13 @@ mod tests {
         let params = [LinearParams::direct(1e4, 3e3, 0.4, DashpotSpec::Restitution(0.5)).unwrap()];
         let g = DVec3::new(0.0, 0.0, -9.81);
         let run_buffered = |p: &mut ParticleSet<D3>, store: &mut ContactStore<_>| {
-            let ctx = PairCtx { law: &law, params: &params, n_materials: 1, p: &*p, dt: 1e-5 };
+            let ctx = PairCtx {
+                law: &law,
+                params: &params,
+                n_materials: 1,
+                p: &*p,
+                dt: 1e-5,
+            };
             let np = store.len();
             let mut out = vec![PairForce::default(); np];
             let mut st = vec![ContactStats::default(); np.div_ceil(crate::kernels::PAIR_CHUNK)];
@@ -359,10 +365,24 @@ mod tests {
             for _ in 0..2 {
                 let mut force = std::mem::take(&mut q.force);
                 let mut torque = std::mem::take(&mut q.torque);
-                let ctx = PairCtx { law: &law, params: &params, n_materials: 1, p: &q, dt: 1e-5 };
+                let ctx = PairCtx {
+                    law: &law,
+                    params: &params,
+                    n_materials: 1,
+                    p: &q,
+                    dt: 1e-5,
+                };
                 let (pairs, hist) = store.pairs_and_history_mut();
-                let (st, bad) =
-                    fused_forces(&ctx, &plan, pairs, hist, &mut out, &mut force, &mut torque, g);
+                let (st, bad) = fused_forces(
+                    &ctx,
+                    &plan,
+                    pairs,
+                    hist,
+                    &mut out,
+                    &mut force,
+                    &mut torque,
+                    g,
+                );
                 assert!(bad.is_none());
                 touching = st.touching;
                 q.force = force;
@@ -372,8 +392,16 @@ mod tests {
                 assert!(plan.cross_owned.iter().map(Vec::len).sum::<usize>() > 0);
             }
             for i in 0..q.len() {
-                assert_eq!(q.force[i].to_array().map(f64::to_bits), reference.force[i].to_array().map(f64::to_bits), "{t} blocks, particle {i}");
-                assert_eq!(q.torque[i].to_array().map(f64::to_bits), reference.torque[i].to_array().map(f64::to_bits), "{t} blocks, particle {i}");
+                assert_eq!(
+                    q.force[i].to_array().map(f64::to_bits),
+                    reference.force[i].to_array().map(f64::to_bits),
+                    "{t} blocks, particle {i}"
+                );
+                assert_eq!(
+                    q.torque[i].to_array().map(f64::to_bits),
+                    reference.torque[i].to_array().map(f64::to_bits),
+                    "{t} blocks, particle {i}"
+                );
             }
             assert_eq!(store.history(), ref_store.history());
         }

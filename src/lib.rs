@@ -53,7 +53,7 @@ mod world;
 pub use config::WorldConfig;
 pub use error::SimulationError;
 pub use ledger::EnergyLedger;
-pub use world::World;
+pub use world::{write_atomically, WallContactState, World, WorldState, CHECKPOINT_VERSION};
 
 pub use dem_broadphase;
 pub use dem_contact;

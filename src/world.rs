@@ -1,16 +1,19 @@
 //! [`World`]: particles, walls, a contact law and the stages that step them.
 
+use crate::fused::{fused_forces, BlockPlan};
 use crate::kernels::{
     gather, pair_forces, wall_forces, ContactStats, PairCtx, PairForce, WallContacts, WallForce,
     PAIR_CHUNK,
 };
-use crate::fused::{fused_forces, BlockPlan};
 use crate::{EnergyLedger, SimulationError, WorldConfig};
 use dem_broadphase::{ContactStore, NeighborList};
 use dem_contact::ContactLaw;
 use dem_core::{check_vector, Dim, Material, MaterialId, MaterialTable, ParticleSet, VecOps};
 use dem_integrator::{deterministic_sum, LocalDamping, TimeStep, VelocityVerlet};
 use dem_walls::Wall;
+
+mod checkpoint;
+pub use checkpoint::{write_atomically, WallContactState, WorldState, CHECKPOINT_VERSION};
 
 /// A DEM scene and its time stepping, generic over the dimension `D` and the contact law `L`
 /// (so a scene pays for exactly the law it uses: no rolling resistance unless `L` is a
@@ -466,13 +469,19 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         let n = p.len();
         self.neighbors.build(&p.position, &p.radius, n, &p.body);
         self.contacts.sync(self.neighbors.pairs(), &p.id);
+        self.size_buffers();
+        let p = &self.particles;
+        for (w, wc) in self.walls.iter().zip(self.wall_contacts.iter_mut()) {
+            wc.rebuild(w, p, self.skin);
+        }
+    }
+
+    /// Sizes the per-pair buffers to the contact store.
+    fn size_buffers(&mut self) {
         let np = self.contacts.len();
         self.pair_out.resize(np, PairForce::default());
         self.pair_stats
             .resize(np.div_ceil(PAIR_CHUNK), ContactStats::default());
-        for (w, wc) in self.walls.iter().zip(self.wall_contacts.iter_mut()) {
-            wc.rebuild(w, p, self.skin);
-        }
     }
 
     fn gravity_potential(&self) -> f64 {

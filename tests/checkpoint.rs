@@ -1,0 +1,143 @@
+//! Checkpoint and restart: a run saved at step N and resumed in a freshly built scene
+//! continues with the same bits as the uninterrupted run (positions, velocities, spins,
+//! forces, time; and the energy ledger), in 2D and 3D, on the fused path (no energy tracking,
+//! spatial sorting on) and on the tracked path (energy ledger, local damping), with a moving
+//! wall, across neighbour-list rebuilds.
+
+mod common;
+use common::material;
+use dem::prelude::*;
+use std::path::PathBuf;
+
+fn scene<D: Dim>(track: bool) -> World<D, LinearSpringDashpot> {
+    let mut mats = MaterialTable::new();
+    let m = mats.add(material(1e5, 0.5, 0.6)).unwrap();
+    let cfg = WorldConfig::<D> {
+        local_damping: track.then(|| LocalDamping::new(0.1).unwrap()),
+        track_energy: track,
+        spatial_sort: !track,
+        ..WorldConfig::<D>::default()
+    };
+    let mut w = World::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
+    let (x, y) = (D::vector(1.0, 0.0, 0.0), D::up());
+    w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, y).unwrap(), m))
+        .unwrap();
+    w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, x).unwrap(), m))
+        .unwrap();
+    // a side wall closing in at 5 cm/s
+    let closing = Wall::new(WallShape::plane(x * 0.1, -x).unwrap(), m)
+        .with_velocity(x * -0.05)
+        .unwrap();
+    w.add_wall(closing).unwrap();
+    let mut s: u64 = 99;
+    let mut rnd = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let nz = if D::N == 3 { 3 } else { 1 };
+    // in 3D "up" is z, so the lattice spans x, z (up) and y as depth
+    let depth = if D::N == 3 {
+        D::vector(0.0, 1.0, 0.0)
+    } else {
+        D::Vector::ZERO
+    };
+    for i in 0..12 {
+        for j in 0..10 {
+            for k in 0..nz {
+                let r = 0.0027 + 0.0003 * rnd();
+                let p = x * (0.005 + 0.0058 * i as f64)
+                    + y * (0.005 + 0.0058 * j as f64)
+                    + depth * (0.005 + 0.0058 * k as f64);
+                let v = (x * (rnd() - 0.5) + y * (rnd() - 0.5) + depth * (rnd() - 0.5)) * 0.5;
+                w.add_ball(p, v, r, m).unwrap();
+            }
+        }
+    }
+    if D::N == 3 {
+        let d = D::vector(0.0, 1.0, 0.0);
+        w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, d).unwrap(), m))
+            .unwrap();
+        w.add_wall(Wall::new(WallShape::plane(d * 0.025, -d).unwrap(), m))
+            .unwrap();
+    }
+    w
+}
+
+fn dir() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dem-checkpoint-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn resume_matches<D: Dim>(track: bool) {
+    let (before, after) = (60, 900);
+    let mut a = scene::<D>(track);
+    a.run(before).unwrap();
+    let file = dir().join(format!("w{}d-{track}.checkpoint", D::N));
+    a.save_checkpoint(&file).unwrap();
+    // contacts with tangential history must span the checkpoint
+    let at_save = a.touching_pairs();
+    assert!(at_save > 20, "{at_save} contacts at the checkpoint");
+    let rebuilds_at_save = a.neighbor_rebuilds();
+    a.run(after).unwrap();
+    assert!(
+        a.neighbor_rebuilds() > rebuilds_at_save,
+        "the resumed stretch must cross a neighbour-list rebuild"
+    );
+    let mut b = scene::<D>(track);
+    b.load_checkpoint(&file).unwrap();
+    assert_eq!(b.steps(), before);
+    b.run(after).unwrap();
+    assert_eq!(a.steps(), b.steps());
+    assert_eq!(a.state_hash(), b.state_hash(), "{}D track={track}", D::N);
+    assert_eq!(a.neighbor_rebuilds(), b.neighbor_rebuilds());
+    assert_eq!(a.walls[2].shape, b.walls[2].shape);
+    if track {
+        assert_eq!(a.ledger(), b.ledger());
+        assert!(a.ledger().dissipated_local_damping > 0.0);
+    }
+}
+
+#[test]
+fn resumed_run_has_the_same_bits_3d() {
+    resume_matches::<D3>(false);
+    resume_matches::<D3>(true);
+}
+
+#[test]
+fn resumed_run_has_the_same_bits_2d() {
+    resume_matches::<D2>(false);
+    resume_matches::<D2>(true);
+}
+
+#[test]
+fn a_bad_checkpoint_is_refused_with_its_reason() {
+    let mut a = scene::<D2>(false);
+    a.run(10).unwrap();
+    let file = dir().join("truncated.checkpoint");
+    a.save_checkpoint(&file).unwrap();
+    // contacts with tangential history must span the checkpoint
+    let at_save = a.touching_pairs();
+    assert!(at_save > 20, "{at_save} contacts at the checkpoint");
+    let bytes = std::fs::read(&file).unwrap();
+    assert!(!file.with_extension("checkpoint.tmp").exists());
+    std::fs::write(&file, &bytes[..bytes.len() / 2]).unwrap();
+    let e = scene::<D2>(false).load_checkpoint(&file).unwrap_err();
+    assert!(e.to_string().contains("not a checkpoint"), "{e}");
+    // a 2D state into a 3D world
+    std::fs::write(&file, &bytes).unwrap();
+    let mut w3 = scene::<D3>(false);
+    let e = w3.load_checkpoint(&file).unwrap_err();
+    assert!(e.to_string().contains("bad checkpoint"), "{e}");
+    // a scene with a different number of walls
+    let mut fewer = scene::<D2>(false);
+    fewer.walls.pop();
+    let e = fewer.load_checkpoint(&file).unwrap_err();
+    assert!(e.to_string().contains("walls saved"), "{e}");
+    let e = scene::<D2>(false)
+        .load_checkpoint(&dir().join("missing"))
+        .unwrap_err();
+    assert!(e.to_string().contains("missing"), "{e}");
+}
