@@ -104,6 +104,16 @@ impl ExperimentError {
     }
 }
 
+/// A failed VTK write: a file error keeps its path ([`ExperimentError::Io`]); anything else is a failed run.
+impl From<dem_io::IoError> for ExperimentError {
+    fn from(e: dem_io::IoError) -> Self {
+        match e {
+            dem_io::IoError::File { path, source } => Self::Io { path, source },
+            other => Self::RunFailed(other.to_string()),
+        }
+    }
+}
+
 impl From<Box<dyn std::error::Error + Send + Sync>> for ExperimentError {
     fn from(e: Box<dyn std::error::Error + Send + Sync>) -> Self {
         Self::RunFailed(e.to_string())

@@ -1,5 +1,6 @@
 //! Output files: atomic writes ([`write_atomic`]), CSV tables ([`CsvWriter`], [`write_csv`]), PNG line plots
-//! ([`LinePlot`]) and the progress bar ([`Progress`]).
+//! ([`LinePlot`]), the progress bar ([`Progress`]) and VTK frames for ParaView ([`vtk`], re-exported from
+//! `dem-io`, which sits below the `dem` facade so the facade's examples and downstream projects can use it too).
 //!
 //! Every file is written to a temporary name in the same directory and renamed into place, so a reader never
 //! sees half a file and an interrupted run leaves no truncated output behind.
@@ -11,6 +12,8 @@ mod progress;
 pub use self::csv::{write_csv, write_csv_columns, CsvWriter};
 pub use self::plot::{LinePlot, Series};
 pub use self::progress::Progress;
+pub use dem_io::vtk;
+pub use dem_io::{IoError, VtkSeries};
 
 use crate::error::{ExperimentError, Result};
 use std::fs::File;
