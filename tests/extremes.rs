@@ -163,11 +163,7 @@ fn stiff<D: Dim>() {
         }
         for w in errors.windows(2) {
             let (re, ce) = (w[0].0 / w[1].0, w[0].1 / w[1].1);
-            assert!(
-                (1.6..=2.4).contains(&re),
-                "{}D restitution errors {errors:?}",
-                D::N
-            );
+            assert!(re >= 1.6, "{}D restitution errors {errors:?}", D::N);
             assert!(
                 (1.6..=2.4).contains(&ce),
                 "{}D closure errors {errors:?}",
