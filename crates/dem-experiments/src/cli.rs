@@ -152,9 +152,9 @@ pub fn parse_or_exit<P: Parser>() -> P {
 /// Parses `args` (the program name first) into `P` as [`parse_or_exit`] does, returning clap's error.
 ///
 /// Every flag of `P` takes a negative number as its value (`--tangential-speed -1`, `--radius -0.1`, which
-/// a value parser then refuses by name), where clap by default would read `-1` as an unknown flag. A list
-/// value starting with a minus sign (`--spin -1,2,3`) is no number; give such a flag
-/// `#[arg(allow_hyphen_values = true)]`.
+/// a value parser then refuses by name), where clap by default would read `-1` as an unknown flag. Numbers in
+/// exponent form (`--dt -1e-6`) and comma-separated lists starting with a minus sign (`--spin -1,2,3`), which
+/// clap's own negative-number rule does not cover, are joined to their flag (`--dt=-1e-6`) before parsing.
 pub fn try_parse_from<P, I, T>(args: I) -> std::result::Result<P, clap::Error>
 where
     P: Parser,
@@ -162,8 +162,39 @@ where
     T: Into<OsString> + Clone,
 {
     let mut cmd = P::command().allow_negative_numbers(true);
-    let matches = cmd.try_get_matches_from_mut(args)?;
+    let matches = cmd.try_get_matches_from_mut(join_negative_values(args))?;
     P::from_arg_matches(&matches).map_err(|e| e.format(&mut cmd))
+}
+
+/// `--flag -1e-6` -> `--flag=-1e-6` where the value is a negative number or a list of numbers whose text
+/// starts with `-`, so clap does not read it as a cluster of short flags (which would report `-1`, naming
+/// neither the flag nor the value).
+fn join_negative_values<I, T>(args: I) -> Vec<OsString>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let numeric =
+        |s: &str| s.starts_with('-') && s.split(',').all(|part| part.trim().parse::<f64>().is_ok());
+    let mut out: Vec<OsString> = Vec::new();
+    for arg in args.into_iter().map(Into::into) {
+        let joined = match (out.last().and_then(|f| f.to_str()), arg.to_str()) {
+            (Some(flag), Some(value))
+                if flag.starts_with("--")
+                    && flag.len() > 2
+                    && !flag.contains('=')
+                    && numeric(value) =>
+            {
+                Some(OsString::from(format!("{flag}={value}")))
+            }
+            _ => None,
+        };
+        match joined {
+            Some(j) => *out.last_mut().expect("a flag precedes") = j,
+            None => out.push(arg),
+        }
+    }
+    out
 }
 
 /// The exit status for a clap error: 0 for `--help` and `--version` (which clap reports as errors), 2 for any
@@ -226,6 +257,25 @@ mod tests {
             crate::validate::spin_vector("--spin", &cli.spin, 3).unwrap(),
             [-1.0, 2.0, -3.0]
         );
+    }
+
+    /// Regression: `--dt -1e-6` was read as the short-flag cluster `-1e-6` and refused as "unexpected
+    /// argument '-1'", naming neither flag nor value (and a valid `--tangential-speed -1e-3` was refused).
+    #[test]
+    fn negative_exponent_values_stay_with_their_flag() {
+        let cli = parse(&["--tangential-speed", "-1e-3", "--spin", "-1e-2,2,3"]).unwrap();
+        assert_eq!(cli.tangential_speed, -1e-3);
+        assert_eq!(cli.spin, "-1e-2,2,3");
+        let e = parse(&["--radius", "-1e-6"]).unwrap_err().to_string();
+        assert!(e.contains("'-1e-6' for '--radius"), "{e}");
+        // a flag's own `=` form and a value that is no number are left alone
+        assert_eq!(
+            parse(&["--tangential-speed=-2e0"])
+                .unwrap()
+                .tangential_speed,
+            -2.0
+        );
+        assert!(parse(&["--radius", "-x"]).is_err());
     }
 
     #[test]

@@ -1,0 +1,134 @@
+//! Bad command-line values of the `impact` program: each exits with status 2 and a message naming
+//! the flag and the value (CONTRACT.md), exactly as listed in `docs/bad-input.md`. Values clap
+//! rejects (unparsable, or refused by a value parser) give clap's first line; values checked by
+//! the program's own validators give an `ExperimentError::BadFlag`.
+
+use dem_experiments::cli::{clap_exit_code, try_parse_from};
+use dem_experiments::impact::ImpactCli;
+
+/// (flag, value, exit status, first line of the message)
+fn outcome(flag: &str, value: &str) -> (i32, String) {
+    match try_parse_from::<ImpactCli, _, _>(["impact", flag, value]) {
+        Err(e) => (
+            clap_exit_code(&e),
+            e.to_string().lines().next().unwrap_or("").to_string(),
+        ),
+        Ok(cli) => match cli.config() {
+            Err(e) => (e.exit_code(), e.to_string()),
+            Ok(_) => (0, "accepted".into()),
+        },
+    }
+}
+
+#[test]
+fn bad_flag_values_exit_2_naming_flag_and_value() {
+    let cases = [
+        (
+            "--radius",
+            "-1",
+            "error: invalid value '-1' for '--radius <M>': must be > 0",
+        ),
+        (
+            "--radius",
+            "0",
+            "error: invalid value '0' for '--radius <M>': must be > 0",
+        ),
+        (
+            "--radius",
+            "abc",
+            "error: invalid value 'abc' for '--radius <M>': not a number",
+        ),
+        (
+            "--radius",
+            "nan",
+            "error: invalid value 'nan' for '--radius <M>': must be finite",
+        ),
+        (
+            "--density",
+            "-2500",
+            "error: invalid value '-2500' for '--density <KG_PER_M3>': must be > 0",
+        ),
+        (
+            "--kn",
+            "0",
+            "error: invalid value '0' for '--kn <N_PER_M>': must be > 0",
+        ),
+        (
+            "--youngs",
+            "-1e7",
+            "error: invalid value '-1e7' for '--youngs <PA>': must be > 0",
+        ),
+        (
+            "--friction",
+            "-0.1",
+            "error: invalid value '-0.1' for '--friction <MU>': must be >= 0",
+        ),
+        (
+            "--restitution",
+            "0",
+            "invalid value '0' for '--restitution': must be in (0, 1]",
+        ),
+        (
+            "--restitution",
+            "1.5",
+            "invalid value '1.5' for '--restitution': must be in (0, 1]",
+        ),
+        (
+            "--restitution",
+            "inf",
+            "error: invalid value 'inf' for '--restitution <E>': must be finite",
+        ),
+        (
+            "--poisson",
+            "0.5",
+            "invalid value '0.5' for '--poisson': must be in (-1, 0.5)",
+        ),
+        (
+            "--poisson",
+            "-1",
+            "invalid value '-1' for '--poisson': must be in (-1, 0.5)",
+        ),
+        (
+            "--dt",
+            "-1e-6",
+            "error: invalid value '-1e-6' for '--dt <S>': must be > 0",
+        ),
+        (
+            "--normal-speed",
+            "0",
+            "error: invalid value '0' for '--normal-speed <M_PER_S>': must be > 0",
+        ),
+        (
+            "--spin",
+            "1,2",
+            "invalid value '1,2' for '--spin': expected 3 comma-separated numbers, got 2",
+        ),
+        (
+            "--spin",
+            "1,nan,3",
+            "invalid value '1,nan,3' for '--spin': component 'nan' must be finite",
+        ),
+        (
+            "--fidelity",
+            "fast",
+            "error: invalid value 'fast' for '--fidelity <FIDELITY>'",
+        ),
+        (
+            "--threads",
+            "0",
+            "error: invalid value '0' for '--threads <N>': must be at least 1",
+        ),
+        ("--dim", "4", "error: invalid value '4' for '--dim <2|3>'"),
+        ("--bogus", "1", "error: unexpected argument '--bogus' found"),
+    ];
+    let mut wrong = Vec::new();
+    for (flag, value, want) in cases {
+        let (code, msg) = outcome(flag, value);
+        if code != 2 || msg != want {
+            wrong.push(format!(
+                "{flag} {value}: exit {code}\n   got  {msg}\n   want {want}"
+            ));
+        }
+    }
+    assert!(wrong.is_empty(), "\n{}", wrong.join("\n"));
+}
