@@ -71,7 +71,7 @@
 //!   clap value parsers ([`parse_positive`]);
 //! - [`report`]: [`Report`], [`Reference`]; [`metric`]: [`Metric`] and the naming rule;
 //! - [`output`]: [`write_csv`], [`CsvWriter`], [`LinePlot`] (PNG, text drawn with an embedded font, so no system
-//!   fonts are needed), [`Progress`];
+//!   fonts are needed), [`Progress`], [`output::vtk`] and [`output::VtkSeries`] (ParaView frames, from `dem-io`);
 //! - [`experiment`]: [`Experiment`], [`run_main`];
 //! - [`impact`]: the scene of the `impact` program (one collision), shared by its example and its tests;
 //! - [`fidelity`]: [`Fidelity`]; [`clock`]: the program's wall clock; [`error`]: [`ExperimentError`].

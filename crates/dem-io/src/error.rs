@@ -46,7 +46,7 @@ pub enum IoError {
         corners: usize,
     },
     /// A series name that is empty or contains a path separator.
-    #[error("invalid series name {name:?}: must be non-empty, without '/' or '\\\\'")]
+    #[error("invalid series name {name:?}: must be non-empty, without '/' or '\\'")]
     BadName {
         /// The name given.
         name: String,

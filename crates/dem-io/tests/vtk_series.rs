@@ -261,7 +261,10 @@ fn mesh_triangles_are_added_and_bad_input_is_named() {
             &[],
         )
         .unwrap_err();
-    assert!(e.to_string().contains("vertex"), "{e}");
+    assert_eq!(
+        e.to_string(),
+        "invalid vertex = [NaN, 0.0, 0.0]: every component must be finite"
+    );
     assert_eq!(m.polygon_count(), 2, "a rejected call adds nothing");
     let p = ParticleSet::<D3>::new();
     let mut s = VtkSeries::new(&dir, "mesh").unwrap();
@@ -274,18 +277,22 @@ fn mesh_triangles_are_added_and_bad_input_is_named() {
         0,
         "an empty frame is valid"
     );
-    assert!(VtkSeries::new(&dir, "a/b")
-        .unwrap_err()
-        .to_string()
-        .contains("a/b"));
-    assert!(s
-        .write_frame(f64::NAN, &p, &[])
-        .unwrap_err()
-        .to_string()
-        .contains("time_s = NaN"));
-    assert!(VtkSeries::new(&dir, "x")
-        .unwrap()
-        .with_plane_size(0.0)
-        .is_err());
+    // the messages of docs/bad-input.md
+    assert_eq!(
+        VtkSeries::new(&dir, "a/b").unwrap_err().to_string(),
+        r#"invalid series name "a/b": must be non-empty, without '/' or '\'"#
+    );
+    assert_eq!(
+        s.write_frame(f64::NAN, &p, &[]).unwrap_err().to_string(),
+        "invalid time_s = NaN: must be finite"
+    );
+    assert_eq!(
+        VtkSeries::new(&dir, "x")
+            .unwrap()
+            .with_plane_size(0.0)
+            .unwrap_err()
+            .to_string(),
+        "invalid plane_size = 0: must be finite and > 0"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
