@@ -46,9 +46,18 @@ fn main() {
     }
     for k in 0..20 {
         let (i, j, l) = (k % 3, (k / 3) % 3, k / 9);
-        let x = DVec3::new(0.025 + 0.025 * i as f64, 0.025 + 0.025 * j as f64, 0.05 + 0.03 * l as f64);
-        w.add_ball(x + DVec3::new(0.002 * (k % 2) as f64, 0.0, 0.0), DVec3::ZERO, r, m)
-            .expect("valid ball");
+        let x = DVec3::new(
+            0.025 + 0.025 * i as f64,
+            0.025 + 0.025 * j as f64,
+            0.05 + 0.03 * l as f64,
+        );
+        w.add_ball(
+            x + DVec3::new(0.002 * (k % 2) as f64, 0.0, 0.0),
+            DVec3::ZERO,
+            r,
+            m,
+        )
+        .expect("valid ball");
     }
     let out = std::env::temp_dir().join(format!("dem-downstream-{}", std::process::id()));
     let mut series = VtkSeries::new(&out, "drop").expect("output directory");
@@ -84,18 +93,39 @@ fn main() {
             failures.push(what);
         }
     };
-    check(((-floor.z) - weight).abs() < 0.01 * weight, format!("floor load {} vs weight {weight}", -floor.z));
-    check(side_load < 0.01 * weight, format!("side walls carry {side_load} N vertically"));
-    check(ke < 1e-6 * weight * r, format!("not settled: kinetic energy {ke} J"));
-    check(mean_z > 0.99 * r && mean_z < 3.0 * r, format!("mean height {mean_z} m"));
+    check(
+        ((-floor.z) - weight).abs() < 0.01 * weight,
+        format!("floor load {} vs weight {weight}", -floor.z),
+    );
+    check(
+        side_load < 0.01 * weight,
+        format!("side walls carry {side_load} N vertically"),
+    );
+    check(
+        ke < 1e-6 * weight * r,
+        format!("not settled: kinetic energy {ke} J"),
+    );
+    check(
+        mean_z > 0.99 * r && mean_z < 3.0 * r,
+        format!("mean height {mean_z} m"),
+    );
     let inside = p.position.iter().all(|x| {
-        x.is_finite() && (0.0..side).contains(&x.x) && (0.0..side).contains(&x.y) && (0.0..height).contains(&x.z)
+        x.is_finite()
+            && (0.0..side).contains(&x.x)
+            && (0.0..side).contains(&x.y)
+            && (0.0..height).contains(&x.z)
     });
     check(inside, "a ball left the box or went non-finite".into());
-    check(p.body.iter().all(|&b| b == NO_BODY), "balls are free particles".into());
+    check(
+        p.body.iter().all(|&b| b == NO_BODY),
+        "balls are free particles".into(),
+    );
     check(closure < 1e-2, format!("ledger closure {closure}"));
     let pvd = std::fs::read_to_string(series.pvd_path()).expect("pvd written");
-    check(pvd.matches("<DataSet").count() == 6, format!("pvd lists {} frames", pvd.matches("<DataSet").count()));
+    check(
+        pvd.matches("<DataSet").count() == 6,
+        format!("pvd lists {} frames", pvd.matches("<DataSet").count()),
+    );
     let _ = std::fs::remove_dir_all(&out);
     if !failures.is_empty() {
         for f in &failures {
