@@ -1,4 +1,4 @@
-//! A 3D hopper of spheres: 144 glass beads rain into an inverted pyramid of four plane walls
+//! A 3D hopper of spheres: 192 glass beads rain into an inverted pyramid of four plane walls
 //! inclined 30 degrees from vertical, closed by a gate (a floor plane) at its 6 cm wide throat,
 //! and settle. Prints how much of the weight the gate carries (the inclined walls take the
 //! rest, as Janssen's arching predicts) and writes a VTK series to open in ParaView
@@ -35,10 +35,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ))?;
     }
     let r = 0.004;
-    for k in 0..144 {
-        let (i, j, l) = (k % 6, (k / 6) % 6, k / 36);
+    for k in 0..192 {
+        let (i, j, l) = (k % 8, (k / 8) % 8, k / 64);
         let jitter = 0.0005 * ((k * 7) % 3) as f64;
-        let x = DVec3::new(i as f64 - 2.5, j as f64 - 2.5, 0.0) * 0.0095;
+        let x = DVec3::new(i as f64 - 3.5, j as f64 - 3.5, 0.0) * 0.0095;
         world.add_ball(
             x + DVec3::new(jitter, 0.0, 0.03 + 0.0095 * l as f64),
             DVec3::ZERO,
