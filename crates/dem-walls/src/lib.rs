@@ -11,8 +11,13 @@
 //!   torque the particles exert on it, recorded every step (the silo's load method and every drag
 //!   force read them).
 //!
-//! Triangle meshes (parry3d-f64), polylines (parry2d-f64), servo walls and walls fixed to dynamic
-//! bodies are built on these types by the wall issue.
+//! * [`MeshGeometry`] — a 3D triangle mesh or a 2D polyline with its topology, regions and a
+//!   parry bounding-volume hierarchy; [`MeshWall`] places one in the world with a pose and a
+//!   rigid motion (constant, [`MotionSchedule`], or driven by a servo or a body in the `dem`
+//!   crate). The contact rule at edges and vertices is in the docs of [`MeshGeometry`]'s module
+//!   (one contact per particle per flat or convex region; both faces of a concave corner).
+//! * [`stl`] — STL read (binary and ASCII, unit scale, validation) and write.
+//! * [`bucket`] — boxes, gridded rectangles, and the 2D and 3D buckets of Coetzee & Els (2009).
 //!
 //! ```
 //! use dem_core::prelude::*;
@@ -31,15 +36,26 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod bucket;
+mod closest;
 mod error;
+mod mesh;
+mod mesh_wall;
 mod shape;
+pub mod stl;
 mod wall;
 
 pub use error::WallError;
+pub use mesh::{MeshContact, MeshGeometry, MeshScratch, MeshStats, FLAT_ANGLE};
+pub use mesh_wall::{MeshWall, MotionSchedule};
 pub use shape::{WallContact, WallShape};
+pub use stl::{read_stl, read_stl_bytes, write_stl, write_stl_bytes, StlOptions};
 pub use wall::Wall;
 
 /// The items most programs need.
 pub mod prelude {
-    pub use crate::{Wall, WallContact, WallError, WallShape};
+    pub use crate::{
+        MeshGeometry, MeshWall, MotionSchedule, StlOptions, Wall, WallContact, WallError,
+        WallShape,
+    };
 }
