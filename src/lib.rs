@@ -9,7 +9,8 @@
 //! | storage | `dem-core` | `Dim` (D2 discs with depth, D3 spheres), SoA `ParticleSet`, materials |
 //! | contact laws | `dem-contact` | linear spring-dashpot (PFC), Hertz-Mindlin, rolling resistance |
 //! | neighbours | `dem-broadphase` | cell grid, Verlet list with skin, history carried by global id |
-//! | walls | `dem-walls` | planes, segments, prescribed motion, recorded load |
+//! | walls | `dem-walls` | planes, segments, triangle meshes, polylines, STL, prescribed motion, recorded load |
+//! | machines | `dem` (`machines`) | mesh contact, servo walls, rigid bodies carrying walls, ropes |
 //! | stepping | `dem-integrator` | velocity Verlet, PFC local damping, stable time step |
 //!
 //! A step: half kick, drift, rebuild the neighbour list if a particle moved more than half the
@@ -47,12 +48,17 @@ mod config;
 mod error;
 mod kernels;
 mod ledger;
+mod machines;
+mod mesh_kernel;
 mod world;
+mod world_machines;
 
 pub use config::WorldConfig;
 pub use error::SimulationError;
 pub use ledger::EnergyLedger;
+pub use machines::{AxisConstraint, Body, BodyMotion, BodySample, Rope, Servo, ServoTarget, WallRef};
 pub use world::World;
+pub use world_machines::DisplacementRatio;
 
 pub use dem_broadphase;
 pub use dem_contact;

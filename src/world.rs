@@ -4,6 +4,7 @@ use crate::kernels::{
     gather, pair_forces, wall_forces, ContactStats, PairCtx, PairForce, WallContacts, WallForce,
     PAIR_CHUNK,
 };
+use crate::machines::Machines;
 use crate::{EnergyLedger, SimulationError, WorldConfig};
 use dem_broadphase::{ContactStore, NeighborList};
 use dem_contact::ContactLaw;
@@ -23,13 +24,13 @@ pub struct World<D: Dim, L: ContactLaw<D>> {
     pub particles: ParticleSet<D>,
     /// The walls (see [`World::add_wall`]).
     pub walls: Vec<Wall<D>>,
-    materials: MaterialTable,
-    law: L,
+    pub(crate) materials: MaterialTable,
+    pub(crate) law: L,
     config: WorldConfig<D>,
     pair_overrides: Vec<(MaterialId, MaterialId, L::Params)>,
-    wall_overrides: Vec<(MaterialId, MaterialId, L::Params)>,
+    pub(crate) wall_overrides: Vec<(MaterialId, MaterialId, L::Params)>,
     pair_params: Vec<L::Params>,
-    wall_params: Vec<Vec<L::Params>>,
+    pub(crate) wall_params: Vec<Vec<L::Params>>,
     wall_contacts: Vec<WallContacts<L::History>>,
     wall_out: Vec<WallForce<D>>,
     neighbors: NeighborList<D>,
@@ -42,7 +43,9 @@ pub struct World<D: Dim, L: ContactLaw<D>> {
     limit: f64,
     time: f64,
     steps: u64,
-    ready: bool,
+    pub(crate) ready: bool,
+    /// Mesh walls, bodies, servos: `None` (and free) until the first is added.
+    pub(crate) machines: Option<Box<Machines<D, L>>>,
     ledger: EnergyLedger,
     potential_origin: f64,
     touching_pairs: usize,
@@ -90,6 +93,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             time: 0.0,
             steps: 0,
             ready: false,
+            machines: None,
             ledger: EnergyLedger::default(),
             potential_origin: 0.0,
             touching_pairs: 0,
@@ -278,7 +282,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         }
         self.pair_params = pp;
         self.wall_params = wp;
-        Ok(())
+        self.resolve_machine_params()
     }
 
     /// The stable time-step limit of the scene (s) and what sets it: the smallest critical step
@@ -328,7 +332,8 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                     );
                 }
             }
-            for (w, row) in self.wall_params.iter().enumerate() {
+            let mesh_params = self.machines.as_ref().map_or(&[][..], |m| &m.params[..]);
+            for (w, row) in self.wall_params.iter().chain(mesh_params).enumerate() {
                 let (m, r) = (m_min[a], r_min[a]);
                 let dt = self.law.critical_time_step(&row[a], m, r, frac * r);
                 if dt < best.0 {
@@ -406,14 +411,25 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 .iter()
                 .map(|w| w.history.clone())
                 .collect();
-            (self.contacts.history().to_vec(), walls)
+            let meshes: Vec<_> = self.machines.as_ref().map_or(Vec::new(), |m| {
+                m.contacts.iter().map(|c| c.history.clone()).collect()
+            });
+            (self.contacts.history().to_vec(), walls, meshes)
         });
         let stats = self.compute_forces(dt);
-        if let Some((pairs, walls)) = saved {
+        if let Some((pairs, walls, meshes)) = saved {
             self.contacts.history_mut().copy_from_slice(&pairs);
             for (wc, h) in self.wall_contacts.iter_mut().zip(walls) {
                 wc.history = h;
             }
+            if let Some(m) = self.machines.as_mut() {
+                for (c, h) in m.contacts.iter_mut().zip(meshes) {
+                    c.history = h;
+                }
+            }
+        }
+        if let Some(m) = self.machines.as_mut() {
+            m.body_forces(self.time, self.config.gravity);
         }
         let stats = stats?;
         if let Some(old) = old_forces {
@@ -469,6 +485,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             .resize(np.div_ceil(PAIR_CHUNK), ContactStats::default());
         for (w, wc) in self.walls.iter().zip(self.wall_contacts.iter_mut()) {
             wc.rebuild(w, p, self.skin);
+        }
+        if let Some(m) = self.machines.as_mut() {
+            m.rebuild(p, self.skin);
         }
     }
 
@@ -586,6 +605,12 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             self.touching_wall += ws.touching;
             stats.merge(&ws);
         }
+        if let Some(m) = self.machines.as_mut() {
+            let (p, law, step) = (&mut self.particles, &self.law, self.steps);
+            let before = stats.touching;
+            m.forces::<TRACK>(law, p, dt, limit, step, &mut stats)?;
+            self.touching_wall += stats.touching - before;
+        }
         if let Some(d) = self.config.local_damping {
             self.apply_local_damping::<TRACK>(d);
         }
@@ -691,6 +716,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 wall_moved |= wc.moved > 0.5 * self.skin;
             }
         }
+        if let Some(m) = self.machines.as_mut() {
+            m.advance(self.time, dt, &self.particles, self.skin);
+        }
         self.time += dt;
         if self.neighbors.needs_rebuild(&self.particles.position) {
             self.rebuild_neighbors();
@@ -702,6 +730,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             }
         }
         let stats = self.compute_forces(dt)?;
+        if let Some(m) = self.machines.as_mut() {
+            m.finish(self.time, dt, self.config.gravity, &mut self.walls);
+        }
         self.half_kick(h);
         self.steps += 1;
         if self.config.track_energy {

@@ -47,7 +47,7 @@ mod wall;
 
 pub use error::WallError;
 pub use mesh::{MeshContact, MeshGeometry, MeshScratch, MeshStats, FLAT_ANGLE};
-pub use mesh_wall::{MeshWall, MotionSchedule};
+pub use mesh_wall::{MeshWall, MotionSchedule, Pose};
 pub use shape::{WallContact, WallShape};
 pub use stl::{read_stl, read_stl_bytes, write_stl, write_stl_bytes, StlOptions};
 pub use wall::Wall;

@@ -79,6 +79,23 @@ pub struct MeshWall<D: Dim> {
     pub contacts: usize,
 }
 
+/// A rigid frame: origin and orientation, with the rotation as a matrix.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Pose<D: Dim> {
+    /// Origin in the world, m.
+    pub position: D::Vector,
+    /// Rotation (frame -> world) as a 3x3 matrix (2D: the rotation about z).
+    pub rotation: DMat3,
+}
+
+impl<D: Dim> Pose<D> {
+    /// A world point in the frame (3D coordinates, z = 0 in 2D).
+    #[inline]
+    pub fn to_local(&self, x: D::Vector) -> DVec3 {
+        self.rotation.transpose() * D::to_3d(x - self.position)
+    }
+}
+
 fn matrix<D: Dim>(q: D::Rotation) -> DMat3 {
     let col = |x, y, z| D::to_3d(D::rotate(q, D::vector(x, y, z)));
     let mut m = DMat3::from_cols(col(1.0, 0.0, 0.0), col(0.0, 1.0, 0.0), col(0.0, 0.0, 1.0));
@@ -137,6 +154,14 @@ impl<D: Dim> MeshWall<D> {
     pub fn rigid(mut self) -> Self {
         self.rigid = true;
         self
+    }
+
+    /// The frame of a pose (e.g. a body's), for point queries.
+    pub fn frame(position: D::Vector, orientation: D::Rotation) -> Pose<D> {
+        Pose {
+            position,
+            rotation: matrix::<D>(orientation),
+        }
     }
 
     /// The reference point (local origin) in the world, m.

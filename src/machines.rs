@@ -1,0 +1,498 @@
+//! Mesh walls, servo walls, rigid bodies carrying walls, and ropes: everything of a scene that
+//! moves walls. A [`crate::World`] holds it behind an `Option<Box<_>>` created by the first
+//! mesh, body or servo, so a scene without them pays one branch per stage.
+//!
+//! ## Bodies
+//! A [`Body`] is a [`RigidBody`] (mass, centre of mass, principal inertia and orientation are
+//! inputs: the paper kept the real bucket's weight and inertia while simplifying its mesh) that
+//! carries mesh walls. Its forces are gravity, the particle contact forces and torques on its
+//! walls (torque about the centre of mass), its ropes and a constant external force and torque.
+//! It is stepped by velocity Verlet with the particles: half kick and drift before the particle
+//! forces, half kick after. Constraints per degree of freedom: each translation axis is free,
+//! fixed, or driven at a prescribed speed (its velocity component is overwritten after every
+//! kick); the rotation is free or locked. A body can instead be kinematic (a
+//! [`MotionSchedule`]): a group of walls moving together.
+//!
+//! ## Ropes
+//! A [`Rope`] joins a body point to a world anchor: tension `T = max(0, k (l - l0) + c dl/dt)`
+//! while `l > l0`, zero when slack (tension only: a rope cannot push), with rest length
+//! `l0(t) = l0 + winch_speed t` (a winch reeling in at `-winch_speed`).
+//!
+//! ## Servo walls
+//! PFC's servo (Itasca PFC manual, "servo-controlled walls"): the wall velocity along its
+//! direction is `v = G (F_target - F_measured)`, clamped to `max_speed`, with the gain
+//! `G = alpha / (k_n N_c dt)` (in force form; `alpha A / (k_n N_c dt)` per unit stress) so
+//! that one step closes the fraction `alpha` of the error; default `alpha = 0.5`, `k_n` the
+//! law's wall stiffness, `N_c` the wall's contacts (at least 1).
+
+use crate::kernels::ContactStats;
+use crate::mesh_kernel::{mesh_forces, MeshContacts};
+use crate::SimulationError;
+use dem_contact::ContactLaw;
+use dem_core::{check_non_negative, check_positive, check_vector, Dim, ParticleSet, VecOps};
+use dem_integrator::RigidBody;
+use dem_walls::{MeshWall, MotionSchedule, Wall};
+use std::sync::Arc;
+
+/// A wall of the world: a plane/segment wall or a mesh wall, by index.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum WallRef {
+    /// `World::walls[i]` (moves by translation only).
+    Plain(usize),
+    /// A mesh wall, as returned by [`crate::World::add_mesh_wall`].
+    Mesh(usize),
+}
+
+/// Constraint of one translation axis of a body.
+#[derive(Copy, Clone, Debug, PartialEq, Default)]
+pub enum AxisConstraint {
+    /// Moves under its forces. The default.
+    #[default]
+    Free,
+    /// Velocity component held at zero.
+    Fixed,
+    /// Velocity component held at this value, m/s.
+    Velocity(f64),
+}
+
+/// A tension-only spring-dashpot rope from a body point to a fixed anchor.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Rope<D: Dim> {
+    /// Attachment point in the body frame (relative to the centre of mass, principal axes), m.
+    pub body_point: D::Vector,
+    /// Anchor in the world, m.
+    pub anchor: D::Vector,
+    /// Axial stiffness, N/m.
+    pub stiffness: f64,
+    /// Axial damping, N s/m. Default 0.
+    pub damping: f64,
+    /// Rest length at time 0, m.
+    pub rest_length: f64,
+    /// Rate of change of the rest length, m/s (negative: a winch reeling in). Default 0.
+    pub winch_speed: f64,
+    /// Tension in the last step, N.
+    pub tension: f64,
+}
+
+impl<D: Dim> Rope<D> {
+    /// A rope of stiffness `k` (N/m, > 0) and rest length `l0` (m, >= 0).
+    pub fn new(
+        body_point: D::Vector,
+        anchor: D::Vector,
+        stiffness: f64,
+        rest_length: f64,
+    ) -> Result<Self, SimulationError> {
+        Ok(Self {
+            body_point: check_vector("rope body point", body_point)?,
+            anchor: check_vector("rope anchor", anchor)?,
+            stiffness: check_positive("rope stiffness", stiffness)?,
+            damping: 0.0,
+            rest_length: check_non_negative("rope rest length", rest_length)?,
+            winch_speed: 0.0,
+            tension: 0.0,
+        })
+    }
+
+    /// Sets the damping (N s/m, >= 0).
+    pub fn with_damping(mut self, c: f64) -> Result<Self, SimulationError> {
+        self.damping = check_non_negative("rope damping", c)?;
+        Ok(self)
+    }
+
+    /// Sets the winch speed (m/s, rate of change of the rest length).
+    pub fn with_winch(mut self, speed: f64) -> Result<Self, SimulationError> {
+        self.winch_speed = dem_core::check_finite("winch speed", speed)?;
+        Ok(self)
+    }
+}
+
+/// How a body moves.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BodyMotion<D: Dim> {
+    /// Dynamic under its forces and constraints.
+    Dynamic,
+    /// Kinematic: velocities from a schedule (rotation about the centre of mass).
+    Prescribed(MotionSchedule<D>),
+}
+
+/// One sample of a body's time series.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct BodySample<D: Dim> {
+    /// Time, s.
+    pub time: f64,
+    /// Centre of mass, m.
+    pub position: D::Vector,
+    /// Velocity, m/s.
+    pub velocity: D::Vector,
+    /// Particle contact force on the body's walls, N.
+    pub contact_force: D::Vector,
+    /// Particle contact torque about the centre of mass, N m.
+    pub contact_torque: D::AngVector,
+    /// Sum of the rope tensions, N.
+    pub rope_tension: f64,
+}
+
+/// A rigid body carrying mesh walls (see the module docs).
+#[derive(Clone, Debug)]
+pub struct Body<D: Dim> {
+    /// The state (centre of mass, velocity, orientation, angular momentum, mass, inertia).
+    pub state: RigidBody<D>,
+    /// Dynamic or prescribed.
+    pub motion: BodyMotion<D>,
+    /// Per-axis translation constraints (x, y, z; the first `D::N` are used). Default free.
+    pub axes: [AxisConstraint; 3],
+    /// Rotation locked (angular momentum held at zero). Default false.
+    pub rotation_locked: bool,
+    /// Scale of gravity on the body (1 = full weight; the 2D bucket's counterweights set an
+    /// "effective" weight). Default 1.
+    pub gravity_scale: f64,
+    /// Constant external force, N, and torque about the centre of mass, N m. Default zero.
+    pub external_force: D::Vector,
+    /// See `external_force`.
+    pub external_torque: D::AngVector,
+    /// Ropes.
+    pub ropes: Vec<Rope<D>>,
+    /// Mesh walls carried (indices of [`WallRef::Mesh`]).
+    pub walls: Vec<usize>,
+    /// Particle contact force and torque (about the centre of mass) in the last step.
+    pub contact_force: D::Vector,
+    /// See `contact_force`.
+    pub contact_torque: D::AngVector,
+    /// Recorded time series (when [`Body::record`] is on).
+    pub series: Vec<BodySample<D>>,
+    /// Record a [`BodySample`] every step. Default false.
+    pub record: bool,
+}
+
+impl<D: Dim> Body<D> {
+    /// A free dynamic body of the given state.
+    pub fn new(state: RigidBody<D>) -> Self {
+        Self {
+            state,
+            motion: BodyMotion::Dynamic,
+            axes: [AxisConstraint::Free; 3],
+            rotation_locked: false,
+            gravity_scale: 1.0,
+            external_force: D::Vector::ZERO,
+            external_torque: D::AngVector::ZERO,
+            ropes: Vec::new(),
+            walls: Vec::new(),
+            contact_force: D::Vector::ZERO,
+            contact_torque: D::AngVector::ZERO,
+            series: Vec::new(),
+            record: false,
+        }
+    }
+
+    fn constrain(&mut self) {
+        if self.rotation_locked {
+            self.state.angular_momentum = D::AngVector::ZERO;
+        }
+        if self.axes.iter().all(|a| *a == AxisConstraint::Free) {
+            return;
+        }
+        let mut v = [0.0; 3];
+        for (k, c) in v.iter_mut().enumerate().take(D::N) {
+            *c = match self.axes[k] {
+                AxisConstraint::Free => self.state.velocity.get(k),
+                AxisConstraint::Fixed => 0.0,
+                AxisConstraint::Velocity(u) => u,
+            };
+        }
+        if let Some(v) = D::Vector::from_components(&v[..D::N]) {
+            self.state.velocity = v;
+        }
+    }
+
+    /// World position of a body-frame point, m.
+    pub fn world_point(&self, body_point: D::Vector) -> D::Vector {
+        self.state.position + D::rotate(self.state.orientation, body_point)
+    }
+}
+
+/// What the servo holds.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub enum ServoTarget {
+    /// A normal force, N.
+    Force(f64),
+    /// A normal stress, Pa, over an area, m^2 (2D: a length x the world depth).
+    Stress {
+        /// Target stress, Pa.
+        stress: f64,
+        /// Loaded area, m^2.
+        area: f64,
+    },
+}
+
+/// A PFC-style servo moving a group of walls along one direction (see the module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Servo<D: Dim> {
+    /// The walls moved together; their loads are summed.
+    pub walls: Vec<WallRef>,
+    /// Unit direction in which the walls move to press harder on the particles.
+    pub direction: D::Vector,
+    /// The target.
+    pub target: ServoTarget,
+    /// Relaxation factor alpha of the default gain, in (0, 1]. Default 0.5.
+    pub alpha: f64,
+    /// A fixed gain, m/(s N), instead of the PFC formula. Default none.
+    pub gain: Option<f64>,
+    /// Speed limit, m/s.
+    pub max_speed: f64,
+    /// Normal stiffness per contact for the default gain, N/m; set at `prepare` from the law.
+    pub stiffness: f64,
+    /// Measured normal force in the last step, N (positive in compression).
+    pub measured: f64,
+}
+
+impl<D: Dim> Servo<D> {
+    /// A servo with the PFC default gain (alpha = 0.5) and speed limit `max_speed` (m/s).
+    pub fn new(
+        walls: Vec<WallRef>,
+        direction: D::Vector,
+        target: ServoTarget,
+        max_speed: f64,
+    ) -> Result<Self, SimulationError> {
+        check_vector("servo direction", direction)?;
+        let len = direction.length();
+        if !(len > 0.0) {
+            return Err(dem_walls::WallError::ZeroLength {
+                field: "servo direction",
+            }
+            .into());
+        }
+        check_positive("servo max speed", max_speed)?;
+        Ok(Self {
+            walls,
+            direction: direction / len,
+            target,
+            alpha: 0.5,
+            gain: None,
+            max_speed,
+            stiffness: 0.0,
+            measured: 0.0,
+        })
+    }
+
+    /// The target as a force, N.
+    pub fn target_force(&self) -> f64 {
+        match self.target {
+            ServoTarget::Force(f) => f,
+            ServoTarget::Stress { stress, area } => stress * area,
+        }
+    }
+}
+
+/// Mesh walls, bodies and servos of a world.
+pub(crate) struct Machines<D: Dim, L: ContactLaw<D>> {
+    pub meshes: Vec<MeshWall<D>>,
+    pub contacts: Vec<MeshContacts<L::History>>,
+    pub params: Vec<Vec<L::Params>>,
+    pub bodies: Vec<Body<D>>,
+    pub servos: Vec<Servo<D>>,
+    /// Whether each mesh is carried by a body.
+    pub carried: Vec<bool>,
+}
+
+impl<D: Dim, L: ContactLaw<D>> Default for Machines<D, L> {
+    fn default() -> Self {
+        Self {
+            meshes: Vec::new(),
+            contacts: Vec::new(),
+            params: Vec::new(),
+            bodies: Vec::new(),
+            servos: Vec::new(),
+            carried: Vec::new(),
+        }
+    }
+}
+
+impl<D: Dim, L: ContactLaw<D>> Machines<D, L> {
+    pub fn rebuild(&mut self, p: &ParticleSet<D>, skin: f64) {
+        for (m, c) in self.meshes.iter().zip(self.contacts.iter_mut()) {
+            c.rebuild(m, p, skin);
+        }
+    }
+
+    /// Half kick and drift of the bodies, then every mesh's motion over `dt`; rebuilds the
+    /// candidates of a mesh that moved more than half the skin.
+    pub fn advance(&mut self, t: f64, dt: f64, p: &ParticleSet<D>, skin: f64) {
+        for b in &mut self.bodies {
+            match &b.motion {
+                BodyMotion::Dynamic => {
+                    b.state.kick(0.5 * dt);
+                    b.constrain();
+                }
+                BodyMotion::Prescribed(s) => {
+                    let (v, w) = s.at(t);
+                    b.state.velocity = v;
+                    b.state.set_omega(w);
+                }
+            }
+            let w0 = b.state.omega();
+            b.state.drift(dt);
+            let moved = b.state.velocity.length() * dt;
+            for &m in &b.walls {
+                let mesh = &mut self.meshes[m];
+                mesh.set_pose(b.state.position, b.state.orientation);
+                mesh.velocity = b.state.velocity;
+                mesh.omega = b.state.omega();
+                self.contacts[m].moved +=
+                    moved + w0.length().max(mesh.omega.length()) * dt * mesh.geometry.bounding_radius();
+            }
+        }
+        for k in 0..self.meshes.len() {
+            if !self.carried[k] {
+                let d = self.meshes[k].advance(t, dt);
+                self.contacts[k].moved += d;
+            }
+            if self.contacts[k].moved > 0.5 * skin {
+                self.contacts[k].rebuild(&self.meshes[k], p, skin);
+            }
+        }
+    }
+
+    /// Mesh contact forces onto the particles; the load on each mesh.
+    pub fn forces<const TRACK: bool>(
+        &mut self,
+        law: &L,
+        p: &mut ParticleSet<D>,
+        dt: f64,
+        limit: f64,
+        step: u64,
+        stats: &mut ContactStats,
+    ) -> Result<(), SimulationError> {
+        for k in 0..self.meshes.len() {
+            let mut ms = ContactStats::default();
+            let load = mesh_forces::<D, L, TRACK>(
+                law,
+                &self.params[k],
+                &self.meshes[k],
+                &mut self.contacts[k],
+                p,
+                dt,
+                &mut ms,
+            );
+            if ms.worst_ratio > limit {
+                let i = ms.worst_index;
+                return Err(SimulationError::ExcessiveOverlap {
+                    step,
+                    particle: p.id[i],
+                    other: format!("mesh wall {k}"),
+                    overlap: ms.worst_overlap,
+                    radius: p.radius[i],
+                    limit_fraction: limit,
+                });
+            }
+            let m = &mut self.meshes[k];
+            m.force = load.force;
+            m.torque = load.torque;
+            m.contacts = load.contacts;
+            stats.merge(&ms);
+        }
+        Ok(())
+    }
+
+    /// After the particle forces: body forces and their second half kick, servo velocities for
+    /// the next step, time series.
+    pub fn finish(&mut self, t: f64, dt: f64, gravity: D::Vector, walls: &mut [Wall<D>]) {
+        self.body_forces(t, gravity);
+        for b in &mut self.bodies {
+            if b.motion == BodyMotion::Dynamic {
+                b.state.kick(0.5 * dt);
+                b.constrain();
+            }
+            if b.record {
+                b.series.push(BodySample {
+                    time: t,
+                    position: b.state.position,
+                    velocity: b.state.velocity,
+                    contact_force: b.contact_force,
+                    contact_torque: b.contact_torque,
+                    rope_tension: b.ropes.iter().map(|r| r.tension).sum(),
+                });
+            }
+        }
+        self.update_servos(dt, walls);
+    }
+
+    /// Body forces at the current state (contact loads of the last evaluation, ropes, gravity,
+    /// external).
+    pub fn body_forces(&mut self, t: f64, gravity: D::Vector) {
+        for b in &mut self.bodies {
+            let mut f = D::Vector::ZERO;
+            let mut tq = D::AngVector::ZERO;
+            for &m in &b.walls {
+                f += self.meshes[m].force;
+                tq += self.meshes[m].torque;
+            }
+            b.contact_force = f;
+            b.contact_torque = tq;
+            if b.motion == BodyMotion::Dynamic {
+                for r in &mut b.ropes {
+                    let arm = D::rotate(b.state.orientation, r.body_point);
+                    let d = r.anchor - (b.state.position + arm);
+                    let l = d.length();
+                    let l0 = (r.rest_length + r.winch_speed * t).max(0.0);
+                    r.tension = 0.0;
+                    if l > l0 && l > 0.0 {
+                        let u = d / l;
+                        let ldot = -b.state.point_velocity(arm).dot(u);
+                        let tn = (r.stiffness * (l - l0) + r.damping * ldot).max(0.0);
+                        r.tension = tn;
+                        f += u * tn;
+                        tq += D::cross(arm, u * tn);
+                    }
+                }
+                b.state.force = f + gravity * (b.state.mass * b.gravity_scale) + b.external_force;
+                b.state.torque = tq + b.external_torque;
+            }
+        }
+    }
+
+    fn update_servos(&mut self, dt: f64, walls: &mut [Wall<D>]) {
+        for s in &mut self.servos {
+            let mut measured = 0.0;
+            let mut n_c = 0;
+            for w in &s.walls {
+                let (f, n) = match *w {
+                    WallRef::Plain(i) => (walls[i].force, walls[i].contacts),
+                    WallRef::Mesh(i) => (self.meshes[i].force, self.meshes[i].contacts),
+                };
+                measured -= f.dot(s.direction);
+                n_c += n;
+            }
+            s.measured = measured;
+            let g = s
+                .gain
+                .unwrap_or(s.alpha / (s.stiffness * n_c.max(1) as f64 * dt));
+            let speed = (g * (s.target_force() - measured)).clamp(-s.max_speed, s.max_speed);
+            let v = s.direction * speed;
+            for w in &s.walls {
+                match *w {
+                    WallRef::Plain(i) => walls[i].velocity = v,
+                    WallRef::Mesh(i) => self.meshes[i].velocity = v,
+                }
+            }
+        }
+    }
+
+    /// Attaches mesh `m` to body `b`: its geometry is re-expressed in the body frame so that
+    /// its world placement is unchanged.
+    pub fn attach(&mut self, b: usize, m: usize) -> Result<(), SimulationError> {
+        let body = &self.bodies[b];
+        let mesh = &self.meshes[m];
+        let probe = MeshWall::<D>::new(mesh.geometry.clone(), mesh.material)?
+            .with_pose(body.state.position, body.state.orientation)?;
+        let g = mesh
+            .geometry
+            .map_vertices(|v| probe.to_local(mesh.point_to_world(v)))?;
+        let mesh = &mut self.meshes[m];
+        mesh.geometry = Arc::new(g);
+        mesh.set_pose(body.state.position, body.state.orientation);
+        mesh.schedule = None;
+        self.bodies[b].walls.push(m);
+        self.carried[m] = true;
+        Ok(())
+    }
+}
