@@ -56,7 +56,9 @@ mod world_machines;
 pub use config::WorldConfig;
 pub use error::SimulationError;
 pub use ledger::EnergyLedger;
-pub use machines::{AxisConstraint, Body, BodyMotion, BodySample, Rope, Servo, ServoTarget, WallRef};
+pub use machines::{
+    AxisConstraint, Body, BodyMotion, BodySample, Rope, Servo, ServoTarget, WallRef,
+};
 pub use world::World;
 pub use world_machines::DisplacementRatio;
 

@@ -23,7 +23,10 @@
 //! direction is `v = G (F_target - F_measured)`, clamped to `max_speed`, with the gain
 //! `G = alpha / (k_n N_c dt)` (in force form; `alpha A / (k_n N_c dt)` per unit stress) so
 //! that one step closes the fraction `alpha` of the error; default `alpha = 0.5`, `k_n` the
-//! law's wall stiffness, `N_c` the wall's contacts (at least 1).
+//! law's wall stiffness, `N_c` the wall's contacts (at least 1). The measured force is the
+//! mean of the last two steps' loads: with viscous contact damping the wall's own speed comes
+//! back through the dashpots one step later, and PFC's gain then drives an alternating
+//! (period-2) oscillation; the two-step mean removes that mode.
 
 use crate::kernels::ContactStats;
 use crate::mesh_kernel::{mesh_forces, MeshContacts};
@@ -243,6 +246,7 @@ pub struct Servo<D: Dim> {
     pub stiffness: f64,
     /// Measured normal force in the last step, N (positive in compression).
     pub measured: f64,
+    previous: f64,
 }
 
 impl<D: Dim> Servo<D> {
@@ -271,6 +275,7 @@ impl<D: Dim> Servo<D> {
             max_speed,
             stiffness: 0.0,
             measured: 0.0,
+            previous: f64::NAN,
         })
     }
 
@@ -337,8 +342,8 @@ impl<D: Dim, L: ContactLaw<D>> Machines<D, L> {
                 mesh.set_pose(b.state.position, b.state.orientation);
                 mesh.velocity = b.state.velocity;
                 mesh.omega = b.state.omega();
-                self.contacts[m].moved +=
-                    moved + w0.length().max(mesh.omega.length()) * dt * mesh.geometry.bounding_radius();
+                self.contacts[m].moved += moved
+                    + w0.length().max(mesh.omega.length()) * dt * mesh.geometry.bounding_radius();
             }
         }
         for k in 0..self.meshes.len() {
@@ -462,7 +467,18 @@ impl<D: Dim, L: ContactLaw<D>> Machines<D, L> {
                 measured -= f.dot(s.direction);
                 n_c += n;
             }
+            // the mean of this step's and the last step's load: the wall's own speed feeds back
+            // through the contact dashpots one step later (loop gain G N_c c_n, above 1 for a
+            // damped contact at alpha = 0.5), which excites an alternating (period-2) mode;
+            // the two-step mean cancels that mode and keeps the loop stable up to twice the gain
+            let prev = if s.previous.is_nan() {
+                measured
+            } else {
+                s.previous
+            };
+            s.previous = measured;
             s.measured = measured;
+            let measured = 0.5 * (measured + prev);
             let g = s
                 .gain
                 .unwrap_or(s.alpha / (s.stiffness * n_c.max(1) as f64 * dt));

@@ -50,7 +50,6 @@ impl<H: Copy + Default> MeshContacts<H> {
         self.moved = 0.0;
     }
 }
-}
 
 /// Result of one mesh wall for one step.
 pub(crate) struct MeshLoad<D: Dim> {
@@ -101,7 +100,8 @@ pub(crate) fn mesh_forces<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
             while j < mc.history.len() && (mc.history[j].0, mc.history[j].1) < (id, c.key) {
                 j += 1;
             }
-            let mut h = if j < mc.history.len() && (mc.history[j].0, mc.history[j].1) == (id, c.key) {
+            let mut h = if j < mc.history.len() && (mc.history[j].0, mc.history[j].1) == (id, c.key)
+            {
                 j += 1;
                 mc.history[j - 1].2
             } else {

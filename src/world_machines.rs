@@ -41,11 +41,13 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         let m = self.machines_mut();
         let n = m.meshes.len();
         if let Some(&bad) = walls.iter().find(|&&w| w >= n || m.carried[w]) {
-            return Err(SimulationError::Core(dem_core::CoreError::InvalidParameter {
-                field: "body wall index",
-                value: bad as f64,
-                requirement: "must be an existing mesh wall not already carried by a body",
-            }));
+            return Err(SimulationError::Core(
+                dem_core::CoreError::InvalidParameter {
+                    field: "body wall index",
+                    value: bad as f64,
+                    requirement: "must be an existing mesh wall not already carried by a body",
+                },
+            ));
         }
         let mut body = body;
         body.walls.clear();
@@ -77,13 +79,15 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 WallRef::Mesh(i) => i < n_mesh,
             };
             if !ok {
-                return Err(SimulationError::Core(dem_core::CoreError::InvalidParameter {
-                    field: "servo wall index",
-                    value: match *w {
-                        WallRef::Plain(i) | WallRef::Mesh(i) => i as f64,
+                return Err(SimulationError::Core(
+                    dem_core::CoreError::InvalidParameter {
+                        field: "servo wall index",
+                        value: match *w {
+                            WallRef::Plain(i) | WallRef::Mesh(i) => i as f64,
+                        },
+                        requirement: "must name an existing wall",
                     },
-                    requirement: "must name an existing wall",
-                }));
+                ));
             }
         }
         let m = self.machines_mut();

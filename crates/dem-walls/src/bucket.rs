@@ -132,7 +132,10 @@ mod tests {
     fn box_is_closed_and_outward() {
         let b = box_mesh(DVec3::ZERO, DVec3::new(1.0, 2.0, 3.0)).unwrap();
         let s = b.stats();
-        assert_eq!((s.elements, s.vertices, s.edges, s.open_edges), (12, 8, 18, 0));
+        assert_eq!(
+            (s.elements, s.vertices, s.edges, s.open_edges),
+            (12, 8, 18, 0)
+        );
         // a convex closed surface is one region from outside
         assert_eq!(s.front_regions, 1);
         let c = DVec3::new(0.5, 1.0, 1.5);
@@ -150,7 +153,10 @@ mod tests {
         assert_eq!(s.non_manifold_edges, 0);
         // the side and back panels meet the floor along shared (welded) edges
         let lo = b.vertices().iter().fold(DVec3::INFINITY, |a, v| a.min(*v));
-        let hi = b.vertices().iter().fold(DVec3::NEG_INFINITY, |a, v| a.max(*v));
+        let hi = b
+            .vertices()
+            .iter()
+            .fold(DVec3::NEG_INFINITY, |a, v| a.max(*v));
         assert!((hi - lo - DVec3::new(0.3, 0.3, 0.175)).length() < 1e-15);
         // from inside, floor, sides and back are separate (concave corners) regions
         assert!(s.front_regions >= 4);

@@ -72,9 +72,9 @@ pub(crate) fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (DV
     let q = a + ab * v + ac * w;
     // snap to a corner (two weights ~ 0) or an edge (the opposite corner's weight ~ 0)
     match (u < SNAP, v < SNAP, w < SNAP) {
-        (false, true, true) => return (a, LocalFeature::Vertex(0)),
-        (true, false, true) => return (b, LocalFeature::Vertex(1)),
-        (true, true, false) => return (c, LocalFeature::Vertex(2)),
+        (false, true, true) => return (q, LocalFeature::Vertex(0)),
+        (true, false, true) => return (q, LocalFeature::Vertex(1)),
+        (true, true, false) => return (q, LocalFeature::Vertex(2)),
         _ => {}
     }
     if w < SNAP {
@@ -92,12 +92,13 @@ pub(crate) fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (DV
 /// Point at parameter t on edge k (from `start` along `dir`), snapped to its ends.
 #[inline]
 fn on_edge(start: DVec3, dir: DVec3, t: f64, k: u8) -> (DVec3, LocalFeature) {
+    let q = start + dir * t;
     if t < SNAP {
-        (start, LocalFeature::Vertex(k))
+        (q, LocalFeature::Vertex(k))
     } else if t > 1.0 - SNAP {
-        (start + dir, LocalFeature::Vertex((k + 1) % 3))
+        (q, LocalFeature::Vertex((k + 1) % 3))
     } else {
-        (start + dir * t, LocalFeature::Edge(k))
+        (q, LocalFeature::Edge(k))
     }
 }
 
@@ -106,12 +107,13 @@ fn on_edge(start: DVec3, dir: DVec3, t: f64, k: u8) -> (DVec3, LocalFeature) {
 pub(crate) fn closest_on_segment(p: DVec3, a: DVec3, b: DVec3) -> (DVec3, LocalFeature) {
     let ab = b - a;
     let t = (p - a).dot(ab) / ab.length_squared();
+    let q = a + ab * t.clamp(0.0, 1.0);
     if t < SNAP {
-        (a, LocalFeature::Vertex(0))
+        (q, LocalFeature::Vertex(0))
     } else if t > 1.0 - SNAP {
-        (b, LocalFeature::Vertex(1))
+        (q, LocalFeature::Vertex(1))
     } else {
-        (a + ab * t, LocalFeature::Face)
+        (q, LocalFeature::Face)
     }
 }
 

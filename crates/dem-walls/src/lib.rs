@@ -55,7 +55,6 @@ pub use wall::Wall;
 /// The items most programs need.
 pub mod prelude {
     pub use crate::{
-        MeshGeometry, MeshWall, MotionSchedule, StlOptions, Wall, WallContact, WallError,
-        WallShape,
+        MeshGeometry, MeshWall, MotionSchedule, StlOptions, Wall, WallContact, WallError, WallShape,
     };
 }

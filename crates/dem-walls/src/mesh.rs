@@ -502,10 +502,12 @@ impl MeshGeometry {
         match f {
             Feature::Face(_) => &[],
             Feature::Edge(i) => {
-                &self.edge_elems[self.edge_off[i as usize] as usize..self.edge_off[i as usize + 1] as usize]
+                &self.edge_elems
+                    [self.edge_off[i as usize] as usize..self.edge_off[i as usize + 1] as usize]
             }
             Feature::Vertex(i) => {
-                &self.vert_elems[self.vert_off[i as usize] as usize..self.vert_off[i as usize + 1] as usize]
+                &self.vert_elems
+                    [self.vert_off[i as usize] as usize..self.vert_off[i as usize + 1] as usize]
             }
         }
     }
@@ -544,9 +546,10 @@ impl MeshGeometry {
                 // sharing it (and inside the reach) reports it too
                 _ => {
                     probes[..k].iter().all(|p| p.1 != f)
-                        && self.around(f).iter().all(|&g| {
-                            probes.iter().find(|p| p.0 == g).is_none_or(|p| p.1 == f)
-                        })
+                        && self
+                            .around(f)
+                            .iter()
+                            .all(|&g| probes.iter().find(|p| p.0 == g).is_none_or(|p| p.1 == f))
                 }
             };
             if keep {

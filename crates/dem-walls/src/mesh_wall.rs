@@ -131,14 +131,22 @@ impl<D: Dim> MeshWall<D> {
     }
 
     /// Places the wall (position m, orientation local -> world).
-    pub fn with_pose(mut self, position: D::Vector, orientation: D::Rotation) -> Result<Self, WallError> {
+    pub fn with_pose(
+        mut self,
+        position: D::Vector,
+        orientation: D::Rotation,
+    ) -> Result<Self, WallError> {
         check_vector("mesh wall position", position)?;
         self.set_pose(position, orientation);
         Ok(self)
     }
 
     /// Sets a constant velocity (m/s) and angular velocity (rad/s, about the reference point).
-    pub fn with_motion(mut self, velocity: D::Vector, omega: D::AngVector) -> Result<Self, WallError> {
+    pub fn with_motion(
+        mut self,
+        velocity: D::Vector,
+        omega: D::AngVector,
+    ) -> Result<Self, WallError> {
         self.velocity = check_vector("mesh wall velocity", velocity)?;
         self.omega = check_vector("mesh wall angular velocity", omega)?;
         Ok(self)

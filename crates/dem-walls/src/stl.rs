@@ -50,7 +50,10 @@ pub fn read_stl_bytes(bytes: &[u8], opts: &StlOptions) -> Result<MeshGeometry, W
         })
     };
     let text_start = {
-        let s = bytes.iter().position(|c| !c.is_ascii_whitespace()).unwrap_or(0);
+        let s = bytes
+            .iter()
+            .position(|c| !c.is_ascii_whitespace())
+            .unwrap_or(0);
         bytes[s..].starts_with(b"solid")
     };
     let exact_binary = matches!(binary_len(bytes), Some((_, e)) if e == bytes.len());
@@ -199,7 +202,14 @@ mod tests {
     fn round_trip_binary_and_ascii() {
         let m = cube();
         let b = write_stl_bytes(&m, 1e-3).unwrap();
-        let r = read_stl_bytes(&b, &StlOptions { scale: 1e-3, ..Default::default() }).unwrap();
+        let r = read_stl_bytes(
+            &b,
+            &StlOptions {
+                scale: 1e-3,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         assert_eq!(r.stats().elements, 12);
         assert_eq!(r.stats().vertices, 8);
         assert_eq!(r.stats().open_edges, 0);
@@ -222,20 +232,30 @@ mod tests {
     fn each_malformed_file_gives_its_error() {
         let good = write_stl_bytes(&cube(), 1.0).unwrap();
         let o = StlOptions::default();
-        assert!(matches!(read_stl_bytes(&good[..40], &o), Err(WallError::StlTooShort { len: 40 })));
+        assert!(matches!(
+            read_stl_bytes(&good[..40], &o),
+            Err(WallError::StlTooShort { len: 40 })
+        ));
         assert!(matches!(
             read_stl_bytes(&good[..good.len() - 7], &o),
             Err(WallError::StlTruncated { count: 12, .. })
         ));
         assert!(matches!(
             read_stl_bytes(&good[..good.len() - 50], &o),
-            Err(WallError::StlCountMismatch { header: 12, data: 11 })
+            Err(WallError::StlCountMismatch {
+                header: 12,
+                data: 11
+            })
         ));
         let mut nan = good.clone();
         nan[84 + 12..84 + 16].copy_from_slice(&f32::NAN.to_le_bytes());
         assert!(matches!(
             read_stl_bytes(&nan, &o),
-            Err(WallError::StlNonFinite { triangle: 0, corner: 0, .. })
+            Err(WallError::StlNonFinite {
+                triangle: 0,
+                corner: 0,
+                ..
+            })
         ));
         let mut flat = good.clone();
         // triangle 3: all three corners equal to the first
@@ -247,7 +267,14 @@ mod tests {
             read_stl_bytes(&flat, &o),
             Err(WallError::DegenerateElement { element: 3, .. })
         ));
-        let dropped = read_stl_bytes(&flat, &StlOptions { drop_degenerate: true, ..o }).unwrap();
+        let dropped = read_stl_bytes(
+            &flat,
+            &StlOptions {
+                drop_degenerate: true,
+                ..o
+            },
+        )
+        .unwrap();
         assert_eq!(dropped.stats().degenerate_removed, 1);
         assert_eq!(dropped.stats().elements, 11);
         assert!(dropped.stats().open_edges > 0);
@@ -256,10 +283,16 @@ mod tests {
             Err(WallError::StlNotStl { .. })
         ));
         assert!(matches!(
-            read_stl_bytes(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 zero 0\n", &o),
+            read_stl_bytes(
+                b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 zero 0\n",
+                &o
+            ),
             Err(WallError::StlSyntax { .. })
         ));
-        assert!(matches!(read_stl_bytes(b"", &o), Err(WallError::StlTooShort { len: 0 })));
+        assert!(matches!(
+            read_stl_bytes(b"", &o),
+            Err(WallError::StlTooShort { len: 0 })
+        ));
         assert!(read_stl_bytes(&good, &StlOptions { scale: -1.0, ..o }).is_err());
         assert!(matches!(
             read_stl(Path::new("/nonexistent/x.stl"), &o),
