@@ -259,7 +259,7 @@ impl<D: Dim> Servo<D> {
     ) -> Result<Self, SimulationError> {
         check_vector("servo direction", direction)?;
         let len = direction.length();
-        if !(len > 0.0) {
+        if len <= 0.0 || !len.is_finite() {
             return Err(dem_walls::WallError::ZeroLength {
                 field: "servo direction",
             }

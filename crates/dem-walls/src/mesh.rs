@@ -337,11 +337,11 @@ impl MeshGeometry {
         }
         let mut label = HashMap::new();
         let mut region = vec![[0u32; 2]; ne];
-        for e in 0..ne {
-            for s in 0..2 {
+        for (e, reg) in region.iter_mut().enumerate() {
+            for (s, slot) in reg.iter_mut().enumerate() {
                 let r = find(&mut parent, 2 * e as u32 + s as u32);
                 let n = label.len() as u32;
-                region[e][s] = *label.entry(r).or_insert(n);
+                *slot = *label.entry(r).or_insert(n);
             }
         }
         stats.front_regions = {
