@@ -21,6 +21,9 @@ pub enum SimulationError {
     /// A rejected wall.
     #[error(transparent)]
     Wall(#[from] dem_walls::WallError),
+    /// A rejected clump template or mass-property request.
+    #[error(transparent)]
+    Clump(#[from] dem_clump::ClumpError),
     /// The state went non-finite. The particle arrays hold the last finite positions (the step
     /// stops before the velocities are updated with the bad force).
     #[error("non-finite {quantity} at step {step} on particle {particle:?}")]

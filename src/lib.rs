@@ -10,7 +10,8 @@
 //! | contact laws | `dem-contact` | linear spring-dashpot (PFC), Hertz-Mindlin, rolling resistance |
 //! | neighbours | `dem-broadphase` | cell grid, Verlet list with skin, history carried by global id |
 //! | walls | `dem-walls` | planes, segments, prescribed motion, recorded load |
-//! | stepping | `dem-integrator` | velocity Verlet, PFC local damping, stable time step |
+//! | stepping | `dem-integrator` | velocity Verlet, PFC local damping, stable time step, rigid bodies |
+//! | clumps | `dem-clump` | templates, mass properties, generation; members wired in by [`ClumpSet`] |
 //!
 //! A step: half kick, drift, rebuild the neighbour list if a particle moved more than half the
 //! skin, pair forces in parallel into a per-pair buffer, a gather per particle in a fixed order
@@ -43,18 +44,21 @@
 #![warn(missing_docs)]
 
 pub mod bench_scene;
+mod clumps;
 mod config;
 mod error;
 mod kernels;
 mod ledger;
 mod world;
 
+pub use clumps::ClumpSet;
 pub use config::WorldConfig;
 pub use error::SimulationError;
 pub use ledger::EnergyLedger;
 pub use world::World;
 
 pub use dem_broadphase;
+pub use dem_clump;
 pub use dem_contact;
 pub use dem_core;
 pub use dem_integrator;
@@ -62,7 +66,8 @@ pub use dem_walls;
 
 /// The items most programs need.
 pub mod prelude {
-    pub use crate::{EnergyLedger, SimulationError, World, WorldConfig};
+    pub use crate::{ClumpSet, EnergyLedger, SimulationError, World, WorldConfig};
+    pub use dem_clump::{ClumpTemplate, MassMethod, MassProperties};
     pub use dem_contact::{ContactLaw, LinearSpringDashpot};
     pub use dem_core::prelude::*;
     pub use dem_integrator::LocalDamping;

@@ -4,12 +4,14 @@ use crate::kernels::{
     gather, pair_forces, wall_forces, ContactStats, PairCtx, PairForce, WallContacts, WallForce,
     PAIR_CHUNK,
 };
-use crate::{EnergyLedger, SimulationError, WorldConfig};
+use crate::{ClumpSet, EnergyLedger, SimulationError, WorldConfig};
 use dem_broadphase::{ContactStore, NeighborList};
 use dem_contact::ContactLaw;
 use dem_core::{check_vector, Dim, Material, MaterialId, MaterialTable, ParticleSet, VecOps};
 use dem_integrator::{deterministic_sum, LocalDamping, TimeStep, VelocityVerlet};
 use dem_walls::Wall;
+
+mod clump_hooks;
 
 /// A DEM scene and its time stepping, generic over the dimension `D` and the contact law `L`
 /// (so a scene pays for exactly the law it uses: no rolling resistance unless `L` is a
@@ -51,6 +53,7 @@ pub struct World<D: Dim, L: ContactLaw<D>> {
     /// Particles present at the last force evaluation: they come first in storage, since new
     /// ones are appended and storage is reordered only inside `prepare` and rebuilds.
     prepared_count: usize,
+    clumps: ClumpSet<D>,
 }
 
 impl<D: Dim, L: ContactLaw<D>> World<D, L> {
@@ -96,6 +99,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             touching_wall: 0,
             skin: config.skin.unwrap_or(1.0),
             prepared_count: 0,
+            clumps: ClumpSet::new(),
         })
     }
 
@@ -301,7 +305,13 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 });
             }
             count[k] += 1;
-            m_min[k] = m_min[k].min(self.particles.mass[i]);
+            let b = self.particles.body[i];
+            let m = if b == dem_core::NO_BODY {
+                self.particles.mass[i]
+            } else {
+                self.clumps.contact_mass(b as usize)
+            };
+            m_min[k] = m_min[k].min(m);
             r_min[k] = r_min[k].min(self.particles.radius[i]);
         }
         let frac = self.config.expected_overlap_fraction;
@@ -394,6 +404,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         // newcomers take the forces evaluated here.
         // (taken before the rebuild, which may reorder the storage)
         let old_forces = (self.steps > 0).then(|| self.forces_by_id());
+        let old_loads = (self.steps > 0).then(|| self.clumps.loads());
         self.rebuild_neighbors();
         self.ready = true;
         let dt = self.dt.unwrap_or(self.config.safety_factor * self.limit);
@@ -416,6 +427,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             }
         }
         let stats = stats?;
+        if let Some(old) = old_loads {
+            self.clumps.restore_loads(&old);
+        }
         if let Some(old) = old_forces {
             let p = &mut self.particles;
             for i in 0..p.len() {
@@ -448,6 +462,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             let cell = 2.0 * self.particles.max_radius() + self.skin;
             if let Ok(order) = dem_broadphase::spatial_order::<D>(&self.particles.position, cell) {
                 self.particles.permute(&order);
+                if !self.clumps.is_empty() {
+                    self.clumps.refresh_index(&self.particles);
+                }
                 if !self.damp_force.is_empty() {
                     let f: Vec<_> = order.iter().map(|&k| self.damp_force[k as usize]).collect();
                     let t: Vec<_> = order
@@ -476,6 +493,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         let p = &self.particles;
         let g = self.config.gravity;
         -deterministic_sum(p.len(), |i| p.mass[i] * g.dot(p.position[i]))
+            + self.clumps.energy_correction(p, g)[2]
     }
 
     /// Forces at the current positions with the current velocities. On error the velocities are
@@ -586,6 +604,10 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             self.touching_wall += ws.touching;
             stats.merge(&ws);
         }
+        if !self.clumps.is_empty() {
+            let d = self.config.local_damping;
+            self.clumps.gather(&mut self.particles, gravity, d);
+        }
         if let Some(d) = self.config.local_damping {
             self.apply_local_damping::<TRACK>(d);
         }
@@ -656,11 +678,16 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             l.dissipated_rolling += stats.rolling;
             l.work_walls += stats.wall_work;
         }
-        let pe = {
-            let g = self.config.gravity;
-            -deterministic_sum(p.len(), |i| p.mass[i] * g.dot(p.position[i]))
+        let g = self.config.gravity;
+        let pe = -deterministic_sum(p.len(), |i| p.mass[i] * g.dot(p.position[i]));
+        let c = if self.clumps.is_empty() {
+            [0.0; 3]
+        } else {
+            self.clumps.energy_correction(p, g)
         };
-        l.potential = pe - self.potential_origin;
+        l.kinetic_translational += c[0];
+        l.kinetic_rotational += c[1];
+        l.potential = pe + c[2] - self.potential_origin;
         l.close();
     }
 
@@ -683,6 +710,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 quantity: "position",
             });
         }
+        if !self.clumps.is_empty() {
+            self.clump_kick_drift(h, dt)?;
+        }
         let mut wall_moved = false;
         for (w, wc) in self.walls.iter_mut().zip(self.wall_contacts.iter_mut()) {
             if w.velocity != D::Vector::ZERO {
@@ -703,6 +733,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         }
         let stats = self.compute_forces(dt)?;
         self.half_kick(h);
+        if !self.clumps.is_empty() {
+            self.clump_kick(h);
+        }
         self.steps += 1;
         if self.config.track_energy {
             self.update_ledger(&stats);

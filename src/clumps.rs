@@ -1,0 +1,301 @@
+//! [`ClumpSet`]: the rigid bodies of a [`crate::World`] whose members are ordinary particles.
+//!
+//! A clump's members are particles of the world's `ParticleSet` with `body[i]` = the clump's
+//! index, so the neighbour search skips pairs within one clump and no contact ever forms
+//! between them. What the clump adds, all of it behind a single `is_empty` check per stage:
+//!
+//! * after the contact forces (pairs, gather, walls) and before local damping, the members'
+//!   forces are summed into the body's force and their torques, plus `r x F` with `r` the
+//!   member's lever from the centre of mass, into the body's torque; then the members' force
+//!   and torque are set to zero (so the particle kick leaves them alone and the particle local
+//!   damping gives them nothing). Gravity acts once, on the body's mass at the centre of mass;
+//! * PFC local damping on the body's degrees of freedom (world components of force and
+//!   torque against the velocity and angular velocity of the body), not on the members;
+//! * velocity Verlet of the bodies ([`RigidBody::kick`] / [`RigidBody::drift`]: NO_SQUISH
+//!   free rotation), then the members' positions, velocities, orientations and spins set from
+//!   the body pose every step (`x_i = X + q b_i`, `v_i = V + w x (q b_i)`, `w_i = w`).
+//!
+//! **Member mass.** Each member carries the clump's mass `M` (and `inv_mass = 1/M`) with zero
+//! rotational inertia, as LIGGGHTS multisphere does: the contact laws then see the body's mass
+//! as the effective mass of a member contact (`m* = M_a M_b / (M_a + M_b)`), so a dashpot's
+//! damping ratio refers to the body that moves. The energy ledger and the kinetic energies
+//! count each clump once, as a body.
+//!
+//! **Stable time step.** A member's contact is stiffer for the body than its mass says when the
+//! contact point is far from the centre of mass: its effective mass is
+//! `1 / (1/M + l^2 / I_min)` at lever `l`. The stable-time-step estimate uses this with `l` the
+//! clump's bounding radius (conservative).
+//!
+//! **Indices.** Members are found by global particle id, so spatial reordering of the
+//! particle storage (`WorldConfig::spatial_sort`) is followed: the index map is refreshed at
+//! every reordering.
+
+use dem_clump::{ClumpDim, MassProperties};
+use dem_core::{check_vector, Dim, Material, MaterialId, ParticleSet, VecOps, NO_BODY};
+use dem_integrator::{LocalDamping, RigidBody};
+
+use crate::SimulationError;
+
+/// The clumps of a world (see the module docs).
+#[derive(Clone, Debug, Default)]
+pub struct ClumpSet<D: Dim> {
+    bodies: Vec<RigidBody<D>>,
+    /// Member slots of body `b`: `start[b]..start[b + 1]`.
+    start: Vec<u32>,
+    /// Global id of body `b`'s first member; its members have consecutive ids.
+    first_id: Vec<u64>,
+    /// Member centre in the body (principal) frame, m, per slot.
+    offsets: Vec<D::Vector>,
+    /// Current local particle index per slot.
+    index: Vec<u32>,
+    /// Smallest effective mass of a member contact per body, kg (see the module docs).
+    contact_mass: Vec<f64>,
+    /// Local damping force and torque of each body at the last force evaluation.
+    damp_force: Vec<D::Vector>,
+    damp_torque: Vec<D::AngVector>,
+}
+
+impl<D: Dim> ClumpSet<D> {
+    /// An empty set.
+    pub fn new() -> Self {
+        Self {
+            bodies: Vec::new(),
+            start: vec![0],
+            first_id: Vec::new(),
+            offsets: Vec::new(),
+            index: Vec::new(),
+            contact_mass: Vec::new(),
+            damp_force: Vec::new(),
+            damp_torque: Vec::new(),
+        }
+    }
+
+    /// Number of clumps.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.bodies.len()
+    }
+
+    /// True when there are no clumps.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.bodies.is_empty()
+    }
+
+    /// The bodies (centre of mass, velocity, orientation of the principal frame, world angular
+    /// momentum, and the force and torque of the last evaluation).
+    pub fn bodies(&self) -> &[RigidBody<D>] {
+        &self.bodies
+    }
+
+    /// Current local particle indices of clump `b`'s members.
+    pub fn members(&self, b: usize) -> &[u32] {
+        &self.index[self.start[b] as usize..self.start[b + 1] as usize]
+    }
+
+    /// Member centres of clump `b` in its principal frame, m.
+    pub fn member_offsets(&self, b: usize) -> &[D::Vector] {
+        &self.offsets[self.start[b] as usize..self.start[b + 1] as usize]
+    }
+
+    /// The smallest effective mass of a contact on clump `b`, kg (used by the stable step).
+    pub fn contact_mass(&self, b: usize) -> f64 {
+        self.contact_mass[b]
+    }
+
+    /// Adds a clump of mass properties `props` whose centre of mass is at `position` (m) and
+    /// whose template frame has world orientation `orientation`, with centre-of-mass velocity
+    /// `velocity` (m/s) and world angular velocity `omega` (rad/s). Its members are appended to
+    /// `p` with material `material_id`. Returns the clump's index.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn add(
+        &mut self,
+        p: &mut ParticleSet<D>,
+        props: &MassProperties<D>,
+        material: &Material,
+        material_id: MaterialId,
+        position: D::Vector,
+        orientation: D::Rotation,
+        velocity: D::Vector,
+        omega: D::AngVector,
+    ) -> Result<usize, SimulationError>
+    where
+        D: ClumpDim,
+    {
+        check_vector("clump position", position)?;
+        check_vector("clump velocity", velocity)?;
+        check_vector("clump omega", omega)?;
+        dem_core::check_positive("density", material.density)?;
+        let q = D::compose(orientation, props.principal_orientation);
+        let mut body = RigidBody::new(props.mass, props.principal_inertia, position, q)?;
+        body.velocity = velocity;
+        body.set_omega(omega);
+        let b = self.bodies.len();
+        let first = p.next_id().0;
+        let n0 = p.len();
+        for (o, &r) in props.body_offsets.iter().zip(&props.radii) {
+            dem_core::check_positive("member radius", r)?;
+            check_vector("member offset", *o)?;
+        }
+        // every input is checked above, so no member can be refused half-way
+        for (o, &r) in props.body_offsets.iter().zip(&props.radii) {
+            let lever = D::rotate(q, *o);
+            p.add_ball(
+                position + lever,
+                body.point_velocity(lever),
+                r,
+                material,
+                material_id,
+            )?;
+        }
+        for i in n0..p.len() {
+            p.mass[i] = props.mass;
+            p.inv_mass[i] = 1.0 / props.mass;
+            p.inertia[i] = 0.0;
+            p.inv_inertia[i] = 0.0;
+            p.body[i] = b as u32;
+            p.omega[i] = omega;
+            p.orientation[i] = q;
+            self.index.push(i as u32);
+        }
+        self.offsets.extend_from_slice(&props.body_offsets);
+        self.start.push(self.offsets.len() as u32);
+        self.first_id.push(first);
+        let l = props.bounding_radius();
+        self.contact_mass
+            .push(1.0 / (1.0 / props.mass + l * l / props.min_principal_inertia()));
+        self.bodies.push(body);
+        self.damp_force.push(D::Vector::ZERO);
+        self.damp_torque.push(D::AngVector::ZERO);
+        Ok(b)
+    }
+
+    /// Refreshes the member index map after the particle storage was reordered.
+    pub(crate) fn refresh_index(&mut self, p: &ParticleSet<D>) {
+        for i in 0..p.len() {
+            let b = p.body[i];
+            if b != NO_BODY {
+                let b = b as usize;
+                let slot = self.start[b] as usize + (p.id[i].0 - self.first_id[b]) as usize;
+                self.index[slot] = i as u32;
+            }
+        }
+    }
+
+    /// Sums the members' forces and torques into the bodies (gravity once, at the centre of
+    /// mass), zeroes the members', and adds local damping to the bodies.
+    pub(crate) fn gather(
+        &mut self,
+        p: &mut ParticleSet<D>,
+        gravity: D::Vector,
+        damping: Option<LocalDamping>,
+    ) {
+        for (b, body) in self.bodies.iter_mut().enumerate() {
+            let (lo, hi) = (self.start[b] as usize, self.start[b + 1] as usize);
+            let mg = gravity * body.mass;
+            let mut f = D::Vector::ZERO;
+            let mut t = D::AngVector::ZERO;
+            for &i in &self.index[lo..hi] {
+                let i = i as usize;
+                // the gather gave each member m_i g with m_i = M: keep one M g in total
+                f += p.force[i];
+                t += p.torque[i] + D::cross(p.position[i] - body.position, p.force[i] - mg);
+                p.force[i] = D::Vector::ZERO;
+                p.torque[i] = D::AngVector::ZERO;
+            }
+            f -= mg * (hi - lo - 1) as f64;
+            if let Some(d) = damping {
+                let df = d.force(f, body.velocity);
+                let dt = d.force(t, body.omega());
+                f += df;
+                t += dt;
+                self.damp_force[b] = df;
+                self.damp_torque[b] = dt;
+            } else {
+                self.damp_force[b] = D::Vector::ZERO;
+                self.damp_torque[b] = D::AngVector::ZERO;
+            }
+            body.force = f;
+            body.torque = t;
+        }
+    }
+
+    /// Half kick of every body by `h` (s). Returns the work of local damping during the kick,
+    /// J (exact for the discrete kick: `F_d . (v_0 + v_1)/2 h + T_d . (w_0 + w_1)/2 h`, the
+    /// orientation being fixed during a kick).
+    pub(crate) fn kick(&mut self, h: f64) -> f64 {
+        let mut work = 0.0;
+        for (b, body) in self.bodies.iter_mut().enumerate() {
+            let (v0, w0) = (body.velocity, body.omega());
+            body.kick(h);
+            work += self.damp_force[b].dot(v0 + body.velocity) * (0.5 * h)
+                + self.damp_torque[b].dot(w0 + body.omega()) * (0.5 * h);
+        }
+        work
+    }
+
+    /// Drift of every body by `dt` (s). Returns the index of a body whose position went
+    /// non-finite.
+    pub(crate) fn drift(&mut self, dt: f64) -> Option<usize> {
+        let mut bad = None;
+        for (b, body) in self.bodies.iter_mut().enumerate() {
+            body.drift(dt);
+            if bad.is_none() && !body.position.is_finite_vec() {
+                bad = Some(b);
+            }
+        }
+        bad
+    }
+
+    /// Sets the members' positions (when `pose`), velocities, orientations and spins from the
+    /// bodies.
+    pub(crate) fn sync(&self, p: &mut ParticleSet<D>, pose: bool) {
+        for (b, body) in self.bodies.iter().enumerate() {
+            let (lo, hi) = (self.start[b] as usize, self.start[b + 1] as usize);
+            let w = body.omega();
+            for s in lo..hi {
+                let i = self.index[s] as usize;
+                let lever = D::rotate(body.orientation, self.offsets[s]);
+                if pose {
+                    p.position[i] = body.position + lever;
+                    p.orientation[i] = body.orientation;
+                }
+                p.velocity[i] = body.velocity + D::ang_cross(w, lever);
+                p.omega[i] = w;
+            }
+        }
+    }
+
+    /// What the particle sums of the ledger must add for the clumps, J: (translational kinetic,
+    /// rotational kinetic, potential) of the bodies minus those the members contribute as
+    /// particles (members have zero inertia, so no rotational part).
+    pub(crate) fn energy_correction(&self, p: &ParticleSet<D>, gravity: D::Vector) -> [f64; 3] {
+        let mut c = [0.0; 3];
+        for (b, body) in self.bodies.iter().enumerate() {
+            let kt = 0.5 * body.mass * body.velocity.length_squared();
+            c[0] += kt;
+            c[1] += body.kinetic_energy() - kt;
+            c[2] -= body.mass * gravity.dot(body.position);
+            for &i in self.members(b) {
+                let i = i as usize;
+                c[0] -= 0.5 * p.mass[i] * p.velocity[i].length_squared();
+                c[2] += p.mass[i] * gravity.dot(p.position[i]);
+            }
+        }
+        c
+    }
+
+    /// The bodies' forces and torques (to keep across a mid-run re-preparation).
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn loads(&self) -> Vec<(D::Vector, D::AngVector)> {
+        self.bodies.iter().map(|b| (b.force, b.torque)).collect()
+    }
+
+    /// Puts back the loads of the bodies that existed before.
+    pub(crate) fn restore_loads(&mut self, loads: &[(D::Vector, D::AngVector)]) {
+        for (b, &(f, t)) in self.bodies.iter_mut().zip(loads) {
+            b.force = f;
+            b.torque = t;
+        }
+    }
+}

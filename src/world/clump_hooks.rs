@@ -1,0 +1,94 @@
+//! The clump stages of [`World`] (see [`crate::ClumpSet`]): adding clumps and stepping their
+//! bodies. A child module of `world` so it reaches the world's private state.
+
+use super::World;
+use crate::{ClumpSet, SimulationError};
+use dem_clump::{ClumpDim, ClumpTemplate, MassMethod, MassProperties};
+use dem_contact::ContactLaw;
+use dem_core::{Dim, MaterialId};
+
+impl<D: Dim, L: ContactLaw<D>> World<D, L> {
+    /// The clumps.
+    pub fn clumps(&self) -> &ClumpSet<D> {
+        &self.clumps
+    }
+
+    /// Adds a clump built from `template` with the material `material` (its density sets the
+    /// mass; the union of the members, [`MassMethod::Union`], with the world's 2D depth). The
+    /// clump's centre of mass is put at `position` (m), its template frame turned to
+    /// `orientation` (template frame to world), with centre-of-mass velocity `velocity` (m/s)
+    /// and world angular velocity `omega` (rad/s). Returns the clump's index, which is also
+    /// its members' `body` id.
+    pub fn add_clump(
+        &mut self,
+        template: &ClumpTemplate<D>,
+        position: D::Vector,
+        orientation: D::Rotation,
+        velocity: D::Vector,
+        omega: D::AngVector,
+        material: MaterialId,
+    ) -> Result<usize, SimulationError>
+    where
+        D: ClumpDim,
+    {
+        let density = self.materials.get(material)?.density;
+        let props = template.mass_properties(density, self.config.depth, MassMethod::Union)?;
+        self.add_clump_with_properties(&props, position, orientation, velocity, omega, material)
+    }
+
+    /// As [`World::add_clump`] with precomputed mass properties (their mass and inertia are
+    /// used as they are: e.g. PFC's sum of members, or a scaled template of a sample).
+    pub fn add_clump_with_properties(
+        &mut self,
+        props: &MassProperties<D>,
+        position: D::Vector,
+        orientation: D::Rotation,
+        velocity: D::Vector,
+        omega: D::AngVector,
+        material: MaterialId,
+    ) -> Result<usize, SimulationError>
+    where
+        D: ClumpDim,
+    {
+        let m = self.materials.get(material)?.clone();
+        let b = self.clumps.add(
+            &mut self.particles,
+            props,
+            &m,
+            material,
+            position,
+            orientation,
+            velocity,
+            omega,
+        )?;
+        self.ready = false;
+        Ok(b)
+    }
+
+    /// First half kick and drift of the bodies, then the members follow.
+    pub(super) fn clump_kick_drift(&mut self, h: f64, dt: f64) -> Result<(), SimulationError> {
+        let w = self.clumps.kick(h);
+        if self.config.track_energy && self.config.local_damping.is_some() {
+            self.ledger.dissipated_local_damping -= w;
+        }
+        if let Some(b) = self.clumps.drift(dt) {
+            let i = self.clumps.members(b)[0] as usize;
+            return Err(SimulationError::NonFinite {
+                step: self.steps,
+                particle: self.particles.id[i],
+                quantity: "clump position",
+            });
+        }
+        self.clumps.sync(&mut self.particles, true);
+        Ok(())
+    }
+
+    /// Second half kick of the bodies, then the members' velocities follow.
+    pub(super) fn clump_kick(&mut self, h: f64) {
+        let w = self.clumps.kick(h);
+        if self.config.track_energy && self.config.local_damping.is_some() {
+            self.ledger.dissipated_local_damping -= w;
+        }
+        self.clumps.sync(&mut self.particles, false);
+    }
+}

@@ -1,0 +1,203 @@
+//! Clumps in a world: a one-member clump against a free ball, a two-sphere clump settling on a
+//! floor, a clump on a slope below and above its friction angle, clumps and balls mixed with
+//! the energy ledger, and spatial reordering.
+
+mod common;
+use common::material;
+use dem::dem_clump::ClumpDim;
+use dem::prelude::*;
+
+fn world<D: Dim>(mat: Material, cfg: WorldConfig<D>) -> (World<D, LinearSpringDashpot>, MaterialId) {
+    let mut mats = MaterialTable::new();
+    let m = mats.add(mat).unwrap();
+    let w = World::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
+    (w, m)
+}
+
+fn floor<D: Dim>(w: &mut World<D, LinearSpringDashpot>, m: MaterialId) {
+    w.add_wall(Wall::new(WallShape::plane(D::Vector::ZERO, D::up()).unwrap(), m).rigid())
+        .unwrap();
+}
+
+/// A one-member clump follows the same trajectory as a free ball with the same start: drop,
+/// frictional bounce with spin, 4000 steps. The two differ only by the rounding of the mass
+/// and inertia formulas and of the rotation schemes (exact exponential map against exact
+/// principal-axis rotation of an isotropic body): 1e-12 relative (m, m/s, rad/s); measured
+/// 2e-16 in position and velocity, 2e-14 rad/s in spin.
+fn one_member_clump_is_a_ball<D: ClumpDim>() {
+    let run = |clump: bool| {
+        let (mut w, m) = world::<D>(material(1e5, 0.4, 0.6), WorldConfig::default());
+        floor(&mut w, m);
+        let x0 = D::up() * 0.0125;
+        let v0 = D::vector(0.3, -0.2, -0.1);
+        let spin = D::AngVector::from_components(&vec![3.0; D::AngVector::COMPONENTS]).unwrap();
+        if clump {
+            let t = ClumpTemplate::<D>::single("ball", 0.01).unwrap();
+            w.add_clump(&t, x0, D::Rotation::IDENTITY, v0, spin, m).unwrap();
+        } else {
+            let i = w.add_ball(x0, v0, 0.01, m).unwrap();
+            w.particles.omega[i] = spin;
+        }
+        w.set_dt(2e-5).unwrap();
+        w.run(4000).unwrap();
+        (w.particles.position[0], w.particles.velocity[0], w.particles.omega[0])
+    };
+    let (xa, va, wa) = run(false);
+    let (xb, vb, wb) = run(true);
+    assert!((xa - xb).length() < 1e-12 * xa.length(), "{}D x {xa:?} vs {xb:?}", D::N);
+    assert!((va - vb).length() < 1e-12 * va.length().max(1.0), "{}D v {va:?} vs {vb:?}", D::N);
+    assert!((wa - wb).length() < 1e-12 * wa.length().max(1.0), "{}D w {wa:?} vs {wb:?}", D::N);
+    // and the floor's friction did act on the spin (the comparison is not of two free flights)
+    let spin = D::AngVector::from_components(&vec![3.0; D::AngVector::COMPONENTS]).unwrap();
+    assert!((wa - spin).length() > 0.1, "{}D spin {wa:?}", D::N);
+}
+
+#[test]
+fn one_member_clump_moves_like_a_free_ball_3d() {
+    one_member_clump_is_a_ball::<D3>();
+}
+
+#[test]
+fn one_member_clump_moves_like_a_free_disc_2d() {
+    one_member_clump_is_a_ball::<D2>();
+}
+
+/// Two spheres (r = 5 mm, centres 6 mm apart) dropped flat from 2 mm above a floor with
+/// restitution 0.3 and friction 0.5 come to rest: after 0.4 s the speed is below 1e-4 m/s, the
+/// centre of mass does not creep (it moves less than 1e-7 m over the last 0.1 s), the axis
+/// stays horizontal (1e-6) and the height is r minus the static overlap M g / (2 k_wall) per
+/// contact, two contacts in parallel (1e-7 m).
+fn two_sphere_clump_comes_to_rest<D: ClumpDim>() {
+    let k = 1e5;
+    let (mut w, m) = world::<D>(material(k, 0.5, 0.3), WorldConfig::default());
+    floor(&mut w, m);
+    let r = 0.005;
+    let t = ClumpTemplate::<D>::new(
+        "pair",
+        vec![D::vector(-0.003, 0.0, 0.0), D::vector(0.003, 0.0, 0.0)],
+        vec![r, r],
+    )
+    .unwrap();
+    let b = w
+        .add_clump(&t, D::up() * (r + 0.002), D::Rotation::IDENTITY, D::Vector::ZERO, D::AngVector::ZERO, m)
+        .unwrap();
+    let dt = w.dt().unwrap();
+    w.run((0.3 / dt) as u64).unwrap();
+    let x1 = w.clumps().bodies()[b].position;
+    w.run((0.1 / dt) as u64).unwrap();
+    let body = &w.clumps().bodies()[b];
+    assert!(body.velocity.length() < 1e-4, "{}D speed {:e}", D::N, body.velocity.length());
+    assert!((body.position - x1).length() < 1e-7, "{}D creep {:e}", D::N, (body.position - x1).length());
+    let axis = D::to_3d(w.particles.position[1] - w.particles.position[0]);
+    assert!(axis.z.abs().max(if D::N == 2 { axis.y.abs() } else { 0.0 }) < 1e-6 * axis.length());
+    // the wall spring is the particle's k (rigid wall), each member carries half the weight
+    let sink = body.mass * 9.81 / (2.0 * k);
+    let height = body.position.dot(D::up());
+    assert!((height - (r - sink)).abs() < 1e-7, "{}D height {height} vs {}", D::N, r - sink);
+}
+
+#[test]
+fn two_sphere_clump_dropped_flat_comes_to_rest_3d() {
+    two_sphere_clump_comes_to_rest::<D3>();
+}
+
+#[test]
+fn two_disc_clump_dropped_flat_comes_to_rest_2d() {
+    two_sphere_clump_comes_to_rest::<D2>();
+}
+
+/// A two-sphere clump lying on a plane with its axis along the fall line (it cannot roll),
+/// gravity tilted by `theta` from the plane's normal, friction mu = 0.5 (friction angle
+/// 26.57 deg): at 20 deg it stays put (moves < 1e-6 m in 0.2 s after settling); at 35 deg it
+/// slides with the block-on-incline acceleration g (sin theta - mu cos theta) (2 %).
+fn slope<D: ClumpDim>(theta_deg: f64) -> (f64, f64) {
+    let mu = 0.5;
+    let th = theta_deg.to_radians();
+    let g = 9.81;
+    let grav = D::vector(g * th.sin(), 0.0, 0.0) - D::up() * (g * th.cos());
+    let cfg = WorldConfig::<D> {
+        gravity: grav,
+        ..WorldConfig::default()
+    };
+    let (mut w, m) = world::<D>(material(1e5, mu, 0.3), cfg);
+    floor(&mut w, m);
+    let r = 0.005;
+    let t = ClumpTemplate::<D>::new(
+        "pair",
+        vec![D::vector(-0.003, 0.0, 0.0), D::vector(0.003, 0.0, 0.0)],
+        vec![r, r],
+    )
+    .unwrap();
+    let mass = t.mass_properties(2500.0, 1.0, MassMethod::Union).unwrap().mass;
+    let sink = mass * g * th.cos() / (2.0 * 1e5);
+    w.add_clump(&t, D::up() * (r - sink), D::Rotation::IDENTITY, D::Vector::ZERO, D::AngVector::ZERO, m)
+        .unwrap();
+    let dt = w.dt().unwrap();
+    let x = D::vector(1.0, 0.0, 0.0);
+    w.run((0.05 / dt) as u64).unwrap();
+    let (x0, v0, t0) = (w.clumps().bodies()[0].position.dot(x), w.clumps().bodies()[0].velocity.dot(x), w.time());
+    w.run((0.2 / dt) as u64).unwrap();
+    let (x1, v1, t1) = (w.clumps().bodies()[0].position.dot(x), w.clumps().bodies()[0].velocity.dot(x), w.time());
+    let _ = (x0, x1);
+    ((x1 - x0), (v1 - v0) / (t1 - t0))
+}
+
+fn slope_check<D: ClumpDim>() {
+    let (moved, _) = slope::<D>(20.0);
+    assert!(moved.abs() < 1e-6, "{}D moved {moved:e} m below the friction angle", D::N);
+    let (_, a) = slope::<D>(35.0);
+    let th = 35f64.to_radians();
+    let expected = 9.81 * (th.sin() - 0.5 * th.cos());
+    assert!((a - expected).abs() < 0.02 * expected, "{}D slide acceleration {a} vs {expected}", D::N);
+}
+
+#[test]
+fn clump_on_a_slope_holds_below_and_slides_above_its_friction_angle_3d() {
+    slope_check::<D3>();
+}
+
+#[test]
+fn clump_on_a_slope_holds_below_and_slides_above_its_friction_angle_2d() {
+    slope_check::<D2>();
+}
+
+/// Clumps and balls bouncing together in a box without dissipation (restitution 1, no
+/// friction): the ledger, which counts each clump once as a body, closes to 1e-3 (the O(dt^2)
+/// bound at the default step; the particle-only test in energy.rs uses the same bound), and
+/// with friction and local damping on it still closes to 1e-2 (slip and damping booked).
+#[test]
+fn energy_ledger_closes_with_clumps_and_balls() {
+    for (mu, e, alpha, tol) in [(0.0, 1.0, None, 1e-3), (0.4, 0.5, Some(0.3), 1e-2)] {
+        let cfg = WorldConfig::<D3> {
+            track_energy: true,
+            local_damping: alpha.map(|a| LocalDamping::new(a).unwrap()),
+            spatial_sort: true,
+            ..WorldConfig::default()
+        };
+        let (mut w, m) = world::<D3>(material(1e5, mu, e), cfg);
+        floor(&mut w, m);
+        let t = dem::dem_clump::builtin::gravel_pyramid();
+        let q = DQuat::from_rotation_x(0.4);
+        w.add_clump(&t, DVec3::new(0.0, 0.0, 0.03), q, DVec3::new(0.1, 0.0, 0.0), DVec3::new(0.0, 5.0, 1.0), m)
+            .unwrap();
+        w.add_clump(&dem::dem_clump::builtin::gravel_elongated(), DVec3::new(0.005, 0.003, 0.06), DQuat::IDENTITY, DVec3::ZERO, DVec3::X, m)
+            .unwrap();
+        w.add_ball(DVec3::new(-0.002, 0.0, 0.09), DVec3::ZERO, 0.006, m).unwrap();
+        let dt = w.dt().unwrap();
+        w.run((0.15 / dt) as u64).unwrap();
+        let l = w.ledger();
+        assert!(l.closure_error < tol, "mu {mu}: closure {:e}", l.closure_error);
+        if alpha.is_some() {
+            assert!(l.dissipated_local_damping > 0.0);
+        }
+        // the members follow their bodies through the spatial reordering
+        for b in 0..w.clumps().len() {
+            let body = &w.clumps().bodies()[b];
+            for (s, &i) in w.clumps().members(b).iter().enumerate() {
+                let expect = body.position + body.orientation * w.clumps().member_offsets(b)[s];
+                assert!((w.particles.position[i as usize] - expect).length() < 1e-15);
+                assert_eq!(w.particles.body[i as usize], b as u32);
+            }
+        }
+    }
+}
