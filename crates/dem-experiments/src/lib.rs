@@ -74,6 +74,7 @@
 //!   fonts are needed), [`Progress`];
 //! - [`experiment`]: [`Experiment`], [`run_main`];
 //! - [`impact`]: the scene of the `impact` program (one collision), shared by its example and its tests;
+//! - [`free_rotation`]: the `free_rotation` program (a torque-free rigid body against Euler's analytic solution);
 //! - [`fidelity`]: [`Fidelity`]; [`clock`]: the program's wall clock; [`error`]: [`ExperimentError`].
 #![warn(missing_docs)]
 
@@ -82,6 +83,7 @@ pub mod clock;
 pub mod error;
 pub mod experiment;
 pub mod fidelity;
+pub mod free_rotation;
 pub mod impact;
 pub mod metric;
 pub mod ordered_map;
