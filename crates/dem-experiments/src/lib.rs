@@ -74,12 +74,14 @@
 //!   fonts are needed), [`Progress`];
 //! - [`experiment`]: [`Experiment`], [`run_main`];
 //! - [`impact`]: the scene of the `impact` program (one collision), shared by its example and its tests;
+//! - [`clump_gallery`]: the `clump_gallery` program (built-in clump templates and a sampled gravel batch);
 //! - [`free_rotation`]: the `free_rotation` program (a torque-free rigid body against Euler's analytic solution);
 //! - [`fidelity`]: [`Fidelity`]; [`clock`]: the program's wall clock; [`error`]: [`ExperimentError`].
 #![warn(missing_docs)]
 
 pub mod cli;
 pub mod clock;
+pub mod clump_gallery;
 pub mod error;
 pub mod experiment;
 pub mod fidelity;

@@ -368,3 +368,105 @@ pub fn generate<D: ClumpDim>(
         report,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::builtin;
+    use dem_core::{D2, D3};
+    use glam::{DVec2, DVec3};
+
+    fn roomy() -> Container<D3> {
+        Container::Box {
+            min: DVec3::ZERO,
+            max: DVec3::splat(3.0),
+        }
+    }
+
+    /// 2000 gravel clumps (fixed seed 1) in a roomy box: Pearson's chi-square of the shape counts is below its
+    /// 95 % critical value (7.815 for 3 degrees of freedom), and each shape's sieve-size sample passes the
+    /// Kolmogorov-Smirnov test against the requested piecewise-linear distribution at 95 % (1.358 / sqrt(n)).
+    /// A shape fraction off by 0.05 would give a chi-square near 17 and fail.
+    #[test]
+    fn sampled_shapes_and_sizes_match_the_requested_distributions() {
+        let shapes = builtin::gravel_distribution().unwrap();
+        let s = generate(&shapes, &roomy(), SampleTarget::Count(2000), &SampleSettings::new(2650.0)).unwrap();
+        let r = &s.report;
+        assert_eq!(r.count, 2000);
+        assert!(r.shape_chi_square < r.shape_chi_square_critical_95, "chi2 {}", r.shape_chi_square);
+        for t in &r.templates {
+            assert!(t.size.ks_statistic < t.size.ks_critical_95, "{}: KS {} vs {}", t.name, t.size.ks_statistic, t.size.ks_critical_95);
+        }
+        // the sizes drawn are the sieve sizes of the scaled clumps
+        for c in s.clumps.iter().take(50) {
+            assert!((c.properties.sieve_size() - c.size).abs() < 1e-12 * c.size);
+        }
+        // the same seed gives the same sample
+        let again = generate(&shapes, &roomy(), SampleTarget::Count(50), &SampleSettings::new(2650.0)).unwrap();
+        assert_eq!(again.clumps[..], s.clumps[..50]);
+    }
+
+    /// Placement: no two members of different clumps overlap and all lie inside a cylinder; a mass target is
+    /// reached; a container too small is refused naming the counts.
+    #[test]
+    fn placement_respects_the_container_and_refuses_when_full() {
+        let t = builtin::corn();
+        let shapes = ShapeDistribution::single(t, builtin::corn_size());
+        let cyl = Container::<D2>::Cylinder { base: DVec2::ZERO, radius: 0.05, height: 0.2 };
+        let mut set = SampleSettings::new(855.0);
+        set.depth = 0.01;
+        let s = generate(&shapes, &cyl, SampleTarget::Mass(0.01), &set).unwrap();
+        assert!(s.report.mass_kg >= 0.01);
+        let members: Vec<(DVec3, f64, usize)> = s
+            .clumps
+            .iter()
+            .enumerate()
+            .flat_map(|(k, c)| c.member_centres().into_iter().zip(c.properties.radii.clone()).map(move |(m, r)| (m, r, k)))
+            .collect();
+        for (i, a) in members.iter().enumerate() {
+            assert!(cyl.contains_ball(a.0, a.1));
+            for b in &members[i + 1..] {
+                if a.2 != b.2 {
+                    assert!((a.0 - b.0).length() >= a.1 + b.1);
+                }
+            }
+        }
+        let tiny = Container::<D2>::Box { min: DVec2::ZERO, max: DVec2::splat(0.03) };
+        let e = generate(&shapes, &tiny, SampleTarget::Count(50), &set).unwrap_err();
+        assert!(matches!(e, ClumpError::ContainerTooSmall { requested: 50, .. }), "{e}");
+        assert!(e.to_string().contains("of 50 clumps"), "{e}");
+    }
+
+    /// Uniform orientations on SO(3): the rotated x axis has mean 0 and each squared component mean 1/3
+    /// (4000 draws: 4 standard errors, 0.037 and 0.019).
+    #[test]
+    fn orientations_are_uniform() {
+        use rand::SeedableRng;
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        let n = 4000;
+        let (mut m, mut m2) = (DVec3::ZERO, DVec3::ZERO);
+        for _ in 0..n {
+            let v = D3::random_rotation(&mut rng) * DVec3::X;
+            m += v;
+            m2 += v * v;
+        }
+        m /= n as f64;
+        m2 /= n as f64;
+        for k in 0..3 {
+            assert!(m[k].abs() < 0.037, "{m:?}");
+            assert!((m2[k] - 1.0 / 3.0).abs() < 0.019, "{m2:?}");
+        }
+    }
+
+    #[test]
+    fn bad_distributions_are_refused() {
+        assert!(SizeDistribution::sieve(vec![1.0, 2.0], vec![0.0, 0.5]).is_err());
+        assert!(SizeDistribution::sieve(vec![2.0, 1.0], vec![0.0, 1.0]).is_err());
+        assert!(SizeDistribution::uniform_radius(2.0, 1.0).is_err());
+        let t = builtin::gravel_sphere();
+        let e = ShapeDistribution::new(vec![(t, 0.7, SizeDistribution::uniform_radius(1.0, 2.0).unwrap())]).unwrap_err();
+        assert!(e.to_string().contains("sum 0.7"), "{e}");
+        let d = SizeDistribution::sieve(vec![1.0, 2.0, 4.0], vec![0.0, 0.5, 1.0]).unwrap();
+        assert!((d.quantile(0.75) - 3.0).abs() < 1e-15 && (d.cdf(3.0) - 0.75).abs() < 1e-15);
+    }
+}

@@ -4,10 +4,12 @@
 //! Every file is written to a temporary name in the same directory and renamed into place, so a reader never
 //! sees half a file and an interrupted run leaves no truncated output behind.
 
+mod circles;
 mod csv;
 mod plot;
 mod progress;
 
+pub use self::circles::{CirclePanel, CirclePlot};
 pub use self::csv::{write_csv, write_csv_columns, CsvWriter};
 pub use self::plot::{LinePlot, Series};
 pub use self::progress::Progress;

@@ -28,7 +28,7 @@ const COLOURS: [RGBColor; 10] = [
 ];
 
 /// Registers the embedded font as plotters' `sans-serif` family, once per process.
-fn register_font() {
+pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         for style in [FontStyle::Normal, FontStyle::Bold] {
