@@ -7,7 +7,10 @@ use common::material;
 use dem::dem_clump::ClumpDim;
 use dem::prelude::*;
 
-fn world<D: Dim>(mat: Material, cfg: WorldConfig<D>) -> (World<D, LinearSpringDashpot>, MaterialId) {
+fn world<D: Dim>(
+    mat: Material,
+    cfg: WorldConfig<D>,
+) -> (World<D, LinearSpringDashpot>, MaterialId) {
     let mut mats = MaterialTable::new();
     let m = mats.add(mat).unwrap();
     let w = World::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
@@ -33,20 +36,37 @@ fn one_member_clump_is_a_ball<D: ClumpDim>() {
         let spin = D::AngVector::from_components(&vec![3.0; D::AngVector::COMPONENTS]).unwrap();
         if clump {
             let t = ClumpTemplate::<D>::single("ball", 0.01).unwrap();
-            w.add_clump(&t, x0, D::Rotation::IDENTITY, v0, spin, m).unwrap();
+            w.add_clump(&t, x0, D::Rotation::IDENTITY, v0, spin, m)
+                .unwrap();
         } else {
             let i = w.add_ball(x0, v0, 0.01, m).unwrap();
             w.particles.omega[i] = spin;
         }
         w.set_dt(2e-5).unwrap();
         w.run(4000).unwrap();
-        (w.particles.position[0], w.particles.velocity[0], w.particles.omega[0])
+        (
+            w.particles.position[0],
+            w.particles.velocity[0],
+            w.particles.omega[0],
+        )
     };
     let (xa, va, wa) = run(false);
     let (xb, vb, wb) = run(true);
-    assert!((xa - xb).length() < 1e-12 * xa.length(), "{}D x {xa:?} vs {xb:?}", D::N);
-    assert!((va - vb).length() < 1e-12 * va.length().max(1.0), "{}D v {va:?} vs {vb:?}", D::N);
-    assert!((wa - wb).length() < 1e-12 * wa.length().max(1.0), "{}D w {wa:?} vs {wb:?}", D::N);
+    assert!(
+        (xa - xb).length() < 1e-12 * xa.length(),
+        "{}D x {xa:?} vs {xb:?}",
+        D::N
+    );
+    assert!(
+        (va - vb).length() < 1e-12 * va.length().max(1.0),
+        "{}D v {va:?} vs {vb:?}",
+        D::N
+    );
+    assert!(
+        (wa - wb).length() < 1e-12 * wa.length().max(1.0),
+        "{}D w {wa:?} vs {wb:?}",
+        D::N
+    );
     // and the floor's friction did act on the spin (the comparison is not of two free flights)
     let spin = D::AngVector::from_components(&vec![3.0; D::AngVector::COMPONENTS]).unwrap();
     assert!((wa - spin).length() > 0.1, "{}D spin {wa:?}", D::N);
@@ -79,21 +99,43 @@ fn two_sphere_clump_comes_to_rest<D: ClumpDim>() {
     )
     .unwrap();
     let b = w
-        .add_clump(&t, D::up() * (r + 0.002), D::Rotation::IDENTITY, D::Vector::ZERO, D::AngVector::ZERO, m)
+        .add_clump(
+            &t,
+            D::up() * (r + 0.002),
+            D::Rotation::IDENTITY,
+            D::Vector::ZERO,
+            D::AngVector::ZERO,
+            m,
+        )
         .unwrap();
     let dt = w.dt().unwrap();
     w.run((0.3 / dt) as u64).unwrap();
     let x1 = w.clumps().bodies()[b].position;
     w.run((0.1 / dt) as u64).unwrap();
     let body = &w.clumps().bodies()[b];
-    assert!(body.velocity.length() < 1e-4, "{}D speed {:e}", D::N, body.velocity.length());
-    assert!((body.position - x1).length() < 1e-7, "{}D creep {:e}", D::N, (body.position - x1).length());
+    assert!(
+        body.velocity.length() < 1e-4,
+        "{}D speed {:e}",
+        D::N,
+        body.velocity.length()
+    );
+    assert!(
+        (body.position - x1).length() < 1e-7,
+        "{}D creep {:e}",
+        D::N,
+        (body.position - x1).length()
+    );
     let axis = D::to_3d(w.particles.position[1] - w.particles.position[0]);
     assert!(axis.z.abs().max(if D::N == 2 { axis.y.abs() } else { 0.0 }) < 1e-6 * axis.length());
     // the wall spring is the particle's k (rigid wall), each member carries half the weight
     let sink = body.mass * 9.81 / (2.0 * k);
     let height = body.position.dot(D::up());
-    assert!((height - (r - sink)).abs() < 1e-7, "{}D height {height} vs {}", D::N, r - sink);
+    assert!(
+        (height - (r - sink)).abs() < 1e-7,
+        "{}D height {height} vs {}",
+        D::N,
+        r - sink
+    );
 }
 
 #[test]
@@ -128,27 +170,53 @@ fn slope<D: ClumpDim>(theta_deg: f64) -> (f64, f64) {
         vec![r, r],
     )
     .unwrap();
-    let mass = t.mass_properties(2500.0, 1.0, MassMethod::Union).unwrap().mass;
+    let mass = t
+        .mass_properties(2500.0, 1.0, MassMethod::Union)
+        .unwrap()
+        .mass;
     let sink = mass * g * th.cos() / (2.0 * 1e5);
-    w.add_clump(&t, D::up() * (r - sink), D::Rotation::IDENTITY, D::Vector::ZERO, D::AngVector::ZERO, m)
-        .unwrap();
+    w.add_clump(
+        &t,
+        D::up() * (r - sink),
+        D::Rotation::IDENTITY,
+        D::Vector::ZERO,
+        D::AngVector::ZERO,
+        m,
+    )
+    .unwrap();
     let dt = w.dt().unwrap();
     let x = D::vector(1.0, 0.0, 0.0);
     w.run((0.05 / dt) as u64).unwrap();
-    let (x0, v0, t0) = (w.clumps().bodies()[0].position.dot(x), w.clumps().bodies()[0].velocity.dot(x), w.time());
+    let (x0, v0, t0) = (
+        w.clumps().bodies()[0].position.dot(x),
+        w.clumps().bodies()[0].velocity.dot(x),
+        w.time(),
+    );
     w.run((0.2 / dt) as u64).unwrap();
-    let (x1, v1, t1) = (w.clumps().bodies()[0].position.dot(x), w.clumps().bodies()[0].velocity.dot(x), w.time());
+    let (x1, v1, t1) = (
+        w.clumps().bodies()[0].position.dot(x),
+        w.clumps().bodies()[0].velocity.dot(x),
+        w.time(),
+    );
     let _ = (x0, x1);
     ((x1 - x0), (v1 - v0) / (t1 - t0))
 }
 
 fn slope_check<D: ClumpDim>() {
     let (moved, _) = slope::<D>(20.0);
-    assert!(moved.abs() < 1e-6, "{}D moved {moved:e} m below the friction angle", D::N);
+    assert!(
+        moved.abs() < 1e-6,
+        "{}D moved {moved:e} m below the friction angle",
+        D::N
+    );
     let (_, a) = slope::<D>(35.0);
     let th = 35f64.to_radians();
     let expected = 9.81 * (th.sin() - 0.5 * th.cos());
-    assert!((a - expected).abs() < 0.02 * expected, "{}D slide acceleration {a} vs {expected}", D::N);
+    assert!(
+        (a - expected).abs() < 0.02 * expected,
+        "{}D slide acceleration {a} vs {expected}",
+        D::N
+    );
 }
 
 #[test]
@@ -178,15 +246,34 @@ fn energy_ledger_closes_with_clumps_and_balls() {
         floor(&mut w, m);
         let t = dem::dem_clump::builtin::gravel_pyramid();
         let q = DQuat::from_rotation_x(0.4);
-        w.add_clump(&t, DVec3::new(0.0, 0.0, 0.03), q, DVec3::new(0.1, 0.0, 0.0), DVec3::new(0.0, 5.0, 1.0), m)
+        w.add_clump(
+            &t,
+            DVec3::new(0.0, 0.0, 0.03),
+            q,
+            DVec3::new(0.1, 0.0, 0.0),
+            DVec3::new(0.0, 5.0, 1.0),
+            m,
+        )
+        .unwrap();
+        w.add_clump(
+            &dem::dem_clump::builtin::gravel_elongated(),
+            DVec3::new(0.005, 0.003, 0.06),
+            DQuat::IDENTITY,
+            DVec3::ZERO,
+            DVec3::X,
+            m,
+        )
+        .unwrap();
+        w.add_ball(DVec3::new(-0.002, 0.0, 0.09), DVec3::ZERO, 0.006, m)
             .unwrap();
-        w.add_clump(&dem::dem_clump::builtin::gravel_elongated(), DVec3::new(0.005, 0.003, 0.06), DQuat::IDENTITY, DVec3::ZERO, DVec3::X, m)
-            .unwrap();
-        w.add_ball(DVec3::new(-0.002, 0.0, 0.09), DVec3::ZERO, 0.006, m).unwrap();
         let dt = w.dt().unwrap();
         w.run((0.15 / dt) as u64).unwrap();
         let l = w.ledger();
-        assert!(l.closure_error < tol, "mu {mu}: closure {:e}", l.closure_error);
+        assert!(
+            l.closure_error < tol,
+            "mu {mu}: closure {:e}",
+            l.closure_error
+        );
         if alpha.is_some() {
             assert!(l.dissipated_local_damping > 0.0);
         }

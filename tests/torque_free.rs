@@ -56,7 +56,10 @@ fn conserves_momentum_and_energy_and_follows_euler() {
     }
     // world L from the state's own angular velocity, not the stored momentum: q I q^-1 w
     let l_from_w = b.orientation * (DVec3::from(inertia) * w_body(&b));
-    assert!((l_from_w - l0).length() < 1e-13 * l0.length() * 10.0, "{l_from_w} vs {l0}");
+    assert!(
+        (l_from_w - l0).length() < 1e-13 * l0.length() * 10.0,
+        "{l_from_w} vs {l0}"
+    );
     assert!(worst_l < 1e-13, "momentum drift {worst_l:e}");
     assert!(worst_e < 1e-6, "energy error {worst_e:e}");
     let err = max_error(inertia, w0, 1e-3, 10.0);
@@ -67,7 +70,10 @@ fn conserves_momentum_and_energy_and_follows_euler() {
 #[test]
 fn error_falls_fourfold_per_halving_of_dt() {
     let (inertia, w0) = ([1.0, 2.0, 3.0], [0.5, 1.5, 1.0]);
-    let e: Vec<f64> = [4e-3, 2e-3, 1e-3].iter().map(|&dt| max_error(inertia, w0, dt, 5.0)).collect();
+    let e: Vec<f64> = [4e-3, 2e-3, 1e-3]
+        .iter()
+        .map(|&dt| max_error(inertia, w0, dt, 5.0))
+        .collect();
     for k in 0..2 {
         let ratio = e[k] / e[k + 1];
         assert!((3.6..4.4).contains(&ratio), "errors {e:?}: ratio {ratio}");
@@ -90,7 +96,10 @@ fn intermediate_axis_flips_and_largest_axis_is_stable() {
         step(&mut b, dt);
         min_w2 = min_w2.min(w_body(&b).y);
     }
-    assert!(min_w2 < -1.99, "w2 went down to {min_w2} only (period {period} s)");
+    assert!(
+        min_w2 < -1.99,
+        "w2 went down to {min_w2} only (period {period} s)"
+    );
     assert!(max_error(inertia, w0, dt, period) < 1e-3);
     let mut b = body(inertia, [0.01, 0.01, 2.0], DQuat::IDENTITY);
     for _ in 0..20_000 {

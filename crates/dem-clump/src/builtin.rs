@@ -49,7 +49,11 @@ pub fn gravel_elongated() -> ClumpTemplate<D3> {
     let r = GRAVEL_RADIUS;
     ClumpTemplate::new(
         "gravel_elongated",
-        vec![DVec3::new(-1.2 * r, 0.0, 0.0), DVec3::ZERO, DVec3::new(1.2 * r, 0.0, 0.0)],
+        vec![
+            DVec3::new(-1.2 * r, 0.0, 0.0),
+            DVec3::ZERO,
+            DVec3::new(1.2 * r, 0.0, 0.0),
+        ],
         vec![r; 3],
     )
     .expect("valid built-in template")

@@ -46,11 +46,7 @@ impl ClumpDim for D2 {
     fn principal(c: &SymMat3) -> (f64, f64, DMat3) {
         let theta = 0.5 * (2.0 * c.xy).atan2(c.xx - c.yy);
         let (s, co) = theta.sin_cos();
-        let m = DMat3::from_cols(
-            DVec3::new(co, s, 0.0),
-            DVec3::new(-s, co, 0.0),
-            DVec3::Z,
-        );
+        let m = DMat3::from_cols(DVec3::new(co, s, 0.0), DVec3::new(-s, co, 0.0), DVec3::Z);
         (c.xx + c.yy, theta, m)
     }
     fn rotation_matrix(q: f64) -> DMat3 {

@@ -124,7 +124,10 @@ mod tests {
             let kp = (1.0 - m).sqrt();
             let (s, c, d) = jacobi(0.5 * k, m);
             assert!((s - 1.0 / (1.0 + kp).sqrt()).abs() < 1e-14, "m {m}: sn {s}");
-            assert!((c - (kp / (1.0 + kp)).sqrt()).abs() < 1e-14, "m {m}: cn {c}");
+            assert!(
+                (c - (kp / (1.0 + kp)).sqrt()).abs() < 1e-14,
+                "m {m}: cn {c}"
+            );
             assert!((d - kp.sqrt()).abs() < 1e-14, "m {m}: dn {d}");
             let (s, c, d) = jacobi(k, m);
             assert!((s - 1.0).abs() < 1e-14 && c.abs() < 1e-13 && (d - kp).abs() < 1e-13);

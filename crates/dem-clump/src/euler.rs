@@ -76,7 +76,9 @@ impl TorqueFreeSolution {
         ];
         // with the moments in descending order (the swapped case) the same amplitudes solve
         // Euler's equations backwards in time: lambda changes sign
-        let lambda = ((i[2] - i[1]) * b_num / (i[0] * i[1] * i[2])).max(0.0).sqrt()
+        let lambda = ((i[2] - i[1]) * b_num / (i[0] * i[1] * i[2]))
+            .max(0.0)
+            .sqrt()
             * if swapped { -1.0 } else { 1.0 };
         let m = if b_num == 0.0 {
             0.0
@@ -149,11 +151,11 @@ mod tests {
     #[test]
     fn solves_eulers_equations_in_every_case() {
         let cases: [([f64; 3], [f64; 3]); 6] = [
-            ([1.0, 2.0, 3.0], [0.3, 0.2, 2.0]),  // about axis 3
-            ([1.0, 2.0, 3.0], [2.0, 0.3, 0.2]),  // about axis 1
-            ([3.0, 1.0, 2.0], [0.1, -0.5, 0.7]), // even permutation
-            ([2.0, 1.0, 3.0], [0.4, 1.3, -0.6]), // odd permutation
-            ([1.0, 3.0, 2.0], [-1.0, 0.1, 0.5]), // odd, negative
+            ([1.0, 2.0, 3.0], [0.3, 0.2, 2.0]),   // about axis 3
+            ([1.0, 2.0, 3.0], [2.0, 0.3, 0.2]),   // about axis 1
+            ([3.0, 1.0, 2.0], [0.1, -0.5, 0.7]),  // even permutation
+            ([2.0, 1.0, 3.0], [0.4, 1.3, -0.6]),  // odd permutation
+            ([1.0, 3.0, 2.0], [-1.0, 0.1, 0.5]),  // odd, negative
             ([0.7, 1.9, 2.3], [0.01, 1.5, 0.01]), // near the intermediate axis
         ];
         for (inertia, w0) in cases {

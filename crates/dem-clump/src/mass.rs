@@ -8,13 +8,15 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 /// How the mass of overlapping members is counted.
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum MassMethod {
     /// The solid union of the members, the overlap counted once (the physical body). Exact
     /// (closed forms) when no three members share a point: one ball, disjoint balls, any number
     /// of balls overlapping in pairs only (ball moments minus two-ball lenses, each lens the
     /// two caps cut by the radical plane). Otherwise a column quadrature with
-    /// [`MassMethod::DEFAULT_CELLS`] cells per axis. The default.
+    /// [`MassMethod::DEFAULT_CELLS`] cells per axis ([`MassMethod::DEFAULT_CELLS_2D`] in 2D).
+    /// The default.
+    #[default]
     Union,
     /// The union always by quadrature, with this many cells per axis (>= 2).
     UnionQuadrature {
@@ -39,12 +41,6 @@ impl MassMethod {
     /// of about 1e-6 (measured: 3e-8 in area, 7.7e-7 in the polar moment; 2e-6 and 3.7e-6 at
     /// 4096).
     pub const DEFAULT_CELLS_2D: usize = 8192;
-}
-
-impl Default for MassMethod {
-    fn default() -> Self {
-        Self::Union
-    }
 }
 
 /// How the numbers of a [`MassProperties`] were obtained.
@@ -182,7 +178,11 @@ impl<D: ClumpDim> MassProperties<D> {
         let rt = axes.transpose();
         let body3: Vec<DVec3> = c.iter().map(|ck| rt * (*ck - com3)).collect();
         let mut extents = [0.0; 3];
-        for (k, e) in extents.iter_mut().enumerate().take(if D::PLANAR { 2 } else { 3 }) {
+        for (k, e) in extents
+            .iter_mut()
+            .enumerate()
+            .take(if D::PLANAR { 2 } else { 3 })
+        {
             let lo = body3
                 .iter()
                 .zip(r)

@@ -38,15 +38,19 @@ fn single_ball_is_exact() {
 #[test]
 fn two_ball_union_matches_lens_formulas() {
     let (r1, r2, d) = (1.0, 0.6, 1.1);
-    let t = ClumpTemplate::<D3>::new("p", vec![DVec3::ZERO, DVec3::new(0.0, d, 0.0)], vec![r1, r2])
-        .unwrap();
+    let t = ClumpTemplate::<D3>::new(
+        "p",
+        vec![DVec3::ZERO, DVec3::new(0.0, d, 0.0)],
+        vec![r1, r2],
+    )
+    .unwrap();
     let p = t.mass_properties(1.0, 1.0, MassMethod::Union).unwrap();
     let lens = PI * (r1 + r2 - d).powi(2) * (d * d + 2.0 * d * (r1 + r2) - 3.0 * (r1 - r2).powi(2))
         / (12.0 * d);
     let v = 4.0 / 3.0 * PI * (r1.powi(3) + r2.powi(3)) - lens;
     assert!(rel(p.volume, v) < 1e-13, "{} vs {v}", p.volume);
-    let t = ClumpTemplate::<D2>::new("p", vec![DVec2::ZERO, DVec2::new(d, 0.0)], vec![r1, r2])
-        .unwrap();
+    let t =
+        ClumpTemplate::<D2>::new("p", vec![DVec2::ZERO, DVec2::new(d, 0.0)], vec![r1, r2]).unwrap();
     let p = t.mass_properties(1.0, 1.0, MassMethod::Union).unwrap();
     let a = r1 * r1 * ((d * d + r1 * r1 - r2 * r2) / (2.0 * d * r1)).acos()
         + r2 * r2 * ((d * d + r2 * r2 - r1 * r1) / (2.0 * d * r2)).acos()
@@ -74,7 +78,10 @@ fn exact_inertia_agrees_with_quadrature_and_its_error_estimate_holds() {
                 .unwrap();
             (
                 vec![e.volume, e.principal_inertia, e.centre_of_mass.x],
-                (vec![q.volume, q.principal_inertia, q.centre_of_mass.x], q.accuracy),
+                (
+                    vec![q.volume, q.principal_inertia, q.centre_of_mass.x],
+                    q.accuracy,
+                ),
             )
         } else {
             let t = ClumpTemplate::<D3>::new(
@@ -107,9 +114,15 @@ fn exact_inertia_agrees_with_quadrature_and_its_error_estimate_holds() {
         };
         for (k, (a, b)) in exact.iter().zip(&quad.0).enumerate() {
             let err = rel(*b, *a);
-            assert!(err < 2e-5, "planar {planar} quantity {k}: {b} vs {a} ({err:e})");
+            assert!(
+                err < 2e-5,
+                "planar {planar} quantity {k}: {b} vs {a} ({err:e})"
+            );
             if k < 2 {
-                assert!(err <= est, "planar {planar}: error {err:e} above estimate {est:e}");
+                assert!(
+                    err <= est,
+                    "planar {planar}: error {err:e} above estimate {est:e}"
+                );
             }
         }
     }
@@ -122,7 +135,9 @@ fn exact_inertia_agrees_with_quadrature_and_its_error_estimate_holds() {
 fn union_against_sum_of_members() {
     let t = ClumpTemplate::<D3>::new("p", vec![DVec3::ZERO, DVec3::X], vec![1.0, 1.0]).unwrap();
     let u = t.mass_properties(1.0, 1.0, MassMethod::Union).unwrap();
-    let s = t.mass_properties(1.0, 1.0, MassMethod::SumOfMembers).unwrap();
+    let s = t
+        .mass_properties(1.0, 1.0, MassMethod::SumOfMembers)
+        .unwrap();
     assert!(rel(s.mass / u.mass, 32.0 / 27.0) < 1e-13);
     let m = 4.0 / 3.0 * PI;
     assert!(rel(s.principal_inertia.x, 2.0 * 0.4 * m) < 1e-13);
@@ -147,7 +162,9 @@ fn triple_overlaps_are_detected() {
             .collect();
         ClumpTemplate::<D3>::new("tri", c, vec![1.0; 3]).unwrap()
     };
-    let e = tri(1.8).mass_properties(1.0, 1.0, MassMethod::Union).unwrap();
+    let e = tri(1.8)
+        .mass_properties(1.0, 1.0, MassMethod::Union)
+        .unwrap();
     assert_eq!(e.accuracy, MassAccuracy::Exact);
     let q = tri(1.8)
         .mass_properties(1.0, 1.0, MassMethod::UnionQuadrature { cells: 256 })
@@ -162,10 +179,12 @@ fn triple_overlaps_are_detected() {
     assert!(est < 1e-3, "{est:e}");
     assert!(rel(q.volume, e.volume) < est);
     assert!(rel(q.principal_inertia.z, e.principal_inertia.z) < est);
-    let f = tri(1.5).mass_properties(1.0, 1.0, MassMethod::Union).unwrap();
-    assert!(matches!(f.accuracy, MassAccuracy::Quadrature { .. }));
-    let t = ClumpTemplate::<D3>::new("in", vec![DVec3::ZERO, DVec3::X * 0.3], vec![1.0, 0.5])
+    let f = tri(1.5)
+        .mass_properties(1.0, 1.0, MassMethod::Union)
         .unwrap();
+    assert!(matches!(f.accuracy, MassAccuracy::Quadrature { .. }));
+    let t =
+        ClumpTemplate::<D3>::new("in", vec![DVec3::ZERO, DVec3::X * 0.3], vec![1.0, 0.5]).unwrap();
     let p = t.mass_properties(1.0, 1.0, MassMethod::Union).unwrap();
     assert!(rel(p.volume, 4.0 / 3.0 * PI) < 1e-14);
 }
@@ -192,7 +211,10 @@ fn principal_frame_round_trips() {
         assert!(rel(pr.principal_inertia[k], p.principal_inertia[k]) < 1e-12);
     }
     let s = p.scaled(2.0).unwrap();
-    assert!(rel(s.mass, 8.0 * p.mass) < 1e-15 && rel(s.principal_inertia.z, 32.0 * p.principal_inertia.z) < 1e-15);
+    assert!(
+        rel(s.mass, 8.0 * p.mass) < 1e-15
+            && rel(s.principal_inertia.z, 32.0 * p.principal_inertia.z) < 1e-15
+    );
 }
 
 /// The built-in shapes have the aspect ratios the paper asks for (section 6.1) and the corn its
@@ -201,7 +223,11 @@ fn principal_frame_round_trips() {
 fn builtin_shapes_have_the_papers_aspect_ratios() {
     let props = |t: ClumpTemplate<D3>| t.mass_properties(2650.0, 1.0, MassMethod::Union).unwrap();
     let e = props(builtin::gravel_elongated());
-    assert!((e.aspect_length_width() - 2.2).abs() < 1e-12, "{}", e.aspect_length_width());
+    assert!(
+        (e.aspect_length_width() - 2.2).abs() < 1e-12,
+        "{}",
+        e.aspect_length_width()
+    );
     let f = props(builtin::gravel_flat());
     assert!(f.aspect_length_width() < 2.0 && f.aspect_length_height() > 2.0);
     assert!((f.aspect_length_height() - (3f64.sqrt() * 1.8 + 2.0) / 2.0).abs() < 1e-12);
@@ -214,9 +240,14 @@ fn builtin_shapes_have_the_papers_aspect_ratios() {
     ] {
         assert_eq!(props(t).accuracy, MassAccuracy::Exact);
     }
-    let c = builtin::corn().mass_properties(855.0, 0.01, MassMethod::Union).unwrap();
+    let c = builtin::corn()
+        .mass_properties(855.0, 0.01, MassMethod::Union)
+        .unwrap();
     let [l, w, _] = c.dimensions();
-    assert!((l - 12e-3).abs() < 1e-15 && (w - 8e-3).abs() < 1e-15, "{l} {w}");
+    assert!(
+        (l - 12e-3).abs() < 1e-15 && (w - 8e-3).abs() < 1e-15,
+        "{l} {w}"
+    );
 }
 
 #[test]

@@ -93,10 +93,7 @@ pub(crate) fn exact_moments(c: &[DVec3], r: &[f64], planar: bool) -> Option<Mome
             }
             for cc in b + 1..n {
                 let t = [keep[a], keep[b], keep[cc]];
-                if overlap(c, r, t[0], t[2])
-                    && overlap(c, r, t[1], t[2])
-                    && triple_point(c, r, t)
-                {
+                if overlap(c, r, t[0], t[2]) && overlap(c, r, t[1], t[2]) && triple_point(c, r, t) {
                     return None;
                 }
             }
@@ -133,7 +130,11 @@ pub(crate) fn grid_moments(c: &[DVec3], r: &[f64], planar: bool, cells: usize) -
     let nx = cells.max(1);
     let ny = if planar { 1 } else { nx };
     let hx = (hi.x - lo.x) / nx as f64;
-    let hy = if planar { 1.0 } else { (hi.y - lo.y) / ny as f64 };
+    let hy = if planar {
+        1.0
+    } else {
+        (hi.y - lo.y) / ny as f64
+    };
     let w = hx * hy;
     let mut iv: Vec<(f64, f64)> = Vec::with_capacity(c.len());
     let (mut v, mut sx, mut sy, mut sz) = (0.0, 0.0, 0.0, 0.0);
@@ -141,7 +142,11 @@ pub(crate) fn grid_moments(c: &[DVec3], r: &[f64], planar: bool, cells: usize) -
     for i in 0..nx {
         let x = lo.x + (i as f64 + 0.5) * hx;
         for j in 0..ny {
-            let y = if planar { 0.0 } else { lo.y + (j as f64 + 0.5) * hy };
+            let y = if planar {
+                0.0
+            } else {
+                lo.y + (j as f64 + 0.5) * hy
+            };
             iv.clear();
             for (ck, &rk) in c.iter().zip(r) {
                 let rho2 = if planar {

@@ -29,7 +29,11 @@ pub const CORN_DENSITY: f64 = 855.0;
 
 /// The flags of `clump_gallery`.
 #[derive(Debug, Clone, clap::Parser)]
-#[command(name = "clump_gallery", version, about = "Built-in clump templates and a sampled gravel batch")]
+#[command(
+    name = "clump_gallery",
+    version,
+    about = "Built-in clump templates and a sampled gravel batch"
+)]
 pub struct ClumpGalleryCli {
     /// The flags every program takes.
     #[command(flatten)]
@@ -46,7 +50,11 @@ pub struct ClumpGalleryCli {
     pub container: Option<String>,
 }
 
-fn template_panel<D: ClumpDim>(name: &str, p: &MassProperties<D>, axes: (usize, usize)) -> CirclePanel {
+fn template_panel<D: ClumpDim>(
+    name: &str,
+    p: &MassProperties<D>,
+    axes: (usize, usize),
+) -> CirclePanel {
     let circles = p
         .body_offsets
         .iter()
@@ -56,13 +64,27 @@ fn template_panel<D: ClumpDim>(name: &str, p: &MassProperties<D>, axes: (usize, 
             (b[axes.0] * 1e3, b[axes.1] * 1e3, r * 1e3, 0)
         })
         .collect();
-    let inertia: Vec<String> = p.principal_inertia.to_vec().iter().map(|i| format!("{i:.3e}")).collect();
+    let inertia: Vec<String> = p
+        .principal_inertia
+        .to_vec()
+        .iter()
+        .map(|i| format!("{i:.3e}"))
+        .collect();
     let [l, w, h] = p.dimensions();
     let mut notes = vec![
         format!("mass {:.4e} kg, volume {:.4e} m3", p.mass, p.volume),
         format!("principal I [kg m2]: {}", inertia.join(", ")),
-        format!("L x W x H = {:.2} x {:.2} x {:.2} mm", l * 1e3, w * 1e3, h * 1e3),
-        format!("L/W = {:.3}, sieve size {:.2} mm", p.aspect_length_width(), p.sieve_size() * 1e3),
+        format!(
+            "L x W x H = {:.2} x {:.2} x {:.2} mm",
+            l * 1e3,
+            w * 1e3,
+            h * 1e3
+        ),
+        format!(
+            "L/W = {:.3}, sieve size {:.2} mm",
+            p.aspect_length_width(),
+            p.sieve_size() * 1e3
+        ),
     ];
     if !D::PLANAR {
         notes.push(format!("L/H = {:.3}", p.aspect_length_height()));
@@ -74,27 +96,50 @@ fn template_panel<D: ClumpDim>(name: &str, p: &MassProperties<D>, axes: (usize, 
     }
 }
 
-fn template_metrics<D: ClumpDim>(r: &mut Report, name: &str, t: &ClumpTemplate<D>, p: &MassProperties<D>, depth: f64) -> Result<()> {
+fn template_metrics<D: ClumpDim>(
+    r: &mut Report,
+    name: &str,
+    t: &ClumpTemplate<D>,
+    p: &MassProperties<D>,
+    depth: f64,
+) -> Result<()> {
     r.metric(&format!("{name}_mass_kg"), p.mass)
         .metric(&format!("{name}_volume_m3"), p.volume)
-        .metric_array(&format!("{name}_principal_inertia_kg_m2"), &p.principal_inertia.to_vec())
-        .metric_array(&format!("{name}_centre_of_mass_m"), &p.centre_of_mass.to_vec())
+        .metric_array(
+            &format!("{name}_principal_inertia_kg_m2"),
+            &p.principal_inertia.to_vec(),
+        )
+        .metric_array(
+            &format!("{name}_centre_of_mass_m"),
+            &p.centre_of_mass.to_vec(),
+        )
         .metric_array(&format!("{name}_dimensions_m"), &p.dimensions())
-        .metric(&format!("{name}_aspect_length_width"), p.aspect_length_width())
+        .metric(
+            &format!("{name}_aspect_length_width"),
+            p.aspect_length_width(),
+        )
         .metric(&format!("{name}_sieve_size_m"), p.sieve_size());
     if !D::PLANAR {
-        r.metric(&format!("{name}_aspect_length_height"), p.aspect_length_height());
+        r.metric(
+            &format!("{name}_aspect_length_height"),
+            p.aspect_length_height(),
+        );
     }
     let sum = t
         .mass_properties(p.density, depth, MassMethod::SumOfMembers)
         .map_err(|e| ExperimentError::run_failed(e.to_string()))?;
-    r.metric(&format!("{name}_sum_of_members_mass_ratio"), sum.mass / p.mass);
+    r.metric(
+        &format!("{name}_sum_of_members_mass_ratio"),
+        sum.mass / p.mass,
+    );
     Ok(())
 }
 
 /// Runs the program: the body of `main`.
 pub fn run_clump_gallery(exp: &mut Experiment, cli: &ClumpGalleryCli) -> Result<Report> {
-    let count = cli.count.unwrap_or_else(|| exp.fidelity().choose(300, 1000, 3000));
+    let count = cli
+        .count
+        .unwrap_or_else(|| exp.fidelity().choose(300, 1000, 3000));
     let gravel = [
         builtin::gravel_elongated(),
         builtin::gravel_pyramid(),
@@ -103,7 +148,9 @@ pub fn run_clump_gallery(exp: &mut Experiment, cli: &ClumpGalleryCli) -> Result<
     ];
     let err = |e: dem::dem_clump::ClumpError| ExperimentError::run_failed(e.to_string());
     let corn = builtin::corn();
-    let corn_p = corn.mass_properties(CORN_DENSITY, 1.0, MassMethod::Union).map_err(err)?;
+    let corn_p = corn
+        .mass_properties(CORN_DENSITY, 1.0, MassMethod::Union)
+        .map_err(err)?;
     let gp: Vec<MassProperties<D3>> = gravel
         .iter()
         .map(|t| t.mass_properties(cli.density, 1.0, MassMethod::Union))
@@ -116,7 +163,11 @@ pub fn run_clump_gallery(exp: &mut Experiment, cli: &ClumpGalleryCli) -> Result<
         side.push(template_panel(t.name(), p, (0, 2)));
     }
     for (file, panels) in [("templates.png", top), ("templates_side.png", side)] {
-        CirclePlot { panels, panel_size: (420, 420) }.write_png(exp.path(file))?;
+        CirclePlot {
+            panels,
+            panel_size: (420, 420),
+        }
+        .write_png(exp.path(file))?;
         exp.record_file(file);
     }
     // the sample
@@ -127,7 +178,10 @@ pub fn run_clump_gallery(exp: &mut Experiment, cli: &ClumpGalleryCli) -> Result<
         .zip(&gp)
         .map(|(e, p)| {
             // the mean of size^3 over the sieve distribution, by its quantiles
-            let m3: f64 = (0..100).map(|k| (e.size.quantile((k as f64 + 0.5) / 100.0) / p.sieve_size()).powi(3)).sum::<f64>() / 100.0;
+            let m3: f64 = (0..100)
+                .map(|k| (e.size.quantile((k as f64 + 0.5) / 100.0) / p.sieve_size()).powi(3))
+                .sum::<f64>()
+                / 100.0;
             e.fraction * p.volume * m3
         })
         .sum();
@@ -135,7 +189,11 @@ pub fn run_clump_gallery(exp: &mut Experiment, cli: &ClumpGalleryCli) -> Result<
         Some(s) => {
             let v = vector("--container", s, 3)?;
             if v.iter().any(|&x| x <= 0.0) {
-                return Err(ExperimentError::bad_flag("--container", s, "every side must be > 0"));
+                return Err(ExperimentError::bad_flag(
+                    "--container",
+                    s,
+                    "every side must be > 0",
+                ));
             }
             DVec3::new(v[0], v[1], v[2])
         }
@@ -144,19 +202,31 @@ pub fn run_clump_gallery(exp: &mut Experiment, cli: &ClumpGalleryCli) -> Result<
             DVec3::splat(side)
         }
     };
-    let container = Container::<D3>::Box { min: DVec3::ZERO, max: size };
+    let container = Container::<D3>::Box {
+        min: DVec3::ZERO,
+        max: size,
+    };
     let mut settings = SampleSettings::new(cli.density);
     settings.seed = exp.seed();
     let sample = generate(&shapes, &container, SampleTarget::Count(count), &settings)
         .map_err(|e| ExperimentError::impossible(e.to_string()))?;
     let rep: &SampleReport = &sample.report;
-    let mut top = CirclePanel { title: "gravel sample, top (mm)".into(), ..Default::default() };
-    let mut front = CirclePanel { title: "gravel sample, side (mm)".into(), ..Default::default() };
+    let mut top = CirclePanel {
+        title: "gravel sample, top (mm)".into(),
+        ..Default::default()
+    };
+    let mut front = CirclePanel {
+        title: "gravel sample, side (mm)".into(),
+        ..Default::default()
+    };
     let mut rows = Vec::new();
     for c in &sample.clumps {
         for (m, r) in c.member_centres().iter().zip(&c.properties.radii) {
-            top.circles.push((m.x * 1e3, m.y * 1e3, r * 1e3, c.template));
-            front.circles.push((m.x * 1e3, m.z * 1e3, r * 1e3, c.template));
+            top.circles
+                .push((m.x * 1e3, m.y * 1e3, r * 1e3, c.template));
+            front
+                .circles
+                .push((m.x * 1e3, m.z * 1e3, r * 1e3, c.template));
         }
         let p = &c.properties;
         rows.push(vec![
@@ -180,18 +250,34 @@ pub fn run_clump_gallery(exp: &mut Experiment, cli: &ClumpGalleryCli) -> Result<
         .enumerate()
         .map(|(k, t)| format!("colour {k}: {} ({} clumps)", t.name, t.count))
         .collect();
-    CirclePlot { panels: vec![top, front], panel_size: (600, 600) }.write_png(exp.path("gravel_sample.png"))?;
+    CirclePlot {
+        panels: vec![top, front],
+        panel_size: (600, 600),
+    }
+    .write_png(exp.path("gravel_sample.png"))?;
     exp.record_file("gravel_sample.png");
     exp.write_csv(
         "gravel_sample.csv",
         &[
-            "template", "size_m", "scale", "x_m", "y_m", "z_m", "mass_kg", "i1_kg_m2", "i2_kg_m2", "i3_kg_m2",
-            "aspect_length_width", "aspect_length_height",
+            "template",
+            "size_m",
+            "scale",
+            "x_m",
+            "y_m",
+            "z_m",
+            "mass_kg",
+            "i1_kg_m2",
+            "i2_kg_m2",
+            "i3_kg_m2",
+            "aspect_length_width",
+            "aspect_length_height",
         ],
         rows,
     )?;
     let text = serde_json::to_string_pretty(rep).expect("serialisable");
-    crate::output::write_atomic(&exp.path("sample_report.json"), |f| f.write_all(text.as_bytes()))?;
+    crate::output::write_atomic(&exp.path("sample_report.json"), |f| {
+        f.write_all(text.as_bytes())
+    })?;
     exp.record_file("sample_report.json");
 
     let mut r = exp.report(3);
@@ -212,17 +298,57 @@ pub fn run_clump_gallery(exp: &mut Experiment, cli: &ClumpGalleryCli) -> Result<
         .metric("sample_mass_kg", rep.mass_kg)
         .metric("sample_volume_m3", rep.volume_m3)
         .metric("sample_solid_fraction", rep.solid_fraction)
-        .metric_array("sample_mean_principal_inertia_kg_m2", &rep.mean_principal_inertia_kg_m2)
-        .metric("sample_mean_aspect_length_width", rep.mean_aspect_length_width)
-        .metric_array("shape_fraction_requested", &rep.templates.iter().map(|t| t.requested_fraction).collect::<Vec<_>>())
-        .metric_array("shape_fraction_achieved", &rep.templates.iter().map(|t| t.achieved_fraction).collect::<Vec<_>>())
+        .metric_array(
+            "sample_mean_principal_inertia_kg_m2",
+            &rep.mean_principal_inertia_kg_m2,
+        )
+        .metric(
+            "sample_mean_aspect_length_width",
+            rep.mean_aspect_length_width,
+        )
+        .metric_array(
+            "shape_fraction_requested",
+            &rep.templates
+                .iter()
+                .map(|t| t.requested_fraction)
+                .collect::<Vec<_>>(),
+        )
+        .metric_array(
+            "shape_fraction_achieved",
+            &rep.templates
+                .iter()
+                .map(|t| t.achieved_fraction)
+                .collect::<Vec<_>>(),
+        )
         .metric("shape_chi_square", rep.shape_chi_square)
-        .metric("shape_chi_square_critical_95", rep.shape_chi_square_critical_95)
-        .metric_array("size_ks_statistic", &rep.templates.iter().map(|t| t.size.ks_statistic).collect::<Vec<_>>())
-        .metric_array("size_ks_critical_95", &rep.templates.iter().map(|t| t.size.ks_critical_95).collect::<Vec<_>>());
+        .metric(
+            "shape_chi_square_critical_95",
+            rep.shape_chi_square_critical_95,
+        )
+        .metric_array(
+            "size_ks_statistic",
+            &rep.templates
+                .iter()
+                .map(|t| t.size.ks_statistic)
+                .collect::<Vec<_>>(),
+        )
+        .metric_array(
+            "size_ks_critical_95",
+            &rep.templates
+                .iter()
+                .map(|t| t.size.ks_critical_95)
+                .collect::<Vec<_>>(),
+        );
     for t in &rep.templates {
-        r.metric(&format!("{}_fraction_achieved", t.name), t.achieved_fraction);
-        r.add_reference(&format!("{}_fraction_achieved", t.name), t.requested_fraction, "requested shape fraction (stand-in for Coetzee & Els 2009, Figure 20)")?;
+        r.metric(
+            &format!("{}_fraction_achieved", t.name),
+            t.achieved_fraction,
+        );
+        r.add_reference(
+            &format!("{}_fraction_achieved", t.name),
+            t.requested_fraction,
+            "requested shape fraction (stand-in for Coetzee & Els 2009, Figure 20)",
+        )?;
     }
     let r_s = builtin::GRAVEL_RADIUS;
     r.add_reference(

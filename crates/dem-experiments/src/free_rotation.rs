@@ -38,7 +38,11 @@ pub const NAME: &str = "free_rotation";
 
 /// The flags of `free_rotation` (CONTRACT.md), with the common ones flattened in.
 #[derive(Debug, Clone, clap::Parser)]
-#[command(name = "free_rotation", version, about = "A torque-free rigid body (3D) against Euler's analytic solution")]
+#[command(
+    name = "free_rotation",
+    version,
+    about = "A torque-free rigid body (3D) against Euler's analytic solution"
+)]
 pub struct FreeRotationCli {
     /// The flags every program takes.
     #[command(flatten)]
@@ -82,7 +86,11 @@ impl FreeRotationCli {
         self.common.dim_among(3, &[3])?;
         let i = vector("--inertia", &self.inertia, 3)?;
         if i.iter().any(|&x| x <= 0.0) {
-            return Err(ExperimentError::bad_flag("--inertia", &self.inertia, "every moment must be > 0"));
+            return Err(ExperimentError::bad_flag(
+                "--inertia",
+                &self.inertia,
+                "every moment must be > 0",
+            ));
         }
         let w = vector("--omega", &self.omega, 3)?;
         let q = vector("--orientation", &self.orientation, 4)?;
@@ -119,8 +127,9 @@ pub fn initial_body(cfg: &FreeRotationConfig) -> Result<RigidBody<D3>> {
     let [w, x, y, z] = cfg.orientation;
     let q = DQuat::from_xyzw(x, y, z, w).normalize();
     let inertia = DVec3::from(cfg.inertia);
-    let mut b = RigidBody::<D3>::new(1.0, inertia, DVec3::ZERO, q)
-        .map_err(|e| ExperimentError::bad_flag("--inertia", format!("{:?}", cfg.inertia), e.to_string()))?;
+    let mut b = RigidBody::<D3>::new(1.0, inertia, DVec3::ZERO, q).map_err(|e| {
+        ExperimentError::bad_flag("--inertia", format!("{:?}", cfg.inertia), e.to_string())
+    })?;
     b.angular_momentum = q * (inertia * DVec3::from(cfg.omega));
     Ok(b)
 }
@@ -140,7 +149,10 @@ pub fn omega_body(b: &RigidBody<D3>) -> DVec3 {
 fn state_bits(b: &RigidBody<D3>) -> Vec<u64> {
     let q = b.orientation;
     let l = b.angular_momentum;
-    [q.x, q.y, q.z, q.w, l.x, l.y, l.z].iter().map(|v| v.to_bits()).collect()
+    [q.x, q.y, q.z, q.w, l.x, l.y, l.z]
+        .iter()
+        .map(|v| v.to_bits())
+        .collect()
 }
 
 /// A checkpoint (see the module docs).
@@ -160,10 +172,19 @@ impl FreeRotationCheckpoint {
     fn read(path: &std::path::Path) -> Result<Self> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| ExperimentError::bad_flag("--resume", path.display(), e.to_string()))?;
-        let c: Self = serde_json::from_str(&text)
-            .map_err(|e| ExperimentError::bad_flag("--resume", path.display(), format!("not a free_rotation checkpoint: {e}")))?;
+        let c: Self = serde_json::from_str(&text).map_err(|e| {
+            ExperimentError::bad_flag(
+                "--resume",
+                path.display(),
+                format!("not a free_rotation checkpoint: {e}"),
+            )
+        })?;
         if c.experiment != NAME {
-            return Err(ExperimentError::bad_flag("--resume", path.display(), format!("a checkpoint of '{}'", c.experiment)));
+            return Err(ExperimentError::bad_flag(
+                "--resume",
+                path.display(),
+                format!("a checkpoint of '{}'", c.experiment),
+            ));
         }
         Ok(c)
     }
@@ -182,9 +203,13 @@ pub fn run_free_rotation(exp: &mut Experiment, cli: &FreeRotationCli) -> Result<
     let l0 = body.angular_momentum;
     let e0 = body.kinetic_energy();
     let progress = exp.progress(cfg.steps, "rotating");
-    let mut csv = exp.csv_writer("omega_body.csv", &["time_s", "w1_rad_per_s", "w2_rad_per_s", "w3_rad_per_s"])?;
+    let mut csv = exp.csv_writer(
+        "omega_body.csv",
+        &["time_s", "w1_rad_per_s", "w2_rad_per_s", "w3_rad_per_s"],
+    )?;
     let stride = (cfg.steps / 2000).max(1);
-    let (mut t_plot, mut w_plot, mut wa_plot) = (Vec::new(), [Vec::new(), Vec::new(), Vec::new()], Vec::new());
+    let (mut t_plot, mut w_plot, mut wa_plot) =
+        (Vec::new(), [Vec::new(), Vec::new(), Vec::new()], Vec::new());
     let mut err_max: f64 = 0.0;
     let mut checkpoint_next = cli.common.checkpoint_every;
     for k in 0..=cfg.steps {
@@ -224,7 +249,10 @@ pub fn run_free_rotation(exp: &mut Experiment, cli: &FreeRotationCli) -> Result<
             let path = exp.checkpoint_path(k, "json");
             let text = serde_json::to_string_pretty(&c).expect("serialisable");
             write_atomic(&path, |f| f.write_all(text.as_bytes()))?;
-            let file = path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
+            let file = path
+                .file_name()
+                .map(|f| f.to_string_lossy().into_owned())
+                .unwrap_or_default();
             exp.record_file(&file);
             checkpoint_next = Some(every + cli.common.checkpoint_every.unwrap_or(every));
         }
@@ -233,12 +261,18 @@ pub fn run_free_rotation(exp: &mut Experiment, cli: &FreeRotationCli) -> Result<
     progress.finish();
     csv.finish()?;
     if !(body.angular_momentum.is_finite() && body.orientation.is_finite()) {
-        return Err(ExperimentError::run_failed("the body's state went non-finite"));
+        return Err(ExperimentError::run_failed(
+            "the body's state went non-finite",
+        ));
     }
-    let mut plot = LinePlot::new("Torque-free body: body-frame angular velocity", "time (s)", "rad/s")
-        .series_xy("w1", &t_plot, &w_plot[0])
-        .series_xy("w2", &t_plot, &w_plot[1])
-        .series_xy("w3", &t_plot, &w_plot[2]);
+    let mut plot = LinePlot::new(
+        "Torque-free body: body-frame angular velocity",
+        "time (s)",
+        "rad/s",
+    )
+    .series_xy("w1", &t_plot, &w_plot[0])
+    .series_xy("w2", &t_plot, &w_plot[1])
+    .series_xy("w3", &t_plot, &w_plot[2]);
     if !wa_plot.is_empty() {
         plot = plot.series_xy("w2 analytic", &t_plot, &wa_plot);
     }
@@ -255,11 +289,21 @@ pub fn run_free_rotation(exp: &mut Experiment, cli: &FreeRotationCli) -> Result<
         .parameter("scheme", "velocity Verlet, NO_SQUISH symmetric splitting (Dullweber, Leimkuhler & McLachlan 1997)");
     r.metric_array("omega_body_after_rad_per_s", &w_end.to_array())
         .metric_array("angular_momentum_world_before_kg_m2_per_s", &l0.to_array())
-        .metric_array("angular_momentum_world_after_kg_m2_per_s", &body.angular_momentum.to_array())
+        .metric_array(
+            "angular_momentum_world_after_kg_m2_per_s",
+            &body.angular_momentum.to_array(),
+        )
         .metric("kinetic_energy_before_j", e0)
         .metric("kinetic_energy_after_j", body.kinetic_energy())
-        .metric("angular_momentum_norm_after_kg_m2_per_s", body.angular_momentum.length());
-    r.add_reference("kinetic_energy_after_j", e0, "analytic: torque-free motion conserves the kinetic energy")?;
+        .metric(
+            "angular_momentum_norm_after_kg_m2_per_s",
+            body.angular_momentum.length(),
+        );
+    r.add_reference(
+        "kinetic_energy_after_j",
+        e0,
+        "analytic: torque-free motion conserves the kinetic energy",
+    )?;
     r.add_reference(
         "angular_momentum_norm_after_kg_m2_per_s",
         l0.length(),

@@ -8,16 +8,27 @@ use dem_experiments::{run, Report};
 use std::path::PathBuf;
 
 fn dir(name: &str) -> PathBuf {
-    std::env::temp_dir().join(format!("free-rotation-cli-test-{}-{name}", std::process::id()))
+    std::env::temp_dir().join(format!(
+        "free-rotation-cli-test-{}-{name}",
+        std::process::id()
+    ))
 }
 
 fn parse(name: &str, extra: &[&str]) -> FreeRotationCli {
     let out = dir(name);
     let _ = std::fs::remove_dir_all(&out);
-    let mut args: Vec<String> = ["free_rotation", "--quiet", "--fidelity", "quick", "--threads", "1", "--out"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let mut args: Vec<String> = [
+        "free_rotation",
+        "--quiet",
+        "--fidelity",
+        "quick",
+        "--threads",
+        "1",
+        "--out",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     args.push(out.display().to_string());
     args.extend(extra.iter().map(|s| s.to_string()));
     try_parse_from(args).expect("valid flags")
@@ -25,7 +36,8 @@ fn parse(name: &str, extra: &[&str]) -> FreeRotationCli {
 
 fn go(name: &str, extra: &[&str]) -> Report {
     let cli = parse(name, extra);
-    let path = run(NAME, &cli.common, |exp| run_free_rotation(exp, &cli)).expect("the run succeeds");
+    let path =
+        run(NAME, &cli.common, |exp| run_free_rotation(exp, &cli)).expect("the run succeeds");
     Report::read(path).unwrap()
 }
 
@@ -44,7 +56,10 @@ fn arr(r: &Report, m: &str) -> Vec<f64> {
 #[test]
 fn quick_run_writes_the_contract_and_matches_the_analytic_solution() {
     let r = go("quick", &[]);
-    assert_eq!((r.experiment.as_str(), r.dim, r.particles, r.steps), ("free_rotation", 3, 1, 20_000));
+    assert_eq!(
+        (r.experiment.as_str(), r.dim, r.particles, r.steps),
+        ("free_rotation", 3, 1, 20_000)
+    );
     let l0 = arr(&r, "angular_momentum_world_before_kg_m2_per_s");
     let l1 = arr(&r, "angular_momentum_world_after_kg_m2_per_s");
     let n0 = l0.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -59,20 +74,37 @@ fn quick_run_writes_the_contract_and_matches_the_analytic_solution() {
     assert!(err < 1e-3, "max error {err:e}");
     let csv = std::fs::read_to_string(dir("quick").join("omega_body.csv")).unwrap();
     let mut lines = csv.lines();
-    assert_eq!(lines.next(), Some("time_s,w1_rad_per_s,w2_rad_per_s,w3_rad_per_s"));
+    assert_eq!(
+        lines.next(),
+        Some("time_s,w1_rad_per_s,w2_rad_per_s,w3_rad_per_s")
+    );
     assert_eq!(lines.count(), 20_001);
-    assert!(r.files.iter().any(|f| f == "omega_body.csv") && r.files.iter().any(|f| f == "omega_body.png"));
+    assert!(
+        r.files.iter().any(|f| f == "omega_body.csv")
+            && r.files.iter().any(|f| f == "omega_body.png")
+    );
     assert!(!r.references.is_empty());
 }
 
 /// A checkpoint at 0.25 s, then a resumed run: the same metrics, bit for bit.
 #[test]
 fn checkpoint_resumes_to_the_same_bits() {
-    let extra = ["--duration", "0.5", "--omega", "1,0.3,-2", "--orientation", "0.6,0.8,0,0"];
+    let extra = [
+        "--duration",
+        "0.5",
+        "--omega",
+        "1,0.3,-2",
+        "--orientation",
+        "0.6,0.8,0,0",
+    ];
     let mut with = extra.to_vec();
     with.extend(["--checkpoint-every", "0.25"]);
     let full = go("ckpt", &with);
-    let ckpt = full.files.iter().find(|f| f.contains("checkpoint")).expect("a checkpoint written");
+    let ckpt = full
+        .files
+        .iter()
+        .find(|f| f.contains("checkpoint"))
+        .expect("a checkpoint written");
     let file = dir("ckpt").join(ckpt);
     let mut res = extra.to_vec();
     res.extend(["--resume", file.to_str().unwrap()]);
@@ -85,7 +117,10 @@ fn checkpoint_resumes_to_the_same_bits() {
 fn bad_flags_exit_2() {
     let e = try_parse_from::<FreeRotationCli, _, _>(["free_rotation", "--dt", "-1"]).unwrap_err();
     assert_eq!(clap_exit_code(&e), 2);
-    assert!(e.to_string().contains("--dt") && e.to_string().contains("-1"), "{e}");
+    assert!(
+        e.to_string().contains("--dt") && e.to_string().contains("-1"),
+        "{e}"
+    );
     for (flag, value) in [
         ("--inertia", "1,2"),
         ("--inertia", "1,-2,3"),
@@ -95,7 +130,10 @@ fn bad_flags_exit_2() {
         let cli = try_parse_from::<FreeRotationCli, _, _>(["free_rotation", flag, value]).unwrap();
         let err = cli.config().unwrap_err();
         assert_eq!(err.exit_code(), 2, "{err}");
-        assert!(err.to_string().contains(flag) && err.to_string().contains(value), "{err}");
+        assert!(
+            err.to_string().contains(flag) && err.to_string().contains(value),
+            "{err}"
+        );
     }
     let cli = try_parse_from::<FreeRotationCli, _, _>(["free_rotation", "--dim", "2"]).unwrap();
     assert_eq!(cli.config().unwrap_err().exit_code(), 2);

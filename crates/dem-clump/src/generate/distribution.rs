@@ -164,7 +164,9 @@ pub struct ShapeDistribution<D: Dim> {
 
 impl<D: ClumpDim> ShapeDistribution<D> {
     /// Validated: at least one entry, fractions finite and >= 0, summing to 1 within 1e-9.
-    pub fn new(entries: Vec<(ClumpTemplate<D>, f64, SizeDistribution)>) -> Result<Self, ClumpError> {
+    pub fn new(
+        entries: Vec<(ClumpTemplate<D>, f64, SizeDistribution)>,
+    ) -> Result<Self, ClumpError> {
         if entries.is_empty() {
             return Err(ClumpError::InvalidDistribution {
                 field: "shape distribution",

@@ -390,19 +390,41 @@ mod tests {
     #[test]
     fn sampled_shapes_and_sizes_match_the_requested_distributions() {
         let shapes = builtin::gravel_distribution().unwrap();
-        let s = generate(&shapes, &roomy(), SampleTarget::Count(2000), &SampleSettings::new(2650.0)).unwrap();
+        let s = generate(
+            &shapes,
+            &roomy(),
+            SampleTarget::Count(2000),
+            &SampleSettings::new(2650.0),
+        )
+        .unwrap();
         let r = &s.report;
         assert_eq!(r.count, 2000);
-        assert!(r.shape_chi_square < r.shape_chi_square_critical_95, "chi2 {}", r.shape_chi_square);
+        assert!(
+            r.shape_chi_square < r.shape_chi_square_critical_95,
+            "chi2 {}",
+            r.shape_chi_square
+        );
         for t in &r.templates {
-            assert!(t.size.ks_statistic < t.size.ks_critical_95, "{}: KS {} vs {}", t.name, t.size.ks_statistic, t.size.ks_critical_95);
+            assert!(
+                t.size.ks_statistic < t.size.ks_critical_95,
+                "{}: KS {} vs {}",
+                t.name,
+                t.size.ks_statistic,
+                t.size.ks_critical_95
+            );
         }
         // the sizes drawn are the sieve sizes of the scaled clumps
         for c in s.clumps.iter().take(50) {
             assert!((c.properties.sieve_size() - c.size).abs() < 1e-12 * c.size);
         }
         // the same seed gives the same sample
-        let again = generate(&shapes, &roomy(), SampleTarget::Count(50), &SampleSettings::new(2650.0)).unwrap();
+        let again = generate(
+            &shapes,
+            &roomy(),
+            SampleTarget::Count(50),
+            &SampleSettings::new(2650.0),
+        )
+        .unwrap();
         assert_eq!(again.clumps[..], s.clumps[..50]);
     }
 
@@ -412,7 +434,11 @@ mod tests {
     fn placement_respects_the_container_and_refuses_when_full() {
         let t = builtin::corn();
         let shapes = ShapeDistribution::single(t, builtin::corn_size());
-        let cyl = Container::<D2>::Cylinder { base: DVec2::ZERO, radius: 0.05, height: 0.2 };
+        let cyl = Container::<D2>::Cylinder {
+            base: DVec2::ZERO,
+            radius: 0.05,
+            height: 0.2,
+        };
         let mut set = SampleSettings::new(855.0);
         set.depth = 0.01;
         let s = generate(&shapes, &cyl, SampleTarget::Mass(0.01), &set).unwrap();
@@ -421,7 +447,12 @@ mod tests {
             .clumps
             .iter()
             .enumerate()
-            .flat_map(|(k, c)| c.member_centres().into_iter().zip(c.properties.radii.clone()).map(move |(m, r)| (m, r, k)))
+            .flat_map(|(k, c)| {
+                c.member_centres()
+                    .into_iter()
+                    .zip(c.properties.radii.clone())
+                    .map(move |(m, r)| (m, r, k))
+            })
             .collect();
         for (i, a) in members.iter().enumerate() {
             assert!(cyl.contains_ball(a.0, a.1));
@@ -431,9 +462,15 @@ mod tests {
                 }
             }
         }
-        let tiny = Container::<D2>::Box { min: DVec2::ZERO, max: DVec2::splat(0.03) };
+        let tiny = Container::<D2>::Box {
+            min: DVec2::ZERO,
+            max: DVec2::splat(0.03),
+        };
         let e = generate(&shapes, &tiny, SampleTarget::Count(50), &set).unwrap_err();
-        assert!(matches!(e, ClumpError::ContainerTooSmall { requested: 50, .. }), "{e}");
+        assert!(
+            matches!(e, ClumpError::ContainerTooSmall { requested: 50, .. }),
+            "{e}"
+        );
         assert!(e.to_string().contains("of 50 clumps"), "{e}");
     }
 
@@ -464,7 +501,12 @@ mod tests {
         assert!(SizeDistribution::sieve(vec![2.0, 1.0], vec![0.0, 1.0]).is_err());
         assert!(SizeDistribution::uniform_radius(2.0, 1.0).is_err());
         let t = builtin::gravel_sphere();
-        let e = ShapeDistribution::new(vec![(t, 0.7, SizeDistribution::uniform_radius(1.0, 2.0).unwrap())]).unwrap_err();
+        let e = ShapeDistribution::new(vec![(
+            t,
+            0.7,
+            SizeDistribution::uniform_radius(1.0, 2.0).unwrap(),
+        )])
+        .unwrap_err();
         assert!(e.to_string().contains("sum 0.7"), "{e}");
         let d = SizeDistribution::sieve(vec![1.0, 2.0, 4.0], vec![0.0, 0.5, 1.0]).unwrap();
         assert!((d.quantile(0.75) - 3.0).abs() < 1e-15 && (d.cdf(3.0) - 0.75).abs() < 1e-15);

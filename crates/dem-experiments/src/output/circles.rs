@@ -67,7 +67,10 @@ impl CirclePlot {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let areas = root.split_evenly((1, n as usize));
         for (panel, area) in self.panels.iter().zip(areas) {
-            let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY));
+            let (mut lo, mut hi) = (
+                (f64::INFINITY, f64::INFINITY),
+                (f64::NEG_INFINITY, f64::NEG_INFINITY),
+            );
             for &(x, y, r, _) in &panel.circles {
                 lo = (lo.0.min(x - r), lo.1.min(y - r));
                 hi = (hi.0.max(x + r), hi.1.max(y + r));
@@ -98,18 +101,30 @@ impl CirclePlot {
             chart
                 .draw_series(panel.circles.iter().map(|&(x, y, r, c)| {
                     let colour = COLOURS[c % COLOURS.len()];
-                    Circle::new((x, y), ((r * px_per_m).round() as i32).max(1), colour.mix(0.45).filled())
+                    Circle::new(
+                        (x, y),
+                        ((r * px_per_m).round() as i32).max(1),
+                        colour.mix(0.45).filled(),
+                    )
                 }))
                 .map_err(|e| e.to_string())?;
             chart
                 .draw_series(panel.circles.iter().map(|&(x, y, r, c)| {
                     let colour = COLOURS[c % COLOURS.len()];
-                    Circle::new((x, y), ((r * px_per_m).round() as i32).max(1), colour.stroke_width(1))
+                    Circle::new(
+                        (x, y),
+                        ((r * px_per_m).round() as i32).max(1),
+                        colour.stroke_width(1),
+                    )
                 }))
                 .map_err(|e| e.to_string())?;
             for (k, line) in panel.notes.iter().enumerate() {
-                area.draw(&Text::new(line.clone(), (65, 40 + 16 * k as i32), ("sans-serif", 13)))
-                    .map_err(|e| e.to_string())?;
+                area.draw(&Text::new(
+                    line.clone(),
+                    (65, 40 + 16 * k as i32),
+                    ("sans-serif", 13),
+                ))
+                .map_err(|e| e.to_string())?;
             }
         }
         root.present().map_err(|e| e.to_string())
