@@ -288,3 +288,68 @@ fn energy_ledger_closes_with_clumps_and_balls() {
         }
     }
 }
+
+/// The fill routine: 20 corn clumps (2D, depth 10 mm) generated loose in a box 60 x 200 mm, added to a world
+/// with a floor and two side walls, rained under gravity and settled with local damping 0.7: every clump comes
+/// to rest (speed < 5 mm/s) within 1.5 s, inside the container and below 100 mm (settled), and no member pair overlaps by more than 5 % of
+/// its radius (a healthy packing at k = 1e5 N/m).
+#[test]
+fn corn_sample_rains_into_a_box_and_settles() {
+    use dem::dem_clump::builtin;
+    use dem::dem_clump::generate::{
+        generate, Container, SampleSettings, SampleTarget, ShapeDistribution,
+    };
+    let shapes = ShapeDistribution::single(builtin::corn(), builtin::corn_size());
+    let container = Container::<D2>::Box {
+        min: DVec2::new(0.0, 0.0),
+        max: DVec2::new(0.06, 0.2),
+    };
+    let mut set = SampleSettings::new(855.0);
+    set.depth = 0.01;
+    let sample = generate(&shapes, &container, SampleTarget::Count(20), &set).unwrap();
+    let cfg = WorldConfig::<D2> {
+        depth: 0.01,
+        local_damping: Some(LocalDamping::new(0.7).unwrap()),
+        ..WorldConfig::default()
+    };
+    let mat = Material::new("corn", 855.0)
+        .unwrap()
+        .with_stiffness(1e5, 1e5)
+        .unwrap()
+        .with_friction(0.12)
+        .unwrap()
+        .with_restitution(0.5)
+        .unwrap();
+    let (mut w, m) = world::<D2>(mat, cfg);
+    for (p, n) in [
+        (DVec2::ZERO, DVec2::Y),
+        (DVec2::ZERO, DVec2::X),
+        (DVec2::new(0.06, 0.0), -DVec2::X),
+    ] {
+        w.add_wall(Wall::new(WallShape::plane(p, n).unwrap(), m).rigid())
+            .unwrap();
+    }
+    w.add_sample(&sample, m).unwrap();
+    assert_eq!(w.clumps().len(), 20);
+    assert!(
+        w.run_until_settled(5e-3, 0.3, 1.5).unwrap(),
+        "not settled after 1.5 s"
+    );
+    for b in w.clumps().bodies() {
+        assert!(
+            b.position.x > 0.0 && b.position.x < 0.06 && b.position.y > 0.0 && b.position.y < 0.1
+        );
+    }
+    let p = &w.particles;
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            if p.body[i] != p.body[j] {
+                let overlap = p.radius[i] + p.radius[j] - (p.position[i] - p.position[j]).length();
+                assert!(
+                    overlap < 0.05 * p.radius[i].min(p.radius[j]),
+                    "overlap {overlap:e}"
+                );
+            }
+        }
+    }
+}

@@ -3,9 +3,10 @@
 
 use super::World;
 use crate::{ClumpSet, SimulationError};
+use dem_clump::generate::Sample;
 use dem_clump::{ClumpDim, ClumpTemplate, MassMethod, MassProperties};
 use dem_contact::ContactLaw;
-use dem_core::{Dim, MaterialId};
+use dem_core::{Dim, MaterialId, VecOps};
 
 impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     /// The clumps.
@@ -63,6 +64,64 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         )?;
         self.ready = false;
         Ok(b)
+    }
+
+    /// Adds every clump of a generated sample (at rest, at its placed pose) with material
+    /// `material`; the sample's mass properties are used as they are. Returns the index of the
+    /// first clump added. The fill routine: place a loose sample above or inside a container
+    /// with [`dem_clump::generate::generate`], add it, and [`World::run_until_settled`].
+    pub fn add_sample(
+        &mut self,
+        sample: &Sample<D>,
+        material: MaterialId,
+    ) -> Result<usize, SimulationError>
+    where
+        D: ClumpDim,
+    {
+        let first = self.clumps.len();
+        for c in &sample.clumps {
+            self.add_clump_with_properties(
+                &c.properties,
+                c.position,
+                c.orientation,
+                D::Vector::ZERO,
+                D::AngVector::ZERO,
+                material,
+            )?;
+        }
+        Ok(first)
+    }
+
+    /// Steps at least `min_time` (s; the time to fall, so that a sample at rest at the start
+    /// does not count as settled), then until no particle or clump moves faster than `speed`
+    /// (m/s), checked every 100 steps, or until `max_time` (s) has passed. Returns whether it
+    /// settled.
+    pub fn run_until_settled(
+        &mut self,
+        speed: f64,
+        min_time: f64,
+        max_time: f64,
+    ) -> Result<bool, SimulationError> {
+        dem_core::check_positive("settle speed", speed)?;
+        dem_core::check_non_negative("settle min_time", min_time)?;
+        dem_core::check_positive("settle max_time", max_time)?;
+        let t_min = self.time + min_time;
+        let t_end = self.time + max_time;
+        let s2 = speed * speed;
+        while self.time < t_end {
+            self.run(100)?;
+            let p = &self.particles;
+            let still = p.velocity.iter().all(|v| v.length_squared() <= s2)
+                && self
+                    .clumps
+                    .bodies()
+                    .iter()
+                    .all(|b| b.velocity.length_squared() <= s2);
+            if still && self.time >= t_min {
+                return Ok(true);
+            }
+        }
+        Ok(false)
     }
 
     /// First half kick and drift of the bodies, then the members follow.
