@@ -11,7 +11,8 @@
 //! | neighbours | `dem-broadphase` | cell grid, Verlet list with skin, history carried by global id |
 //! | walls | `dem-walls` | planes, segments, triangle meshes, polylines, STL, prescribed motion, recorded load |
 //! | machines | `dem` (`machines`) | mesh contact, servo walls, rigid bodies carrying walls, ropes |
-//! | stepping | `dem-integrator` | velocity Verlet, PFC local damping, stable time step |
+//! | stepping | `dem-integrator` | velocity Verlet, PFC local damping, stable time step, rigid bodies |
+//! | clumps | `dem-clump` | templates, mass properties, generation; members wired in by [`ClumpSet`] |
 //!
 //! A step: half kick, drift, rebuild the neighbour list if a particle moved more than half the
 //! skin, pair forces in parallel into a per-pair buffer, a gather per particle in a fixed order
@@ -44,6 +45,7 @@
 #![warn(missing_docs)]
 
 pub mod bench_scene;
+mod clumps;
 mod config;
 mod error;
 mod fused;
@@ -54,6 +56,7 @@ mod mesh_kernel;
 mod world;
 mod world_machines;
 
+pub use clumps::ClumpSet;
 pub use config::WorldConfig;
 pub use error::SimulationError;
 pub use ledger::EnergyLedger;
@@ -64,6 +67,7 @@ pub use world::{write_atomically, WallContactState, World, WorldState, CHECKPOIN
 pub use world_machines::DisplacementRatio;
 
 pub use dem_broadphase;
+pub use dem_clump;
 pub use dem_contact;
 pub use dem_core;
 pub use dem_integrator;
@@ -71,7 +75,8 @@ pub use dem_walls;
 
 /// The items most programs need.
 pub mod prelude {
-    pub use crate::{EnergyLedger, SimulationError, World, WorldConfig};
+    pub use crate::{ClumpSet, EnergyLedger, SimulationError, World, WorldConfig};
+    pub use dem_clump::{ClumpTemplate, MassMethod, MassProperties};
     pub use dem_contact::{ContactLaw, LinearSpringDashpot};
     pub use dem_core::prelude::*;
     pub use dem_integrator::LocalDamping;

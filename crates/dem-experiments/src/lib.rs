@@ -74,14 +74,18 @@
 //!   fonts are needed), [`Progress`], [`output::vtk`] and [`output::VtkSeries`] (ParaView frames, from `dem-io`);
 //! - [`experiment`]: [`Experiment`], [`run_main`];
 //! - [`impact`]: the scene of the `impact` program (one collision), shared by its example and its tests;
+//! - [`clump_gallery`]: the `clump_gallery` program (built-in clump templates and a sampled gravel batch);
+//! - [`free_rotation`]: the `free_rotation` program (a torque-free rigid body against Euler's analytic solution);
 //! - [`fidelity`]: [`Fidelity`]; [`clock`]: the program's wall clock; [`error`]: [`ExperimentError`].
 #![warn(missing_docs)]
 
 pub mod cli;
 pub mod clock;
+pub mod clump_gallery;
 pub mod error;
 pub mod experiment;
 pub mod fidelity;
+pub mod free_rotation;
 pub mod impact;
 pub mod metric;
 pub mod ordered_map;
