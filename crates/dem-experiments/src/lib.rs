@@ -87,6 +87,7 @@ pub mod experiment;
 pub mod fidelity;
 pub mod free_rotation;
 pub mod impact;
+pub mod materials;
 pub mod metric;
 pub mod ordered_map;
 pub mod output;
