@@ -37,7 +37,8 @@ use dem_integrator::{LocalDamping, RigidBody};
 use crate::SimulationError;
 
 /// The clumps of a world (see the module docs).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
 pub struct ClumpSet<D: Dim> {
     bodies: Vec<RigidBody<D>>,
     /// Member slots of body `b`: `start[b]..start[b + 1]`.

@@ -63,7 +63,10 @@ pub use ledger::EnergyLedger;
 pub use machines::{
     AxisConstraint, Body, BodyMotion, BodySample, Rope, Servo, ServoTarget, WallRef,
 };
-pub use world::{write_atomically, WallContactState, World, WorldState, CHECKPOINT_VERSION};
+pub use world::{
+    write_atomically, MachinesState, MeshWallState, WallContactState, World, WorldState,
+    CHECKPOINT_VERSION,
+};
 pub use world_machines::DisplacementRatio;
 
 pub use dem_broadphase;

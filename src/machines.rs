@@ -35,10 +35,11 @@ use dem_contact::ContactLaw;
 use dem_core::{check_non_negative, check_positive, check_vector, Dim, ParticleSet, VecOps};
 use dem_integrator::RigidBody;
 use dem_walls::{MeshWall, MotionSchedule, Wall};
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// A wall of the world: a plane/segment wall or a mesh wall, by index.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum WallRef {
     /// `World::walls[i]` (moves by translation only).
     Plain(usize),
@@ -47,7 +48,7 @@ pub enum WallRef {
 }
 
 /// Constraint of one translation axis of a body.
-#[derive(Copy, Clone, Debug, PartialEq, Default)]
+#[derive(Copy, Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 pub enum AxisConstraint {
     /// Moves under its forces. The default.
     #[default]
@@ -59,7 +60,8 @@ pub enum AxisConstraint {
 }
 
 /// A tension-only spring-dashpot rope from a body point to a fixed anchor.
-#[derive(Copy, Clone, Debug, PartialEq)]
+#[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(bound = "")]
 pub struct Rope<D: Dim> {
     /// Attachment point in the body frame (relative to the centre of mass, principal axes), m.
     pub body_point: D::Vector,
@@ -110,7 +112,8 @@ impl<D: Dim> Rope<D> {
 }
 
 /// How a body moves.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(bound = "")]
 pub enum BodyMotion<D: Dim> {
     /// Dynamic under its forces and constraints.
     Dynamic,
@@ -119,7 +122,8 @@ pub enum BodyMotion<D: Dim> {
 }
 
 /// One sample of a body's time series.
-#[derive(Copy, Clone, Debug, PartialEq)]
+#[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(bound = "")]
 pub struct BodySample<D: Dim> {
     /// Time, s.
     pub time: f64,
@@ -136,7 +140,8 @@ pub struct BodySample<D: Dim> {
 }
 
 /// A rigid body carrying mesh walls (see the module docs).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(bound = "")]
 pub struct Body<D: Dim> {
     /// The state (centre of mass, velocity, orientation, angular momentum, mass, inertia).
     pub state: RigidBody<D>,
@@ -214,7 +219,7 @@ impl<D: Dim> Body<D> {
 }
 
 /// What the servo holds.
-#[derive(Copy, Clone, Debug, PartialEq)]
+#[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum ServoTarget {
     /// A normal force, N.
     Force(f64),
@@ -228,7 +233,8 @@ pub enum ServoTarget {
 }
 
 /// A PFC-style servo moving a group of walls along one direction (see the module docs).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(bound = "")]
 pub struct Servo<D: Dim> {
     /// The walls moved together; their loads are summed.
     pub walls: Vec<WallRef>,

@@ -15,7 +15,10 @@ use dem_walls::Wall;
 
 mod checkpoint;
 mod clump_hooks;
-pub use checkpoint::{write_atomically, WallContactState, WorldState, CHECKPOINT_VERSION};
+pub use checkpoint::{
+    write_atomically, MachinesState, MeshWallState, WallContactState, WorldState,
+    CHECKPOINT_VERSION,
+};
 
 /// A DEM scene and its time stepping, generic over the dimension `D` and the contact law `L`
 /// (so a scene pays for exactly the law it uses: no rolling resistance unless `L` is a

@@ -141,3 +141,92 @@ fn a_bad_checkpoint_is_refused_with_its_reason() {
         .unwrap_err();
     assert!(e.to_string().contains("missing"), "{e}");
 }
+
+/// Corn clumps raining into a box onto a bucket-shaped polyline carried by a dynamic body on a
+/// rope, with a servo holding a stress on a lid: clumps, mesh contacts, body, rope and servo
+/// state all resume with the same bits.
+fn machine_scene() -> World<D2, LinearSpringDashpot> {
+    use dem::dem_clump::builtin;
+    use dem::dem_clump::generate::{
+        generate, Container, SampleSettings, SampleTarget, ShapeDistribution,
+    };
+    use dem::dem_integrator::RigidBody;
+    use dem::dem_walls::{bucket, MeshWall};
+    use dem::{Body, Rope, Servo, ServoTarget, WallRef};
+    use glam::DVec2;
+    let mut mats = MaterialTable::new();
+    let m = mats.add(material(1e5, 0.3, 0.5)).unwrap();
+    let cfg = WorldConfig::<D2> {
+        depth: 0.01,
+        local_damping: Some(LocalDamping::new(0.3).unwrap()),
+        ..WorldConfig::default()
+    };
+    let mut w = World::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
+    for (p, n) in [
+        (DVec2::ZERO, DVec2::Y),
+        (DVec2::ZERO, DVec2::X),
+        (DVec2::new(0.3, 0.0), -DVec2::X),
+    ] {
+        w.add_wall(Wall::new(WallShape::plane(p, n).unwrap(), m))
+            .unwrap();
+    }
+    let lid = w
+        .add_wall(Wall::new(
+            WallShape::plane(DVec2::new(0.0, 0.4), -DVec2::Y).unwrap(),
+            m,
+        ))
+        .unwrap();
+    let shapes = ShapeDistribution::single(builtin::corn(), builtin::corn_size());
+    let container = Container::<D2>::Box {
+        min: DVec2::new(0.01, 0.005),
+        max: DVec2::new(0.29, 0.07),
+    };
+    let mut set = SampleSettings::new(855.0);
+    set.depth = 0.01;
+    let sample = generate(&shapes, &container, SampleTarget::Count(80), &set).unwrap();
+    w.add_sample(&sample, m).unwrap();
+    let geometry = std::sync::Arc::new(bucket::bucket_profile_2d().unwrap());
+    let mesh = MeshWall::<D2>::new(geometry, m)
+        .unwrap()
+        .with_pose(DVec2::new(0.25, 0.12), 0.0)
+        .unwrap();
+    let mesh = w.add_mesh_wall(mesh).unwrap();
+    let mut body = Body::new(RigidBody::new(2.0, 0.01, DVec2::new(0.15, 0.12), 0.0).unwrap());
+    body.ropes
+        .push(Rope::new(DVec2::ZERO, DVec2::new(0.15, 0.5), 1e4, 0.42).unwrap());
+    w.add_body(body, &[mesh]).unwrap();
+    let servo = Servo::new(
+        vec![WallRef::Plain(lid)],
+        -DVec2::Y,
+        ServoTarget::Stress {
+            stress: 50.0,
+            area: 0.3 * 0.01,
+        },
+        0.05,
+    )
+    .unwrap();
+    w.add_servo(servo).unwrap();
+    w
+}
+
+#[test]
+fn clumps_meshes_bodies_ropes_and_servos_resume_with_the_same_bits() {
+    let (before, after) = (6000, 6000);
+    let mut a = machine_scene();
+    a.run(before).unwrap();
+    let file = dir().join("machines.checkpoint");
+    a.save_checkpoint(&file).unwrap();
+    a.run(after).unwrap();
+    let mut b = machine_scene();
+    b.load_checkpoint(&file).unwrap();
+    b.run(after).unwrap();
+    assert_eq!(a.state_hash(), b.state_hash());
+    assert_eq!(a.clumps().bodies(), b.clumps().bodies());
+    assert_eq!(a.bodies()[0].state, b.bodies()[0].state);
+    assert_eq!(a.servos(), b.servos());
+    assert_eq!(a.walls[3].shape, b.walls[3].shape);
+    // the scene did something: clumps touch, the servo moved its lid
+    let touching = a.touching_pairs() + a.touching_wall_contacts();
+    assert!(touching > 3, "{touching} contacts");
+    assert!(a.walls[3].shape != machine_scene().walls[3].shape);
+}

@@ -15,7 +15,8 @@
 
 use super::World;
 use crate::kernels::WallContacts;
-use crate::{EnergyLedger, SimulationError};
+use crate::machines::{Body, Servo};
+use crate::{ClumpSet, EnergyLedger, SimulationError};
 use dem_broadphase::{NeighborList, NeighborState};
 use dem_contact::ContactLaw;
 use dem_core::{Dim, ParticleId, ParticleSet};
@@ -40,8 +41,44 @@ pub struct WallContactState<H: Serialize + for<'a> Deserialize<'a>> {
     pub moved: f64,
 }
 
-/// The dynamic state of a [`World`] (see the module docs).
+/// The moving state of one mesh wall (its geometry, material and schedule are scene).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(bound = "")]
+pub struct MeshWallState<D: Dim, H: Serialize + for<'a> Deserialize<'a>> {
+    /// Reference point, m.
+    pub position: D::Vector,
+    /// Orientation (local to world).
+    pub orientation: D::Rotation,
+    /// Velocity, m/s.
+    pub velocity: D::Vector,
+    /// Angular velocity, rad/s.
+    pub omega: D::AngVector,
+    /// Load of the particles in the last step, N.
+    pub force: D::Vector,
+    /// Torque of that load, N m.
+    pub torque: D::AngVector,
+    /// Contacts in the last step.
+    pub contacts: usize,
+    /// Contact histories by (particle id, region key).
+    pub history: Vec<(ParticleId, u32, H)>,
+    /// Displacement bound since the candidates were built, m.
+    pub moved: f64,
+}
+
+/// Mesh walls, bodies (with ropes and recorded series) and servos.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(bound = "")]
+pub struct MachinesState<D: Dim, H: Serialize + for<'a> Deserialize<'a>> {
+    /// Each mesh wall's motion and contacts.
+    pub meshes: Vec<MeshWallState<D, H>>,
+    /// The bodies.
+    pub bodies: Vec<Body<D>>,
+    /// The servos (with their measured-force memory).
+    pub servos: Vec<Servo<D>>,
+}
+
+/// The dynamic state of a [`World`] (see the module docs).
+#[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(bound = "")]
 pub struct WorldState<D: Dim, H: Serialize + for<'a> Deserialize<'a>> {
     /// [`CHECKPOINT_VERSION`] of the writer.
@@ -82,6 +119,10 @@ pub struct WorldState<D: Dim, H: Serialize + for<'a> Deserialize<'a>> {
     pub touching_wall: usize,
     /// Particles whose forces had been evaluated.
     pub prepared_count: usize,
+    /// The clumps (rigid bodies of member particles).
+    pub clumps: ClumpSet<D>,
+    /// Mesh walls, bodies and servos, if the scene has any.
+    pub machines: Option<MachinesState<D, H>>,
 }
 
 impl<D: Dim, L: ContactLaw<D>> World<D, L> {
@@ -118,6 +159,27 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             touching_pairs: self.touching_pairs,
             touching_wall: self.touching_wall,
             prepared_count: self.prepared_count,
+            clumps: self.clumps.clone(),
+            machines: self.machines.as_ref().map(|m| MachinesState {
+                meshes: m
+                    .meshes
+                    .iter()
+                    .zip(&m.contacts)
+                    .map(|(w, c)| MeshWallState {
+                        position: w.position(),
+                        orientation: w.orientation(),
+                        velocity: w.velocity,
+                        omega: w.omega,
+                        force: w.force,
+                        torque: w.torque,
+                        contacts: w.contacts,
+                        history: c.history.clone(),
+                        moved: c.moved,
+                    })
+                    .collect(),
+                bodies: m.bodies.clone(),
+                servos: m.servos.clone(),
+            }),
         })
     }
 
@@ -158,6 +220,25 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 return bad(format!("wall {w} candidate list is inconsistent"));
             }
         }
+        match (&state.machines, &self.machines) {
+            (None, None) => {}
+            (Some(s), Some(m))
+                if s.meshes.len() == m.meshes.len()
+                    && s.bodies.len() == m.bodies.len()
+                    && s.servos.len() == m.servos.len() => {}
+            _ => {
+                return bad(String::from(
+                    "the saved mesh walls, bodies or servos do not match the scene's",
+                ))
+            }
+        }
+        if state.clumps.len() != self.clumps.len() && !self.clumps.is_empty() {
+            return bad(format!(
+                "{} clumps saved, the scene has {}",
+                state.clumps.len(),
+                self.clumps.len()
+            ));
+        }
         let neighbors = NeighborList::from_state(state.neighbors)?;
         self.contacts.restore(
             neighbors.pairs(),
@@ -189,6 +270,29 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         self.touching_pairs = state.touching_pairs;
         self.touching_wall = state.touching_wall;
         self.prepared_count = state.prepared_count;
+        self.clumps = state.clumps;
+        if let (Some(saved), Some(m)) = (state.machines, self.machines.as_mut()) {
+            for ((w, c), s) in m
+                .meshes
+                .iter_mut()
+                .zip(m.contacts.iter_mut())
+                .zip(saved.meshes)
+            {
+                w.set_pose(s.position, s.orientation);
+                w.velocity = s.velocity;
+                w.omega = s.omega;
+                w.force = s.force;
+                w.torque = s.torque;
+                w.contacts = s.contacts;
+                // candidates are rebuilt from the current positions: a superset of the touching
+                // triangles, as at any rebuild, so the contacts found are the same
+                c.rebuild(w, &self.particles, state.skin);
+                c.history = s.history;
+                c.moved = s.moved;
+            }
+            m.bodies = saved.bodies;
+            m.servos = saved.servos;
+        }
         self.resolve_params()?;
         self.size_buffers();
         self.ready = true;

@@ -12,7 +12,8 @@ use std::sync::Arc;
 
 /// A prescribed rigid motion: piecewise-constant velocity and angular velocity in time (so a
 /// piecewise-linear path), the rotation about the wall's reference point (its pose position).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
 pub struct MotionSchedule<D: Dim> {
     /// `(start time s, velocity m/s, angular velocity rad/s)`, sorted by start time; before the
     /// first start the wall is still, after the last start it keeps the last velocities.
