@@ -82,13 +82,16 @@
 pub mod cli;
 pub mod clock;
 pub mod clump_gallery;
+pub mod direct_shear;
 pub mod error;
 pub mod experiment;
 pub mod fidelity;
 pub mod free_rotation;
 pub mod impact;
+pub mod lab_scene;
 pub mod materials;
 pub mod metric;
+pub mod oedometer;
 pub mod ordered_map;
 pub mod output;
 pub mod report;

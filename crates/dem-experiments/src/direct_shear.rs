@@ -1,0 +1,439 @@
+//! The `direct_shear` program: the shear box of Coetzee & Els 2009, section 3.3, in 2D (corn).
+//!
+//! ## Scene
+//! A box `L` long (paper: 375 mm) and about `H` high (175 mm) in two halves of `H / 2`, of steel
+//! (the material's steel friction against its walls). The lower half (floor and two side walls)
+//! is fixed; the upper half (two side walls, and a flange under its trailing side that covers
+//! the lower half's material as the box moves) moves along +x at constant speed `v`; a fixed
+//! flange on the lower half's leading rim carries the upper half's grains that pass beyond it.
+//! The grains (corn clumps, [`fill_corn_local`], of mass `778 kg/m^3 x L x H x depth`) settle
+//! under gravity; then a frictionless top platen, a PFC servo wall ([`ServoTarget::Stress`]),
+//! consolidates them to the normal stress `sigma` and holds it while the upper half moves.
+//! With `--against steel|glass` the lower half is a flat plate of that material at the shear
+//! plane (the paper: "replacing the lower part of the shearbox with a steel/glass sheet") and
+//! only the upper half is filled.
+//!
+//! ## Measurement
+//! Shear force: the x component of the grains' load on the upper half's walls, sign reversed
+//! (the force that drives the upper half), averaged over each output interval; shear stress
+//! `tau = F / (L depth)`; strain = displacement / L. Friction angle (the paper's definition):
+//! `atan(mean tau between 2.1 % and 4.8 % strain / sigma)` with `sigma` the applied normal
+//! stress ([`friction_angle_deg`]).
+//!
+//! Quasi-static check: inertial number `I = gamma_dot d sqrt(rho_p / sigma)` with the shear rate
+//! of a shear band ten grain widths thick, `gamma_dot = v / (10 d)`, `d` = 8 mm (corn width).
+//! The lab sheared at about 1 mm/min; the simulation is sped up by `v / (1 mm/min)`, reported.
+
+use crate::cli::CommonArgs;
+use crate::error::{ExperimentError, Result, ResultExt};
+use crate::experiment::Experiment;
+use crate::lab_scene::{corn_world, fill_corn_local, window_mean, CornWorld};
+use crate::materials::BulkMaterial;
+use crate::output::LinePlot;
+use crate::report::Report;
+use crate::validate::parse_positive;
+use dem::dem_clump::builtin::CORN_WIDTH;
+use dem::prelude::*;
+use dem::{Servo, ServoTarget, WallRef};
+use dem_core::DVec2;
+
+/// Name of the experiment, as in `report.json`.
+pub const NAME: &str = "direct_shear";
+
+/// Strain window of the friction angle (Coetzee & Els 2009, section 3.3: 2.1 % to 4.8 %).
+pub const STRAIN_WINDOW: (f64, f64) = (0.021, 0.048);
+
+/// What the lower half of the box is.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Against {
+    /// The material itself (internal friction angle).
+    Material,
+    /// A steel plate (material-steel friction angle).
+    Steel,
+    /// A glass plate (material-glass friction angle).
+    Glass,
+}
+
+impl Against {
+    fn as_str(self) -> &'static str {
+        match self {
+            Against::Material => "material",
+            Against::Steel => "steel",
+            Against::Glass => "glass",
+        }
+    }
+}
+
+/// The flags of `direct_shear`.
+#[derive(Debug, Clone, clap::Parser)]
+#[command(
+    name = "direct_shear",
+    version,
+    about = "Direct shear box (Coetzee & Els 2009, section 3.3)"
+)]
+pub struct DirectShearCli {
+    /// The flags every program takes.
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// Normal stress held by the top platen, Pa (Figure 3: 2 kPa).
+    #[arg(long, value_name = "PA", default_value_t = 2000.0, value_parser = parse_positive)]
+    pub normal_stress_pa: f64,
+    /// What the lower half is.
+    #[arg(long, value_enum, default_value_t = Against::Material)]
+    pub against: Against,
+    /// The bulk material (corn: 2D).
+    #[arg(long, default_value = "corn", value_parser = ["corn", "gravel"])]
+    pub material: String,
+    /// Box length, m [default: 0.1875 quick, 0.375 standard and paper]; the height is 0.467 x.
+    #[arg(long, value_name = "M", value_parser = parse_positive)]
+    pub length: Option<f64>,
+    /// Shear speed of the upper half, m/s [default: 0.01 quick, 0.005 standard, 0.0025 paper].
+    #[arg(long, value_name = "M_PER_S", value_parser = parse_positive)]
+    pub speed: Option<f64>,
+}
+
+/// Friction angle (deg) from a shear curve: `atan(mean tau over the strain window / sigma)`,
+/// strain = `displacement / length`, the window [`STRAIN_WINDOW`]. `None` when no sample lies
+/// in the window.
+pub fn friction_angle_deg(
+    displacement: &[f64],
+    tau: &[f64],
+    length: f64,
+    sigma: f64,
+) -> Option<f64> {
+    let strain: Vec<f64> = displacement.iter().map(|u| u / length).collect();
+    window_mean(&strain, tau, STRAIN_WINDOW.0, STRAIN_WINDOW.1)
+        .map(|t| (t / sigma).atan().to_degrees())
+}
+
+/// The walls of the box (indices into `World::walls`).
+struct BoxWalls {
+    upper: Vec<usize>,
+    plate: Option<usize>,
+}
+
+fn seg(w: &mut CornWorld, a: DVec2, b: DVec2, m: MaterialId) -> Result<usize> {
+    let s = WallShape::segment(a, b).run_failed("box wall")?;
+    w.add_wall(Wall::new(s, m)).run_failed("box wall")
+}
+
+fn build_box(
+    w: &mut CornWorld,
+    l: f64,
+    h: f64,
+    top: f64,
+    ext: f64,
+    against: Against,
+    steel: MaterialId,
+    plate: MaterialId,
+) -> Result<BoxWalls> {
+    let mut upper = vec![
+        seg(w, DVec2::new(0.0, h), DVec2::new(0.0, top), steel)?,
+        seg(w, DVec2::new(l, h), DVec2::new(l, top), steel)?,
+    ];
+    let plate_wall = match against {
+        Against::Material => {
+            upper.push(seg(w, DVec2::new(-ext, h), DVec2::new(0.0, h), steel)?);
+            seg(w, DVec2::new(l, h), DVec2::new(l + ext, h), steel)?;
+            seg(w, DVec2::new(0.0, 0.0), DVec2::new(0.0, h), steel)?;
+            seg(w, DVec2::new(l, 0.0), DVec2::new(l, h), steel)?;
+            seg(w, DVec2::new(-ext, 0.0), DVec2::new(l + ext, 0.0), steel)?;
+            None
+        }
+        _ => Some(seg(w, DVec2::new(-ext, h), DVec2::new(l + ext, h), plate)?),
+    };
+    Ok(BoxWalls {
+        upper,
+        plate: plate_wall,
+    })
+}
+
+/// Runs the program: the body of `main`.
+pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Report> {
+    let fid = exp.fidelity();
+    let material = BulkMaterial::by_name(&cli.material)
+        .ok_or_else(|| ExperimentError::bad_flag("--material", &cli.material, "corn or gravel"))?;
+    exp.common().dim_among(2, &[2])?;
+    let sigma = cli.normal_stress_pa;
+    let l = cli.length.unwrap_or(fid.choose(0.1875, 0.375, 0.375));
+    let v = cli.speed.unwrap_or(fid.choose(0.01, 0.005, 0.0025));
+    let h_total = l * 175.0 / 375.0;
+    let h = 0.5 * h_total;
+    let u_max = 0.065 * l;
+    let ext = u_max + 2.0 * CORN_WIDTH;
+    let (mut w, mats) = corn_world(&material, 0.2)?;
+    let plate_mat = match cli.against {
+        Against::Glass => mats.glass,
+        _ => mats.steel,
+    };
+    let (y0, fill_h) = match cli.against {
+        Against::Material => (0.0, h_total),
+        _ => (h, h),
+    };
+    let loose = 2.4 * fill_h;
+    let walls = build_box(
+        &mut w,
+        l,
+        h,
+        y0 + loose + 0.1 * fill_h,
+        ext,
+        cli.against,
+        mats.steel,
+        plate_mat,
+    )?;
+    let bulk = material
+        .target("bulk_density_kg_per_m3")
+        .map_or(778.0, |t| t.value);
+    let mass = bulk * l * fill_h * material.depth;
+    let progress = exp.progress(3, "filling");
+    let fill = fill_corn_local(
+        &mut w,
+        mats.grain,
+        &material,
+        (0.0, l),
+        y0,
+        loose,
+        mass,
+        exp.seed(),
+        3.0,
+    )?;
+    if !fill.settled {
+        return Err(ExperimentError::run_failed(
+            "the fill did not settle within 3 s",
+        ));
+    }
+    let dt = w.dt().run_failed("time step")?;
+    // platen and servo
+    let area = l * material.depth;
+    let platen = w
+        .add_wall(Wall::new(
+            WallShape::plane(DVec2::new(0.0, fill.top + 1e-3), -DVec2::Y).run_failed("platen")?,
+            mats.smooth,
+        ))
+        .run_failed("platen")?;
+    let servo = Servo::new(
+        vec![WallRef::Plain(platen)],
+        -DVec2::Y,
+        ServoTarget::Stress {
+            stress: sigma,
+            area,
+        },
+        0.05,
+    )
+    .run_failed("servo")?;
+    w.add_servo(servo).run_failed("servo")?;
+    progress.set_message("consolidating");
+    progress.set_position(1);
+    let t_consolidate = 0.3;
+    w.run((t_consolidate / dt).ceil() as u64)
+        .run_failed("consolidation")?;
+    let mut held_err: f64 = 0.0;
+    let n_check = (0.02 / dt).ceil() as u64;
+    for _ in 0..n_check {
+        w.step().run_failed("consolidation")?;
+        held_err = held_err.max((w.servos()[0].measured / area - sigma).abs() / sigma);
+    }
+    let platen_y0 = platen_height(&w, platen);
+    // shear
+    for &i in &walls.upper {
+        w.walls[i].velocity = DVec2::new(v, 0.0);
+    }
+    let n_shear = (u_max / (v * dt)).ceil() as u64;
+    let every = ((1e-4 * l / 0.1875) / (v * dt)).ceil().max(1.0) as u64;
+    progress.set_message("shearing");
+    progress.set_total(n_shear + 1);
+    let checkpoint_steps = exp
+        .common()
+        .checkpoint_every
+        .map(|s| (s / dt).round().max(1.0) as u64);
+    let (mut disp, mut tau, mut normal, mut plate_tau, mut plate_sigma, mut dilation) = (
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+    );
+    let (mut acc_f, mut acc_n, mut acc_pf, mut acc_pn, mut k) = (0.0, 0.0, 0.0, 0.0, 0u64);
+    let t_shear0 = w.time();
+    for step in 1..=n_shear {
+        w.step().run_failed("shearing")?;
+        acc_f -= walls.upper.iter().map(|&i| w.walls[i].force.x).sum::<f64>();
+        acc_n += w.servos()[0].measured;
+        if let Some(p) = walls.plate {
+            acc_pf += w.walls[p].force.x;
+            acc_pn -= w.walls[p].force.y;
+        }
+        k += 1;
+        if k == every || step == n_shear {
+            let kf = k as f64;
+            disp.push(v * (w.time() - t_shear0));
+            tau.push(acc_f / kf / area);
+            normal.push(acc_n / kf / area);
+            plate_tau.push(acc_pf / kf / area);
+            plate_sigma.push(acc_pn / kf / area);
+            dilation.push(platen_height(&w, platen) - platen_y0);
+            (acc_f, acc_n, acc_pf, acc_pn, k) = (0.0, 0.0, 0.0, 0.0, 0);
+            progress.set_position(step + 1);
+        }
+        if let Some(c) = checkpoint_steps {
+            if step % c == 0 {
+                let path = exp.checkpoint_path(w.steps(), "ckpt");
+                w.save_checkpoint(&path).run_failed("checkpoint")?;
+                let name = path
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                exp.record_file(&name);
+            }
+        }
+    }
+    progress.finish();
+    let angle = friction_angle_deg(&disp, &tau, l, sigma)
+        .ok_or_else(|| ExperimentError::run_failed("no sample in the strain window"))?;
+    let strain: Vec<f64> = disp.iter().map(|u| u / l).collect();
+    let held = window_mean(&strain, &normal, STRAIN_WINDOW.0, STRAIN_WINDOW.1).unwrap_or(f64::NAN);
+    let disp_mm: Vec<f64> = disp.iter().map(|u| u * 1e3).collect();
+    let tau_kpa: Vec<f64> = tau.iter().map(|t| t * 1e-3).collect();
+    exp.write_csv_columns(
+        "shear_stress.csv",
+        &[
+            "shear_displacement_m",
+            "strain",
+            "shear_stress_pa",
+            "normal_stress_pa",
+            "plate_shear_stress_pa",
+            "plate_normal_stress_pa",
+            "platen_rise_m",
+        ],
+        &[
+            &disp,
+            &strain,
+            &tau,
+            &normal,
+            &plate_tau,
+            &plate_sigma,
+            &dilation,
+        ],
+    )?;
+    let (a, b) = (STRAIN_WINDOW.0 * l * 1e3, STRAIN_WINDOW.1 * l * 1e3);
+    let mean_tau = sigma * angle.to_radians().tan() * 1e-3;
+    exp.write_plot(
+        "shear_stress.png",
+        &LinePlot::new(
+            format!(
+                "Direct shear, {} against {}, sigma = {:.0} Pa",
+                material.name,
+                cli.against.as_str(),
+                sigma
+            ),
+            "shear displacement (mm)",
+            "shear stress (kPa)",
+        )
+        .series_xy("DEM", &disp_mm, &tau_kpa)
+        .series(
+            format!("window mean: {angle:.1} deg"),
+            [(a, mean_tau), (b, mean_tau)],
+        ),
+    )?;
+    let mut r = exp.report(2);
+    r.particles(w.particles.len()).stepping(w.steps(), dt);
+    r.metric("friction_angle_deg", angle)
+        .metric_array("shear_stress_pa", &tau)
+        .metric_array("shear_displacement_m", &disp)
+        .metric("normal_stress_pa", held)
+        .metric("normal_stress_error_consolidated", held_err)
+        .metric(
+            "inertial_number",
+            v / (10.0 * CORN_WIDTH) * CORN_WIDTH * (material.particle_density / sigma).sqrt(),
+        )
+        .metric("speed_up_factor", v / (1e-3 / 60.0))
+        .metric("fill_clumps", fill.clumps as f64)
+        .metric("fill_mass_kg", fill.mass)
+        .metric("fill_time_s", fill.time)
+        .metric("specimen_height_m", platen_y0 - y0)
+        .metric("dilation_m", dilation.last().copied().unwrap_or(0.0));
+    if walls.plate.is_some() {
+        let pt =
+            window_mean(&strain, &plate_tau, STRAIN_WINDOW.0, STRAIN_WINDOW.1).unwrap_or(f64::NAN);
+        let pn = window_mean(&strain, &plate_sigma, STRAIN_WINDOW.0, STRAIN_WINDOW.1)
+            .unwrap_or(f64::NAN);
+        r.metric("plate_friction_angle_deg", (pt / pn).atan().to_degrees());
+    }
+    let (measured, dem_val, what) = match cli.against {
+        Against::Material => (23.0, 24.0, "internal friction angle"),
+        Against::Steel => (14.9, 14.0, "material-steel friction angle"),
+        Against::Glass => (12.0, 12.0, "material-glass friction angle"),
+    };
+    if material.name == "corn" {
+        r.add_reference(
+            "friction_angle_deg",
+            measured,
+            &format!("Coetzee & Els 2009, Table 1, measured {what}"),
+        )?;
+        r.add_reference(
+            "friction_angle_deg",
+            dem_val,
+            &format!("Coetzee & Els 2009, Table 1, DEM {what}"),
+        )?;
+    }
+    r.parameter("material", material.name)
+        .parameter("against", cli.against.as_str())
+        .parameter("normal_stress_pa", sigma)
+        .parameter("length_m", l)
+        .parameter("height_m", h_total)
+        .parameter("depth_m", material.depth)
+        .parameter("shear_speed_m_per_s", v)
+        .parameter("max_displacement_m", u_max)
+        .parameter("consolidation_s", t_consolidate)
+        .parameter("particle_density_kg_per_m3", material.particle_density)
+        .parameter("stiffness_n_per_m", material.normal_stiffness)
+        .parameter("friction", material.friction)
+        .parameter("wall_friction_steel", material.steel_friction)
+        .parameter("wall_friction_glass", material.glass_friction)
+        .parameter("local_damping", material.local_damping)
+        .parameter("fill_bulk_density_kg_per_m3", bulk)
+        .parameter("servo_max_speed_m_per_s", 0.05)
+        .parameter("platen_friction", 0.0)
+        .parameter("safety_factor", 0.2);
+    Ok(r)
+}
+
+fn platen_height(w: &CornWorld, platen: usize) -> f64 {
+    match w.walls[platen].shape {
+        WallShape::Plane { point, .. } => point.y,
+        WallShape::Segment { a, .. } => a.y,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A synthetic curve sampled at strains (i + 1/2) 1e-4: tau rises linearly to 1000 Pa at
+    /// 1.5 % strain, then holds 1000 Pa with a +-100 Pa alternation (the window [2.1 %, 4.8 %]
+    /// holds i = 210..=479, 135 of each sign: mean exactly 1000 Pa), and jumps to 5000 Pa beyond
+    /// 5 %: at sigma = 2000 Pa the angle is atan(0.5) = 26.5651 deg (1e-9), so the samples outside
+    /// the window are not counted.
+    #[test]
+    fn friction_angle_is_the_window_mean() {
+        let l = 0.375;
+        let mut u = Vec::new();
+        let mut t = Vec::new();
+        for i in 0..=700 {
+            let e = (i as f64 + 0.5) * 1e-4; // strain
+            u.push(e * l);
+            t.push(if e < 0.015 {
+                1000.0 * e / 0.015
+            } else if e <= 0.05 {
+                1000.0 + if i % 2 == 0 { 100.0 } else { -100.0 }
+            } else {
+                5000.0
+            });
+        }
+        let a = friction_angle_deg(&u, &t, l, 2000.0).unwrap();
+        let exact = 0.5f64.atan().to_degrees();
+        assert!((a - exact).abs() < 1e-9, "{a} vs {exact}");
+        assert!(friction_angle_deg(&[0.0, 0.001], &[1.0, 1.0], l, 1.0).is_none());
+    }
+}

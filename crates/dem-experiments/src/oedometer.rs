@@ -1,0 +1,367 @@
+//! The `oedometer` program: the confined compression test of Coetzee & Els 2009, section 3.4,
+//! in 2D (corn).
+//!
+//! ## Scene
+//! A cylinder 250 mm in diameter (2D: a channel 250 mm wide) of steel walls (the material's
+//! steel friction), filled with corn clumps of mass `778 kg/m^3 x 250 mm x 80 mm x depth`
+//! ([`fill_corn_local`]) settled under gravity: an 80 mm specimen. A steel top platen is then
+//! driven at constant speed (displacement control, the lab's 2 mm/min sped up): down until the
+//! platen stress reaches 80 kPa, up until it falls to 1 kPa ("back to near 0"), three times.
+//! Displacement control, not a servo following a stress ramp, because it fixes the strain rate
+//! and so the quasi-static check; the stress is the grains' load on the platen over
+//! `width x depth`, averaged over each output interval (a platen travel of 0.01 mm).
+//!
+//! ## Measurement
+//! Strain = platen travel since it first carried 1 kPa / the specimen height then. Confined
+//! modulus of each loading branch (paper eq. 6): `E_c = (s80 - s10) / (e80 - e10)`, the strains
+//! at 10 kPa and 80 kPa found by linear interpolation on the branch ([`confined_modulus`]);
+//! `confined_modulus_pa` is the mean of the second and third cycles (the stable ones, as the
+//! paper). Quasi-static check: `I = (v / h) d sqrt(rho_p / 10 kPa)` with `d` = 8 mm.
+
+use crate::cli::CommonArgs;
+use crate::error::{ExperimentError, Result, ResultExt};
+use crate::experiment::Experiment;
+use crate::lab_scene::{corn_world, fill_corn_local, CornWorld};
+use crate::materials::BulkMaterial;
+use crate::output::LinePlot;
+use crate::report::Report;
+use crate::validate::parse_positive;
+use dem::dem_clump::builtin::CORN_WIDTH;
+use dem::prelude::*;
+use dem_core::DVec2;
+
+/// Name of the experiment, as in `report.json`.
+pub const NAME: &str = "oedometer";
+
+/// The stresses of eq. 6, Pa: 10 kPa and 80 kPa.
+pub const MODULUS_STRESSES: (f64, f64) = (10e3, 80e3);
+
+/// Unloading stops at this platen stress, Pa.
+pub const UNLOAD_STRESS: f64 = 1e3;
+
+/// The flags of `oedometer`.
+#[derive(Debug, Clone, clap::Parser)]
+#[command(
+    name = "oedometer",
+    version,
+    about = "Confined compression test (Coetzee & Els 2009, section 3.4)"
+)]
+pub struct OedometerCli {
+    /// The flags every program takes.
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// The bulk material (corn: 2D).
+    #[arg(long, default_value = "corn", value_parser = ["corn", "gravel"])]
+    pub material: String,
+    /// Cylinder diameter (2D: width), m.
+    #[arg(long, value_name = "M", default_value_t = 0.25, value_parser = parse_positive)]
+    pub width: f64,
+    /// Specimen height, m.
+    #[arg(long, value_name = "M", default_value_t = 0.08, value_parser = parse_positive)]
+    pub height: f64,
+    /// Peak stress of each cycle, Pa.
+    #[arg(long, value_name = "PA", default_value_t = 80e3, value_parser = parse_positive)]
+    pub peak_stress_pa: f64,
+    /// Load-unload cycles.
+    #[arg(long, value_name = "N", default_value_t = 3, value_parser = crate::validate::parse_count)]
+    pub cycles: usize,
+    /// Platen speed, m/s [default: 0.02 quick, 0.01 standard, 0.005 paper].
+    #[arg(long, value_name = "M_PER_S", value_parser = parse_positive)]
+    pub speed: Option<f64>,
+}
+
+/// The confined modulus of one loading branch (paper eq. 6), Pa: `(s_hi - s_lo) / (e_hi - e_lo)`
+/// with `e_lo`, `e_hi` the strains where the stress first reaches `s_lo` and `s_hi`, by linear
+/// interpolation between samples. `None` if the branch does not reach `s_hi` or the strains do
+/// not increase.
+pub fn confined_modulus(strain: &[f64], stress: &[f64], s_lo: f64, s_hi: f64) -> Option<f64> {
+    let at = |s: f64| -> Option<f64> {
+        let n = strain.len().min(stress.len());
+        if n > 0 && stress[0] >= s {
+            return Some(strain[0]);
+        }
+        (1..n).find(|&i| stress[i] >= s).map(|i| {
+            let (s0, s1) = (stress[i - 1], stress[i]);
+            let f = if s1 > s0 { (s - s0) / (s1 - s0) } else { 1.0 };
+            strain[i - 1] + f * (strain[i] - strain[i - 1])
+        })
+    };
+    let (e_lo, e_hi) = (at(s_lo)?, at(s_hi)?);
+    (e_hi > e_lo).then(|| (s_hi - s_lo) / (e_hi - e_lo))
+}
+
+fn platen_y(w: &CornWorld, i: usize) -> f64 {
+    match w.walls[i].shape {
+        WallShape::Plane { point, .. } => point.y,
+        WallShape::Segment { a, .. } => a.y,
+    }
+}
+
+/// One output sample of the test.
+#[derive(Copy, Clone, Debug, Default)]
+struct Row {
+    time: f64,
+    travel: f64,
+    stress: f64,
+    cycle: usize,
+    loading: bool,
+}
+
+/// Runs the program: the body of `main`.
+pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report> {
+    let fid = exp.fidelity();
+    let material = BulkMaterial::by_name(&cli.material)
+        .ok_or_else(|| ExperimentError::bad_flag("--material", &cli.material, "corn or gravel"))?;
+    exp.common().dim_among(2, &[2])?;
+    if cli.peak_stress_pa < MODULUS_STRESSES.1 {
+        return Err(ExperimentError::bad_flag(
+            "--peak-stress-pa",
+            cli.peak_stress_pa,
+            "must be at least 80 kPa (eq. 6 needs the 80 kPa point)",
+        ));
+    }
+    let v = cli.speed.unwrap_or(fid.choose(0.02, 0.01, 0.005));
+    let (wd, ht) = (cli.width, cli.height);
+    let (mut w, mats) = corn_world(&material, 0.2)?;
+    for (p, n) in [
+        (DVec2::ZERO, DVec2::Y),
+        (DVec2::ZERO, DVec2::X),
+        (DVec2::new(wd, 0.0), -DVec2::X),
+    ] {
+        let s = WallShape::plane(p, n).run_failed("cylinder wall")?;
+        w.add_wall(Wall::new(s, mats.steel))
+            .run_failed("cylinder wall")?;
+    }
+    let floor = 0;
+    let bulk = material
+        .target("bulk_density_kg_per_m3")
+        .map_or(778.0, |t| t.value);
+    let progress = exp.progress(1, "filling");
+    let fill = fill_corn_local(
+        &mut w,
+        mats.grain,
+        &material,
+        (0.0, wd),
+        0.0,
+        2.4 * ht,
+        bulk * wd * ht * material.depth,
+        exp.seed(),
+        3.0,
+    )?;
+    if !fill.settled {
+        return Err(ExperimentError::run_failed(
+            "the fill did not settle within 3 s",
+        ));
+    }
+    let dt = w.dt().run_failed("time step")?;
+    let area = wd * material.depth;
+    let platen = w
+        .add_wall(Wall::new(
+            WallShape::plane(DVec2::new(0.0, fill.top + 0.5e-3), -DVec2::Y).run_failed("platen")?,
+            mats.steel,
+        ))
+        .run_failed("platen")?;
+    let y_start = platen_y(&w, platen);
+    let every = (1e-5 / (v * dt)).ceil().max(1.0) as u64;
+    // an upper bound of the steps: 30 % strain per leg
+    let max_steps = ((0.3 * ht * 2.0 * cli.cycles as f64 + fill.top) / (v * dt)).ceil() as u64;
+    progress.set_total(max_steps);
+    progress.set_message("compressing");
+    let checkpoint_steps = exp
+        .common()
+        .checkpoint_every
+        .map(|s| (s / dt).round().max(1.0) as u64);
+    let mut rows: Vec<Row> = Vec::new();
+    let (mut cycle, mut loading) = (0usize, true);
+    let (mut acc, mut k, mut steps) = (0.0, 0u64, 0u64);
+    let mut peak_travel = Vec::new();
+    let mut floor_ratio = Vec::new();
+    let mut acc_floor = 0.0;
+    w.walls[platen].velocity = DVec2::new(0.0, -v);
+    while cycle < cli.cycles {
+        if steps >= max_steps {
+            return Err(ExperimentError::run_failed(format!(
+                "no 80 kPa after {steps} steps (cycle {}, {})",
+                cycle + 1,
+                if loading { "loading" } else { "unloading" }
+            )));
+        }
+        w.step().run_failed("compression")?;
+        steps += 1;
+        acc -= w.walls[platen].force.y;
+        acc_floor -= w.walls[floor].force.y;
+        k += 1;
+        if k == every {
+            let s = acc / k as f64 / area;
+            rows.push(Row {
+                time: w.time(),
+                travel: y_start - platen_y(&w, platen),
+                stress: s,
+                cycle: cycle + 1,
+                loading,
+            });
+            if loading && s >= cli.peak_stress_pa {
+                loading = false;
+                peak_travel.push(y_start - platen_y(&w, platen));
+                floor_ratio.push(acc_floor / acc);
+                w.walls[platen].velocity = DVec2::new(0.0, v);
+            } else if !loading && s <= UNLOAD_STRESS {
+                loading = true;
+                cycle += 1;
+                w.walls[platen].velocity = DVec2::new(0.0, -v);
+            }
+            (acc, acc_floor, k) = (0.0, 0.0, 0);
+            progress.set_position(steps);
+        }
+        if let Some(c) = checkpoint_steps {
+            if steps % c == 0 {
+                let path = exp.checkpoint_path(w.steps(), "ckpt");
+                w.save_checkpoint(&path).run_failed("checkpoint")?;
+                let name = path
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                exp.record_file(&name);
+            }
+        }
+    }
+    progress.finish();
+    // zero strain where the platen first carried UNLOAD_STRESS
+    let first = rows
+        .iter()
+        .position(|r| r.stress >= UNLOAD_STRESS)
+        .unwrap_or(0);
+    let travel0 = rows[first].travel;
+    let h0 = y_start - travel0;
+    let strain: Vec<f64> = rows.iter().map(|r| (r.travel - travel0) / h0).collect();
+    let stress: Vec<f64> = rows.iter().map(|r| r.stress).collect();
+    let mut per_cycle = Vec::new();
+    for c in 1..=cli.cycles {
+        let idx: Vec<usize> = (0..rows.len())
+            .filter(|&i| rows[i].cycle == c && rows[i].loading && i >= first)
+            .collect();
+        let e: Vec<f64> = idx.iter().map(|&i| strain[i]).collect();
+        let s: Vec<f64> = idx.iter().map(|&i| stress[i]).collect();
+        per_cycle.push(
+            confined_modulus(&e, &s, MODULUS_STRESSES.0, MODULUS_STRESSES.1).unwrap_or(f64::NAN),
+        );
+    }
+    let stable: Vec<f64> = per_cycle.iter().skip(1).copied().collect();
+    let ec = if stable.is_empty() {
+        per_cycle[0]
+    } else {
+        stable.iter().sum::<f64>() / stable.len() as f64
+    };
+    let cols: [Vec<f64>; 6] = [
+        rows.iter().map(|r| r.time).collect(),
+        rows.iter().map(|r| r.travel - travel0).collect(),
+        strain.clone(),
+        stress.clone(),
+        rows.iter().map(|r| r.cycle as f64).collect(),
+        rows.iter()
+            .map(|r| if r.loading { 1.0 } else { 0.0 })
+            .collect(),
+    ];
+    exp.write_csv_columns(
+        "stress_strain.csv",
+        &[
+            "time_s",
+            "displacement_m",
+            "strain",
+            "stress_pa",
+            "cycle",
+            "loading",
+        ],
+        &[&cols[0], &cols[1], &cols[2], &cols[3], &cols[4], &cols[5]],
+    )?;
+    let mut plot = LinePlot::new(
+        format!(
+            "Confined compression, {}: E_c = {:.3} MPa (cycles 2-3)",
+            material.name,
+            ec * 1e-6
+        ),
+        "strain (%)",
+        "stress (kPa)",
+    );
+    for c in 1..=cli.cycles {
+        let pts: Vec<(f64, f64)> = (first..rows.len())
+            .filter(|&i| rows[i].cycle == c)
+            .map(|i| (strain[i] * 100.0, stress[i] * 1e-3))
+            .collect();
+        plot = plot.series(format!("cycle {c}"), pts);
+    }
+    exp.write_plot("stress_strain.png", &plot)?;
+    let mut r = exp.report(2);
+    r.particles(w.particles.len()).stepping(w.steps(), dt);
+    r.metric("confined_modulus_pa", ec)
+        .metric_array("confined_modulus_per_cycle_pa", &per_cycle)
+        .metric_array(
+            "peak_displacement_m",
+            &peak_travel.iter().map(|p| p - travel0).collect::<Vec<_>>(),
+        )
+        .metric_array("floor_to_platen_load_ratio", &floor_ratio)
+        .metric("specimen_height_m", h0)
+        .metric(
+            "inertial_number",
+            v / h0 * CORN_WIDTH * (material.particle_density / MODULUS_STRESSES.0).sqrt(),
+        )
+        .metric("speed_up_factor", v / (2e-3 / 60.0))
+        .metric("fill_clumps", fill.clumps as f64)
+        .metric("fill_mass_kg", fill.mass)
+        .metric("fill_time_s", fill.time)
+        .metric_array("stress_pa", &stress)
+        .metric_array("strain", &strain);
+    if material.name == "corn" {
+        r.add_reference(
+            "confined_modulus_pa",
+            1.60e6,
+            "Coetzee & Els 2009, Table 1, measured",
+        )?;
+        r.add_reference(
+            "confined_modulus_pa",
+            1.52e6,
+            "Coetzee & Els 2009, Table 1, DEM (k = 450 kN/m, mu = 0.12)",
+        )?;
+    }
+    r.parameter("material", material.name)
+        .parameter("width_m", wd)
+        .parameter("height_m", ht)
+        .parameter("depth_m", material.depth)
+        .parameter("peak_stress_pa", cli.peak_stress_pa)
+        .parameter("unload_stress_pa", UNLOAD_STRESS)
+        .parameter("cycles", cli.cycles as f64)
+        .parameter("platen_speed_m_per_s", v)
+        .parameter("particle_density_kg_per_m3", material.particle_density)
+        .parameter("stiffness_n_per_m", material.normal_stiffness)
+        .parameter("friction", material.friction)
+        .parameter("wall_friction_steel", material.steel_friction)
+        .parameter("local_damping", material.local_damping)
+        .parameter("fill_bulk_density_kg_per_m3", bulk)
+        .parameter("safety_factor", 0.2);
+    Ok(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A synthetic loading branch, stress = 1.5 MPa x strain + 20 MPa x strain^2 sampled every 1e-4:
+    /// eq. 6 gives the chord slope between 10 and 80 kPa, computed here from the exact inverse
+    /// strains e(s) = (-1.5e6 + sqrt(1.5e6^2 + 8e7 s)) / 4e7 (relative 1e-3: linear
+    /// interpolation of a curve whose curvature changes the strain at a point by < 1e-9); a
+    /// linear branch gives its slope (1e-9); a branch that never reaches 80 kPa gives none.
+    #[test]
+    fn confined_modulus_is_the_chord_between_10_and_80_kpa() {
+        let e: Vec<f64> = (0..1000).map(|i| i as f64 * 1e-4).collect();
+        let s: Vec<f64> = e.iter().map(|x| 1.5e6 * x + 2e7 * x * x).collect();
+        let inv = |s: f64| (-1.5e6 + (1.5e6f64.powi(2) + 8e7 * s).sqrt()) / 4e7;
+        let exact = 70e3 / (inv(80e3) - inv(10e3));
+        let got = confined_modulus(&e, &s, 10e3, 80e3).unwrap();
+        assert!((got / exact - 1.0).abs() < 1e-3, "{got} vs {exact}");
+        let lin: Vec<f64> = e.iter().map(|x| 1.6e6 * x).collect();
+        let got = confined_modulus(&e, &lin, 10e3, 80e3).unwrap();
+        assert!((got / 1.6e6 - 1.0).abs() < 1e-9, "{got}");
+        let short: Vec<f64> = e.iter().map(|x| 1e5 * x).collect();
+        assert!(confined_modulus(&e, &short, 10e3, 80e3).is_none());
+    }
+}
