@@ -75,6 +75,8 @@
 //! - [`experiment`]: [`Experiment`], [`run_main`];
 //! - [`impact`]: the scene of the `impact` program (one collision), shared by its example and its tests;
 //! - [`clump_gallery`]: the `clump_gallery` program (built-in clump templates and a sampled gravel batch);
+//! - [`silo_2d`], [`silo_2d_program`], [`silo_flow`]: the `silo_2d` program (section 4: silo discharge, flow rate,
+//!   Beverloo fit);
 //! - [`free_rotation`]: the `free_rotation` program (a torque-free rigid body against Euler's analytic solution);
 //! - [`fidelity`]: [`Fidelity`]; [`clock`]: the program's wall clock; [`error`]: [`ExperimentError`].
 #![warn(missing_docs)]
@@ -92,6 +94,9 @@ pub mod metric;
 pub mod ordered_map;
 pub mod output;
 pub mod report;
+pub mod silo_2d;
+pub mod silo_2d_program;
+pub mod silo_flow;
 pub mod validate;
 
 pub use cli::{init_thread_pool, parse_or_exit, CommonArgs};

@@ -1,0 +1,286 @@
+//! The scene of the `silo_2d` program (Coetzee & Els 2009, section 4): a flat-bottomed rectangular silo of
+//! glass, 310 mm wide, 730 mm deep out of plane (the discs' depth for mass), filled with 2D corn clumps to
+//! 500 mm, discharged through a central opening.
+//!
+//! Frame: x horizontal, y up; the silo floor is y = 0, its walls x = +-width/2, the opening centred on x = 0.
+//!
+//! Walls, in this order ([`WALL_LEFT`] ... [`WALL_CATCH`]), all rigid, glass (corn-glass friction of Table 1):
+//! the two side walls (segments), the two floor segments either side of the opening, the gate (a segment
+//! across the opening during the fill, removed at t = 0 by moving it far below the scene) and a catch floor
+//! far below the opening that collects the discharged grains (the world has no particle removal; the grains on
+//! the catch floor are no longer counted, but they are still simulated).
+//!
+//! The two measurements of the mass in the silo (section 4.2): the *mass method* adds the mass of the clumps
+//! whose centre of mass is above the floor (y > 0); the *load method* adds the vertical load of the grains on
+//! the silo's walls (side walls, floor, gate; not the catch floor) and divides by g, as the load cell did. The
+//! load is averaged over each sampling interval (a load cell's low-pass), and is the only force read.
+
+use crate::error::{ExperimentError, Result, ResultExt};
+use crate::materials::BulkMaterial;
+use dem::dem_clump::builtin;
+use dem::dem_clump::generate::{generate, Container, SampleSettings, SampleTarget, ShapeDistribution};
+use dem::{World, WorldConfig};
+use dem::dem_contact::{DashpotSpec, LinearSpringDashpot};
+use dem::dem_integrator::LocalDamping;
+use dem::dem_walls::{Wall, WallShape};
+use dem_core::{DVec2, Material, MaterialId, MaterialTable, PairProperties, D2};
+
+pub use crate::silo_2d_program::{run_silo_2d, Silo2dCli, NAME};
+
+/// Index of the left side wall in `World::walls`.
+pub const WALL_LEFT: usize = 0;
+/// Index of the right side wall.
+pub const WALL_RIGHT: usize = 1;
+/// Index of the floor segment left of the opening.
+pub const WALL_FLOOR_LEFT: usize = 2;
+/// Index of the floor segment right of the opening.
+pub const WALL_FLOOR_RIGHT: usize = 3;
+/// Index of the gate (across the opening during the fill).
+pub const WALL_GATE: usize = 4;
+/// Index of the catch floor.
+pub const WALL_CATCH: usize = 5;
+/// The walls of the silo itself, whose vertical load is the load method's.
+pub const SILO_WALLS: [usize; 5] = [WALL_LEFT, WALL_RIGHT, WALL_FLOOR_LEFT, WALL_FLOOR_RIGHT, WALL_GATE];
+
+/// Gravity, m/s^2 (the world's default).
+pub const G: f64 = 9.81;
+
+/// The silo's geometry and the material's settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SiloSpec {
+    /// Inside width, m (paper 0.31).
+    pub width: f64,
+    /// Fill height aimed at, m (paper 0.5).
+    pub fill_height: f64,
+    /// Out-of-plane depth for mass, m (paper 0.73).
+    pub depth: f64,
+    /// The material (corn, Table 1).
+    pub material: BulkMaterial,
+    /// PFC local damping during the fill (quasi-static preparation).
+    pub fill_damping: f64,
+    /// PFC local damping during the discharge.
+    pub discharge_damping: f64,
+    /// Assumed solid (area) fraction of the settled 2D clump packing, used only to size the sample: clumps
+    /// of total mass `fraction x width x fill_height x depth x particle density` are generated.
+    pub packing_fraction: f64,
+    /// Solid fraction of the loose sample in its rain box (sets the box's height).
+    pub loose_fraction: f64,
+    /// Number of coloured horizontal layers.
+    pub layers: usize,
+    /// Seed of the sample.
+    pub seed: u64,
+}
+
+impl SiloSpec {
+    /// The paper's silo (310 mm wide, fill 500 mm, depth 730 mm) with corn; fill damping 0.7 (PFC's
+    /// default, the paper's quasi-static value), discharge damping 0.1 (the silo value of
+    /// [`LocalDamping`]'s docs; our copy of the paper does not show it), packing fraction 0.82, loose
+    /// fraction 0.3, six layers.
+    pub fn paper(seed: u64) -> Self {
+        Self {
+            width: 0.31,
+            fill_height: 0.5,
+            depth: 0.73,
+            material: BulkMaterial::corn(),
+            fill_damping: 0.7,
+            discharge_damping: 0.1,
+            packing_fraction: 0.82,
+            loose_fraction: 0.3,
+            layers: 6,
+            seed,
+        }
+    }
+
+    /// Height of the catch floor below the silo floor, m: 1.5 x the height of a 25 deg heap holding the
+    /// whole fill, plus 50 mm, so the heap never reaches the opening.
+    pub fn catch_depth(&self) -> f64 {
+        1.5 * (self.width * self.fill_height * 25f64.to_radians().tan()).sqrt() + 0.05
+    }
+}
+
+/// A filled silo, ready to discharge.
+pub struct FilledSilo {
+    /// The world (corn clumps at rest on the closed floor).
+    pub world: World<D2, LinearSpringDashpot>,
+    /// The spec it was built from.
+    pub spec: SiloSpec,
+    /// Layer of each clump (by clump index), 0 at the bottom.
+    pub clump_layer: Vec<usize>,
+    /// Mass in the silo after the fill, kg.
+    pub mass: f64,
+    /// Measured fill height, m: the mean over ten columns of the highest grain top.
+    pub height: f64,
+    /// Bulk density of the fill, kg/m^3: mass / (width x height x depth).
+    pub bulk_density: f64,
+    /// Simulated time of the fill, s.
+    pub fill_time: f64,
+    /// Whether the fill met the settling criterion (all speeds below 10 mm/s) before its time limit.
+    pub settled: bool,
+    /// Material ids: corn, glass.
+    pub materials: (MaterialId, MaterialId),
+}
+
+fn seg(a: (f64, f64), b: (f64, f64)) -> Result<WallShape<D2>> {
+    WallShape::segment(DVec2::new(a.0, a.1), DVec2::new(b.0, b.1)).run_failed("silo wall")
+}
+
+/// Where the gate goes when it is removed: far below the catch floor, out of reach.
+const GATE_PARKED_Y: f64 = -50.0;
+
+/// Builds the silo and fills it, the paper's way as far as the world allows (this is the program's own fill;
+/// a shared fill routine will replace it): a loose corn sample is generated over the whole width in a box
+/// above the silo, added with [`World::add_sample`], rained in under gravity with the fill damping and settled
+/// with [`World::run_until_settled`] (speeds below 10 mm/s, at least the fall time, at most fall time + 4 s).
+///
+/// Differences from the paper, stated in the report: the paper rained from a 200 mm hopper door and levelled
+/// the top by hand; here the rain covers the whole width (so the top comes out nearly level) and the sample's
+/// size is set from the target height and an assumed packing fraction instead of removing the grains above it
+/// (the world has no particle removal): the measured fill height is reported.
+pub fn fill_silo_by_rain(spec: &SiloSpec) -> Result<FilledSilo> {
+    let m = &spec.material;
+    let mut mats = MaterialTable::new();
+    let corn = mats
+        .add(
+            Material::new("corn", m.particle_density)
+                .and_then(|x| x.with_stiffness(m.normal_stiffness, m.shear_stiffness))
+                .and_then(|x| x.with_friction(m.friction))
+                .run_failed("corn material")?,
+        )
+        .run_failed("corn material")?;
+    let glass = mats
+        .add(
+            Material::new("glass", 2500.0)
+                .and_then(|x| x.with_stiffness(m.normal_stiffness, m.shear_stiffness))
+                .and_then(|x| x.with_friction(m.glass_friction))
+                .run_failed("glass material")?,
+        )
+        .run_failed("glass material")?;
+    mats.set_pair(
+        corn,
+        glass,
+        PairProperties::new(m.glass_friction, 1.0, 0.0).run_failed("corn-glass pair")?,
+    )
+    .run_failed("corn-glass pair")?;
+    let law = LinearSpringDashpot::new()
+        .with_dashpot(DashpotSpec::None)
+        .run_failed("contact law")?;
+    let cfg = WorldConfig::<D2> {
+        depth: spec.depth,
+        local_damping: Some(LocalDamping::new(spec.fill_damping).run_failed("fill damping")?),
+        ..WorldConfig::default()
+    };
+    let mut world = World::new(law, mats, cfg).run_failed("world")?;
+
+    // the sample, over the whole width, in a box whose area holds it at the loose fraction
+    let shapes = ShapeDistribution::single(builtin::corn(), builtin::corn_size());
+    let mut settings = SampleSettings::new(m.particle_density);
+    settings.depth = spec.depth;
+    settings.seed = spec.seed;
+    let half = 0.5 * spec.width;
+    let solid_area = spec.packing_fraction * spec.width * spec.fill_height;
+    let box_height = solid_area / (spec.loose_fraction * spec.width);
+    let bottom = 0.02;
+    let container = Container::<D2>::Box {
+        min: DVec2::new(-half, bottom),
+        max: DVec2::new(half, bottom + box_height),
+    };
+    let target = SampleTarget::Mass(solid_area * spec.depth * m.particle_density);
+    let sample = generate(&shapes, &container, target, &settings).impossible("silo fill sample")?;
+    let top = bottom + box_height + 0.05;
+
+    let rigid = |s: WallShape<D2>| Wall::new(s, glass).rigid();
+    let gate_half = 0.25 * spec.width;
+    for shape in [
+        seg((-half, 0.0), (-half, top))?,
+        seg((half, 0.0), (half, top))?,
+        seg((-half, 0.0), (-gate_half, 0.0))?,
+        seg((gate_half, 0.0), (half, 0.0))?,
+        seg((-gate_half, 0.0), (gate_half, 0.0))?,
+        WallShape::plane(DVec2::new(0.0, -spec.catch_depth()), DVec2::Y).run_failed("catch floor")?,
+    ] {
+        world.add_wall(rigid(shape)).run_failed("silo wall")?;
+    }
+    world.add_sample(&sample, corn).run_failed("add sample")?;
+
+    // fall time of the top of the box at the damped acceleration (1 - alpha) g
+    let fall = (2.0 * top / ((1.0 - spec.fill_damping) * G)).sqrt();
+    let settled = world
+        .run_until_settled(0.01, fall, fall + 4.0)
+        .run_failed("silo fill")?;
+    let fill_time = world.time();
+
+    let (mass, height) = silo_mass_and_height(&world, spec.width);
+    let bulk_density = mass / (spec.width * height * spec.depth);
+    let dy = height / spec.layers as f64;
+    let clump_layer = world
+        .clumps()
+        .bodies()
+        .iter()
+        .map(|b| ((b.position.y / dy).floor().max(0.0) as usize).min(spec.layers - 1))
+        .collect();
+    Ok(FilledSilo {
+        world,
+        spec: spec.clone(),
+        clump_layer,
+        mass,
+        height,
+        bulk_density,
+        fill_time,
+        settled,
+        materials: (corn, glass),
+    })
+}
+
+/// Mass method: the mass of the clumps whose centre of mass is above the floor (kg), and the fill height
+/// (the mean over ten columns across the width of the highest grain top, m).
+pub fn silo_mass_and_height(world: &World<D2, LinearSpringDashpot>, width: f64) -> (f64, f64) {
+    let mass = silo_mass(world);
+    let p = &world.particles;
+    let mut tops = [0.0f64; 10];
+    for i in 0..p.len() {
+        let x = p.position[i].x / width + 0.5;
+        if (0.0..1.0).contains(&x) && p.position[i].y > 0.0 {
+            let c = (x * 10.0) as usize;
+            tops[c] = tops[c].max(p.position[i].y + p.radius[i]);
+        }
+    }
+    (mass, tops.iter().sum::<f64>() / 10.0)
+}
+
+/// Mass method (kg): the clumps whose centre of mass is above the floor (y > 0).
+pub fn silo_mass(world: &World<D2, LinearSpringDashpot>) -> f64 {
+    world
+        .clumps()
+        .bodies()
+        .iter()
+        .filter(|b| b.position.y > 0.0)
+        .map(|b| b.mass)
+        .sum()
+}
+
+/// Load method, instantaneous (kg): the grains' downward load on the silo's walls in the last step over g.
+pub fn silo_load_mass(world: &World<D2, LinearSpringDashpot>) -> f64 {
+    -SILO_WALLS.iter().map(|&k| world.walls[k].force.y).sum::<f64>() / G
+}
+
+/// Opens the silo: the floor segments are cut back to leave a central opening `opening` m wide, the gate is
+/// moved far out of reach (removed), and the local damping is set to the discharge value. The neighbour and
+/// wall-candidate lists are rebuilt before the next step.
+pub fn open_gate(silo: &mut FilledSilo, opening: f64) -> Result<()> {
+    let half = 0.5 * silo.spec.width;
+    if !(opening > 0.0 && opening < silo.spec.width) {
+        return Err(ExperimentError::impossible(format!(
+            "--opening-mm {} must be smaller than the silo width {} mm",
+            opening * 1e3,
+            silo.spec.width * 1e3
+        )));
+    }
+    let w = &mut silo.world.walls;
+    w[WALL_FLOOR_LEFT].shape = seg((-half, 0.0), (-0.5 * opening, 0.0))?;
+    w[WALL_FLOOR_RIGHT].shape = seg((0.5 * opening, 0.0), (half, 0.0))?;
+    w[WALL_GATE].shape = seg((-half, GATE_PARKED_Y), (half, GATE_PARKED_Y))?;
+    let damping = LocalDamping::new(silo.spec.discharge_damping).run_failed("discharge damping")?;
+    // set_local_damping marks the world unprepared: the next step rebuilds the wall candidate lists
+    silo.world.set_local_damping(Some(damping));
+    Ok(())
+}

@@ -1,0 +1,492 @@
+//! The `silo_2d` program (Coetzee & Els 2009, section 4, Table 2, Figures 9-11): the silo of
+//! [`crate::silo_2d`] filled with corn and discharged through a central opening; the flow rate is the slope
+//! of the mass in the silo between 60 and 40 kg, by the mass method and by the load method.
+//!
+//! Fidelity: `paper` is the paper's silo (310 mm x 500 mm fill, 730 mm depth: about 1900 clumps); `standard`
+//! fills to 300 mm and `quick` to 120 mm, keeping the width (so the ratio of width and opening to grain size
+//! is the paper's). The flow rate of a flat-bottomed silo does not depend on the fill height once it is above
+//! about the width (Beverloo; Janssen's saturation), less so in a shallow fill, so a smaller fill changes the
+//! result somewhat. The mass window (60 and 40 kg) and the times of the Figure 9 pictures (1, 3, 5, 7 s) scale
+//! with the fill area, `(width x fill height) / (0.31 m x 0.5 m)`: the same drained fractions as the paper's.
+//!
+//! Outputs: `mass_vs_time.csv` (time, both methods) and `mass_vs_time.png` (Figures 10 and 11), `layers.png`
+//! (Figure 9: the discs coloured by layer at t = 0 and the scaled 1, 3, 5, 7 s), `vtk/silo.pvd` (ParaView
+//! series), `layers.csv` (layer of each particle by id: the VTK particle writer has no extra fields, so the
+//! layer goes there, joined on `id`); with `--sweep-openings`, `sweep.csv`, `sweep_mass_vs_time.png`,
+//! `beverloo.png` and one `mass_vs_time_wNN.csv` per opening.
+//!
+//! Checkpoints: `--checkpoint-every S` saves the world and the series so far every S s of discharge. `--resume`
+//! is refused for now: world checkpoints do not yet hold the clumps' rigid-body state.
+
+use crate::cli::CommonArgs;
+use crate::error::{ExperimentError, Result, ResultExt};
+use crate::experiment::Experiment;
+use crate::output::{CirclePanel, CirclePlot, LinePlot, VtkSeries};
+use crate::report::Report;
+use crate::silo_2d::{fill_silo_by_rain, open_gate, silo_load_mass, silo_mass, FilledSilo, SiloSpec};
+use crate::silo_flow::{beverloo_2d, fit_beverloo_2d, window_flow_rate};
+use crate::validate::{parse_positive, positive};
+use dem::dem_clump::builtin::CORN_WIDTH;
+
+/// Name of the experiment, as in `report.json`.
+pub const NAME: &str = "silo_2d";
+
+/// Paper silo area (width x fill height), m^2: the scale of the mass window and picture times.
+const PAPER_AREA: f64 = 0.31 * 0.5;
+
+/// The flags of `silo_2d`.
+#[derive(Debug, Clone, clap::Parser)]
+#[command(name = "silo_2d", version, about = "2D silo discharge of corn (Coetzee & Els 2009, section 4)")]
+pub struct Silo2dCli {
+    /// The flags every program takes.
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// Opening width, mm (the paper: 45 and 80).
+    #[arg(long, value_name = "MM", default_value_t = 45.0, value_parser = parse_positive)]
+    pub opening_mm: f64,
+    /// Run every opening of `--openings-mm` and fit the 2D Beverloo law.
+    #[arg(long)]
+    pub sweep_openings: bool,
+    /// Openings of the sweep, mm, comma separated.
+    #[arg(long, value_name = "MM,MM,...", default_value = "35,45,60,80")]
+    pub openings_mm: String,
+    /// Silo width, mm [default: 310, the paper's].
+    #[arg(long, value_name = "MM", value_parser = parse_positive)]
+    pub width_mm: Option<f64>,
+    /// Fill height aimed at, mm [default: 120 quick, 300 standard, 500 paper].
+    #[arg(long, value_name = "MM", value_parser = parse_positive)]
+    pub fill_height_mm: Option<f64>,
+    /// Longest discharge, s [default: long enough to pass the mass window and the last picture].
+    #[arg(long, value_name = "S", value_parser = parse_positive)]
+    pub max_discharge_s: Option<f64>,
+    /// Sampling interval of the mass series, s (the load is averaged over it).
+    #[arg(long, value_name = "S", default_value_t = 0.01, value_parser = parse_positive)]
+    pub sample_interval_s: f64,
+    /// PFC local damping during the discharge, 0 <= alpha < 1.
+    #[arg(long, value_name = "ALPHA", default_value_t = 0.1)]
+    pub discharge_damping: f64,
+}
+
+/// One discharge: the series and the flow rates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Discharge {
+    /// Opening, m.
+    pub opening: f64,
+    /// Time since the gate opened, s.
+    pub time: Vec<f64>,
+    /// Mass method, kg.
+    pub mass: Vec<f64>,
+    /// Load method (averaged over each sampling interval), kg.
+    pub load: Vec<f64>,
+    /// Flow rate by the mass method in the window, kg/s.
+    pub flow_rate: Option<f64>,
+    /// Flow rate by the load method in the window, kg/s.
+    pub flow_rate_load: Option<f64>,
+    /// Steps of the discharge.
+    pub steps: u64,
+    /// Time step, s.
+    pub dt: f64,
+}
+
+/// The run's scaled protocol: mass window (kg) and picture times (s).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Protocol {
+    /// Upper and lower mass of the flow-rate window, kg (60 and 40 at the paper's size).
+    pub window: (f64, f64),
+    /// Times of the Figure 9 pictures after opening, s (1, 3, 5, 7 at the paper's size).
+    pub pictures: Vec<f64>,
+    /// Sampling interval, s.
+    pub interval: f64,
+    /// Longest discharge, s.
+    pub max_time: f64,
+}
+
+impl Protocol {
+    /// The paper's protocol scaled by the fill area `area` (m^2) over the paper's 0.31 x 0.5 m^2.
+    pub fn scaled(area: f64, interval: f64, max_time: Option<f64>) -> Self {
+        let s = area / PAPER_AREA;
+        let pictures: Vec<f64> = [1.0, 3.0, 5.0, 7.0].iter().map(|t| t * s).collect();
+        Self {
+            window: (60.0 * s, 40.0 * s),
+            max_time: max_time.unwrap_or(12.0 * s),
+            pictures,
+            interval,
+        }
+    }
+}
+
+/// Opens the gate of `silo` (opening `opening`, m) and discharges until the mass method is below the lower
+/// window mass and the last picture time has passed, or the silo holds less than 2 % of its fill, or
+/// `protocol.max_time`. `each_sample(world, t)` runs after every sample (pictures, frames, progress,
+/// checkpoints).
+pub fn discharge(
+    silo: &mut FilledSilo,
+    opening: f64,
+    protocol: &Protocol,
+    mut each_sample: impl FnMut(&mut FilledSilo, f64, &Discharge) -> Result<()>,
+) -> Result<Discharge> {
+    open_gate(silo, opening)?;
+    let dt = silo.world.dt().run_failed("discharge time step")?;
+    let per = ((protocol.interval / dt).round() as u64).max(1);
+    let t0 = silo.world.time();
+    let mut d = Discharge {
+        opening,
+        time: vec![0.0],
+        mass: vec![silo_mass(&silo.world)],
+        load: vec![silo_load_mass(&silo.world)],
+        flow_rate: None,
+        flow_rate_load: None,
+        steps: 0,
+        dt,
+    };
+    each_sample(silo, 0.0, &d)?;
+    let last_picture = protocol.pictures.last().copied().unwrap_or(0.0);
+    loop {
+        let mut load = 0.0;
+        for _ in 0..per {
+            silo.world.step().run_failed("discharge step")?;
+            load += silo_load_mass(&silo.world);
+        }
+        d.steps += per;
+        let t = silo.world.time() - t0;
+        let m = silo_mass(&silo.world);
+        d.time.push(t);
+        d.mass.push(m);
+        d.load.push(load / per as f64);
+        each_sample(silo, t, &d)?;
+        let done = (m <= protocol.window.1 && t >= last_picture) || m < 0.02 * silo.mass;
+        if done || t >= protocol.max_time {
+            break;
+        }
+    }
+    let (hi, lo) = protocol.window;
+    d.flow_rate = window_flow_rate(&d.time, &d.mass, hi, lo);
+    d.flow_rate_load = window_flow_rate(&d.time, &d.load, hi, lo);
+    Ok(d)
+}
+
+fn layer_panel(silo: &FilledSilo, t: f64) -> CirclePanel {
+    let p = &silo.world.particles;
+    let half = 0.5 * silo.spec.width;
+    let circles = (0..p.len())
+        .filter(|&i| p.position[i].y > -0.05 && p.position[i].x.abs() < half + 0.02)
+        .map(|i| {
+            let layer = silo.clump_layer.get(p.body[i] as usize).copied().unwrap_or(0);
+            (p.position[i].x, p.position[i].y, p.radius[i], layer % 2)
+        })
+        .collect();
+    CirclePanel {
+        title: format!("t = {t:.2} s"),
+        circles,
+        notes: vec![format!("in silo {:.2} kg", silo_mass(&silo.world))],
+    }
+}
+
+fn spec_for(exp: &Experiment, cli: &Silo2dCli) -> Result<SiloSpec> {
+    let mut spec = SiloSpec::paper(exp.seed());
+    if let Some(w) = cli.width_mm {
+        spec.width = w * 1e-3;
+    }
+    spec.fill_height = cli
+        .fill_height_mm
+        .map(|h| h * 1e-3)
+        .unwrap_or_else(|| exp.fidelity().choose(0.12, 0.3, 0.5));
+    if !(0.0..1.0).contains(&cli.discharge_damping) {
+        return Err(ExperimentError::bad_flag(
+            "--discharge-damping",
+            cli.discharge_damping,
+            "must be in [0, 1)",
+        ));
+    }
+    spec.discharge_damping = cli.discharge_damping;
+    Ok(spec)
+}
+
+fn parse_openings(s: &str) -> Result<Vec<f64>> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| ExperimentError::bad_flag("--openings-mm", s, "a comma-separated list of numbers"))?;
+    if v.len() < 2 {
+        return Err(ExperimentError::bad_flag("--openings-mm", s, "at least two openings"));
+    }
+    v.iter()
+        .map(|&w| positive("--openings-mm", w).map(|w| w * 1e-3))
+        .collect()
+}
+
+fn write_series(exp: &mut Experiment, file: &str, d: &Discharge) -> Result<()> {
+    exp.write_csv_columns(
+        file,
+        &["time_s", "mass_kg", "load_mass_kg"],
+        &[&d.time, &d.mass, &d.load],
+    )?;
+    Ok(())
+}
+
+/// Runs the program: the body of `main`.
+pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
+    exp.common().dim_among(2, &[2])?;
+    if exp.common().resume.is_some() {
+        return Err(ExperimentError::impossible(
+            "--resume: world checkpoints do not hold the clumps' rigid-body state yet, so a silo run cannot \
+             be resumed bit-exactly",
+        ));
+    }
+    let spec = spec_for(exp, cli)?;
+    let opening = cli.opening_mm * 1e-3;
+    let openings = if cli.sweep_openings {
+        parse_openings(&cli.openings_mm)?
+    } else {
+        vec![opening]
+    };
+    for &w in &openings {
+        if w >= spec.width {
+            return Err(ExperimentError::impossible(format!(
+                "opening {} mm is not smaller than the silo width {} mm",
+                w * 1e3,
+                spec.width * 1e3
+            )));
+        }
+    }
+    let protocol = Protocol::scaled(
+        spec.width * spec.fill_height,
+        cli.sample_interval_s,
+        cli.max_discharge_s,
+    );
+    let every = exp.common().checkpoint_every;
+    let mut runs = Vec::new();
+    let mut first_fill = None;
+    for (k, &w) in openings.iter().enumerate() {
+        let progress = exp.progress(1, &format!("filling (opening {:.0} mm)", w * 1e3));
+        let mut silo = fill_silo_by_rain(&spec)?;
+        progress.finish();
+        let main_run = k == 0;
+        if main_run {
+            let p = &silo.world.particles;
+            let rows: Vec<Vec<f64>> = (0..p.len())
+                .map(|i| {
+                    let layer = silo.clump_layer[p.body[i] as usize];
+                    vec![p.id[i].0 as f64, p.body[i] as f64, layer as f64, p.position[i].x, p.position[i].y]
+                })
+                .collect();
+            exp.write_csv("layers.csv", &["id", "body", "layer", "x0_m", "y0_m"], rows)?;
+        }
+        let total = (protocol.max_time / protocol.interval).ceil() as u64;
+        let progress = exp.progress(total, &format!("discharge, opening {:.0} mm", w * 1e3));
+        let mut panels = Vec::new();
+        let mut next_picture = 0;
+        let mut vtk = if main_run {
+            Some(VtkSeries::new(exp.path("vtk"), "silo")?)
+        } else {
+            None
+        };
+        let vtk_every = 0.25 * protocol.pictures[0];
+        let mut next_frame = 0.0;
+        let mut next_checkpoint = every;
+        let ckpt_dir = exp.out_dir().to_path_buf();
+        let d = discharge(&mut silo, w, &protocol, |silo, t, d| {
+            progress.set_position(d.time.len() as u64 - 1);
+            if main_run {
+                if t == 0.0 || (next_picture < protocol.pictures.len() && t >= protocol.pictures[next_picture]) {
+                    panels.push(layer_panel(silo, t));
+                    if t > 0.0 {
+                        next_picture += 1;
+                    }
+                }
+                if let Some(v) = vtk.as_mut() {
+                    if t >= next_frame {
+                        v.write_frame(t, &silo.world.particles, &silo.world.walls)?;
+                        next_frame += vtk_every;
+                    }
+                }
+            }
+            if let Some(e) = every {
+                if t >= next_checkpoint.unwrap_or(f64::INFINITY) {
+                    let step = silo.world.steps();
+                    let stem = ckpt_dir.join(format!("checkpoint_w{:.0}mm_step{step:010}", w * 1e3));
+                    silo.world
+                        .save_checkpoint(&stem.with_extension("bin"))
+                        .run_failed("checkpoint")?;
+                    let state = serde_json::json!({
+                        "opening_m": w, "time_s": d.time, "mass_kg": d.mass, "load_mass_kg": d.load,
+                    });
+                    crate::output::write_atomic(&stem.with_extension("json"), |f| {
+                        serde_json::to_writer(f, &state).map_err(std::io::Error::other)
+                    })?;
+                    next_checkpoint = Some(t + e);
+                }
+            }
+            Ok(())
+        })?;
+        progress.finish();
+        if main_run {
+            CirclePlot {
+                panels,
+                panel_size: (360, 640),
+            }
+            .write_png(exp.path("layers.png"))?;
+            exp.record_file("layers.png");
+            exp.record_file("vtk/silo.pvd");
+            exp.record_file("vtk/silo_walls.pvd");
+            write_series(exp, "mass_vs_time.csv", &d)?;
+        }
+        if cli.sweep_openings {
+            write_series(exp, &format!("mass_vs_time_w{:.0}.csv", w * 1e3), &d)?;
+        }
+        if first_fill.is_none() {
+            first_fill = Some((silo.mass, silo.height, silo.bulk_density, silo.fill_time, silo.settled, silo.world.clumps().len(), silo.world.particles.len()));
+        }
+        runs.push(d);
+    }
+    let (fill_mass, fill_height, bulk_density, fill_time, settled, clumps, particles) =
+        first_fill.expect("at least one opening");
+    let main = &runs[0];
+
+    // Figures 10 and 11
+    let (hi, lo) = protocol.window;
+    let t_end = *main.time.last().unwrap_or(&0.0);
+    let mut plot = LinePlot::new(
+        format!("Mass in the silo, opening {:.0} mm", main.opening * 1e3),
+        "time (s)",
+        "mass (kg)",
+    )
+    .series_xy("mass method", &main.time, &main.mass)
+    .series_xy("load method", &main.time, &main.load)
+    .series_xy("window", &[0.0, t_end], &[hi, hi])
+    .series_xy(" ", &[0.0, t_end], &[lo, lo]);
+    if let Some(q) = main.flow_rate {
+        let i0 = main.mass.iter().position(|&m| m <= hi).unwrap_or(0);
+        let t0 = main.time[i0];
+        plot = plot.series_xy(
+            &format!("slope {q:.2} kg/s"),
+            &[t0, t0 + (hi - lo) / q],
+            &[main.mass[i0], main.mass[i0] - (hi - lo)],
+        );
+    }
+    exp.write_plot("mass_vs_time.png", &plot)?;
+
+    let mut r = exp.report(2);
+    r.particles(particles)
+        .stepping(runs.iter().map(|d| d.steps).sum(), main.dt);
+    r.parameter("opening_m", main.opening)
+        .parameter("width_m", spec.width)
+        .parameter("fill_height_target_m", spec.fill_height)
+        .parameter("depth_m", spec.depth)
+        .parameter("particle_density_kg_per_m3", spec.material.particle_density)
+        .parameter("normal_stiffness_n_per_m", spec.material.normal_stiffness)
+        .parameter("shear_stiffness_n_per_m", spec.material.shear_stiffness)
+        .parameter("friction", spec.material.friction)
+        .parameter("glass_friction", spec.material.glass_friction)
+        .parameter("walls", "rigid glass: contact stiffness = the particle's")
+        .parameter("dashpot", "none (local damping only, as the paper)")
+        .parameter("fill_damping", spec.fill_damping)
+        .parameter("discharge_damping", spec.discharge_damping)
+        .parameter("packing_fraction_assumed", spec.packing_fraction)
+        .parameter("loose_fraction", spec.loose_fraction)
+        .parameter("layers", spec.layers as u64)
+        .parameter("fill", "rained over the whole width from a loose sample above the silo, not levelled")
+        .parameter("window_high_kg", hi)
+        .parameter("window_low_kg", lo)
+        .parameter("window_scale", spec.width * spec.fill_height / PAPER_AREA)
+        .parameter_serialized("picture_times_s", &protocol.pictures)?
+        .parameter("sample_interval_s", protocol.interval)
+        .parameter("max_discharge_s", protocol.max_time)
+        .parameter("catch_floor_depth_m", spec.catch_depth())
+        .parameter("sweep_openings", cli.sweep_openings);
+    r.metric_opt("flow_rate_kg_per_s", main.flow_rate)
+        .metric_opt("flow_rate_load_method_kg_per_s", main.flow_rate_load)
+        .metric_array("mass_vs_time_kg", &main.mass)
+        .metric_array("load_mass_vs_time_kg", &main.load)
+        .metric_array("time_s", &main.time)
+        .metric("fill_mass_kg", fill_mass)
+        .metric("fill_height_m", fill_height)
+        .metric("bulk_density_kg_per_m3", bulk_density)
+        .metric("fill_time_s", fill_time)
+        .metric("fill_settled", if settled { 1.0 } else { 0.0 })
+        .metric("clumps", clumps as f64)
+        .metric("discharge_s", t_end);
+    let near = |mm: f64| (main.opening * 1e3 - mm).abs() < 0.5;
+    let refs: &[(f64, f64, f64)] = &[(80.0, 28.6, 30.8), (45.0, 7.0, 9.2)];
+    for &(mm, experiment, paper_dem) in refs {
+        if !near(mm) {
+            continue;
+        }
+        let src = |what: &str| format!("Coetzee & Els 2009, Table 2, {what}, w = {mm:.0} mm");
+        if main.flow_rate.is_some() {
+            r.add_reference("flow_rate_kg_per_s", experiment, &src("experiment"))?;
+            r.add_reference("flow_rate_kg_per_s", paper_dem, &src("DEM"))?;
+        }
+        if main.flow_rate_load.is_some() {
+            r.add_reference("flow_rate_load_method_kg_per_s", experiment, &src("experiment (load cell)"))?;
+        }
+    }
+    r.add_reference(
+        "bulk_density_kg_per_m3",
+        spec.material.target("bulk_density_kg_per_m3").map_or(778.0, |t| t.value),
+        "Coetzee & Els 2009, Table 1, measured bulk density (3D grains; a 2D disc packing need not match)",
+    )?;
+
+    if cli.sweep_openings {
+        sweep_outputs(exp, &mut r, &runs, bulk_density, spec.depth)?;
+    }
+    Ok(r)
+}
+
+fn sweep_outputs(
+    exp: &mut Experiment,
+    r: &mut Report,
+    runs: &[Discharge],
+    bulk_density: f64,
+    depth: f64,
+) -> Result<()> {
+    let w: Vec<f64> = runs.iter().map(|d| d.opening).collect();
+    let q: Vec<f64> = runs.iter().map(|d| d.flow_rate.unwrap_or(f64::NAN)).collect();
+    let ql: Vec<f64> = runs.iter().map(|d| d.flow_rate_load.unwrap_or(f64::NAN)).collect();
+    exp.write_csv_columns(
+        "sweep.csv",
+        &["opening_m", "flow_rate_kg_per_s", "flow_rate_load_method_kg_per_s"],
+        &[&w, &q, &ql],
+    )?;
+    let mut plot = LinePlot::new("Mass in the silo (mass method)", "time (s)", "mass (kg)");
+    for d in runs {
+        plot = plot.series_xy(&format!("w = {:.0} mm", d.opening * 1e3), &d.time, &d.mass);
+    }
+    exp.write_plot("sweep_mass_vs_time.png", &plot)?;
+    r.metric_array("sweep_openings_m", &w)
+        .metric_array("sweep_flow_rate_kg_per_s", &q);
+    let ok: Vec<usize> = (0..w.len()).filter(|&i| q[i].is_finite()).collect();
+    if ok.len() < 2 {
+        r.metric_null("beverloo_c").metric_null("beverloo_k");
+        return Ok(());
+    }
+    let ww: Vec<f64> = ok.iter().map(|&i| w[i]).collect();
+    let per_depth: Vec<f64> = ok.iter().map(|&i| q[i] / depth).collect();
+    let d = CORN_WIDTH;
+    let fit = fit_beverloo_2d(&ww, &per_depth, bulk_density, crate::silo_2d::G, d)?;
+    r.metric("beverloo_c", fit.c)
+        .metric("beverloo_k", fit.k)
+        .metric("beverloo_rms_residual_kg_per_s", fit.rms_residual * depth)
+        .parameter("beverloo_grain_size_m", d)
+        .parameter("beverloo_bulk_density_kg_per_m3", bulk_density);
+    let xs: Vec<f64> = (0..=50).map(|i| ww[0] * 0.8 + (ww[ww.len() - 1] * 1.1 - ww[0] * 0.8) * i as f64 / 50.0).collect();
+    let ys: Vec<f64> = xs
+        .iter()
+        .map(|&x| beverloo_2d(fit.c, fit.k, bulk_density, crate::silo_2d::G, x, d) * depth)
+        .collect();
+    let qq: Vec<f64> = ok.iter().map(|&i| q[i]).collect();
+    let mm = |v: &[f64]| v.iter().map(|x| x * 1e3).collect::<Vec<_>>();
+    exp.write_plot(
+        "beverloo.png",
+        &LinePlot::new(
+            format!("2D Beverloo fit: C = {:.3}, k = {:.2}", fit.c, fit.k),
+            "opening (mm)",
+            "flow rate (kg/s)",
+        )
+        .series_xy("fit", &mm(&xs), &ys)
+        .series_xy("DEM", &mm(&ww), &qq)
+        .series_xy("experiment (Table 2)", &[45.0, 80.0], &[7.0, 28.6]),
+    )?;
+    Ok(())
+}
