@@ -87,6 +87,8 @@ pub mod experiment;
 pub mod fidelity;
 pub mod free_rotation;
 pub mod impact;
+pub mod heap;
+pub mod lab;
 pub mod materials;
 pub mod metric;
 pub mod ordered_map;

@@ -1,0 +1,457 @@
+//! Shared laboratory primitives of the calibration programs (Coetzee & Els 2009, section 3):
+//! a scene of the paper's bulk material, a container of plane walls, the fill (a loose
+//! non-overlapping sample generated above or inside a container and rained in under gravity with
+//! PFC local damping), the settle loop, and the mass found inside a region.
+//!
+//! `--material corn|gravel` ([`LabMaterial`]) selects the dimension: corn runs in 2D with the
+//! corn clump ([`builtin::corn`], sizes [`builtin::corn_size`], discs of the material's depth),
+//! gravel in 3D with the four gravel shapes ([`builtin::gravel_distribution`]). Code written
+//! against [`LabDim`] runs both:
+//!
+//! ```no_run
+//! use dem_experiments::lab::{Lab, LabDim, SettleCriteria};
+//! use dem_experiments::materials::BulkMaterial;
+//! use dem::dem_clump::generate::{Container, SampleTarget};
+//! use dem::dem_core::VecOps;
+//!
+//! fn fill<D: LabDim>(m: &BulkMaterial, side: f64) -> dem_experiments::Result<f64> {
+//!     let mut lab = Lab::<D>::new(m, m.particle_density)?;
+//!     let lo = D::Vector::ZERO;
+//!     let hi = D::Vector::ZERO + D::vector(side, side, side);
+//!     let steel = lab.steel;
+//!     lab.add_box_walls(lo, hi, steel)?;
+//!     let region = lab.region_above(lo, hi, 0.0, 2.0 * side);
+//!     lab.rain(&region, SampleTarget::Count(200), 1)?;
+//!     lab.settle(&SettleCriteria::default(), |_| Ok(()))?;
+//!     Ok(lab.mass_in_box(lo, hi))
+//! }
+//! ```
+//!
+//! Contact model (PFC, as the paper): linear springs k_n = k_s of the material (per particle,
+//! two in series per contact), Coulomb friction, no viscous damping (restitution 1), PFC local
+//! damping of the material (0.7). Walls are steel and glass plates with the particle stiffness
+//! and the material-wall frictions of [`BulkMaterial`].
+
+use crate::error::{ExperimentError, Result};
+use crate::materials::BulkMaterial;
+use dem::dem_clump::builtin;
+use dem::dem_clump::generate::{generate, Container, SampleSettings, SampleTarget, ShapeDistribution};
+use dem::dem_clump::{ClumpDim, MassProperties};
+use dem::prelude::*;
+use dem_core::{Rotation, NO_BODY};
+
+/// The material of a laboratory program, `--material corn|gravel`: corn in 2D, gravel in 3D.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum LabMaterial {
+    /// Corn, 2D, Table 1.
+    Corn,
+    /// Gravel, 3D, Table 3.
+    Gravel,
+}
+
+impl LabMaterial {
+    /// The paper's material ([`BulkMaterial::corn`] or [`BulkMaterial::gravel`]).
+    pub fn bulk(self) -> BulkMaterial {
+        match self {
+            Self::Corn => BulkMaterial::corn(),
+            Self::Gravel => BulkMaterial::gravel(),
+        }
+    }
+
+    /// 2 for corn, 3 for gravel.
+    pub fn dim(self) -> u8 {
+        match self {
+            Self::Corn => 2,
+            Self::Gravel => 3,
+        }
+    }
+
+    /// `corn` or `gravel`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Corn => "corn",
+            Self::Gravel => "gravel",
+        }
+    }
+}
+
+/// A dimension with the paper's grains: D2 corn, D3 gravel.
+pub trait LabDim: ClumpDim {
+    /// The shape and size distribution of the grains.
+    fn shapes() -> Result<ShapeDistribution<Self>>;
+    /// A length scale of one grain, m: corn 12 mm (its length), gravel 19 mm (the middle sieve).
+    fn grain_size() -> f64;
+}
+
+fn clump_err(e: dem::dem_clump::ClumpError) -> ExperimentError {
+    ExperimentError::impossible(e.to_string())
+}
+
+fn sim_err(e: SimulationError) -> ExperimentError {
+    ExperimentError::run_failed(e.to_string())
+}
+
+impl LabDim for D2 {
+    fn shapes() -> Result<ShapeDistribution<D2>> {
+        Ok(ShapeDistribution::single(
+            builtin::corn(),
+            builtin::corn_size(),
+        ))
+    }
+    fn grain_size() -> f64 {
+        builtin::CORN_LENGTH
+    }
+}
+
+impl LabDim for D3 {
+    fn shapes() -> Result<ShapeDistribution<D3>> {
+        builtin::gravel_distribution().map_err(clump_err)
+    }
+    fn grain_size() -> f64 {
+        builtin::GRAVEL_SIEVES[2]
+    }
+}
+
+/// When a fill counts as settled (see [`Lab::settle`]).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct SettleCriteria {
+    /// No clump or free particle faster than this, m/s. Default 5 mm/s.
+    pub speed: f64,
+    /// Step at least this long, s (the time to fall). Default 0.3 s.
+    pub min_time: f64,
+    /// Give up after this long, s (the outcome then says not settled). Default 5 s.
+    pub max_time: f64,
+    /// Steps between checks (and calls of the hook). Default 200.
+    pub check_every: u64,
+}
+
+impl Default for SettleCriteria {
+    fn default() -> Self {
+        Self {
+            speed: 5e-3,
+            min_time: 0.3,
+            max_time: 5.0,
+            check_every: 200,
+        }
+    }
+}
+
+/// What [`Lab::settle`] reached.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct SettleOutcome {
+    /// The speed criterion was met.
+    pub settled: bool,
+    /// Simulated time spent, s.
+    pub time: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Largest clump or free-particle speed at the end, m/s.
+    pub max_speed: f64,
+}
+
+/// A laboratory scene: a world of the paper's material with steel and glass wall materials,
+/// and the mass properties of every clump added (to rebuild it at another density).
+pub struct Lab<D: LabDim> {
+    /// The simulation.
+    pub world: World<D, LinearSpringDashpot>,
+    /// The grains' material.
+    pub particle: MaterialId,
+    /// Steel walls: particle-wall friction `material.steel_friction`.
+    pub steel: MaterialId,
+    /// Glass walls: particle-wall friction `material.glass_friction`.
+    pub glass: MaterialId,
+    /// The bulk material (its density is the paper's; the scene's is [`Lab::particle_density`]).
+    pub material: BulkMaterial,
+    density: f64,
+    props: Vec<MassProperties<D>>,
+}
+
+impl<D: LabDim> Lab<D> {
+    /// An empty scene of `material` with particle density `particle_density` (kg/m^3): gravity
+    /// -9.81 m/s^2 along "up", the material's local damping and (2D) depth.
+    pub fn new(material: &BulkMaterial, particle_density: f64) -> Result<Self> {
+        let e = |e: dem_core::CoreError| ExperimentError::impossible(e.to_string());
+        let mut mats = MaterialTable::new();
+        let grain = Material::new(material.name, particle_density)
+            .and_then(|m| m.with_stiffness(material.normal_stiffness, material.shear_stiffness))
+            .and_then(|m| m.with_friction(material.friction))
+            .map_err(e)?;
+        let wall = |name: &str, mu: f64| {
+            Material::new(name, 7800.0)
+                .and_then(|m| m.with_stiffness(material.normal_stiffness, material.shear_stiffness))
+                .and_then(|m| m.with_friction(mu))
+        };
+        let particle = mats.add(grain).map_err(e)?;
+        let steel = mats
+            .add(wall("steel", material.steel_friction).map_err(e)?)
+            .map_err(e)?;
+        let glass = mats
+            .add(wall("glass", material.glass_friction).map_err(e)?)
+            .map_err(e)?;
+        // the table's default pair friction is the smaller one: set the measured wall frictions
+        for (w, mu) in [(steel, material.steel_friction), (glass, material.glass_friction)] {
+            let pair = PairProperties::new(mu, 1.0, 0.0).map_err(e)?;
+            mats.set_pair(particle, w, pair).map_err(e)?;
+        }
+        let cfg = WorldConfig::<D> {
+            local_damping: Some(LocalDamping::new(material.local_damping).map_err(|x| ExperimentError::impossible(x.to_string()))?),
+            depth: material.depth,
+            ..WorldConfig::default()
+        };
+        let world = World::new(LinearSpringDashpot::new(), mats, cfg).map_err(sim_err)?;
+        Ok(Self {
+            world,
+            particle,
+            steel,
+            glass,
+            material: material.clone(),
+            density: particle_density,
+            props: Vec::new(),
+        })
+    }
+
+    /// The grains' solid density in this scene, kg/m^3.
+    pub fn particle_density(&self) -> f64 {
+        self.density
+    }
+
+    /// A rigid plane wall of `wall` material through `point` with inward normal `normal`.
+    pub fn add_plane(&mut self, point: D::Vector, normal: D::Vector, wall: MaterialId) -> Result<()> {
+        let shape = WallShape::plane(point, normal)
+            .map_err(|e| ExperimentError::impossible(e.to_string()))?;
+        self.world
+            .add_wall(Wall::new(shape, wall).rigid())
+            .map_err(sim_err)?;
+        Ok(())
+    }
+
+    /// An open-topped box container `lo <= x <= hi` of plane walls: the floor (normal "up") and
+    /// one side per horizontal axis end (2 in 2D, 4 in 3D). The planes are unbounded, so grains
+    /// poured from above the footprint stay inside; the top `hi`'s vertical component is the rim.
+    pub fn add_box_walls(&mut self, lo: D::Vector, hi: D::Vector, wall: MaterialId) -> Result<()> {
+        let up = D::N - 1;
+        for k in 0..D::N {
+            let e = unit::<D>(k);
+            self.add_plane(lo, e, wall)?;
+            if k != up {
+                self.add_plane(hi, e * -1.0, wall)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The box region over the footprint of `lo..hi` (horizontal axes, shrunk by one grain's
+    /// half-size so grains do not start touching the walls) between heights `from` and `to` above
+    /// `lo`'s vertical component: where a rain of grains is generated.
+    pub fn region_above(&self, lo: D::Vector, hi: D::Vector, from: f64, to: f64) -> Container<D> {
+        let up = D::N - 1;
+        let mut a = [0.0; 3];
+        let mut b = [0.0; 3];
+        for k in 0..D::N {
+            if k == up {
+                a[k] = lo.get(k) + from;
+                b[k] = lo.get(k) + to;
+            } else {
+                a[k] = lo.get(k);
+                b[k] = hi.get(k);
+            }
+        }
+        Container::Box {
+            min: D::Vector::from_components(&a[..D::N]).expect("D::N components"),
+            max: D::Vector::from_components(&b[..D::N]).expect("D::N components"),
+        }
+    }
+
+    /// Generates a loose, non-overlapping sample of the material's grains in `region` (seeded
+    /// by `seed`, particle density [`Lab::particle_density`], the world's depth) and adds it at
+    /// rest. The generator does not see grains already in the world: `region` must be clear of
+    /// them. Returns the number of clumps added.
+    pub fn rain(&mut self, region: &Container<D>, target: SampleTarget, seed: u64) -> Result<usize> {
+        let mut set = SampleSettings::new(self.density);
+        set.depth = self.material.depth;
+        set.seed = seed;
+        let sample = generate(&D::shapes()?, region, target, &set).map_err(clump_err)?;
+        self.world
+            .add_sample(&sample, self.particle)
+            .map_err(sim_err)?;
+        self.props
+            .extend(sample.clumps.iter().map(|c| c.properties.clone()));
+        Ok(sample.clumps.len())
+    }
+
+    /// Steps until no clump or free particle moves faster than `c.speed` (after at least
+    /// `c.min_time`), or `c.max_time` has passed, checking every `c.check_every` steps; `hook`
+    /// runs after each chunk (progress bars, checkpoints) and may stop the run with an error.
+    pub fn settle<F>(&mut self, c: &SettleCriteria, mut hook: F) -> Result<SettleOutcome>
+    where
+        F: FnMut(&mut World<D, LinearSpringDashpot>) -> Result<()>,
+    {
+        let (t0, s0) = (self.world.time(), self.world.steps());
+        let mut settled = false;
+        let mut vmax;
+        loop {
+            self.world.run(c.check_every.max(1)).map_err(sim_err)?;
+            hook(&mut self.world)?;
+            vmax = max_speed(&self.world);
+            let t = self.world.time() - t0;
+            if vmax <= c.speed && t >= c.min_time {
+                settled = true;
+                break;
+            }
+            if t >= c.max_time {
+                break;
+            }
+        }
+        Ok(SettleOutcome {
+            settled,
+            time: self.world.time() - t0,
+            steps: self.world.steps() - s0,
+            max_speed: vmax,
+        })
+    }
+
+    /// Mass inside the box `lo..hi`, kg: see [`mass_in_box`].
+    pub fn mass_in_box(&self, lo: D::Vector, hi: D::Vector) -> f64 {
+        mass_in_box(&self.world, lo, hi)
+    }
+
+    /// The same scene at particle density `density` (kg/m^3): the same walls, every clump at its
+    /// current pose, at rest, with mass and inertia scaled by `density / particle_density()`
+    /// (the paper's density iteration: adjust, then let the system reach equilibrium again).
+    /// Contact history and time start afresh.
+    pub fn with_density(&self, density: f64) -> Result<Self> {
+        let f = density / self.density;
+        let mut lab = Self::new(&self.material, density)?;
+        for w in &self.world.walls {
+            lab.world.add_wall(w.clone()).map_err(sim_err)?;
+        }
+        for m in self.world.mesh_walls() {
+            lab.world.add_mesh_wall(m.clone()).map_err(sim_err)?;
+        }
+        for (b, p) in self.world.clumps().bodies().iter().zip(&self.props) {
+            let mut q = p.clone();
+            q.density = density;
+            q.mass *= f;
+            q.principal_inertia = q.principal_inertia * f;
+            q.principal_orientation = D::Rotation::IDENTITY;
+            lab.world
+                .add_clump_with_properties(
+                    &q,
+                    b.position,
+                    b.orientation,
+                    D::Vector::ZERO,
+                    D::AngVector::ZERO,
+                    lab.particle,
+                )
+                .map_err(sim_err)?;
+            let mut p2 = p.clone();
+            p2.density = density;
+            p2.mass *= f;
+            p2.principal_inertia = p2.principal_inertia * f;
+            lab.props.push(p2);
+        }
+        Ok(lab)
+    }
+
+    /// Total mass of the clumps, kg.
+    pub fn clump_mass(&self) -> f64 {
+        self.world.clumps().bodies().iter().map(|b| b.mass).sum()
+    }
+}
+
+/// The unit vector along axis `k`.
+pub fn unit<D: Dim>(k: usize) -> D::Vector {
+    let mut c = [0.0; 3];
+    c[k] = 1.0;
+    D::Vector::from_components(&c[..D::N]).expect("D::N components")
+}
+
+fn inside<D: Dim>(x: D::Vector, lo: D::Vector, hi: D::Vector) -> bool {
+    (0..D::N).all(|k| x.get(k) >= lo.get(k) && x.get(k) < hi.get(k))
+}
+
+/// Mass inside the box `lo <= x < hi`, kg: each clump counts whole where its centre of mass lies
+/// inside, each free particle (no clump) where its centre lies inside. Counting grains by their
+/// centre gives the mass per volume of the packing without bias for a cut through the bulk
+/// (a grain cut by the boundary is in or out with probability its inside fraction); the lab's
+/// level-struck container does the same on average. Clump members are not summed: in a [`World`]
+/// each member carries its clump's whole mass.
+pub fn mass_in_box<D: Dim, L: ContactLaw<D>>(world: &World<D, L>, lo: D::Vector, hi: D::Vector) -> f64 {
+    let clumps: f64 = world
+        .clumps()
+        .bodies()
+        .iter()
+        .filter(|b| inside::<D>(b.position, lo, hi))
+        .map(|b| b.mass)
+        .sum();
+    let p = &world.particles;
+    let free: f64 = (0..p.len())
+        .filter(|&i| p.body[i] == NO_BODY && inside::<D>(p.position[i], lo, hi))
+        .map(|i| p.mass[i])
+        .sum();
+    clumps + free
+}
+
+/// The largest speed of a clump (centre of mass) or free particle, m/s.
+pub fn max_speed<D: Dim, L: ContactLaw<D>>(world: &World<D, L>) -> f64 {
+    let p = &world.particles;
+    let free = (0..p.len())
+        .filter(|&i| p.body[i] == NO_BODY)
+        .map(|i| p.velocity[i].length())
+        .fold(0.0, f64::max);
+    world
+        .clumps()
+        .bodies()
+        .iter()
+        .map(|b| b.velocity.length())
+        .fold(free, f64::max)
+}
+
+/// Volume of the box `lo..hi`, m^3 (2D: area x `depth`).
+pub fn box_volume<D: Dim>(lo: D::Vector, hi: D::Vector, depth: f64) -> f64 {
+    let v: f64 = (0..D::N).map(|k| hi.get(k) - lo.get(k)).product();
+    if D::N == 2 {
+        v * depth
+    } else {
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A hexagonal packing of discs (radius r, spacing 2r in x, sqrt(3) r between rows) has solid
+    /// fraction pi / (2 sqrt 3) = 0.9069. Counted by centre in a box of whole lattice cells
+    /// (n x m centres), the measured bulk density is rho pi / (2 sqrt 3) to round-off (1e-12).
+    #[test]
+    fn hexagonal_packing_has_its_known_bulk_density() {
+        let (r, rho, depth) = (0.004, 855.0, 0.05);
+        let mut mats = MaterialTable::new();
+        let m = mats.add(Material::new("disc", rho).unwrap()).unwrap();
+        let cfg = WorldConfig::<D2> {
+            depth,
+            ..WorldConfig::default()
+        };
+        let mut w = World::<D2, _>::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
+        let (nx, ny): (i32, i32) = (12, 10);
+        let dy = 3f64.sqrt() * r;
+        // one row more and one column more than counted, all around, to test the boundary
+        for j in -1..=ny {
+            for i in -1..=nx {
+                let x = (i as f64 + 0.5 + 0.5 * (j.rem_euclid(2)) as f64) * 2.0 * r;
+                let y = (j as f64 + 0.5) * dy;
+                w.add_ball(DVec2::new(x, y), DVec2::ZERO, r, m).unwrap();
+            }
+        }
+        let lo = DVec2::ZERO;
+        let hi = DVec2::new(nx as f64 * 2.0 * r, ny as f64 * dy);
+        // row j's centres: x in [(i + 0.5 (+0.5)) 2r]: exactly nx of them in [0, nx 2r)
+        let bulk = mass_in_box(&w, lo, hi) / box_volume::<D2>(lo, hi, depth);
+        let expect = rho * std::f64::consts::PI / (2.0 * 3f64.sqrt());
+        assert!(
+            ((bulk - expect) / expect).abs() < 1e-12,
+            "{bulk} vs {expect}"
+        );
+    }
+}
