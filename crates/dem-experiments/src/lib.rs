@@ -79,6 +79,7 @@
 //! - [`fidelity`]: [`Fidelity`]; [`clock`]: the program's wall clock; [`error`]: [`ExperimentError`].
 #![warn(missing_docs)]
 
+pub mod bulk_density;
 pub mod cli;
 pub mod clock;
 pub mod clump_gallery;

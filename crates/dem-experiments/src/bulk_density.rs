@@ -1,0 +1,383 @@
+//! The `bulk_density` program (issue 5, item 1; Coetzee & Els 2009, section 3.2): fill a
+//! container, let it settle, bulk density = mass of the grains inside / container volume; scale
+//! the particle density by target over measured bulk density, let the assembly reach
+//! equilibrium again, and repeat until within the tolerance (0.1 %; the paper needed three
+//! iterations).
+//!
+//! **Container.** The paper fills a cylindrical container and does not give its size. Here: an
+//! open box of steel plane walls (2D: the section through the cylinder's axis, times the disc
+//! depth), `quick` 120 x 120 mm (10 corn lengths across), `standard` 200 x 200 mm, `paper`
+//! 300 x 300 mm (a 20 L pail); gravel (3D) a square box `quick` 150 mm, `standard` 250 mm,
+//! `paper` 400 mm (20 gravel sieve sizes). `--container W,H` (2D) or `W,D,H` (3D) overrides.
+//!
+//! **Fill protocol.** A loose non-overlapping sample (random sequential addition, solid fraction
+//! about 0.35 in 2D, 0.25 in 3D) is generated in the container's footprint from the floor up, of
+//! 1.3 x the mass the container holds at the target bulk density, so the settled bed overfills the
+//! rim; it settles under gravity with PFC local damping (speed < 5 mm/s after at least 0.3 s).
+//! The mass inside counts each grain whose centre of mass lies below the rim
+//! ([`crate::lab::mass_in_box`]): the grains above the rim are those the lab's straight edge
+//! strikes off. **Iteration.** The density is changed in place ([`Lab::with_density`]: every
+//! grain at its settled pose, mass and inertia scaled) and the bed settles again; `iterations`
+//! counts the measurements, the first fill included.
+
+use crate::cli::CommonArgs;
+use crate::error::{ExperimentError, Result};
+use crate::experiment::Experiment;
+use crate::lab::{box_volume, Lab, LabDim, LabMaterial, SettleCriteria};
+use crate::output::{vtk::VtkSeries, CirclePanel, CirclePlot, LinePlot};
+use crate::report::Report;
+use crate::validate::{parse_count, parse_positive, vector};
+use dem::dem_clump::generate::SampleTarget;
+use dem_core::{Dim, VecOps, D2, D3};
+
+/// Name of the experiment, as in `report.json`.
+pub const NAME: &str = "bulk_density";
+
+/// The flags of `bulk_density`.
+#[derive(Debug, Clone, clap::Parser)]
+#[command(name = "bulk_density", version, about = "Bulk density of a settled fill and the particle-density iteration")]
+pub struct BulkDensityCli {
+    /// The flags every program takes.
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// The material: corn (2D) or gravel (3D).
+    #[arg(long, value_enum, default_value_t = LabMaterial::Corn)]
+    pub material: LabMaterial,
+    /// Container inside size, m: W,H (2D) or W,D,H (3D) [default: by fidelity, see the docs].
+    #[arg(long, value_name = "SIZES")]
+    pub container: Option<String>,
+    /// Target bulk density, kg/m^3 [default: the material's measured value; gravel has none:
+    /// then one fill is measured, without iteration].
+    #[arg(long, value_name = "KG_PER_M3", value_parser = parse_positive)]
+    pub target_bulk_density: Option<f64>,
+    /// Starting particle density, kg/m^3 [default: the paper's calibrated value].
+    #[arg(long, value_name = "KG_PER_M3", value_parser = parse_positive)]
+    pub start_density: Option<f64>,
+    /// Relative tolerance on the bulk density.
+    #[arg(long, default_value_t = 1e-3, value_parser = parse_positive)]
+    pub tolerance: f64,
+    /// Largest number of measurements.
+    #[arg(long, default_value_t = 8, value_parser = parse_count)]
+    pub max_iterations: usize,
+}
+
+/// The inputs of one bulk-density calibration (see the module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BulkDensityParams {
+    /// The material.
+    pub material: LabMaterial,
+    /// Container inside sizes, m: one per axis, the last vertical.
+    pub container: Vec<f64>,
+    /// Target bulk density, kg/m^3; `None`: measure one fill.
+    pub target: Option<f64>,
+    /// Starting particle density, kg/m^3.
+    pub start_density: f64,
+    /// Relative tolerance.
+    pub tolerance: f64,
+    /// Largest number of measurements.
+    pub max_iterations: usize,
+    /// Seed of the sample.
+    pub seed: u64,
+    /// Settling criteria.
+    pub settle: SettleCriteria,
+}
+
+/// One measurement.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct BulkDensityStep {
+    /// Particle density used, kg/m^3.
+    pub particle_density: f64,
+    /// Bulk density measured, kg/m^3.
+    pub bulk_density: f64,
+    /// Simulated settling time, s.
+    pub settle_time: f64,
+    /// Whether the speed criterion was met.
+    pub settled: bool,
+}
+
+/// What a calibration reached.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BulkDensityOutcome {
+    /// Every measurement, in order; the last is the result.
+    pub history: Vec<BulkDensityStep>,
+    /// Whether the last measurement is within the tolerance (true when there is no target).
+    pub converged: bool,
+    /// Clumps in the scene.
+    pub clumps: usize,
+    /// Particles (clump members).
+    pub particles: usize,
+    /// Clumps with their centre of mass inside the container at the end.
+    pub clumps_inside: usize,
+    /// Steps, summed over the settlings.
+    pub steps: u64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Simulated time, summed over the settlings, s.
+    pub simulated: f64,
+    /// Container volume, m^3 (2D: area x depth).
+    pub volume: f64,
+}
+
+impl BulkDensityOutcome {
+    /// The final measurement.
+    pub fn last(&self) -> &BulkDensityStep {
+        self.history.last().expect("at least one measurement")
+    }
+}
+
+/// The default container of `material` at `fidelity` (module docs), m.
+pub fn default_container(material: LabMaterial, f: crate::Fidelity) -> Vec<f64> {
+    match material {
+        LabMaterial::Corn => {
+            let s = f.choose(0.12, 0.2, 0.3);
+            vec![s, s]
+        }
+        LabMaterial::Gravel => {
+            let s = f.choose(0.15, 0.25, 0.4);
+            vec![s, s, s]
+        }
+    }
+}
+
+fn corners<D: Dim>(c: &[f64]) -> (D::Vector, D::Vector) {
+    let lo = D::Vector::ZERO;
+    (lo, D::Vector::from_components(c).expect("one size per axis"))
+}
+
+/// Runs the calibration in dimension `D` (the material's); `hook` runs after every settling
+/// chunk with the lab and the summed steps (progress, checkpoints).
+pub fn run_bulk_density<D: LabDim, F>(
+    p: &BulkDensityParams,
+    mut hook: F,
+) -> Result<(BulkDensityOutcome, Lab<D>)>
+where
+    F: FnMut(&mut dem::World<D, dem::prelude::LinearSpringDashpot>, u64) -> Result<()>,
+{
+    let bulk = p.material.bulk();
+    let (lo, hi) = corners::<D>(&p.container);
+    let volume = box_volume::<D>(lo, hi, bulk.depth);
+    let mut lab = Lab::<D>::new(&bulk, p.start_density)?;
+    let steel = lab.steel;
+    lab.add_box_walls(lo, hi, steel)?;
+    // loose sample from the floor up: 1.3 x the mass the container holds at the target
+    let (loose, settled) = if D::N == 2 { (0.35, 0.8) } else { (0.25, 0.58) };
+    let target_bulk = p.target.unwrap_or(settled * p.start_density);
+    let mass = 1.3 * target_bulk * volume;
+    let height = p.container[D::N - 1] * 1.3 * target_bulk / (loose * p.start_density);
+    let region = lab.region_above(lo, hi, 0.0, height);
+    lab.rain(&region, SampleTarget::Mass(mass), p.seed)?;
+    let dt = lab.world.dt().map_err(|e| ExperimentError::run_failed(e.to_string()))?;
+    let (mut steps, mut simulated) = (0u64, 0.0);
+    let mut history = Vec::new();
+    let converged = loop {
+        let base = steps;
+        let out = lab.settle(&p.settle, |w| hook(w, base + w.steps()))?;
+        steps += out.steps;
+        simulated += out.time;
+        let bulk_density = lab.mass_in_box(lo, hi) / volume;
+        history.push(BulkDensityStep {
+            particle_density: lab.particle_density(),
+            bulk_density,
+            settle_time: out.time,
+            settled: out.settled,
+        });
+        let Some(t) = p.target else { break true };
+        if ((bulk_density - t) / t).abs() <= p.tolerance {
+            break true;
+        }
+        if history.len() >= p.max_iterations {
+            break false;
+        }
+        let next = lab.particle_density() * t / bulk_density;
+        lab = lab.with_density(next)?;
+    };
+    let clumps_inside = lab
+        .world
+        .clumps()
+        .bodies()
+        .iter()
+        .filter(|b| (0..D::N).all(|k| b.position.get(k) >= lo.get(k) && b.position.get(k) < hi.get(k)))
+        .count();
+    let outcome = BulkDensityOutcome {
+        history,
+        converged,
+        clumps: lab.world.clumps().len(),
+        particles: lab.world.particles.len(),
+        clumps_inside,
+        steps,
+        dt,
+        simulated,
+        volume,
+    };
+    Ok((outcome, lab))
+}
+
+impl BulkDensityCli {
+    /// The resolved inputs; bad values exit 2 naming the flag.
+    pub fn params(&self, f: crate::Fidelity, seed: u64) -> Result<BulkDensityParams> {
+        let dim = self.material.dim() as usize;
+        let container = match &self.container {
+            Some(s) => {
+                let v = vector("--container", s, dim)?;
+                if v.iter().any(|&x| x <= 0.0) {
+                    return Err(ExperimentError::bad_flag("--container", s, "every size must be > 0"));
+                }
+                v
+            }
+            None => default_container(self.material, f),
+        };
+        let bulk = self.material.bulk();
+        Ok(BulkDensityParams {
+            material: self.material,
+            container,
+            target: self
+                .target_bulk_density
+                .or_else(|| bulk.target("bulk_density_kg_per_m3").map(|t| t.value)),
+            start_density: self.start_density.unwrap_or(bulk.particle_density),
+            tolerance: self.tolerance,
+            max_iterations: self.max_iterations,
+            seed,
+            settle: SettleCriteria::default(),
+        })
+    }
+}
+
+/// Runs the program: the body of `main`.
+pub fn run_bulk_density_program(exp: &mut Experiment, cli: &BulkDensityCli) -> Result<Report> {
+    let dim = exp.common().dim_among(cli.material.dim(), &[cli.material.dim()])?;
+    if exp.common().resume.is_some() {
+        return Err(ExperimentError::impossible(
+            "--resume: bulk_density writes World checkpoints but cannot continue from one yet",
+        ));
+    }
+    let p = cli.params(exp.fidelity(), exp.seed())?;
+    match dim {
+        2 => program::<D2>(exp, &p),
+        _ => program::<D3>(exp, &p),
+    }
+}
+
+fn program<D: LabDim>(exp: &mut Experiment, p: &BulkDensityParams) -> Result<Report> {
+    let progress = exp.progress(200_000, "filling and settling");
+    let every = exp.common().checkpoint_every;
+    let mut next_ckpt = every;
+    let mut ckpt_files = Vec::new();
+    let mut sim_base = 0.0;
+    let mut last_time = 0.0;
+    let out_dir = exp.out_dir().to_path_buf();
+    let (outcome, lab) = run_bulk_density::<D, _>(p, |w, steps| {
+        progress.set_position(steps);
+        if w.time() < last_time {
+            sim_base += last_time;
+        }
+        last_time = w.time();
+        if let (Some(e), Some(n)) = (every, next_ckpt.as_mut()) {
+            if sim_base + w.time() >= *n {
+                let file = format!("checkpoint_step{steps:010}.bin");
+                w.save_checkpoint(&out_dir.join(&file))
+                    .map_err(|e| ExperimentError::run_failed(e.to_string()))?;
+                ckpt_files.push(file);
+                *n += e;
+            }
+        }
+        Ok(())
+    })?;
+    progress.finish();
+    for f in &ckpt_files {
+        exp.record_file(f);
+    }
+    let bulk = p.material.bulk();
+    let last = *outcome.last();
+    let n: Vec<f64> = (1..=outcome.history.len()).map(|i| i as f64).collect();
+    let pd: Vec<f64> = outcome.history.iter().map(|s| s.particle_density).collect();
+    let bd: Vec<f64> = outcome.history.iter().map(|s| s.bulk_density).collect();
+    let st: Vec<f64> = outcome.history.iter().map(|s| s.settle_time).collect();
+    let ok: Vec<f64> = outcome.history.iter().map(|s| s.settled as u8 as f64).collect();
+    exp.write_csv_columns(
+        "iterations.csv",
+        &["iteration", "particle_density_kg_per_m3", "bulk_density_kg_per_m3", "settle_time_s", "settled"],
+        &[&n, &pd, &bd, &st, &ok],
+    )?;
+    let mut plot = LinePlot::new("Bulk density iteration", "iteration", "density (kg/m^3)")
+        .series_xy("bulk (measured)", &n, &bd)
+        .series_xy("particle", &n, &pd);
+    if let Some(t) = p.target {
+        plot = plot.series_xy("target bulk", &[1.0, n.len() as f64], &[t, t]);
+    }
+    exp.write_plot("iterations.png", &plot)?;
+    picture::<D>(exp, &lab, &p.container)?;
+    let mut series = VtkSeries::new(exp.out_dir(), "bulk_density")?;
+    series.write_frame(lab.world.time(), &lab.world.particles, &lab.world.walls)?;
+    for f in ["bulk_density.pvd", "bulk_density_000000.vtu", "bulk_density_walls.pvd", "bulk_density_walls_000000.vtp"] {
+        if exp.path(f).exists() {
+            exp.record_file(f);
+        }
+    }
+
+    let mut r = exp.report(D::N as u8);
+    r.particles(outcome.particles).stepping(outcome.steps, outcome.dt);
+    r.simulated_s = outcome.simulated;
+    r.metric("bulk_density_kg_per_m3", last.bulk_density)
+        .metric("particle_density_kg_per_m3", last.particle_density)
+        .metric("iterations", outcome.history.len() as f64)
+        .metric("converged", outcome.converged as u8 as f64)
+        .metric("solid_fraction", last.bulk_density / last.particle_density)
+        .metric("clumps", outcome.clumps as f64)
+        .metric("clumps_inside", outcome.clumps_inside as f64)
+        .metric("container_volume_m3", outcome.volume)
+        .metric_array("bulk_density_history_kg_per_m3", &bd)
+        .metric_array("particle_density_history_kg_per_m3", &pd)
+        .metric_array("settle_time_s", &st);
+    for t in ["bulk_density_kg_per_m3", "particle_density_kg_per_m3"] {
+        if let Some(t) = bulk.target(t) {
+            r.add_reference(t.metric, t.value, t.source)?;
+        }
+    }
+    r.parameter("material", p.material.as_str())
+        .parameter_serialized("container_m", &p.container)?
+        .parameter_serialized("target_bulk_density_kg_per_m3", &p.target)?
+        .parameter("start_density_kg_per_m3", p.start_density)
+        .parameter("tolerance", p.tolerance)
+        .parameter("max_iterations", p.max_iterations as f64)
+        .parameter("normal_stiffness_n_per_m", bulk.normal_stiffness)
+        .parameter("shear_stiffness_n_per_m", bulk.shear_stiffness)
+        .parameter("friction", bulk.friction)
+        .parameter("steel_friction", bulk.steel_friction)
+        .parameter("local_damping", bulk.local_damping)
+        .parameter("depth_m", bulk.depth)
+        .parameter("settle_speed_m_per_s", p.settle.speed)
+        .parameter("settle_min_time_s", p.settle.min_time)
+        .parameter("settle_max_time_s", p.settle.max_time)
+        .parameter("fill_overfill_factor", 1.3);
+    Ok(r)
+}
+
+/// `container.png`: the settled fill, front view (3D: x-z), mm, with the rim drawn as a row of dots.
+fn picture<D: LabDim>(exp: &mut Experiment, lab: &Lab<D>, c: &[f64]) -> Result<()> {
+    let p = &lab.world.particles;
+    let up = D::N - 1;
+    let mut panel = CirclePanel {
+        title: "settled fill (mm); grey dots: container".into(),
+        ..Default::default()
+    };
+    for i in 0..p.len() {
+        let x = D::to_3d(p.position[i]);
+        let colour = if x[up] < c[up] { 0 } else { 1 };
+        panel.circles.push((x.x * 1e3, x[up] * 1e3, p.radius[i] * 1e3, colour));
+    }
+    let (w, h) = (c[0] * 1e3, c[up] * 1e3);
+    for k in 0..=40 {
+        let f = k as f64 / 40.0;
+        for (x, y) in [(0.0, f * h), (w, f * h), (f * w, 0.0), (f * w, h)] {
+            panel.circles.push((x, y, 0.4, 5));
+        }
+    }
+    panel.notes = vec![format!("{} grains; blue: centre below the rim", lab.world.clumps().len())];
+    CirclePlot {
+        panels: vec![panel],
+        panel_size: (600, 700),
+    }
+    .write_png(exp.path("container.png"))?;
+    exp.record_file("container.png");
+    Ok(())
+}
