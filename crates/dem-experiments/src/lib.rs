@@ -81,6 +81,7 @@
 //! - [`fidelity`]: [`Fidelity`]; [`clock`]: the program's wall clock; [`error`]: [`ExperimentError`].
 #![warn(missing_docs)]
 
+pub mod bulk_density;
 pub mod cli;
 pub mod clock;
 pub mod clump_gallery;
@@ -90,6 +91,8 @@ pub mod experiment;
 pub mod fidelity;
 pub mod free_rotation;
 pub mod impact;
+pub mod heap;
+pub mod lab;
 pub mod lab_scene;
 pub mod materials;
 pub mod metric;
