@@ -161,7 +161,7 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
     let h = 0.5 * h_total;
     let u_max = 0.065 * l;
     let ext = u_max + 2.0 * CORN_WIDTH;
-    let (mut w, mats) = corn_world(&material, 0.2)?;
+    let (mut w, mats) = corn_world(&material, 0.2, 0.5)?;
     let plate_mat = match cli.against {
         Against::Glass => mats.glass,
         _ => mats.steel,

@@ -38,8 +38,13 @@ pub struct CornMaterials {
 
 /// A 2D corn world of depth `material.depth` with gravity -9.81 m/s^2 along y, local damping
 /// `material.local_damping`, time step `safety` x the stable limit, and the four materials of
-/// [`CornMaterials`] with their contact parameters (see the module docs).
-pub fn corn_world(material: &BulkMaterial, safety: f64) -> Result<(CornWorld, CornMaterials)> {
+/// [`CornMaterials`] with their contact parameters (see the module docs). A contact overlapping
+/// more than `max_overlap` x the smaller radius stops the run.
+pub fn corn_world(
+    material: &BulkMaterial,
+    safety: f64,
+    max_overlap: f64,
+) -> Result<(CornWorld, CornMaterials)> {
     if material.dim != 2 {
         return Err(ExperimentError::bad_flag(
             "--material",
@@ -71,6 +76,7 @@ pub fn corn_world(material: &BulkMaterial, safety: f64) -> Result<(CornWorld, Co
         depth: material.depth,
         local_damping: Some(LocalDamping::new(material.local_damping).run_failed("damping")?),
         safety_factor: safety,
+        max_overlap_fraction: max_overlap,
         ..WorldConfig::default()
     };
     let law = LinearSpringDashpot::new()

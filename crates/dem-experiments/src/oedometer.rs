@@ -36,6 +36,12 @@ pub const NAME: &str = "oedometer";
 /// The stresses of eq. 6, Pa: 10 kPa and 80 kPa.
 pub const MODULUS_STRESSES: (f64, f64) = (10e3, 80e3);
 
+/// Largest overlap allowed, as a fraction of the smaller radius: 0.9. At 80 kPa over a 1 m
+/// depth, the paper's contact stiffness (450 kN/m) gives contact forces of several hundred N and
+/// overlaps of a third to a half of the 2.5 mm tip disc's radius; the world's default stop at
+/// 0.5 would end the test at the first peak.
+pub const MAX_OVERLAP: f64 = 0.9;
+
 /// Unloading stops at this platen stress, Pa.
 pub const UNLOAD_STRESS: f64 = 1e3;
 
@@ -122,7 +128,7 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
     }
     let v = cli.speed.unwrap_or(fid.choose(0.02, 0.01, 0.005));
     let (wd, ht) = (cli.width, cli.height);
-    let (mut w, mats) = corn_world(&material, 0.2)?;
+    let (mut w, mats) = corn_world(&material, 0.2, MAX_OVERLAP)?;
     for (p, n) in [
         (DVec2::ZERO, DVec2::Y),
         (DVec2::ZERO, DVec2::X),
@@ -188,7 +194,7 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
         }
         w.step().run_failed("compression")?;
         steps += 1;
-        acc -= w.walls[platen].force.y;
+        acc += w.walls[platen].force.y;
         acc_floor -= w.walls[floor].force.y;
         k += 1;
         if k == every {
@@ -337,7 +343,8 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
         .parameter("wall_friction_steel", material.steel_friction)
         .parameter("local_damping", material.local_damping)
         .parameter("fill_bulk_density_kg_per_m3", bulk)
-        .parameter("safety_factor", 0.2);
+        .parameter("safety_factor", 0.2)
+        .parameter("max_overlap_fraction", MAX_OVERLAP);
     Ok(r)
 }
 

@@ -1,0 +1,85 @@
+//! The `direct_shear` program's body run through the library as the example's `main` runs it, on the smallest
+//! box that still shears (`--length 0.06`: about 20 corn grains), so that it takes seconds in the dev profile.
+
+use dem_experiments::cli::{clap_exit_code, try_parse_from};
+use dem_experiments::direct_shear::{run_direct_shear, DirectShearCli, NAME};
+use dem_experiments::{run, Metric, Report};
+use std::path::PathBuf;
+
+fn dir(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!(
+        "direct-shear-cli-test-{}-{name}",
+        std::process::id()
+    ))
+}
+
+fn go(name: &str, extra: &[&str]) -> Report {
+    let out = dir(name);
+    let _ = std::fs::remove_dir_all(&out);
+    let mut args: Vec<String> = [
+        "direct_shear",
+        "--quiet",
+        "--fidelity",
+        "quick",
+        "--threads",
+        "1",
+        "--length",
+        "0.06",
+        "--out",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    args.push(out.display().to_string());
+    args.extend(extra.iter().map(|s| s.to_string()));
+    let cli: DirectShearCli = try_parse_from(args).expect("valid flags");
+    let path = run(NAME, &cli.common, |exp| run_direct_shear(exp, &cli)).expect("the run succeeds");
+    Report::read(path).unwrap()
+}
+
+/// A steel plate under the upper half at 2 kPa: the report has the contract's metrics, files and references;
+/// the servo platen holds 2 kPa within 2 % (issue 5) after consolidation and on average while shearing; the
+/// plate's own shear-to-normal ratio cannot exceed the Coulomb bound mu_steel = tan(14.9 deg) (1e-9) and is
+/// above half of it (the grains slide on the plate once the box has moved 6.5 % of its length).
+#[test]
+fn steel_plate_run_writes_the_contract_and_holds_the_stress() {
+    let r = go("steel", &["--against", "steel"]);
+    assert_eq!((r.experiment.as_str(), r.dim), ("direct_shear", 2));
+    let angle = r.metric_number("friction_angle_deg").unwrap();
+    assert!(angle > 0.0 && angle < 60.0, "angle {angle}");
+    for m in ["shear_stress_pa", "shear_displacement_m"] {
+        assert!(
+            matches!(r.get_metric(m), Some(Metric::Array(v)) if v.len() > 10),
+            "{m}"
+        );
+    }
+    let held = r.metric_number("normal_stress_pa").unwrap();
+    assert!((held / 2000.0 - 1.0).abs() < 0.02, "held {held}");
+    assert!(r.metric_number("normal_stress_error_consolidated").unwrap() < 0.02);
+    let plate = r.metric_number("plate_friction_angle_deg").unwrap();
+    let bound = 14.9f64;
+    assert!(
+        plate <= bound + 1e-9 && plate > 0.5 * bound,
+        "plate {plate}"
+    );
+    assert!(r.metric_number("inertial_number").unwrap() < 1e-3);
+    for f in ["shear_stress.csv", "shear_stress.png"] {
+        assert!(r.files.iter().any(|x| x == f), "{f}");
+    }
+    assert_eq!(r.references.len(), 2);
+}
+
+/// Values wrong on their own exit with status 2 naming the flag and the value.
+#[test]
+fn bad_flags_exit_2() {
+    for (flag, value) in [
+        ("--normal-stress-pa", "-5"),
+        ("--against", "wood"),
+        ("--material", "sand"),
+        ("--speed", "0"),
+    ] {
+        let e = try_parse_from::<DirectShearCli, _, _>(["direct_shear", flag, value]).unwrap_err();
+        assert_eq!(clap_exit_code(&e), 2, "{flag} {value}");
+        assert!(e.to_string().contains(value), "{e}");
+    }
+}
