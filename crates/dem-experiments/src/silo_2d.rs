@@ -18,11 +18,13 @@
 use crate::error::{ExperimentError, Result, ResultExt};
 use crate::materials::BulkMaterial;
 use dem::dem_clump::builtin;
-use dem::dem_clump::generate::{generate, Container, SampleSettings, SampleTarget, ShapeDistribution};
-use dem::{World, WorldConfig};
+use dem::dem_clump::generate::{
+    generate, Container, SampleSettings, SampleTarget, ShapeDistribution,
+};
 use dem::dem_contact::{DashpotSpec, LinearSpringDashpot};
 use dem::dem_integrator::LocalDamping;
 use dem::dem_walls::{Wall, WallShape};
+use dem::{World, WorldConfig};
 use dem_core::{DVec2, Material, MaterialId, MaterialTable, PairProperties, D2};
 
 pub use crate::silo_2d_program::{run_silo_2d, Silo2dCli, NAME};
@@ -40,7 +42,13 @@ pub const WALL_GATE: usize = 4;
 /// Index of the catch floor.
 pub const WALL_CATCH: usize = 5;
 /// The walls of the silo itself, whose vertical load is the load method's.
-pub const SILO_WALLS: [usize; 5] = [WALL_LEFT, WALL_RIGHT, WALL_FLOOR_LEFT, WALL_FLOOR_RIGHT, WALL_GATE];
+pub const SILO_WALLS: [usize; 5] = [
+    WALL_LEFT,
+    WALL_RIGHT,
+    WALL_FLOOR_LEFT,
+    WALL_FLOOR_RIGHT,
+    WALL_GATE,
+];
 
 /// Gravity, m/s^2 (the world's default).
 pub const G: f64 = 9.81;
@@ -196,7 +204,8 @@ pub fn fill_silo_by_rain(spec: &SiloSpec) -> Result<FilledSilo> {
         seg((-half, 0.0), (-gate_half, 0.0))?,
         seg((gate_half, 0.0), (half, 0.0))?,
         seg((-gate_half, 0.0), (gate_half, 0.0))?,
-        WallShape::plane(DVec2::new(0.0, -spec.catch_depth()), DVec2::Y).run_failed("catch floor")?,
+        WallShape::plane(DVec2::new(0.0, -spec.catch_depth()), DVec2::Y)
+            .run_failed("catch floor")?,
     ] {
         world.add_wall(rigid(shape)).run_failed("silo wall")?;
     }
@@ -260,7 +269,11 @@ pub fn silo_mass(world: &World<D2, LinearSpringDashpot>) -> f64 {
 
 /// Load method, instantaneous (kg): the grains' downward load on the silo's walls in the last step over g.
 pub fn silo_load_mass(world: &World<D2, LinearSpringDashpot>) -> f64 {
-    -SILO_WALLS.iter().map(|&k| world.walls[k].force.y).sum::<f64>() / G
+    -SILO_WALLS
+        .iter()
+        .map(|&k| world.walls[k].force.y)
+        .sum::<f64>()
+        / G
 }
 
 /// Opens the silo: the floor segments are cut back to leave a central opening `opening` m wide, the gate is

@@ -23,7 +23,9 @@ use crate::error::{ExperimentError, Result, ResultExt};
 use crate::experiment::Experiment;
 use crate::output::{CirclePanel, CirclePlot, LinePlot, VtkSeries};
 use crate::report::Report;
-use crate::silo_2d::{fill_silo_by_rain, open_gate, silo_load_mass, silo_mass, FilledSilo, SiloSpec};
+use crate::silo_2d::{
+    fill_silo_by_rain, open_gate, silo_load_mass, silo_mass, FilledSilo, SiloSpec,
+};
 use crate::silo_flow::{beverloo_2d, fit_beverloo_2d, window_flow_rate};
 use crate::validate::{parse_positive, positive};
 use dem::dem_clump::builtin::CORN_WIDTH;
@@ -36,7 +38,11 @@ const PAPER_AREA: f64 = 0.31 * 0.5;
 
 /// The flags of `silo_2d`.
 #[derive(Debug, Clone, clap::Parser)]
-#[command(name = "silo_2d", version, about = "2D silo discharge of corn (Coetzee & Els 2009, section 4)")]
+#[command(
+    name = "silo_2d",
+    version,
+    about = "2D silo discharge of corn (Coetzee & Els 2009, section 4)"
+)]
 pub struct Silo2dCli {
     /// The flags every program takes.
     #[command(flatten)]
@@ -171,7 +177,11 @@ fn layer_panel(silo: &FilledSilo, t: f64) -> CirclePanel {
     let circles = (0..p.len())
         .filter(|&i| p.position[i].y > -0.05 && p.position[i].x.abs() < half + 0.02)
         .map(|i| {
-            let layer = silo.clump_layer.get(p.body[i] as usize).copied().unwrap_or(0);
+            let layer = silo
+                .clump_layer
+                .get(p.body[i] as usize)
+                .copied()
+                .unwrap_or(0);
             (p.position[i].x, p.position[i].y, p.radius[i], layer % 2)
         })
         .collect();
@@ -207,9 +217,15 @@ fn parse_openings(s: &str) -> Result<Vec<f64>> {
         .split(',')
         .map(|x| x.trim().parse::<f64>())
         .collect::<std::result::Result<_, _>>()
-        .map_err(|_| ExperimentError::bad_flag("--openings-mm", s, "a comma-separated list of numbers"))?;
+        .map_err(|_| {
+            ExperimentError::bad_flag("--openings-mm", s, "a comma-separated list of numbers")
+        })?;
     if v.len() < 2 {
-        return Err(ExperimentError::bad_flag("--openings-mm", s, "at least two openings"));
+        return Err(ExperimentError::bad_flag(
+            "--openings-mm",
+            s,
+            "at least two openings",
+        ));
     }
     v.iter()
         .map(|&w| positive("--openings-mm", w).map(|w| w * 1e-3))
@@ -268,7 +284,13 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
             let rows: Vec<Vec<f64>> = (0..p.len())
                 .map(|i| {
                     let layer = silo.clump_layer[p.body[i] as usize];
-                    vec![p.id[i].0 as f64, p.body[i] as f64, layer as f64, p.position[i].x, p.position[i].y]
+                    vec![
+                        p.id[i].0 as f64,
+                        p.body[i] as f64,
+                        layer as f64,
+                        p.position[i].x,
+                        p.position[i].y,
+                    ]
                 })
                 .collect();
             exp.write_csv("layers.csv", &["id", "body", "layer", "x0_m", "y0_m"], rows)?;
@@ -289,7 +311,10 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         let d = discharge(&mut silo, w, &protocol, |silo, t, d| {
             progress.set_position(d.time.len() as u64 - 1);
             if main_run {
-                if t == 0.0 || (next_picture < protocol.pictures.len() && t >= protocol.pictures[next_picture]) {
+                if t == 0.0
+                    || (next_picture < protocol.pictures.len()
+                        && t >= protocol.pictures[next_picture])
+                {
                     panels.push(layer_panel(silo, t));
                     if t > 0.0 {
                         next_picture += 1;
@@ -305,7 +330,8 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
             if let Some(e) = every {
                 if t >= next_checkpoint.unwrap_or(f64::INFINITY) {
                     let step = silo.world.steps();
-                    let stem = ckpt_dir.join(format!("checkpoint_w{:.0}mm_step{step:010}", w * 1e3));
+                    let stem =
+                        ckpt_dir.join(format!("checkpoint_w{:.0}mm_step{step:010}", w * 1e3));
                     silo.world
                         .save_checkpoint(&stem.with_extension("bin"))
                         .run_failed("checkpoint")?;
@@ -336,7 +362,15 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
             write_series(exp, &format!("mass_vs_time_w{:.0}.csv", w * 1e3), &d)?;
         }
         if first_fill.is_none() {
-            first_fill = Some((silo.mass, silo.height, silo.bulk_density, silo.fill_time, silo.settled, silo.world.clumps().len(), silo.world.particles.len()));
+            first_fill = Some((
+                silo.mass,
+                silo.height,
+                silo.bulk_density,
+                silo.fill_time,
+                silo.settled,
+                silo.world.clumps().len(),
+                silo.world.particles.len(),
+            ));
         }
         runs.push(d);
     }
@@ -386,7 +420,10 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         .parameter("packing_fraction_assumed", spec.packing_fraction)
         .parameter("loose_fraction", spec.loose_fraction)
         .parameter("layers", spec.layers as u64)
-        .parameter("fill", "rained over the whole width from a loose sample above the silo, not levelled")
+        .parameter(
+            "fill",
+            "rained over the whole width from a loose sample above the silo, not levelled",
+        )
         .parameter("window_high_kg", hi)
         .parameter("window_low_kg", lo)
         .parameter("window_scale", spec.width * spec.fill_height / PAPER_AREA)
@@ -419,7 +456,11 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
             r.add_reference("flow_rate_kg_per_s", paper_dem, &src("DEM"))?;
         }
         if main.flow_rate_load.is_some() {
-            r.add_reference("flow_rate_load_method_kg_per_s", experiment, &src("experiment (load cell)"))?;
+            r.add_reference(
+                "flow_rate_load_method_kg_per_s",
+                experiment,
+                &src("experiment (load cell)"),
+            )?;
         }
     }
     r.add_reference(
@@ -442,11 +483,21 @@ fn sweep_outputs(
     depth: f64,
 ) -> Result<()> {
     let w: Vec<f64> = runs.iter().map(|d| d.opening).collect();
-    let q: Vec<f64> = runs.iter().map(|d| d.flow_rate.unwrap_or(f64::NAN)).collect();
-    let ql: Vec<f64> = runs.iter().map(|d| d.flow_rate_load.unwrap_or(f64::NAN)).collect();
+    let q: Vec<f64> = runs
+        .iter()
+        .map(|d| d.flow_rate.unwrap_or(f64::NAN))
+        .collect();
+    let ql: Vec<f64> = runs
+        .iter()
+        .map(|d| d.flow_rate_load.unwrap_or(f64::NAN))
+        .collect();
     exp.write_csv_columns(
         "sweep.csv",
-        &["opening_m", "flow_rate_kg_per_s", "flow_rate_load_method_kg_per_s"],
+        &[
+            "opening_m",
+            "flow_rate_kg_per_s",
+            "flow_rate_load_method_kg_per_s",
+        ],
         &[&w, &q, &ql],
     )?;
     let mut plot = LinePlot::new("Mass in the silo (mass method)", "time (s)", "mass (kg)");
@@ -470,7 +521,9 @@ fn sweep_outputs(
         .metric("beverloo_rms_residual_kg_per_s", fit.rms_residual * depth)
         .parameter("beverloo_grain_size_m", d)
         .parameter("beverloo_bulk_density_kg_per_m3", bulk_density);
-    let xs: Vec<f64> = (0..=50).map(|i| ww[0] * 0.8 + (ww[ww.len() - 1] * 1.1 - ww[0] * 0.8) * i as f64 / 50.0).collect();
+    let xs: Vec<f64> = (0..=50)
+        .map(|i| ww[0] * 0.8 + (ww[ww.len() - 1] * 1.1 - ww[0] * 0.8) * i as f64 / 50.0)
+        .collect();
     let ys: Vec<f64> = xs
         .iter()
         .map(|&x| beverloo_2d(fit.c, fit.k, bulk_density, crate::silo_2d::G, x, d) * depth)

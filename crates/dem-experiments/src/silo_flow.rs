@@ -16,16 +16,17 @@
 use crate::error::{ExperimentError, Result};
 
 /// Mass flow rate (kg/s, positive when the mass decreases) of the series `mass` (kg) over `time` (s), between
-/// the first sample at or below `hi` (kg) and the first later sample at or below `lo` (kg): minus the
-/// least-squares slope of the samples in that time window (both ends included).
+/// `hi` and `lo` (kg): minus the least-squares slope of the samples from the last one above `hi` before the
+/// series first reaches `lo`, to that first sample at or below `lo` (both ends included).
 ///
-/// A least-squares slope rather than `(hi - lo) / (t_lo - t_hi)` so that a noisy series (the load method) does
-/// not hang on two samples. `None` when the series never reaches `hi` and then `lo`, or the window holds fewer
-/// than two samples.
+/// The window is found from its lower end backwards so that a noisy series (the load method, whose first
+/// samples can dip below `hi` in the opening transient) still gives the window of its sustained descent; the
+/// least-squares slope rather than `(hi - lo) / (t_lo - t_hi)` keeps it from hanging on two samples. `None`
+/// when the series never reaches `lo`, or is not above `hi` before it does.
 pub fn window_flow_rate(time: &[f64], mass: &[f64], hi: f64, lo: f64) -> Option<f64> {
     let n = time.len().min(mass.len());
-    let i0 = (0..n).find(|&i| mass[i] <= hi)?;
-    let i1 = (i0..n).find(|&i| mass[i] <= lo)?;
+    let i1 = (0..n).find(|&i| mass[i] <= lo)?;
+    let i0 = (0..i1).rev().find(|&i| mass[i] > hi)? + 1;
     if i1 <= i0 {
         return None;
     }
@@ -92,7 +93,10 @@ pub fn fit_beverloo_2d(w: &[f64], rate: &[f64], rho_b: f64, g: f64, d: f64) -> R
     let scale = rho_b * g.sqrt();
     // best C for a given k, and the sum of squared residuals
     let solve = |k: f64| -> (f64, f64) {
-        let f: Vec<f64> = w.iter().map(|&x| (x - k * d).max(0.0).powf(1.5) * scale).collect();
+        let f: Vec<f64> = w
+            .iter()
+            .map(|&x| (x - k * d).max(0.0).powf(1.5) * scale)
+            .collect();
         let ff: f64 = f.iter().map(|x| x * x).sum();
         let fr: f64 = f.iter().zip(rate).map(|(a, b)| a * b).sum();
         let c = if ff > 0.0 { fr / ff } else { 0.0 };
@@ -154,10 +158,28 @@ mod tests {
         let t: Vec<f64> = (0..600).map(|i| i as f64 * 0.01).collect();
         let m: Vec<f64> = t
             .iter()
-            .map(|&t| if t <= 4.0 { 80.0 - 5.0 * t } else { 60.0 - 20.0 * (t - 4.0) })
+            .map(|&t| {
+                if t <= 4.0 {
+                    80.0 - 5.0 * t
+                } else {
+                    60.0 - 20.0 * (t - 4.0)
+                }
+            })
             .collect();
         let w = window_flow_rate(&t, &m, 60.0, 40.0).unwrap();
         assert!((w - 20.0).abs() < 1e-9, "{w}");
+    }
+
+    /// A load-method-like start: the first two samples dip below the window (50 kg, a transient) before the
+    /// linear descent at 10 kg/s from 80 kg; the window is still that of the descent, 10 kg/s to 1e-9.
+    #[test]
+    fn window_slope_skips_an_early_dip() {
+        let t: Vec<f64> = (0..1000).map(|i| i as f64 * 0.01).collect();
+        let mut m: Vec<f64> = t.iter().map(|t| (80.0 - 10.0 * t).max(0.0)).collect();
+        m[1] = 50.0;
+        m[2] = 50.0;
+        let w = window_flow_rate(&t, &m, 60.0, 40.0).unwrap();
+        assert!((w - 10.0).abs() < 1e-9, "{w}");
     }
 
     /// Synthetic rates from the law with C = 0.58, k = 1.4, rho_b = 778 kg/m^3, d = 8 mm at five openings

@@ -1,0 +1,112 @@
+//! The `silo_2d` program's body, run through the library as the example's `main` runs it, on a tiny silo
+//! (100 mm wide, filled to 50 mm, 40 mm opening, 0.25 s of discharge): the contract's metrics and files are
+//! there, the series are consistent and the silo empties; wrong flags exit 2, an impossible opening exits 1.
+
+use dem_experiments::cli::{clap_exit_code, try_parse_from};
+use dem_experiments::silo_2d::{run_silo_2d, Silo2dCli, NAME};
+use dem_experiments::{run, Metric, Report};
+use std::path::PathBuf;
+
+fn dir(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("silo-2d-cli-test-{}-{name}", std::process::id()))
+}
+
+fn parse(name: &str, extra: &[&str]) -> Silo2dCli {
+    let out = dir(name);
+    let _ = std::fs::remove_dir_all(&out);
+    let mut args: Vec<String> = [
+        "silo_2d",
+        "--quiet",
+        "--fidelity",
+        "quick",
+        "--threads",
+        "1",
+        "--out",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    args.push(out.display().to_string());
+    args.extend(extra.iter().map(|s| s.to_string()));
+    try_parse_from(args).expect("valid flags")
+}
+
+fn arr(r: &Report, m: &str) -> Vec<f64> {
+    match r.get_metric(m) {
+        Some(Metric::Array(v)) => v.clone(),
+        other => panic!("metric {m}: {other:?}"),
+    }
+}
+
+const TINY: [&str; 8] = [
+    "--width-mm",
+    "100",
+    "--fill-height-mm",
+    "50",
+    "--opening-mm",
+    "40",
+    "--max-discharge-s",
+    "0.25",
+];
+
+/// Every contract metric is present; time and both mass series have one entry per sample from t = 0 (every
+/// 10 ms); the fill's mass is the first mass-method sample; grains leave (the mass falls by more than 10 %
+/// in 0.25 s through an opening of 5 grain widths) and never come back (the mass method never rises by more
+/// than one clump, about 35 g at 730 mm depth); the files of the figures are written.
+#[test]
+fn tiny_silo_writes_the_contract_and_empties() {
+    let cli = parse("tiny", &TINY);
+    let path = run(NAME, &cli.common, |exp| run_silo_2d(exp, &cli)).expect("the run succeeds");
+    let r = Report::read(path).unwrap();
+    assert_eq!((r.experiment.as_str(), r.dim), ("silo_2d", 2));
+    for m in ["flow_rate_kg_per_s", "flow_rate_load_method_kg_per_s"] {
+        assert!(r.get_metric(m).is_some(), "{m} missing");
+    }
+    let t = arr(&r, "time_s");
+    let m = arr(&r, "mass_vs_time_kg");
+    let l = arr(&r, "load_mass_vs_time_kg");
+    assert!(
+        t.len() >= 25 && t.len() == m.len() && t.len() == l.len(),
+        "{} {} {}",
+        t.len(),
+        m.len(),
+        l.len()
+    );
+    assert_eq!(t[0], 0.0);
+    assert!((t[1] - 0.01).abs() < 1e-4, "{}", t[1]);
+    assert_eq!(m[0], r.metric_number("fill_mass_kg").unwrap());
+    assert!(*m.last().unwrap() < 0.9 * m[0], "{m:?}");
+    for w in m.windows(2) {
+        assert!(w[1] <= w[0] + 0.04, "{m:?}");
+    }
+    for f in [
+        "mass_vs_time.csv",
+        "mass_vs_time.png",
+        "layers.png",
+        "layers.csv",
+        "vtk/silo.pvd",
+    ] {
+        assert!(r.files.iter().any(|x| x == f), "{f} not recorded");
+        assert!(dir("tiny").join(f).exists(), "{f} not written");
+    }
+}
+
+/// Values wrong on their own exit 2 naming the flag; an opening wider than the silo exits 1.
+#[test]
+fn bad_flags_exit_2_and_impossible_opening_exits_1() {
+    let e = try_parse_from::<Silo2dCli, _, _>(["silo_2d", "--opening-mm", "-5"]).unwrap_err();
+    assert_eq!(clap_exit_code(&e), 2);
+    assert!(
+        e.to_string().contains("--opening-mm") && e.to_string().contains("-5"),
+        "{e}"
+    );
+    let e = try_parse_from::<Silo2dCli, _, _>(["silo_2d", "--no-such-flag"]).unwrap_err();
+    assert_eq!(clap_exit_code(&e), 2);
+    let cli = parse("wide", &["--width-mm", "100", "--opening-mm", "150"]);
+    let err = run(NAME, &cli.common, |exp| run_silo_2d(exp, &cli)).unwrap_err();
+    assert_eq!(err.exit_code(), 1, "{err}");
+    let cli = parse("damp", &["--discharge-damping", "1.5"]);
+    let err = run(NAME, &cli.common, |exp| run_silo_2d(exp, &cli)).unwrap_err();
+    assert_eq!(err.exit_code(), 2, "{err}");
+    assert!(err.to_string().contains("--discharge-damping"), "{err}");
+}
