@@ -394,7 +394,7 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         let i0 = main.mass.iter().position(|&m| m <= hi).unwrap_or(0);
         let t0 = main.time[i0];
         plot = plot.series_xy(
-            &format!("slope {q:.2} kg/s"),
+            format!("slope {q:.2} kg/s"),
             &[t0, t0 + (hi - lo) / q],
             &[main.mass[i0], main.mass[i0] - (hi - lo)],
         );
@@ -502,7 +502,7 @@ fn sweep_outputs(
     )?;
     let mut plot = LinePlot::new("Mass in the silo (mass method)", "time (s)", "mass (kg)");
     for d in runs {
-        plot = plot.series_xy(&format!("w = {:.0} mm", d.opening * 1e3), &d.time, &d.mass);
+        plot = plot.series_xy(format!("w = {:.0} mm", d.opening * 1e3), &d.time, &d.mass);
     }
     exp.write_plot("sweep_mass_vs_time.png", &plot)?;
     r.metric_array("sweep_openings_m", &w)
