@@ -79,6 +79,7 @@
 //! - [`fidelity`]: [`Fidelity`]; [`clock`]: the program's wall clock; [`error`]: [`ExperimentError`].
 #![warn(missing_docs)]
 
+pub mod angle_of_repose;
 pub mod bulk_density;
 pub mod cli;
 pub mod clock;

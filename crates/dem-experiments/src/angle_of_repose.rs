@@ -1,0 +1,413 @@
+//! The `angle_of_repose` program (issue 5, item 4; Coetzee & Els 2009, sections 3.5 and 6.1):
+//! grains poured onto a flat steel base form a heap; the angle is fitted to the heap's free
+//! surface on both flanks ([`crate::heap`]).
+//!
+//! **`--method drop`** (corn, 2D, section 3.5: "approximately one thousand grains were dropped
+//! from a fixed height of 100 mm"): the grains are released in batches from a source region one
+//! grain layer wide... precisely: a box 5 grain sizes wide and 100 mm tall, centred over the heap
+//! axis, whose bottom lies `--drop-height` (100 mm) above the current top of the heap (a 2D heap
+//! of 1000 corn grains is about 200 mm tall, higher than a release point fixed above the base,
+//! so the height is kept above the heap). The next batch is released when every grain has fallen
+//! below the source region.
+//!
+//! **`--method funnel`** (gravel, 3D, section 6.1: "dropped from a given height through a funnel
+//! with a known diameter"): a steel cone (mesh wall; 2D: two segments) with outlet diameter
+//! `--outlet` (default 5 gravel sieve sizes, 95 mm), walls 60 deg from the horizontal, 3 outlet
+//! radii tall, its outlet `--drop-height` (default 150 mm) above the base; batches are generated
+//! inside the funnel's upper part (a cylinder of the outlet radius) and flow out. The next batch is
+//! released when every grain has left the funnel, or after 1 s (a heap reaching the outlet ends
+//! the pour: the batches left are not released). The paper gives neither the funnel's size nor
+//! its height: these are our choices.
+//!
+//! After the last batch the heap settles (speed < 5 mm/s). Surface points: every member's top
+//! (centre height + radius) at signed distance `s` from the heap axis (2D `x`; 3D the radial
+//! distance signed by `x`), binned by one grain size; flanks between 15 % and 85 % of the heap
+//! height (toe and crest excluded).
+
+use crate::cli::CommonArgs;
+use crate::error::{ExperimentError, Result};
+use crate::experiment::Experiment;
+use crate::heap::{fit_flanks, surface_profile, FlankFit};
+use crate::lab::{max_speed, Lab, LabDim, LabMaterial, SettleCriteria};
+use crate::output::{vtk::VtkSeries, CirclePanel, CirclePlot, LinePlot};
+use crate::report::Report;
+use crate::validate::{parse_count, parse_positive};
+use dem::dem_clump::generate::{Container, SampleTarget};
+use dem::dem_walls::{MeshGeometry, MeshWall};
+use dem_core::{DVec2, DVec3, Dim, VecOps, D2, D3};
+use std::sync::Arc;
+
+/// Name of the experiment, as in `report.json`.
+pub const NAME: &str = "angle_of_repose";
+
+/// How the grains reach the base.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Method {
+    /// Dropped in batches from a height above the heap (corn, the paper's section 3.5).
+    Drop,
+    /// Poured through a funnel (gravel, section 6.1).
+    Funnel,
+}
+
+/// The flags of `angle_of_repose`.
+#[derive(Debug, Clone, clap::Parser)]
+#[command(name = "angle_of_repose", version, about = "Angle of repose of a poured heap")]
+pub struct AngleOfReposeCli {
+    /// The flags every program takes.
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// The material: corn (2D) or gravel (3D) [default: corn for drop, gravel for funnel].
+    #[arg(long, value_enum)]
+    pub material: Option<LabMaterial>,
+    /// How the grains are poured.
+    #[arg(long, value_enum, default_value_t = Method::Drop)]
+    pub method: Method,
+    /// Grains poured [default: quick 200 (corn) / 150 (gravel), standard and paper 1000].
+    #[arg(long, value_name = "N", value_parser = parse_count)]
+    pub grains: Option<usize>,
+    /// Drop height, m: drop, release above the heap top [default 0.1]; funnel, outlet above the
+    /// base [default 0.15].
+    #[arg(long, value_name = "M", value_parser = parse_positive)]
+    pub drop_height: Option<f64>,
+    /// Funnel outlet diameter, m [default: 5 grain sizes].
+    #[arg(long, value_name = "M", value_parser = parse_positive)]
+    pub outlet: Option<f64>,
+}
+
+/// The inputs of one heap.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReposeParams {
+    /// The material.
+    pub material: LabMaterial,
+    /// The method.
+    pub method: Method,
+    /// Grains to pour.
+    pub grains: usize,
+    /// Drop height (module docs), m.
+    pub drop_height: f64,
+    /// Funnel outlet diameter, m.
+    pub outlet: f64,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// The heap and its fit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReposeOutcome {
+    /// The flank fit.
+    pub fit: FlankFit,
+    /// The surface profile `(s, height)`, m.
+    pub profile: Vec<(f64, f64)>,
+    /// Grains poured.
+    pub grains: usize,
+    /// Batches released.
+    pub batches: usize,
+    /// Whether the final settle met the speed criterion.
+    pub settled: bool,
+    /// Steps.
+    pub steps: u64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Simulated time, s.
+    pub simulated: f64,
+}
+
+fn funnel_wall<D: Dim>(outlet_r: f64, z0: f64, mat: dem_core::MaterialId) -> Result<(MeshWall<D>, f64)> {
+    let h = 3.0 * outlet_r;
+    let top_r = outlet_r + h / 60f64.to_radians().tan();
+    let err = |e: dem::dem_walls::WallError| ExperimentError::impossible(e.to_string());
+    let g = if D::N == 2 {
+        MeshGeometry::polyline(
+            vec![
+                DVec2::new(-top_r, z0 + h),
+                DVec2::new(-outlet_r, z0),
+                DVec2::new(outlet_r, z0),
+                DVec2::new(top_r, z0 + h),
+            ],
+            vec![[0, 1], [2, 3]],
+        )
+    } else {
+        let n = 32u32;
+        let mut v = Vec::new();
+        for i in 0..n {
+            let a = i as f64 / n as f64 * std::f64::consts::TAU;
+            v.push(DVec3::new(outlet_r * a.cos(), outlet_r * a.sin(), z0));
+            v.push(DVec3::new(top_r * a.cos(), top_r * a.sin(), z0 + h));
+        }
+        let mut t = Vec::new();
+        for i in 0..n {
+            let (b0, t0, b1, t1) = (2 * i, 2 * i + 1, 2 * ((i + 1) % n), 2 * ((i + 1) % n) + 1);
+            t.push([b0, t0, b1]);
+            t.push([b1, t0, t1]);
+        }
+        MeshGeometry::triangles(v, t)
+    }
+    .map_err(err)?;
+    Ok((MeshWall::new(Arc::new(g), mat).map_err(err)?.rigid(), h))
+}
+
+fn top_of_heap<D: LabDim>(lab: &Lab<D>) -> f64 {
+    let p = &lab.world.particles;
+    (0..p.len())
+        .map(|i| p.position[i].get(D::N - 1) + p.radius[i])
+        .fold(0.0, f64::max)
+}
+
+/// `(s, top)` of every particle (module docs).
+pub fn surface_points<D: Dim>(p: &dem_core::ParticleSet<D>) -> Vec<(f64, f64)> {
+    (0..p.len())
+        .map(|i| {
+            let x = D::to_3d(p.position[i]);
+            let s = if D::N == 2 {
+                x.x
+            } else {
+                x.x.signum() * (x.x * x.x + x.y * x.y).sqrt()
+            };
+            (s, x[D::N - 1] + p.radius[i])
+        })
+        .collect()
+}
+
+/// Pours and fits one heap in dimension `D`; `hook` runs after every chunk of steps with the
+/// world and the steps so far (progress, checkpoints).
+pub fn run_angle_of_repose<D: LabDim, F>(p: &ReposeParams, mut hook: F) -> Result<(ReposeOutcome, Lab<D>)>
+where
+    F: FnMut(&mut dem::World<D, dem::prelude::LinearSpringDashpot>) -> Result<()>,
+{
+    let bulk = p.material.bulk();
+    let mut lab = Lab::<D>::new(&bulk, bulk.particle_density)?;
+    let steel = lab.steel;
+    lab.add_plane(D::Vector::ZERO, D::up(), steel)?;
+    let g = D::grain_size();
+    let up = D::N - 1;
+    let batch = if D::N == 2 { 20 } else { 40 };
+    let funnel = match p.method {
+        Method::Funnel => {
+            let (w, h) = funnel_wall::<D>(0.5 * p.outlet, p.drop_height, steel)?;
+            lab.world.add_mesh_wall(w).map_err(|e| ExperimentError::run_failed(e.to_string()))?;
+            Some(h)
+        }
+        Method::Drop => None,
+    };
+    let (mut poured, mut batches) = (0, 0);
+    let chunk = 200u64;
+    while poured < p.grains {
+        let n = batch.min(p.grains - poured);
+        let (region, clear) = match funnel {
+            Some(h) => {
+                let base = D::up() * (p.drop_height + 0.5 * h);
+                let c = Container::Cylinder {
+                    base,
+                    radius: 0.5 * p.outlet,
+                    height: 0.5 * h + 0.1,
+                };
+                (c, p.drop_height)
+            }
+            None => {
+                let z = top_of_heap(&lab) + p.drop_height;
+                let half = 2.5 * g;
+                let mut a = [-half; 3];
+                let mut b = [half; 3];
+                a[up] = z;
+                b[up] = z + 0.1;
+                let lo = D::Vector::from_components(&a[..D::N]).expect("D::N components");
+                let hi = D::Vector::from_components(&b[..D::N]).expect("D::N components");
+                (Container::Box { min: lo, max: hi }, z)
+            }
+        };
+        lab.rain(&region, SampleTarget::Count(n), p.seed.wrapping_add(batches as u64))?;
+        poured += n;
+        batches += 1;
+        let t0 = lab.world.time();
+        loop {
+            lab.world.run(chunk).map_err(|e| ExperimentError::run_failed(e.to_string()))?;
+            hook(&mut lab.world)?;
+            let above = lab
+                .world
+                .clumps()
+                .bodies()
+                .iter()
+                .any(|b| b.position.get(up) > clear);
+            if !above || lab.world.time() - t0 > 1.0 {
+                break;
+            }
+        }
+        if funnel.is_some() && top_of_heap(&lab) > p.drop_height - 0.5 * g && max_speed(&lab.world) < 0.05 {
+            break; // the heap reached the outlet
+        }
+    }
+    let crit = SettleCriteria {
+        min_time: 0.2,
+        ..SettleCriteria::default()
+    };
+    let out = lab.settle(&crit, |w| hook(w))?;
+    let mut pts = surface_points(&lab.world.particles);
+    if funnel.is_some() {
+        // grains still in the funnel are not part of the heap
+        pts.retain(|&(_, top)| top < p.drop_height);
+    }
+    let profile = surface_profile(&pts, g);
+    let fit = fit_flanks(&profile, 0.15, 0.85)?;
+    let outcome = ReposeOutcome {
+        fit,
+        profile,
+        grains: lab.world.clumps().len(),
+        batches,
+        settled: out.settled,
+        steps: lab.world.steps(),
+        // the step the world chose for the grains (constant: the same grains throughout)
+        dt: lab.world.dt().map_err(|e| ExperimentError::run_failed(e.to_string()))?,
+        simulated: lab.world.time(),
+    };
+    Ok((outcome, lab))
+}
+
+impl AngleOfReposeCli {
+    /// The resolved inputs.
+    pub fn params(&self, f: crate::Fidelity, seed: u64) -> ReposeParams {
+        let material = self.material.unwrap_or(match self.method {
+            Method::Drop => LabMaterial::Corn,
+            Method::Funnel => LabMaterial::Gravel,
+        });
+        let g = match material {
+            LabMaterial::Corn => D2::grain_size(),
+            LabMaterial::Gravel => D3::grain_size(),
+        };
+        let quick = if material == LabMaterial::Corn { 200 } else { 150 };
+        ReposeParams {
+            material,
+            method: self.method,
+            grains: self.grains.unwrap_or_else(|| f.choose(quick, 1000, 1000)),
+            drop_height: self.drop_height.unwrap_or(match self.method {
+                Method::Drop => 0.1,
+                Method::Funnel => 0.15,
+            }),
+            outlet: self.outlet.unwrap_or(5.0 * g),
+            seed,
+        }
+    }
+}
+
+/// Runs the program: the body of `main`.
+pub fn run_angle_of_repose_program(exp: &mut Experiment, cli: &AngleOfReposeCli) -> Result<Report> {
+    let p = cli.params(exp.fidelity(), exp.seed());
+    let dim = exp.common().dim_among(p.material.dim(), &[p.material.dim()])?;
+    if exp.common().resume.is_some() {
+        return Err(ExperimentError::impossible(
+            "--resume: angle_of_repose writes World checkpoints but cannot continue from one yet",
+        ));
+    }
+    match dim {
+        2 => program::<D2>(exp, &p),
+        _ => program::<D3>(exp, &p),
+    }
+}
+
+fn program<D: LabDim>(exp: &mut Experiment, p: &ReposeParams) -> Result<Report> {
+    let progress = exp.progress(300_000, "pouring");
+    let every = exp.common().checkpoint_every;
+    let mut next = every;
+    let mut ckpts = Vec::new();
+    let dir = exp.out_dir().to_path_buf();
+    let (o, lab) = run_angle_of_repose::<D, _>(p, |w| {
+        progress.set_position(w.steps());
+        if let (Some(e), Some(n)) = (every, next.as_mut()) {
+            if w.time() >= *n {
+                let f = format!("checkpoint_step{:010}.bin", w.steps());
+                w.save_checkpoint(&dir.join(&f))
+                    .map_err(|e| ExperimentError::run_failed(e.to_string()))?;
+                ckpts.push(f);
+                *n += e;
+            }
+        }
+        Ok(())
+    })?;
+    progress.finish();
+    for f in &ckpts {
+        exp.record_file(f);
+    }
+    let (s, h): (Vec<f64>, Vec<f64>) = o.profile.iter().copied().unzip();
+    exp.write_csv_columns("profile.csv", &["s_m", "height_m"], &[&s, &h])?;
+    let line = |l: &crate::heap::FlankLine| {
+        let xs = [l.s_range.0, l.s_range.1];
+        let ys = [l.intercept + l.slope * xs[0], l.intercept + l.slope * xs[1]];
+        (xs, ys)
+    };
+    let (lx, ly) = line(&o.fit.left);
+    let (rx, ry) = line(&o.fit.right);
+    exp.write_plot(
+        "profile.png",
+        &LinePlot::new("Heap surface and flank fits", "s (m)", "height (m)")
+            .series_xy("surface (highest per bin)", &s, &h)
+            .series_xy(&format!("left {:.1} deg", o.fit.left.angle_deg), &lx, &ly)
+            .series_xy(&format!("right {:.1} deg", o.fit.right.angle_deg), &rx, &ry),
+    )?;
+    // the heap with the fitted lines, drawn to scale
+    let pp = &lab.world.particles;
+    let mut panel = CirclePanel {
+        title: format!("heap (mm), angle {:.1} deg", o.fit.angle_deg),
+        ..Default::default()
+    };
+    for (i, (s, _)) in surface_points::<D>(pp).into_iter().enumerate() {
+        let z = D::to_3d(pp.position[i])[D::N - 1];
+        panel.circles.push((s * 1e3, z * 1e3, pp.radius[i] * 1e3, 0));
+    }
+    for (xs, ys) in [(lx, ly), (rx, ry)] {
+        for k in 0..=30 {
+            let f = k as f64 / 30.0;
+            panel.circles.push((
+                (xs[0] + f * (xs[1] - xs[0])) * 1e3,
+                (ys[0] + f * (ys[1] - ys[0])) * 1e3,
+                1.0,
+                3,
+            ));
+        }
+    }
+    CirclePlot {
+        panels: vec![panel],
+        panel_size: (900, 500),
+    }
+    .write_png(exp.path("heap.png"))?;
+    exp.record_file("heap.png");
+    let mut series = VtkSeries::new(exp.out_dir(), "heap")?;
+    series.write_frame(lab.world.time(), &lab.world.particles, &lab.world.walls)?;
+    for f in ["heap.pvd", "heap_000000.vtu", "heap_walls.pvd", "heap_walls_000000.vtp"] {
+        if exp.path(f).exists() {
+            exp.record_file(f);
+        }
+    }
+
+    let bulk = p.material.bulk();
+    let mut r = exp.report(D::N as u8);
+    r.particles(lab.world.particles.len()).stepping(o.steps, o.dt);
+    r.simulated_s = o.simulated;
+    r.metric("angle_of_repose_deg", o.fit.angle_deg)
+        .metric("left_flank_angle_deg", o.fit.left.angle_deg)
+        .metric("right_flank_angle_deg", o.fit.right.angle_deg)
+        .metric("heap_height_m", o.fit.height)
+        .metric("flank_points", (o.fit.left.points + o.fit.right.points) as f64)
+        .metric("grains", o.grains as f64)
+        .metric("batches", o.batches as f64)
+        .metric("settled", o.settled as u8 as f64);
+    if let Some(t) = bulk.target("angle_of_repose_deg") {
+        r.add_reference(t.metric, t.value, &format!("{} ({})", t.source, bulk.name))?;
+    }
+    if p.material == LabMaterial::Corn {
+        r.add_reference("angle_of_repose_deg", 24.0, "Coetzee & Els 2009, Table 1, DEM")?;
+    }
+    r.parameter("material", p.material.as_str())
+        .parameter("method", format!("{:?}", p.method).to_lowercase())
+        .parameter("grains", p.grains as f64)
+        .parameter("drop_height_m", p.drop_height)
+        .parameter("outlet_m", p.outlet)
+        .parameter("particle_density_kg_per_m3", bulk.particle_density)
+        .parameter("normal_stiffness_n_per_m", bulk.normal_stiffness)
+        .parameter("friction", bulk.friction)
+        .parameter("base_friction", bulk.steel_friction)
+        .parameter("local_damping", bulk.local_damping)
+        .parameter("depth_m", bulk.depth)
+        .parameter("bin_m", D::grain_size())
+        .parameter("toe_fraction", 0.15)
+        .parameter("crest_fraction", 0.85);
+    Ok(r)
+}
