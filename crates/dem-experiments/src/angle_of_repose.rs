@@ -51,7 +51,11 @@ pub enum Method {
 
 /// The flags of `angle_of_repose`.
 #[derive(Debug, Clone, clap::Parser)]
-#[command(name = "angle_of_repose", version, about = "Angle of repose of a poured heap")]
+#[command(
+    name = "angle_of_repose",
+    version,
+    about = "Angle of repose of a poured heap"
+)]
 pub struct AngleOfReposeCli {
     /// The flags every program takes.
     #[command(flatten)]
@@ -112,7 +116,11 @@ pub struct ReposeOutcome {
     pub simulated: f64,
 }
 
-fn funnel_wall<D: Dim>(outlet_r: f64, z0: f64, mat: dem_core::MaterialId) -> Result<(MeshWall<D>, f64)> {
+fn funnel_wall<D: Dim>(
+    outlet_r: f64,
+    z0: f64,
+    mat: dem_core::MaterialId,
+) -> Result<(MeshWall<D>, f64)> {
     let h = 3.0 * outlet_r;
     let top_r = outlet_r + h / 60f64.to_radians().tan();
     let err = |e: dem::dem_walls::WallError| ExperimentError::impossible(e.to_string());
@@ -170,7 +178,10 @@ pub fn surface_points<D: Dim>(p: &dem_core::ParticleSet<D>) -> Vec<(f64, f64)> {
 
 /// Pours and fits one heap in dimension `D`; `hook` runs after every chunk of steps with the
 /// world and the steps so far (progress, checkpoints).
-pub fn run_angle_of_repose<D: LabDim, F>(p: &ReposeParams, mut hook: F) -> Result<(ReposeOutcome, Lab<D>)>
+pub fn run_angle_of_repose<D: LabDim, F>(
+    p: &ReposeParams,
+    mut hook: F,
+) -> Result<(ReposeOutcome, Lab<D>)>
 where
     F: FnMut(&mut dem::World<D, dem::prelude::LinearSpringDashpot>) -> Result<()>,
 {
@@ -180,11 +191,13 @@ where
     lab.add_plane(D::Vector::ZERO, D::up(), steel)?;
     let g = D::grain_size();
     let up = D::N - 1;
-    let batch = if D::N == 2 { 20 } else { 40 };
+    let batch = 20;
     let funnel = match p.method {
         Method::Funnel => {
             let (w, h) = funnel_wall::<D>(0.5 * p.outlet, p.drop_height, steel)?;
-            lab.world.add_mesh_wall(w).map_err(|e| ExperimentError::run_failed(e.to_string()))?;
+            lab.world
+                .add_mesh_wall(w)
+                .map_err(|e| ExperimentError::run_failed(e.to_string()))?;
             Some(h)
         }
         Method::Drop => None,
@@ -199,7 +212,7 @@ where
                 let c = Container::Cylinder {
                     base,
                     radius: 0.5 * p.outlet,
-                    height: 0.5 * h + 0.1,
+                    height: 0.5 * h + 0.3,
                 };
                 (c, p.drop_height)
             }
@@ -215,12 +228,18 @@ where
                 (Container::Box { min: lo, max: hi }, z)
             }
         };
-        lab.rain(&region, SampleTarget::Count(n), p.seed.wrapping_add(batches as u64))?;
+        lab.rain(
+            &region,
+            SampleTarget::Count(n),
+            p.seed.wrapping_add(batches as u64),
+        )?;
         poured += n;
         batches += 1;
         let t0 = lab.world.time();
         loop {
-            lab.world.run(chunk).map_err(|e| ExperimentError::run_failed(e.to_string()))?;
+            lab.world
+                .run(chunk)
+                .map_err(|e| ExperimentError::run_failed(e.to_string()))?;
             hook(&mut lab.world)?;
             let above = lab
                 .world
@@ -232,7 +251,10 @@ where
                 break;
             }
         }
-        if funnel.is_some() && top_of_heap(&lab) > p.drop_height - 0.5 * g && max_speed(&lab.world) < 0.05 {
+        if funnel.is_some()
+            && top_of_heap(&lab) > p.drop_height - 0.5 * g
+            && max_speed(&lab.world) < 0.05
+        {
             break; // the heap reached the outlet
         }
     }
@@ -256,7 +278,10 @@ where
         settled: out.settled,
         steps: lab.world.steps(),
         // the step the world chose for the grains (constant: the same grains throughout)
-        dt: lab.world.dt().map_err(|e| ExperimentError::run_failed(e.to_string()))?,
+        dt: lab
+            .world
+            .dt()
+            .map_err(|e| ExperimentError::run_failed(e.to_string()))?,
         simulated: lab.world.time(),
     };
     Ok((outcome, lab))
@@ -273,7 +298,11 @@ impl AngleOfReposeCli {
             LabMaterial::Corn => D2::grain_size(),
             LabMaterial::Gravel => D3::grain_size(),
         };
-        let quick = if material == LabMaterial::Corn { 200 } else { 150 };
+        let quick = if material == LabMaterial::Corn {
+            200
+        } else {
+            150
+        };
         ReposeParams {
             material,
             method: self.method,
@@ -291,7 +320,9 @@ impl AngleOfReposeCli {
 /// Runs the program: the body of `main`.
 pub fn run_angle_of_repose_program(exp: &mut Experiment, cli: &AngleOfReposeCli) -> Result<Report> {
     let p = cli.params(exp.fidelity(), exp.seed());
-    let dim = exp.common().dim_among(p.material.dim(), &[p.material.dim()])?;
+    let dim = exp
+        .common()
+        .dim_among(p.material.dim(), &[p.material.dim()])?;
     if exp.common().resume.is_some() {
         return Err(ExperimentError::impossible(
             "--resume: angle_of_repose writes World checkpoints but cannot continue from one yet",
@@ -350,7 +381,9 @@ fn program<D: LabDim>(exp: &mut Experiment, p: &ReposeParams) -> Result<Report> 
     };
     for (i, (s, _)) in surface_points::<D>(pp).into_iter().enumerate() {
         let z = D::to_3d(pp.position[i])[D::N - 1];
-        panel.circles.push((s * 1e3, z * 1e3, pp.radius[i] * 1e3, 0));
+        panel
+            .circles
+            .push((s * 1e3, z * 1e3, pp.radius[i] * 1e3, 0));
     }
     for (xs, ys) in [(lx, ly), (rx, ry)] {
         for k in 0..=30 {
@@ -371,7 +404,12 @@ fn program<D: LabDim>(exp: &mut Experiment, p: &ReposeParams) -> Result<Report> 
     exp.record_file("heap.png");
     let mut series = VtkSeries::new(exp.out_dir(), "heap")?;
     series.write_frame(lab.world.time(), &lab.world.particles, &lab.world.walls)?;
-    for f in ["heap.pvd", "heap_000000.vtu", "heap_walls.pvd", "heap_walls_000000.vtp"] {
+    for f in [
+        "heap.pvd",
+        "heap_000000.vtu",
+        "heap_walls.pvd",
+        "heap_walls_000000.vtp",
+    ] {
         if exp.path(f).exists() {
             exp.record_file(f);
         }
@@ -379,13 +417,17 @@ fn program<D: LabDim>(exp: &mut Experiment, p: &ReposeParams) -> Result<Report> 
 
     let bulk = p.material.bulk();
     let mut r = exp.report(D::N as u8);
-    r.particles(lab.world.particles.len()).stepping(o.steps, o.dt);
+    r.particles(lab.world.particles.len())
+        .stepping(o.steps, o.dt);
     r.simulated_s = o.simulated;
     r.metric("angle_of_repose_deg", o.fit.angle_deg)
         .metric("left_flank_angle_deg", o.fit.left.angle_deg)
         .metric("right_flank_angle_deg", o.fit.right.angle_deg)
         .metric("heap_height_m", o.fit.height)
-        .metric("flank_points", (o.fit.left.points + o.fit.right.points) as f64)
+        .metric(
+            "flank_points",
+            (o.fit.left.points + o.fit.right.points) as f64,
+        )
         .metric("grains", o.grains as f64)
         .metric("batches", o.batches as f64)
         .metric("settled", o.settled as u8 as f64);
@@ -393,7 +435,11 @@ fn program<D: LabDim>(exp: &mut Experiment, p: &ReposeParams) -> Result<Report> 
         r.add_reference(t.metric, t.value, &format!("{} ({})", t.source, bulk.name))?;
     }
     if p.material == LabMaterial::Corn {
-        r.add_reference("angle_of_repose_deg", 24.0, "Coetzee & Els 2009, Table 1, DEM")?;
+        r.add_reference(
+            "angle_of_repose_deg",
+            24.0,
+            "Coetzee & Els 2009, Table 1, DEM",
+        )?;
     }
     r.parameter("material", p.material.as_str())
         .parameter("method", format!("{:?}", p.method).to_lowercase())

@@ -35,7 +35,11 @@ pub const NAME: &str = "bulk_density";
 
 /// The flags of `bulk_density`.
 #[derive(Debug, Clone, clap::Parser)]
-#[command(name = "bulk_density", version, about = "Bulk density of a settled fill and the particle-density iteration")]
+#[command(
+    name = "bulk_density",
+    version,
+    about = "Bulk density of a settled fill and the particle-density iteration"
+)]
 pub struct BulkDensityCli {
     /// The flags every program takes.
     #[command(flatten)]
@@ -141,7 +145,10 @@ pub fn default_container(material: LabMaterial, f: crate::Fidelity) -> Vec<f64> 
 
 fn corners<D: Dim>(c: &[f64]) -> (D::Vector, D::Vector) {
     let lo = D::Vector::ZERO;
-    (lo, D::Vector::from_components(c).expect("one size per axis"))
+    (
+        lo,
+        D::Vector::from_components(c).expect("one size per axis"),
+    )
 }
 
 /// Runs the calibration in dimension `D` (the material's); `hook` runs after every settling
@@ -166,7 +173,10 @@ where
     let height = p.container[D::N - 1] * 1.3 * target_bulk / (loose * p.start_density);
     let region = lab.region_above(lo, hi, 0.0, height);
     lab.rain(&region, SampleTarget::Mass(mass), p.seed)?;
-    let dt = lab.world.dt().map_err(|e| ExperimentError::run_failed(e.to_string()))?;
+    let dt = lab
+        .world
+        .dt()
+        .map_err(|e| ExperimentError::run_failed(e.to_string()))?;
     let (mut steps, mut simulated) = (0u64, 0.0);
     let mut history = Vec::new();
     let converged = loop {
@@ -196,7 +206,9 @@ where
         .clumps()
         .bodies()
         .iter()
-        .filter(|b| (0..D::N).all(|k| b.position.get(k) >= lo.get(k) && b.position.get(k) < hi.get(k)))
+        .filter(|b| {
+            (0..D::N).all(|k| b.position.get(k) >= lo.get(k) && b.position.get(k) < hi.get(k))
+        })
         .count();
     let outcome = BulkDensityOutcome {
         history,
@@ -220,7 +232,11 @@ impl BulkDensityCli {
             Some(s) => {
                 let v = vector("--container", s, dim)?;
                 if v.iter().any(|&x| x <= 0.0) {
-                    return Err(ExperimentError::bad_flag("--container", s, "every size must be > 0"));
+                    return Err(ExperimentError::bad_flag(
+                        "--container",
+                        s,
+                        "every size must be > 0",
+                    ));
                 }
                 v
             }
@@ -244,7 +260,9 @@ impl BulkDensityCli {
 
 /// Runs the program: the body of `main`.
 pub fn run_bulk_density_program(exp: &mut Experiment, cli: &BulkDensityCli) -> Result<Report> {
-    let dim = exp.common().dim_among(cli.material.dim(), &[cli.material.dim()])?;
+    let dim = exp
+        .common()
+        .dim_among(cli.material.dim(), &[cli.material.dim()])?;
     if exp.common().resume.is_some() {
         return Err(ExperimentError::impossible(
             "--resume: bulk_density writes World checkpoints but cannot continue from one yet",
@@ -292,10 +310,20 @@ fn program<D: LabDim>(exp: &mut Experiment, p: &BulkDensityParams) -> Result<Rep
     let pd: Vec<f64> = outcome.history.iter().map(|s| s.particle_density).collect();
     let bd: Vec<f64> = outcome.history.iter().map(|s| s.bulk_density).collect();
     let st: Vec<f64> = outcome.history.iter().map(|s| s.settle_time).collect();
-    let ok: Vec<f64> = outcome.history.iter().map(|s| s.settled as u8 as f64).collect();
+    let ok: Vec<f64> = outcome
+        .history
+        .iter()
+        .map(|s| s.settled as u8 as f64)
+        .collect();
     exp.write_csv_columns(
         "iterations.csv",
-        &["iteration", "particle_density_kg_per_m3", "bulk_density_kg_per_m3", "settle_time_s", "settled"],
+        &[
+            "iteration",
+            "particle_density_kg_per_m3",
+            "bulk_density_kg_per_m3",
+            "settle_time_s",
+            "settled",
+        ],
         &[&n, &pd, &bd, &st, &ok],
     )?;
     let mut plot = LinePlot::new("Bulk density iteration", "iteration", "density (kg/m^3)")
@@ -308,14 +336,20 @@ fn program<D: LabDim>(exp: &mut Experiment, p: &BulkDensityParams) -> Result<Rep
     picture::<D>(exp, &lab, &p.container)?;
     let mut series = VtkSeries::new(exp.out_dir(), "bulk_density")?;
     series.write_frame(lab.world.time(), &lab.world.particles, &lab.world.walls)?;
-    for f in ["bulk_density.pvd", "bulk_density_000000.vtu", "bulk_density_walls.pvd", "bulk_density_walls_000000.vtp"] {
+    for f in [
+        "bulk_density.pvd",
+        "bulk_density_000000.vtu",
+        "bulk_density_walls.pvd",
+        "bulk_density_walls_000000.vtp",
+    ] {
         if exp.path(f).exists() {
             exp.record_file(f);
         }
     }
 
     let mut r = exp.report(D::N as u8);
-    r.particles(outcome.particles).stepping(outcome.steps, outcome.dt);
+    r.particles(outcome.particles)
+        .stepping(outcome.steps, outcome.dt);
     r.simulated_s = outcome.simulated;
     r.metric("bulk_density_kg_per_m3", last.bulk_density)
         .metric("particle_density_kg_per_m3", last.particle_density)
@@ -363,7 +397,9 @@ fn picture<D: LabDim>(exp: &mut Experiment, lab: &Lab<D>, c: &[f64]) -> Result<(
     for i in 0..p.len() {
         let x = D::to_3d(p.position[i]);
         let colour = if x[up] < c[up] { 0 } else { 1 };
-        panel.circles.push((x.x * 1e3, x[up] * 1e3, p.radius[i] * 1e3, colour));
+        panel
+            .circles
+            .push((x.x * 1e3, x[up] * 1e3, p.radius[i] * 1e3, colour));
     }
     let (w, h) = (c[0] * 1e3, c[up] * 1e3);
     for k in 0..=40 {
@@ -372,7 +408,10 @@ fn picture<D: LabDim>(exp: &mut Experiment, lab: &Lab<D>, c: &[f64]) -> Result<(
             panel.circles.push((x, y, 0.4, 5));
         }
     }
-    panel.notes = vec![format!("{} grains; blue: centre below the rim", lab.world.clumps().len())];
+    panel.notes = vec![format!(
+        "{} grains; blue: centre below the rim",
+        lab.world.clumps().len()
+    )];
     CirclePlot {
         panels: vec![panel],
         panel_size: (600, 700),

@@ -35,7 +35,9 @@
 use crate::error::{ExperimentError, Result};
 use crate::materials::BulkMaterial;
 use dem::dem_clump::builtin;
-use dem::dem_clump::generate::{generate, Container, SampleSettings, SampleTarget, ShapeDistribution};
+use dem::dem_clump::generate::{
+    generate, Container, SampleSettings, SampleTarget, ShapeDistribution,
+};
 use dem::dem_clump::{ClumpDim, MassProperties};
 use dem::prelude::*;
 use dem_core::{Rotation, NO_BODY};
@@ -189,12 +191,18 @@ impl<D: LabDim> Lab<D> {
             .add(wall("glass", material.glass_friction).map_err(e)?)
             .map_err(e)?;
         // the table's default pair friction is the smaller one: set the measured wall frictions
-        for (w, mu) in [(steel, material.steel_friction), (glass, material.glass_friction)] {
+        for (w, mu) in [
+            (steel, material.steel_friction),
+            (glass, material.glass_friction),
+        ] {
             let pair = PairProperties::new(mu, 1.0, 0.0).map_err(e)?;
             mats.set_pair(particle, w, pair).map_err(e)?;
         }
         let cfg = WorldConfig::<D> {
-            local_damping: Some(LocalDamping::new(material.local_damping).map_err(|x| ExperimentError::impossible(x.to_string()))?),
+            local_damping: Some(
+                LocalDamping::new(material.local_damping)
+                    .map_err(|x| ExperimentError::impossible(x.to_string()))?,
+            ),
             depth: material.depth,
             ..WorldConfig::default()
         };
@@ -216,7 +224,12 @@ impl<D: LabDim> Lab<D> {
     }
 
     /// A rigid plane wall of `wall` material through `point` with inward normal `normal`.
-    pub fn add_plane(&mut self, point: D::Vector, normal: D::Vector, wall: MaterialId) -> Result<()> {
+    pub fn add_plane(
+        &mut self,
+        point: D::Vector,
+        normal: D::Vector,
+        wall: MaterialId,
+    ) -> Result<()> {
         let shape = WallShape::plane(point, normal)
             .map_err(|e| ExperimentError::impossible(e.to_string()))?;
         self.world
@@ -266,7 +279,12 @@ impl<D: LabDim> Lab<D> {
     /// by `seed`, particle density [`Lab::particle_density`], the world's depth) and adds it at
     /// rest. The generator does not see grains already in the world: `region` must be clear of
     /// them. Returns the number of clumps added.
-    pub fn rain(&mut self, region: &Container<D>, target: SampleTarget, seed: u64) -> Result<usize> {
+    pub fn rain(
+        &mut self,
+        region: &Container<D>,
+        target: SampleTarget,
+        seed: u64,
+    ) -> Result<usize> {
         let mut set = SampleSettings::new(self.density);
         set.depth = self.material.depth;
         set.seed = seed;
@@ -376,7 +394,11 @@ fn inside<D: Dim>(x: D::Vector, lo: D::Vector, hi: D::Vector) -> bool {
 /// (a grain cut by the boundary is in or out with probability its inside fraction); the lab's
 /// level-struck container does the same on average. Clump members are not summed: in a [`World`]
 /// each member carries its clump's whole mass.
-pub fn mass_in_box<D: Dim, L: ContactLaw<D>>(world: &World<D, L>, lo: D::Vector, hi: D::Vector) -> f64 {
+pub fn mass_in_box<D: Dim, L: ContactLaw<D>>(
+    world: &World<D, L>,
+    lo: D::Vector,
+    hi: D::Vector,
+) -> f64 {
     let clumps: f64 = world
         .clumps()
         .bodies()

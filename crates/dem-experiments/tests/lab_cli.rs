@@ -1,0 +1,74 @@
+//! The `bulk_density` and `angle_of_repose` programs through the library, as their examples run them: a tiny
+//! bulk-density calibration writes the contract's report and converges; bad flags exit with status 2.
+
+use dem_experiments::angle_of_repose::{AngleOfReposeCli, NAME as REPOSE};
+use dem_experiments::bulk_density::{run_bulk_density_program, BulkDensityCli, NAME};
+use dem_experiments::cli::{clap_exit_code, try_parse_from};
+use dem_experiments::{run, Report};
+
+/// A 50 x 50 mm corn container (about 40 grains): the report has the contract's metrics; the iteration
+/// converges to within the 0.1 % tolerance of 778 kg/m^3 (Table 1) in at most the 8 measurements allowed;
+/// the solid fraction of a settled 2D clump packing lies between 0.6 and 0.92 (below the hexagonal disc
+/// packing's 0.907 plus the clumps' overlap of members, above a loose random packing).
+#[test]
+fn tiny_bulk_density_run_converges_and_writes_the_report() {
+    let out = std::env::temp_dir().join(format!("lab-cli-bulk-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let o = out.display().to_string();
+    let cli: BulkDensityCli = try_parse_from([
+        "bulk_density",
+        "--quiet",
+        "--fidelity",
+        "quick",
+        "--threads",
+        "1",
+        "--out",
+        &o,
+        "--container",
+        "0.05,0.05",
+    ])
+    .unwrap();
+    let path = run(NAME, &cli.common, |exp| run_bulk_density_program(exp, &cli)).unwrap();
+    let r = Report::read(path).unwrap();
+    assert_eq!((r.experiment.as_str(), r.dim), ("bulk_density", 2));
+    let b = r.metric_number("bulk_density_kg_per_m3").unwrap();
+    assert!(((b - 778.0) / 778.0).abs() <= 1e-3, "bulk {b}");
+    let rho = r.metric_number("particle_density_kg_per_m3").unwrap();
+    let phi = b / rho;
+    assert!(phi > 0.6 && phi < 0.92, "solid fraction {phi}");
+    let it = r.metric_number("iterations").unwrap();
+    assert!((1.0..=8.0).contains(&it));
+    assert!(r
+        .references
+        .iter()
+        .any(|x| x.metric == "bulk_density_kg_per_m3" && x.value == 778.0));
+    for f in ["iterations.csv", "iterations.png", "container.png"] {
+        assert!(r.files.iter().any(|x| x == f), "{f} missing");
+    }
+}
+
+/// Values wrong on their own exit with status 2 naming the flag and the value.
+#[test]
+fn bad_flags_exit_2() {
+    for args in [
+        vec!["bulk_density", "--material", "sand"],
+        vec!["bulk_density", "--tolerance", "-1"],
+    ] {
+        let e = try_parse_from::<BulkDensityCli, _, _>(args.clone()).unwrap_err();
+        assert_eq!(clap_exit_code(&e), 2, "{args:?}");
+        assert!(e.to_string().contains(args[2]), "{e}");
+    }
+    let cli: BulkDensityCli = try_parse_from(["bulk_density", "--container", "0.1,-0.1"]).unwrap();
+    let e = cli.params(dem_experiments::Fidelity::Quick, 1).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(e.to_string().contains("--container") && e.to_string().contains("0.1,-0.1"));
+    for args in [
+        vec![REPOSE, "--method", "pour"],
+        vec![REPOSE, "--drop-height", "-0.1"],
+        vec![REPOSE, "--grains", "x"],
+    ] {
+        let e = try_parse_from::<AngleOfReposeCli, _, _>(args.clone()).unwrap_err();
+        assert_eq!(clap_exit_code(&e), 2, "{args:?}");
+        assert!(e.to_string().contains(args[2]), "{e}");
+    }
+}
