@@ -370,8 +370,8 @@ fn program<D: LabDim>(exp: &mut Experiment, p: &ReposeParams) -> Result<Report> 
         "profile.png",
         &LinePlot::new("Heap surface and flank fits", "s (m)", "height (m)")
             .series_xy("surface (highest per bin)", &s, &h)
-            .series_xy(&format!("left {:.1} deg", o.fit.left.angle_deg), &lx, &ly)
-            .series_xy(&format!("right {:.1} deg", o.fit.right.angle_deg), &rx, &ry),
+            .series_xy(format!("left {:.1} deg", o.fit.left.angle_deg), &lx, &ly)
+            .series_xy(format!("right {:.1} deg", o.fit.right.angle_deg), &rx, &ry),
     )?;
     // the heap with the fitted lines, drawn to scale
     let pp = &lab.world.particles;

@@ -350,7 +350,7 @@ impl<D: LabDim> Lab<D> {
             let mut q = p.clone();
             q.density = density;
             q.mass *= f;
-            q.principal_inertia = q.principal_inertia * f;
+            q.principal_inertia *= f;
             q.principal_orientation = D::Rotation::IDENTITY;
             lab.world
                 .add_clump_with_properties(
@@ -365,7 +365,7 @@ impl<D: LabDim> Lab<D> {
             let mut p2 = p.clone();
             p2.density = density;
             p2.mass *= f;
-            p2.principal_inertia = p2.principal_inertia * f;
+            p2.principal_inertia *= f;
             lab.props.push(p2);
         }
         Ok(lab)

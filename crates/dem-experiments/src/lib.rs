@@ -76,6 +76,8 @@
 //! - [`impact`]: the scene of the `impact` program (one collision), shared by its example and its tests;
 //! - [`clump_gallery`]: the `clump_gallery` program (built-in clump templates and a sampled gravel batch);
 //! - [`free_rotation`]: the `free_rotation` program (a torque-free rigid body against Euler's analytic solution);
+//! - [`lab`]: shared laboratory primitives (corn 2D / gravel 3D scene, container, rain fill, settle, mass in a
+//!   box); [`heap`]: heap surface and flank fit; [`bulk_density`], [`angle_of_repose`]: those programs;
 //! - [`fidelity`]: [`Fidelity`]; [`clock`]: the program's wall clock; [`error`]: [`ExperimentError`].
 #![warn(missing_docs)]
 
