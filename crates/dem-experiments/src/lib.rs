@@ -78,9 +78,12 @@
 //! - [`silo_2d`], [`silo_2d_program`], [`silo_flow`]: the `silo_2d` program (section 4: silo discharge, flow rate,
 //!   Beverloo fit);
 //! - [`free_rotation`]: the `free_rotation` program (a torque-free rigid body against Euler's analytic solution);
+//! - [`lab`]: shared laboratory primitives (corn 2D / gravel 3D scene, container, rain fill, settle, mass in a
+//!   box); [`heap`]: heap surface and flank fit; [`bulk_density`], [`angle_of_repose`]: those programs;
 //! - [`fidelity`]: [`Fidelity`]; [`clock`]: the program's wall clock; [`error`]: [`ExperimentError`].
 #![warn(missing_docs)]
 
+pub mod angle_of_repose;
 pub mod bulk_density;
 pub mod cli;
 pub mod clock;
@@ -90,8 +93,8 @@ pub mod error;
 pub mod experiment;
 pub mod fidelity;
 pub mod free_rotation;
-pub mod impact;
 pub mod heap;
+pub mod impact;
 pub mod lab;
 pub mod lab_scene;
 pub mod materials;
