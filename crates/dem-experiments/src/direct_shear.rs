@@ -117,16 +117,23 @@ fn seg(w: &mut CornWorld, a: DVec2, b: DVec2, m: MaterialId) -> Result<usize> {
     w.add_wall(Wall::new(s, m)).run_failed("box wall")
 }
 
-fn build_box(
-    w: &mut CornWorld,
+/// The box's dimensions, m: length `l`, height of the lower half `h`, top of the side walls `top`,
+/// and the extension `ext` of the shear-plane walls beyond each side.
+struct BoxGeometry {
     l: f64,
     h: f64,
     top: f64,
     ext: f64,
+}
+
+fn build_box(
+    w: &mut CornWorld,
+    g: &BoxGeometry,
     against: Against,
     steel: MaterialId,
     plate: MaterialId,
 ) -> Result<BoxWalls> {
+    let BoxGeometry { l, h, top, ext } = *g;
     let mut upper = vec![
         seg(w, DVec2::new(0.0, h), DVec2::new(0.0, top), steel)?,
         seg(w, DVec2::new(l, h), DVec2::new(l, top), steel)?,
@@ -171,12 +178,15 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
         _ => (h, h),
     };
     let loose = 2.4 * fill_h;
-    let walls = build_box(
-        &mut w,
+    let geometry = BoxGeometry {
         l,
         h,
-        y0 + loose + 0.1 * fill_h,
+        top: y0 + loose + 0.1 * fill_h,
         ext,
+    };
+    let walls = build_box(
+        &mut w,
+        &geometry,
         cli.against,
         mats.steel,
         plate_mat,
