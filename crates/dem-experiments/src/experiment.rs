@@ -1,7 +1,7 @@
 //! [`Experiment`]: the run context a program works in, and [`run_main`], which maps its outcome to the
 //! contract's exit statuses and last stdout line.
 
-use crate::cli::{init_thread_pool, CommonArgs};
+use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result};
 use crate::fidelity::Fidelity;
 use crate::output::{CsvWriter, LinePlot, Progress};
@@ -21,14 +21,13 @@ pub struct Experiment {
 }
 
 impl Experiment {
-    /// Starts a run: starts the wall clock if nothing did, creates the output directory (`--out`, default
-    /// `target/experiments/NAME`) and sets up rayon's global pool with `--threads`.
+    /// Starts a run: starts the wall clock if nothing did and creates the output directory (`--out`, default
+    /// `target/experiments/NAME`). The `--threads` pool is set up by [`run`], not here.
     pub fn new(name: &str, common: &CommonArgs) -> Result<Self> {
         crate::clock::start_clock();
         let out_dir = common.out_dir(name);
         crate::output::create_dir(&out_dir)?;
         let threads = common.threads();
-        init_thread_pool(threads)?;
         Ok(Self {
             name: name.to_string(),
             common: common.clone(),
@@ -166,7 +165,7 @@ impl Experiment {
 /// otherwise. A panic in `body` (a bug, or an assertion on the state) counts as a failed run: exit 1.
 pub fn run_main<F>(name: &str, common: &CommonArgs, body: F) -> !
 where
-    F: FnOnce(&mut Experiment) -> Result<Report>,
+    F: FnOnce(&mut Experiment) -> Result<Report> + Send,
 {
     exit_with(run(name, common, body))
 }
@@ -174,10 +173,18 @@ where
 /// [`run_main`] without the exit: the report's path, or the error. For tests of a program's body.
 pub fn run<F>(name: &str, common: &CommonArgs, body: F) -> Result<PathBuf>
 where
-    F: FnOnce(&mut Experiment) -> Result<Report>,
+    F: FnOnce(&mut Experiment) -> Result<Report> + Send,
 {
     let mut exp = Experiment::new(name, common)?;
-    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| body(&mut exp)));
+    // A pool of its own rather than rayon's global one: a process (a test binary, a calibration) may run
+    // several experiments with different `--threads`, and results do not depend on the count anyway.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(exp.threads.max(1))
+        .thread_name(|i| format!("dem-worker-{i}"))
+        .build()
+        .map_err(|e| ExperimentError::ThreadPool(format!("{} threads: {e}", exp.threads)))?;
+    let outcome =
+        pool.install(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| body(&mut exp))));
     let report = match outcome {
         Ok(r) => r?,
         Err(panic) => {

@@ -6,35 +6,13 @@
 use dem_experiments::cli::{clap_exit_code, try_parse_from};
 use dem_experiments::direct_shear::{run_direct_shear, DirectShearCli, NAME};
 use dem_experiments::{run, Metric, Report};
-use std::path::PathBuf;
-
-fn dir(name: &str) -> PathBuf {
-    std::env::temp_dir().join(format!(
-        "direct-shear-cli-test-{}-{name}",
-        std::process::id()
-    ))
-}
+mod common;
 
 fn go(name: &str, extra: &[&str]) -> Report {
-    let out = dir(name);
-    let _ = std::fs::remove_dir_all(&out);
-    let mut args: Vec<String> = [
-        "direct_shear",
-        "--quiet",
-        "--fidelity",
-        "quick",
-        "--threads",
-        "1",
-        "--length",
-        "0.09",
-        "--out",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    args.push(out.display().to_string());
-    args.extend(extra.iter().map(|s| s.to_string()));
-    let cli: DirectShearCli = try_parse_from(args).expect("valid flags");
+    let mut args = vec!["--length", "0.09"];
+    args.extend_from_slice(extra);
+    let cli: DirectShearCli =
+        try_parse_from(common::quick_args("direct_shear", name, &args)).expect("valid flags");
     let path = run(NAME, &cli.common, |exp| run_direct_shear(exp, &cli)).expect("the run succeeds");
     Report::read(path).unwrap()
 }

@@ -5,33 +5,14 @@
 use dem_experiments::cli::{clap_exit_code, try_parse_from};
 use dem_experiments::free_rotation::{run_free_rotation, FreeRotationCli, NAME};
 use dem_experiments::{run, Report};
-use std::path::PathBuf;
+mod common;
 
-fn dir(name: &str) -> PathBuf {
-    std::env::temp_dir().join(format!(
-        "free-rotation-cli-test-{}-{name}",
-        std::process::id()
-    ))
+fn dir(name: &str) -> std::path::PathBuf {
+    common::out_dir("free_rotation", name)
 }
 
 fn parse(name: &str, extra: &[&str]) -> FreeRotationCli {
-    let out = dir(name);
-    let _ = std::fs::remove_dir_all(&out);
-    let mut args: Vec<String> = [
-        "free_rotation",
-        "--quiet",
-        "--fidelity",
-        "quick",
-        "--threads",
-        "1",
-        "--out",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    args.push(out.display().to_string());
-    args.extend(extra.iter().map(|s| s.to_string()));
-    try_parse_from(args).expect("valid flags")
+    try_parse_from(common::quick_args("free_rotation", name, extra)).expect("valid flags")
 }
 
 fn go(name: &str, extra: &[&str]) -> Report {

@@ -9,30 +9,14 @@ use dem::dem_contact::{
 use dem_experiments::cli::{clap_exit_code, try_parse_from};
 use dem_experiments::impact::{run_impact, ImpactCli, NAME};
 use dem_experiments::{run, Metric, Report};
-use std::path::PathBuf;
+mod common;
 
-fn dir(name: &str) -> PathBuf {
-    std::env::temp_dir().join(format!("impact-cli-test-{}-{name}", std::process::id()))
+fn dir(name: &str) -> std::path::PathBuf {
+    common::out_dir("impact", name)
 }
 
 fn parse(name: &str, extra: &[&str]) -> ImpactCli {
-    let out = dir(name);
-    let _ = std::fs::remove_dir_all(&out);
-    let mut args: Vec<String> = [
-        "impact",
-        "--quiet",
-        "--fidelity",
-        "quick",
-        "--threads",
-        "1",
-        "--out",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    args.push(out.display().to_string());
-    args.extend(extra.iter().map(|s| s.to_string()));
-    try_parse_from(args).expect("valid flags")
+    try_parse_from(common::quick_args("impact", name, extra)).expect("valid flags")
 }
 
 fn impact(name: &str, extra: &[&str]) -> Report {

@@ -5,6 +5,7 @@ use dem_experiments::angle_of_repose::{AngleOfReposeCli, NAME as REPOSE};
 use dem_experiments::bulk_density::{run_bulk_density_program, BulkDensityCli, NAME};
 use dem_experiments::cli::{clap_exit_code, try_parse_from};
 use dem_experiments::{run, Report};
+mod common;
 
 /// A 50 x 50 mm corn container (about 40 grains): the report has the contract's metrics; the iteration
 /// converges to within the 0.1 % tolerance of 778 kg/m^3 (Table 1) in at most the 8 measurements allowed;
@@ -12,21 +13,11 @@ use dem_experiments::{run, Report};
 /// packing's 0.907 plus the clumps' overlap of members, above a loose random packing).
 #[test]
 fn tiny_bulk_density_run_converges_and_writes_the_report() {
-    let out = std::env::temp_dir().join(format!("lab-cli-bulk-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
-    let o = out.display().to_string();
-    let cli: BulkDensityCli = try_parse_from([
+    let cli: BulkDensityCli = try_parse_from(common::quick_args(
         "bulk_density",
-        "--quiet",
-        "--fidelity",
-        "quick",
-        "--threads",
-        "1",
-        "--out",
-        &o,
-        "--container",
-        "0.05,0.05",
-    ])
+        "tiny",
+        &["--container", "0.05,0.05"],
+    ))
     .unwrap();
     let path = run(NAME, &cli.common, |exp| run_bulk_density_program(exp, &cli)).unwrap();
     let r = Report::read(path).unwrap();

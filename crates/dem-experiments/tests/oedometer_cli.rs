@@ -4,6 +4,7 @@
 use dem_experiments::cli::{clap_exit_code, try_parse_from};
 use dem_experiments::oedometer::{run_oedometer, OedometerCli, NAME};
 use dem_experiments::{run, Metric, Report};
+mod common;
 
 /// Two cycles to 80 kPa: the contract's metrics, files and references are there; each cycle has a positive
 /// finite modulus; the floor carries at most the platen load plus the grains' weight (side-wall friction can
@@ -11,25 +12,11 @@ use dem_experiments::{run, Metric, Report};
 /// averaging) and more than half of it.
 #[test]
 fn small_specimen_run_writes_the_contract() {
-    let out = std::env::temp_dir().join(format!("oedometer-cli-test-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
-    let out = out.display().to_string();
-    let cli: OedometerCli = try_parse_from([
+    let cli: OedometerCli = try_parse_from(common::quick_args(
         "oedometer",
-        "--quiet",
-        "--fidelity",
-        "quick",
-        "--threads",
-        "1",
-        "--width",
-        "0.06",
-        "--height",
-        "0.025",
-        "--cycles",
-        "2",
-        "--out",
-        &out,
-    ])
+        "small",
+        &["--width", "0.06", "--height", "0.025", "--cycles", "2"],
+    ))
     .expect("valid flags");
     let path = run(NAME, &cli.common, |exp| run_oedometer(exp, &cli)).expect("the run succeeds");
     let r = Report::read(path).unwrap();

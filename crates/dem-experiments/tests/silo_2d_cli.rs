@@ -5,30 +5,14 @@
 use dem_experiments::cli::{clap_exit_code, try_parse_from};
 use dem_experiments::silo_2d::{run_silo_2d, Silo2dCli, NAME};
 use dem_experiments::{run, Metric, Report};
-use std::path::PathBuf;
+mod common;
 
-fn dir(name: &str) -> PathBuf {
-    std::env::temp_dir().join(format!("silo-2d-cli-test-{}-{name}", std::process::id()))
+fn dir(name: &str) -> std::path::PathBuf {
+    common::out_dir("silo_2d", name)
 }
 
 fn parse(name: &str, extra: &[&str]) -> Silo2dCli {
-    let out = dir(name);
-    let _ = std::fs::remove_dir_all(&out);
-    let mut args: Vec<String> = [
-        "silo_2d",
-        "--quiet",
-        "--fidelity",
-        "quick",
-        "--threads",
-        "1",
-        "--out",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    args.push(out.display().to_string());
-    args.extend(extra.iter().map(|s| s.to_string()));
-    try_parse_from(args).expect("valid flags")
+    try_parse_from(common::quick_args("silo_2d", name, extra)).expect("valid flags")
 }
 
 fn arr(r: &Report, m: &str) -> Vec<f64> {
