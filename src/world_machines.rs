@@ -100,24 +100,33 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         self.machines.as_ref().map_or(&[], |m| &m.servos)
     }
 
-    /// Mass (kg) of the particles whose centres lie in the box `[lo, hi]` of body `body`'s frame
-    /// (relative to its centre of mass, principal axes): the payload of a bucket (Figure 25).
+    /// Mass (kg) inside the box `[lo, hi]` of body `body`'s frame (relative to its centre of mass,
+    /// principal axes): the payload of a bucket (Figure 25). A free particle counts when its centre
+    /// is inside, a clump when its centre of mass is (its members, which each carry the clump's
+    /// whole mass, are not summed). 0 for a body index that does not exist.
     pub fn mass_in_body_box(&self, body: usize, lo: D::Vector, hi: D::Vector) -> f64 {
         let Some(b) = self.bodies().get(body) else {
             return 0.0;
         };
         let frame = MeshWall::<D>::frame(b.state.position, b.state.orientation);
         let (lo, hi) = (D::to_3d(lo), D::to_3d(hi));
+        let inside = |x: D::Vector| {
+            let x = frame.to_local(x);
+            (0..D::N).all(|k| x[k] >= lo[k] && x[k] <= hi[k])
+        };
+        let clumps: f64 = self
+            .clumps()
+            .bodies()
+            .iter()
+            .filter(|c| inside(c.position))
+            .map(|c| c.mass)
+            .sum();
         let p = &self.particles;
-        let mut m = 0.0;
-        for i in 0..p.len() {
-            let x = frame.to_local(p.position[i]);
-            let inside = (0..D::N).all(|k| x[k] >= lo[k] && x[k] <= hi[k]);
-            if inside {
-                m += p.mass[i];
-            }
-        }
-        m
+        let free: f64 = (0..p.len())
+            .filter(|&i| p.body[i] == dem_core::NO_BODY && inside(p.position[i]))
+            .map(|i| p.mass[i])
+            .sum();
+        clumps + free
     }
 
     pub(crate) fn resolve_machine_params(&mut self) -> Result<(), SimulationError> {

@@ -353,3 +353,53 @@ fn corn_sample_rains_into_a_box_and_settles() {
         }
     }
 }
+
+/// A bucket's payload counts a clump once, by its centre of mass, in the box of a rotated body's frame:
+/// a two-disc corn clump whose centre of mass is inside counts its mass once (its two members each carry
+/// the clump's whole mass); one whose centre of mass is outside counts nothing even with a disc poking
+/// in; a free disc counts by its centre. Exact sums (1e-15 relative).
+#[test]
+fn payload_in_a_body_box_counts_each_clump_once_by_its_centre_of_mass() {
+    use dem::dem_integrator::RigidBody;
+    use dem::Body;
+    let (mut w, m) = world::<D2>(material(1e5, 0.3, 0.5), WorldConfig::zero_gravity());
+    let (centre, angle) = (DVec2::new(0.5, 0.4), 0.3);
+    let body = Body::new(RigidBody::new(2.0, 0.01, centre, angle).unwrap());
+    let b = w.add_body(body, &[]).unwrap();
+    let to_world = |x: DVec2| centre + DVec2::from_angle(angle).rotate(x);
+    let corn = dem::dem_clump::builtin::corn();
+    // the box [-0.05, 0.05] x [-0.03, 0.03] of the body frame
+    let (lo, hi) = (DVec2::new(-0.05, -0.03), DVec2::new(0.05, 0.03));
+    w.add_clump(
+        &corn,
+        to_world(DVec2::new(0.0, 0.0)),
+        angle,
+        DVec2::ZERO,
+        0.0,
+        m,
+    )
+    .unwrap();
+    // centre of mass 2 mm outside the right side, its 4 mm disc pointing back in
+    w.add_clump(
+        &corn,
+        to_world(DVec2::new(0.052, 0.0)),
+        angle + std::f64::consts::PI,
+        DVec2::ZERO,
+        0.0,
+        m,
+    )
+    .unwrap();
+    w.add_ball(to_world(DVec2::new(-0.03, 0.02)), DVec2::ZERO, 0.003, m)
+        .unwrap();
+    let clumps = w.clumps().bodies();
+    let ball = w.particles.mass[w.particles.len() - 1];
+    let expected = clumps[0].mass + ball;
+    let got = w.mass_in_body_box(b, lo, hi);
+    assert!((got / expected - 1.0).abs() < 1e-15, "{got} vs {expected}");
+    // the second clump has a member inside the box
+    let frame_x = |x: DVec2| DVec2::from_angle(-angle).rotate(x - centre);
+    let poking = (0..w.particles.len())
+        .filter(|&i| w.particles.body[i] == 1)
+        .any(|i| frame_x(w.particles.position[i]).x < hi.x);
+    assert!(poking, "the second clump should reach into the box");
+}

@@ -75,6 +75,8 @@
 //! - [`experiment`]: [`Experiment`], [`run_main`];
 //! - [`impact`]: the scene of the `impact` program (one collision), shared by its example and its tests;
 //! - [`clump_gallery`]: the `clump_gallery` program (built-in clump templates and a sampled gravel batch);
+//! - [`bucket_2d`]: the `bucket_2d` program (section 5: a bucket dragged through a corn bed, drag force, payload,
+//!   free surface and particle displacement ratio pictures);
 //! - [`silo_2d`], [`silo_2d_program`], [`silo_flow`]: the `silo_2d` program (section 4: silo discharge, flow rate,
 //!   Beverloo fit);
 //! - [`free_rotation`]: the `free_rotation` program (a torque-free rigid body against Euler's analytic solution);
@@ -84,6 +86,7 @@
 #![warn(missing_docs)]
 
 pub mod angle_of_repose;
+pub mod bucket_2d;
 pub mod bulk_density;
 pub mod cli;
 pub mod clock;

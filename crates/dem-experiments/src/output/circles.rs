@@ -5,13 +5,14 @@ use crate::error::{ExperimentError, Result};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
-const COLOURS: [RGBColor; 6] = [
+const COLOURS: [RGBColor; 7] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
     RGBColor(214, 39, 40),
     RGBColor(148, 103, 189),
     RGBColor(140, 86, 75),
+    RGBColor(0, 0, 0),
 ];
 
 /// One panel: circles `(x, y, radius, colour index)` in data units (m), a title and text lines under it.
@@ -19,7 +20,7 @@ const COLOURS: [RGBColor; 6] = [
 pub struct CirclePanel {
     /// Title of the panel.
     pub title: String,
-    /// Circles: centre x, centre y, radius (m), colour index (cycled over six colours).
+    /// Circles: centre x, centre y, radius (m), colour index (cycled over seven colours: six hues, then black, index 6, for outlines).
     pub circles: Vec<(f64, f64, f64, usize)>,
     /// Lines of text written in the panel's upper left corner.
     pub notes: Vec<String>,
