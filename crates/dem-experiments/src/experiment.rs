@@ -6,6 +6,11 @@ use crate::error::{ExperimentError, Result};
 use crate::fidelity::Fidelity;
 use crate::output::{CsvWriter, LinePlot, Progress};
 use crate::report::Report;
+use dem::dem_contact::ContactLaw;
+use dem::{World, WorldState};
+use dem_core::Dim;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -148,6 +153,100 @@ impl Experiment {
         self.path(&format!("checkpoint_step{step:010}.{ext}"))
     }
 
+    /// Writes a program checkpoint after the world's current step: the [`World`]'s state plus the program's
+    /// `protocol` state (phase, loop counters, the series recorded so far), with `inputs` (see
+    /// [`run_inputs`]) so that a resume with other inputs is refused. Binary (postcard), written to
+    /// [`Experiment::checkpoint_path`] (`checkpoint_stepNNNNNNNNNN.ckpt`) through a temporary file and a
+    /// rename ([`dem::write_atomically`]): a kill mid-write leaves the previous checkpoints intact. Records
+    /// the file and returns its path.
+    pub fn save_checkpoint<D: Dim, L: ContactLaw<D>, P: Serialize>(
+        &mut self,
+        world: &mut World<D, L>,
+        inputs: &str,
+        protocol: &P,
+    ) -> Result<PathBuf> {
+        let encode = |what: &str, e: postcard::Error| {
+            ExperimentError::run_failed(format!("checkpoint: encoding the {what}: {e}"))
+        };
+        let state = world
+            .state()
+            .map_err(|e| ExperimentError::run_failed(format!("checkpoint: {e}")))?;
+        let file = ProgramCheckpoint {
+            magic: CHECKPOINT_MAGIC.into(),
+            version: PROGRAM_CHECKPOINT_VERSION,
+            experiment: self.name.clone(),
+            inputs: inputs.to_string(),
+            step: world.steps(),
+            time_s: world.time(),
+            world: postcard::to_stdvec(&state).map_err(|e| encode("world", e))?,
+            protocol: postcard::to_stdvec(protocol).map_err(|e| encode("protocol", e))?,
+        };
+        let bytes = postcard::to_stdvec(&file).map_err(|e| encode("file", e))?;
+        let path = self.checkpoint_path(world.steps(), "ckpt");
+        dem::write_atomically(&path, &bytes)
+            .map_err(|e| ExperimentError::run_failed(format!("checkpoint: {e}")))?;
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        self.record_file(&name);
+        Ok(path)
+    }
+
+    /// The checkpoint of `--resume`, if given: the world state to [`World::restore`] into the program's
+    /// rebuilt scene, and the program's protocol state. A file that is no checkpoint, or one of another
+    /// program, is refused naming `--resume` and the file (exit status 2); one written with other `inputs`
+    /// too, saying which differ (exit status 2: the flag's value does not fit the other flags' run).
+    pub fn resume<D: Dim, H, P>(&self, inputs: &str) -> Result<Option<Resumed<D, H, P>>>
+    where
+        H: Serialize + DeserializeOwned,
+        P: DeserializeOwned,
+    {
+        let Some(path) = self.common.resume.as_ref() else {
+            return Ok(None);
+        };
+        let bad = |why: String| ExperimentError::bad_flag("--resume", path.display(), why);
+        let bytes = std::fs::read(path).map_err(|e| bad(e.to_string()))?;
+        let file: ProgramCheckpoint = postcard::from_bytes(&bytes)
+            .ok()
+            .filter(|f: &ProgramCheckpoint| f.magic == CHECKPOINT_MAGIC)
+            .ok_or_else(|| bad("not a checkpoint of an experiment program".into()))?;
+        if file.version != PROGRAM_CHECKPOINT_VERSION {
+            return Err(bad(format!(
+                "checkpoint layout version {} (this build reads {PROGRAM_CHECKPOINT_VERSION})",
+                file.version
+            )));
+        }
+        if file.experiment != self.name {
+            return Err(bad(format!(
+                "a checkpoint of '{}', not of '{}'",
+                file.experiment, self.name
+            )));
+        }
+        if file.inputs != inputs {
+            return Err(bad(format!(
+                "the checkpoint was written with other inputs: it has {}, the flags give {inputs}",
+                file.inputs
+            )));
+        }
+        let world = postcard::from_bytes(&file.world)
+            .map_err(|e| bad(format!("world state unreadable: {e}")))?;
+        let protocol = postcard::from_bytes(&file.protocol)
+            .map_err(|e| bad(format!("program state unreadable: {e}")))?;
+        Ok(Some(Resumed {
+            step: file.step,
+            time_s: file.time_s,
+            world,
+            protocol,
+        }))
+    }
+
+    /// When to write checkpoints from simulated time `now` (s) on: every `--checkpoint-every` seconds
+    /// counted from `origin` (the time the checkpointed phase started). None without the flag.
+    pub fn checkpoint_schedule(&self, origin: f64, now: f64) -> CheckpointSchedule {
+        CheckpointSchedule::new(self.common.checkpoint_every, origin, now)
+    }
+
     /// Lists the recorded files in `report`, sets its `wall_seconds` from the program's clock, and writes
     /// `out_dir/report.json`. Returns its path.
     pub fn finish(&self, mut report: Report) -> Result<PathBuf> {
@@ -155,6 +254,83 @@ impl Experiment {
             report.file(f.clone());
         }
         report.finish(&self.out_dir)
+    }
+}
+
+/// Marks a program checkpoint file (so that another file given to `--resume` is named as such).
+const CHECKPOINT_MAGIC: &str = "dem-experiments checkpoint";
+
+/// Layout version of [`Experiment::save_checkpoint`]'s files; another version is refused.
+pub const PROGRAM_CHECKPOINT_VERSION: u32 = 1;
+
+/// What a program checkpoint file holds (postcard).
+#[derive(Debug, Serialize, Deserialize)]
+struct ProgramCheckpoint {
+    magic: String,
+    version: u32,
+    experiment: String,
+    inputs: String,
+    step: u64,
+    time_s: f64,
+    /// postcard of the [`WorldState`].
+    world: Vec<u8>,
+    /// postcard of the program's protocol state.
+    protocol: Vec<u8>,
+}
+
+/// A checkpoint read back by [`Experiment::resume`].
+#[derive(Debug)]
+pub struct Resumed<D: Dim, H: Serialize + DeserializeOwned, P> {
+    /// The world's step count at the checkpoint.
+    pub step: u64,
+    /// The world's simulated time at the checkpoint, s.
+    pub time_s: f64,
+    /// The world's state, for [`World::restore`].
+    pub world: WorldState<D, H>,
+    /// The program's protocol state.
+    pub protocol: P,
+}
+
+/// The inputs that determine a run, as text, for [`Experiment::save_checkpoint`] and
+/// [`Experiment::resume`]: `program` (a program's own flags, `Debug`-formatted) with the common flags that
+/// do not change the results (`--out`, `--threads`, `--quiet`, `--checkpoint-every`, `--resume`) left out.
+pub fn run_inputs(common: &CommonArgs, program: &impl std::fmt::Debug) -> String {
+    format!(
+        "fidelity {:?}, seed {}, dim {:?}; {program:?}",
+        common.fidelity, common.seed, common.dim
+    )
+}
+
+/// When a checkpoint is due: every `every` seconds of simulated time after `origin`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CheckpointSchedule {
+    every: Option<f64>,
+    next: f64,
+}
+
+impl CheckpointSchedule {
+    /// The schedule `origin + k every` (k = 1, 2, ...), from the first time after `now` on (a resumed run
+    /// passes its checkpoint's time, so the one it resumed from is not written again). `every = None`:
+    /// never due.
+    pub fn new(every: Option<f64>, origin: f64, now: f64) -> Self {
+        let next = every.map_or(f64::INFINITY, |e| {
+            let k = ((now - origin) / e).floor().max(0.0) + 1.0;
+            origin + k * e
+        });
+        Self { every, next }
+    }
+
+    /// Whether a checkpoint is due at simulated time `t` (s); if so, the next one is scheduled after `t`.
+    pub fn due(&mut self, t: f64) -> bool {
+        match self.every {
+            Some(e) if t >= self.next => {
+                while self.next <= t {
+                    self.next += e;
+                }
+                true
+            }
+            _ => false,
+        }
     }
 }
 

@@ -108,7 +108,7 @@ pub fn corn_world(
 }
 
 /// What [`fill_corn_local`] did.
-#[derive(Copy, Clone, Debug, PartialEq)]
+#[derive(Copy, Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FillOutcome {
     /// Clumps added.
     pub clumps: usize,

@@ -103,8 +103,32 @@ fn platen_y(w: &CornWorld, i: usize) -> f64 {
     }
 }
 
+/// The state of the loading loop: what a checkpoint holds beside the world.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+struct Loading {
+    fill: crate::lab_scene::FillOutcome,
+    /// The time step, s.
+    dt: f64,
+    /// Platen height at the start of loading, m.
+    y_start: f64,
+    /// Time loading started, s (the origin of the checkpoint schedule).
+    t0: f64,
+    rows: Vec<Row>,
+    cycle: usize,
+    loading: bool,
+    /// Platen and floor force summed over the current sample, N.
+    acc: f64,
+    acc_floor: f64,
+    /// Steps in the current sample.
+    k: u64,
+    /// Steps of loading so far.
+    steps: u64,
+    peak_travel: Vec<f64>,
+    floor_ratio: Vec<f64>,
+}
+
 /// One output sample of the test.
-#[derive(Copy, Clone, Debug, Default)]
+#[derive(Copy, Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 struct Row {
     time: f64,
     travel: f64,
@@ -142,24 +166,36 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
     let bulk = material
         .target("bulk_density_kg_per_m3")
         .map_or(778.0, |t| t.value);
+    let inputs = {
+        let mut key = cli.clone();
+        key.common = CommonArgs::default();
+        crate::experiment::run_inputs(exp.common(), &key)
+    };
+    let resumed = exp.resume::<dem_core::D2, _, Loading>(&inputs)?;
     let progress = exp.progress(1, "filling");
-    let fill = fill_corn_local(
-        &mut w,
-        mats.grain,
-        &material,
-        (0.0, wd),
-        0.0,
-        2.4 * ht,
-        bulk * wd * ht * material.depth,
-        exp.seed(),
-        3.0,
-    )?;
+    let fill = match &resumed {
+        Some(r) => r.protocol.fill,
+        None => fill_corn_local(
+            &mut w,
+            mats.grain,
+            &material,
+            (0.0, wd),
+            0.0,
+            2.4 * ht,
+            bulk * wd * ht * material.depth,
+            exp.seed(),
+            3.0,
+        )?,
+    };
     if !fill.settled {
         return Err(ExperimentError::run_failed(
             "the fill did not settle within 3 s",
         ));
     }
-    let dt = w.dt().run_failed("time step")?;
+    let dt = match &resumed {
+        Some(r) => r.protocol.dt,
+        None => w.dt().run_failed("time step")?,
+    };
     let area = wd * material.depth;
     let platen = w
         .add_wall(Wall::new(
@@ -167,70 +203,84 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
             mats.steel,
         ))
         .run_failed("platen")?;
-    let y_start = platen_y(&w, platen);
     let every = (1e-5 / (v * dt)).ceil().max(1.0) as u64;
     // an upper bound of the steps: 30 % strain per leg
     let max_steps = ((0.3 * ht * 2.0 * cli.cycles as f64 + fill.top) / (v * dt)).ceil() as u64;
     progress.set_total(max_steps);
     progress.set_message("compressing");
-    let checkpoint_steps = exp
-        .common()
-        .checkpoint_every
-        .map(|s| (s / dt).round().max(1.0) as u64);
-    let mut rows: Vec<Row> = Vec::new();
-    let (mut cycle, mut loading) = (0usize, true);
-    let (mut acc, mut k, mut steps) = (0.0, 0u64, 0u64);
-    let mut peak_travel = Vec::new();
-    let mut floor_ratio = Vec::new();
-    let mut acc_floor = 0.0;
-    w.walls[platen].velocity = DVec2::new(0.0, -v);
-    while cycle < cli.cycles {
-        if steps >= max_steps {
+    let mut st = match resumed {
+        Some(r) => {
+            // the scene as built (materials, walls), the state of the checkpoint
+            w.restore(r.world).run_failed("--resume")?;
+            r.protocol
+        }
+        None => {
+            w.walls[platen].velocity = DVec2::new(0.0, -v);
+            Loading {
+                fill,
+                dt,
+                y_start: platen_y(&w, platen),
+                t0: w.time(),
+                rows: Vec::new(),
+                cycle: 0,
+                loading: true,
+                acc: 0.0,
+                acc_floor: 0.0,
+                k: 0,
+                steps: 0,
+                peak_travel: Vec::new(),
+                floor_ratio: Vec::new(),
+            }
+        }
+    };
+    let mut checkpoints = exp.checkpoint_schedule(st.t0, w.time());
+    let y_start = st.y_start;
+    while st.cycle < cli.cycles {
+        if st.steps >= max_steps {
             return Err(ExperimentError::run_failed(format!(
-                "no 80 kPa after {steps} steps (cycle {}, {})",
-                cycle + 1,
-                if loading { "loading" } else { "unloading" }
+                "no 80 kPa after {} steps (cycle {}, {})",
+                st.steps,
+                st.cycle + 1,
+                if st.loading { "loading" } else { "unloading" }
             )));
         }
         w.step().run_failed("compression")?;
-        steps += 1;
-        acc += w.walls[platen].force.y;
-        acc_floor -= w.walls[floor].force.y;
-        k += 1;
-        if k == every {
-            let s = acc / k as f64 / area;
-            rows.push(Row {
+        st.steps += 1;
+        st.acc += w.walls[platen].force.y;
+        st.acc_floor -= w.walls[floor].force.y;
+        st.k += 1;
+        if st.k == every {
+            let s = st.acc / st.k as f64 / area;
+            st.rows.push(Row {
                 time: w.time(),
                 travel: y_start - platen_y(&w, platen),
                 stress: s,
-                cycle: cycle + 1,
-                loading,
+                cycle: st.cycle + 1,
+                loading: st.loading,
             });
-            if loading && s >= cli.peak_stress_pa {
-                loading = false;
-                peak_travel.push(y_start - platen_y(&w, platen));
-                floor_ratio.push(acc_floor / acc);
+            if st.loading && s >= cli.peak_stress_pa {
+                st.loading = false;
+                st.peak_travel.push(y_start - platen_y(&w, platen));
+                st.floor_ratio.push(st.acc_floor / st.acc);
                 w.walls[platen].velocity = DVec2::new(0.0, v);
-            } else if !loading && s <= UNLOAD_STRESS {
-                loading = true;
-                cycle += 1;
+            } else if !st.loading && s <= UNLOAD_STRESS {
+                st.loading = true;
+                st.cycle += 1;
                 w.walls[platen].velocity = DVec2::new(0.0, -v);
             }
-            (acc, acc_floor, k) = (0.0, 0.0, 0);
-            progress.set_position(steps);
+            (st.acc, st.acc_floor, st.k) = (0.0, 0.0, 0);
+            progress.set_position(st.steps);
         }
-        if let Some(c) = checkpoint_steps {
-            if steps % c == 0 {
-                let path = exp.checkpoint_path(w.steps(), "ckpt");
-                w.save_checkpoint(&path).run_failed("checkpoint")?;
-                let name = path
-                    .file_name()
-                    .map(|n| n.to_string_lossy().into_owned())
-                    .unwrap_or_default();
-                exp.record_file(&name);
-            }
+        if checkpoints.due(w.time()) {
+            exp.save_checkpoint(&mut w, &inputs, &st)?;
         }
     }
+    let Loading {
+        rows,
+        peak_travel,
+        floor_ratio,
+        ..
+    } = st;
     progress.finish();
     // zero strain where the platen first carried UNLOAD_STRESS
     let first = rows

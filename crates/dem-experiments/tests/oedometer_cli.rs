@@ -62,10 +62,67 @@ fn bad_flags_exit_2() {
         assert!(e.to_string().contains(value), "{e}");
     }
     let cli =
-        try_parse_from::<OedometerCli, _, _>(["oedometer", "--peak-stress-pa", "5e4"]).unwrap();
+        try_parse_from::<OedometerCli, _, _>([
+        "oedometer",
+        "--threads",
+        "1",
+        "--peak-stress-pa",
+        "5e4",
+    ])
+    .unwrap();
     let e = dem_experiments::run("oedometer", &cli.common, |exp| {
         dem_experiments::oedometer::run_oedometer(exp, &cli)
     })
     .unwrap_err();
     assert_eq!(e.exit_code(), 2);
+}
+
+/// `--checkpoint-every` during loading, then `--resume` from a checkpoint in the middle: the resumed run's
+/// metrics and `stress_strain.csv` are the same bits as the run that wrote the checkpoints; a checkpoint
+/// written with other inputs is refused (exit 2, naming `--resume`).
+#[test]
+fn resumed_run_gives_the_same_bits() {
+    let base = std::env::temp_dir().join(format!("oedometer-resume-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    let go = |name: &str, extra: &[&str]| {
+        let out = base.join(name).display().to_string();
+        let mut args = vec![
+            "oedometer",
+            "--quiet",
+            "--fidelity",
+            "quick",
+            "--threads",
+            "1",
+            "--width",
+            "0.06",
+            "--height",
+            "0.025",
+            "--cycles",
+            "1",
+            "--out",
+            &out,
+        ];
+        args.extend_from_slice(extra);
+        let cli: OedometerCli = try_parse_from(args).expect("valid flags");
+        run(NAME, &cli.common, |exp| run_oedometer(exp, &cli))
+    };
+    let full = Report::read(go("full", &["--checkpoint-every", "0.02"]).unwrap()).unwrap();
+    let mut ckpts: Vec<&String> = full
+        .files
+        .iter()
+        .filter(|f| f.contains("checkpoint"))
+        .collect();
+    ckpts.sort();
+    assert!(ckpts.len() >= 2, "{:?}", full.files);
+    let middle = base.join("full").join(ckpts[ckpts.len() / 2]);
+    let m = middle.display().to_string();
+    let resumed = Report::read(go("resumed", &["--resume", &m]).unwrap()).unwrap();
+    assert_eq!(full.metrics, resumed.metrics);
+    assert_eq!(full.steps, resumed.steps);
+    assert!(resumed.steps > 0);
+    let csv = |d: &str| std::fs::read(base.join(d).join("stress_strain.csv")).unwrap();
+    assert_eq!(csv("full"), csv("resumed"));
+    let e = go("other", &["--resume", &m, "--peak-stress-pa", "9e4"]).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(e.to_string().contains("--resume"), "{e}");
 }
