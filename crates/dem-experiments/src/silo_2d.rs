@@ -145,6 +145,67 @@ const GATE_PARKED_Y: f64 = -50.0;
 /// size is set from the target height and an assumed packing fraction instead of removing the grains above it
 /// (the world has no particle removal): the measured fill height is reported.
 pub fn fill_silo_by_rain(spec: &SiloSpec) -> Result<FilledSilo> {
+    let (mut world, (corn, glass)) = empty_silo(spec)?;
+    let m = &spec.material;
+    // the sample, over the whole width, in a box whose area holds it at the loose fraction
+    let shapes = ShapeDistribution::single(builtin::corn(), builtin::corn_size());
+    let mut settings = SampleSettings::new(m.particle_density);
+    settings.depth = spec.depth;
+    settings.seed = spec.seed;
+    let (half, bottom, box_height, top) = fill_box(spec);
+    let container = Container::<D2>::Box {
+        min: DVec2::new(-half, bottom),
+        max: DVec2::new(half, bottom + box_height),
+    };
+    let solid_area = spec.packing_fraction * spec.width * spec.fill_height;
+    let target = SampleTarget::Mass(solid_area * spec.depth * m.particle_density);
+    let sample = generate(&shapes, &container, target, &settings).impossible("silo fill sample")?;
+    world.add_sample(&sample, corn).run_failed("add sample")?;
+
+    // fall time of the top of the box at the damped acceleration (1 - alpha) g
+    let fall = (2.0 * top / ((1.0 - spec.fill_damping) * G)).sqrt();
+    let settled = world
+        .run_until_settled(0.01, fall, fall + 4.0)
+        .run_failed("silo fill")?;
+    let fill_time = world.time();
+
+    let (mass, height) = silo_mass_and_height(&world, spec.width);
+    let bulk_density = mass / (spec.width * height * spec.depth);
+    let dy = height / spec.layers as f64;
+    let clump_layer = world
+        .clumps()
+        .bodies()
+        .iter()
+        .map(|b| ((b.position.y / dy).floor().max(0.0) as usize).min(spec.layers - 1))
+        .collect();
+    Ok(FilledSilo {
+        world,
+        spec: spec.clone(),
+        clump_layer,
+        mass,
+        height,
+        bulk_density,
+        fill_time,
+        settled,
+        materials: (corn, glass),
+    })
+}
+
+/// The fill box: half the width, its bottom, its height and the top of the silo walls, m.
+fn fill_box(spec: &SiloSpec) -> (f64, f64, f64, f64) {
+    let half = 0.5 * spec.width;
+    let solid_area = spec.packing_fraction * spec.width * spec.fill_height;
+    let box_height = solid_area / (spec.loose_fraction * spec.width);
+    let bottom = 0.02;
+    (half, bottom, box_height, bottom + box_height + 0.05)
+}
+
+/// The silo of `spec` before the fill: materials (corn, glass), contact law, configuration (with the fill
+/// damping) and the closed silo's walls, no grains. [`fill_silo_by_rain`] fills it; a resumed run restores
+/// a checkpoint's state into it.
+pub fn empty_silo(
+    spec: &SiloSpec,
+) -> Result<(World<D2, LinearSpringDashpot>, (MaterialId, MaterialId))> {
     let m = &spec.material;
     let mut mats = MaterialTable::new();
     let corn = mats
@@ -179,23 +240,7 @@ pub fn fill_silo_by_rain(spec: &SiloSpec) -> Result<FilledSilo> {
     };
     let mut world = World::new(law, mats, cfg).run_failed("world")?;
 
-    // the sample, over the whole width, in a box whose area holds it at the loose fraction
-    let shapes = ShapeDistribution::single(builtin::corn(), builtin::corn_size());
-    let mut settings = SampleSettings::new(m.particle_density);
-    settings.depth = spec.depth;
-    settings.seed = spec.seed;
-    let half = 0.5 * spec.width;
-    let solid_area = spec.packing_fraction * spec.width * spec.fill_height;
-    let box_height = solid_area / (spec.loose_fraction * spec.width);
-    let bottom = 0.02;
-    let container = Container::<D2>::Box {
-        min: DVec2::new(-half, bottom),
-        max: DVec2::new(half, bottom + box_height),
-    };
-    let target = SampleTarget::Mass(solid_area * spec.depth * m.particle_density);
-    let sample = generate(&shapes, &container, target, &settings).impossible("silo fill sample")?;
-    let top = bottom + box_height + 0.05;
-
+    let (half, _, _, top) = fill_box(spec);
     let rigid = |s: WallShape<D2>| Wall::new(s, glass).rigid();
     let gate_half = 0.25 * spec.width;
     for shape in [
@@ -209,35 +254,7 @@ pub fn fill_silo_by_rain(spec: &SiloSpec) -> Result<FilledSilo> {
     ] {
         world.add_wall(rigid(shape)).run_failed("silo wall")?;
     }
-    world.add_sample(&sample, corn).run_failed("add sample")?;
-
-    // fall time of the top of the box at the damped acceleration (1 - alpha) g
-    let fall = (2.0 * top / ((1.0 - spec.fill_damping) * G)).sqrt();
-    let settled = world
-        .run_until_settled(0.01, fall, fall + 4.0)
-        .run_failed("silo fill")?;
-    let fill_time = world.time();
-
-    let (mass, height) = silo_mass_and_height(&world, spec.width);
-    let bulk_density = mass / (spec.width * height * spec.depth);
-    let dy = height / spec.layers as f64;
-    let clump_layer = world
-        .clumps()
-        .bodies()
-        .iter()
-        .map(|b| ((b.position.y / dy).floor().max(0.0) as usize).min(spec.layers - 1))
-        .collect();
-    Ok(FilledSilo {
-        world,
-        spec: spec.clone(),
-        clump_layer,
-        mass,
-        height,
-        bulk_density,
-        fill_time,
-        settled,
-        materials: (corn, glass),
-    })
+    Ok((world, (corn, glass)))
 }
 
 /// Mass method: the mass of the clumps whose centre of mass is above the floor (kg), and the fill height

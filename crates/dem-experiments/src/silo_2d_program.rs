@@ -15,8 +15,10 @@
 //! layer goes there, joined on `id`); with `--sweep-openings`, `sweep.csv`, `sweep_mass_vs_time.png`,
 //! `beverloo.png` and one `mass_vs_time_wNN.csv` per opening.
 //!
-//! Checkpoints: `--checkpoint-every S` saves the world and the series so far every S s of discharge. `--resume`
-//! is refused for now: world checkpoints do not yet hold the clumps' rigid-body state.
+//! Checkpoints: `--checkpoint-every S` saves, every S s of discharge, the world and the program's state (the
+//! fill as measured, the series, pictures and VTK frames so far) through the harness
+//! ([`Experiment::save_checkpoint`]); `--resume FILE` rebuilds the empty silo, opens the gate, restores the
+//! state and continues: the same bits as the uninterrupted run. Not with `--sweep-openings` (exit 2).
 
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result, ResultExt};
@@ -24,7 +26,7 @@ use crate::experiment::Experiment;
 use crate::output::{CirclePanel, CirclePlot, LinePlot, VtkSeries};
 use crate::report::Report;
 use crate::silo_2d::{
-    fill_silo_by_rain, open_gate, silo_load_mass, silo_mass, FilledSilo, SiloSpec,
+    empty_silo, fill_silo_by_rain, open_gate, silo_load_mass, silo_mass, FilledSilo, SiloSpec,
 };
 use crate::silo_flow::{beverloo_2d, fit_beverloo_2d, window_flow_rate};
 use crate::validate::{parse_positive, positive};
@@ -74,7 +76,7 @@ pub struct Silo2dCli {
 }
 
 /// One discharge: the series and the flow rates.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Discharge {
     /// Opening, m.
     pub opening: f64,
@@ -92,6 +94,8 @@ pub struct Discharge {
     pub steps: u64,
     /// Time step, s.
     pub dt: f64,
+    /// The world's time when the gate opened, s.
+    pub start_time: f64,
 }
 
 /// The run's scaled protocol: mass window (kg) and picture times (s).
@@ -129,24 +133,54 @@ pub fn discharge(
     silo: &mut FilledSilo,
     opening: f64,
     protocol: &Protocol,
+    each_sample: impl FnMut(&mut FilledSilo, f64, &Discharge) -> Result<()>,
+) -> Result<Discharge> {
+    discharge_from(silo, opening, protocol, None, each_sample)
+}
+
+/// [`discharge`], or with `resumed` its continuation: the series so far, in a silo whose world holds the
+/// state (gate open) at their last sample.
+pub fn discharge_from(
+    silo: &mut FilledSilo,
+    opening: f64,
+    protocol: &Protocol,
+    resumed: Option<Discharge>,
     mut each_sample: impl FnMut(&mut FilledSilo, f64, &Discharge) -> Result<()>,
 ) -> Result<Discharge> {
-    open_gate(silo, opening)?;
-    let dt = silo.world.dt().run_failed("discharge time step")?;
-    let per = ((protocol.interval / dt).round() as u64).max(1);
-    let t0 = silo.world.time();
-    let mut d = Discharge {
-        opening,
-        time: vec![0.0],
-        mass: vec![silo_mass(&silo.world)],
-        load: vec![silo_load_mass(&silo.world)],
-        flow_rate: None,
-        flow_rate_load: None,
-        steps: 0,
-        dt,
+    let mut d = match resumed {
+        Some(d) => d,
+        None => {
+            open_gate(silo, opening)?;
+            let dt = silo.world.dt().run_failed("discharge time step")?;
+            let d = Discharge {
+                opening,
+                time: vec![0.0],
+                mass: vec![silo_mass(&silo.world)],
+                load: vec![silo_load_mass(&silo.world)],
+                flow_rate: None,
+                flow_rate_load: None,
+                steps: 0,
+                dt,
+                start_time: silo.world.time(),
+            };
+            each_sample(silo, 0.0, &d)?;
+            d
+        }
     };
-    each_sample(silo, 0.0, &d)?;
+    let per = ((protocol.interval / d.dt).round() as u64).max(1);
+    let t0 = d.start_time;
     let last_picture = protocol.pictures.last().copied().unwrap_or(0.0);
+    let fill_mass = silo.mass;
+    let done = |t: f64, m: f64| {
+        (m <= protocol.window.1 && t >= last_picture)
+            || m < 0.02 * fill_mass
+            || t >= protocol.max_time
+    };
+    // a resumed series ends with a sample the stop test has not seen yet (the first one, at t = 0, is not
+    // tested)
+    if d.time.len() > 1 && done(d.time[d.time.len() - 1], d.mass[d.mass.len() - 1]) {
+        return Ok(finish_discharge(d, protocol));
+    }
     loop {
         let mut load = 0.0;
         for _ in 0..per {
@@ -160,15 +194,19 @@ pub fn discharge(
         d.mass.push(m);
         d.load.push(load / per as f64);
         each_sample(silo, t, &d)?;
-        let done = (m <= protocol.window.1 && t >= last_picture) || m < 0.02 * silo.mass;
-        if done || t >= protocol.max_time {
+        if done(t, m) {
             break;
         }
     }
+    Ok(finish_discharge(d, protocol))
+}
+
+/// The flow rates of a finished series.
+fn finish_discharge(mut d: Discharge, protocol: &Protocol) -> Discharge {
     let (hi, lo) = protocol.window;
     d.flow_rate = window_flow_rate(&d.time, &d.mass, hi, lo);
     d.flow_rate_load = window_flow_rate(&d.time, &d.load, hi, lo);
-    Ok(d)
+    d
 }
 
 fn layer_panel(silo: &FilledSilo, t: f64) -> CirclePanel {
@@ -241,16 +279,59 @@ fn write_series(exp: &mut Experiment, file: &str, d: &Discharge) -> Result<()> {
     Ok(())
 }
 
+/// The fill as measured, for a resumed run (see [`FilledSilo`]).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+struct FillSummary {
+    clump_layer: Vec<usize>,
+    mass: f64,
+    height: f64,
+    bulk_density: f64,
+    fill_time: f64,
+    settled: bool,
+}
+
+/// What a checkpoint of the discharge holds beside the world.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+struct SiloState {
+    fill: FillSummary,
+    /// Rows of `layers.csv` (the grains at the end of the fill).
+    layers: Vec<Vec<f64>>,
+    /// The series so far.
+    discharge: Option<Discharge>,
+    /// Pictures taken so far, and the next picture's index.
+    panels: Vec<CirclePanel>,
+    next_picture: usize,
+    /// Time of the next VTK frame, s, and the frames written (time, particle file, wall file).
+    next_frame: f64,
+    frames: Vec<(f64, String, Option<String>)>,
+    /// Set on resume.
+    resumed: bool,
+}
+
 /// Runs the program: the body of `main`.
 pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
     exp.common().dim_among(2, &[2])?;
-    if exp.common().resume.is_some() {
-        return Err(ExperimentError::impossible(
-            "--resume: world checkpoints do not hold the clumps' rigid-body state yet, so a silo run cannot \
-             be resumed bit-exactly",
-        ));
+    if cli.sweep_openings {
+        for (flag, given) in [
+            ("--checkpoint-every", exp.common().checkpoint_every.is_some()),
+            ("--resume", exp.common().resume.is_some()),
+        ] {
+            if given {
+                return Err(ExperimentError::bad_flag(
+                    flag,
+                    "given",
+                    "not with --sweep-openings (checkpoints cover a single-opening run)",
+                ));
+            }
+        }
     }
     let spec = spec_for(exp, cli)?;
+    let inputs = {
+        let mut key = cli.clone();
+        key.common = CommonArgs::default();
+        crate::experiment::run_inputs(exp.common(), &key)
+    };
+    let mut resumed = exp.resume::<dem_core::D2, _, SiloState>(&inputs)?;
     let opening = cli.opening_mm * 1e-3;
     let openings = if cli.sweep_openings {
         parse_openings(&cli.openings_mm)?
@@ -271,81 +352,152 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         cli.sample_interval_s,
         cli.max_discharge_s,
     );
-    let every = exp.common().checkpoint_every;
     let mut runs = Vec::new();
     let mut first_fill = None;
     for (k, &w) in openings.iter().enumerate() {
         let progress = exp.progress(1, &format!("filling (opening {:.0} mm)", w * 1e3));
-        let mut silo = fill_silo_by_rain(&spec)?;
-        progress.finish();
         let main_run = k == 0;
+        let (mut silo, mut st) = match resumed.take() {
+            Some(r) => {
+                // the scene as built, gate open (the discharge damping), then the checkpoint's state
+                let (world, materials) = empty_silo(&spec)?;
+                let f = &r.protocol.fill;
+                let mut silo = FilledSilo {
+                    world,
+                    spec: spec.clone(),
+                    clump_layer: f.clump_layer.clone(),
+                    mass: f.mass,
+                    height: f.height,
+                    bulk_density: f.bulk_density,
+                    fill_time: f.fill_time,
+                    settled: f.settled,
+                    materials,
+                };
+                open_gate(&mut silo, w)?;
+                silo.world.restore(r.world).run_failed("--resume")?;
+                let mut st = r.protocol;
+                // frames written before the checkpoint: into this run's directory, if elsewhere
+                if let Some(from) = exp.common().resume.as_ref().and_then(|p| p.parent()) {
+                    for f in &st.frames {
+                        for name in std::iter::once(&f.1).chain(f.2.iter()) {
+                            let (src, dst) = (from.join("vtk").join(name), exp.path("vtk").join(name));
+                            if src.is_file() && !dst.exists() {
+                                crate::output::create_dir(&exp.path("vtk"))?;
+                                std::fs::copy(&src, &dst).map_err(|e| ExperimentError::io(&dst, e))?;
+                            }
+                        }
+                    }
+                }
+                st.resumed = true;
+                (silo, st)
+            }
+            None => {
+                let silo = fill_silo_by_rain(&spec)?;
+                let p = &silo.world.particles;
+                let layers: Vec<Vec<f64>> = if main_run {
+                    (0..p.len())
+                        .map(|i| {
+                            let layer = silo.clump_layer[p.body[i] as usize];
+                            vec![
+                                p.id[i].0 as f64,
+                                p.body[i] as f64,
+                                layer as f64,
+                                p.position[i].x,
+                                p.position[i].y,
+                            ]
+                        })
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+                let st = SiloState {
+                    fill: FillSummary {
+                        clump_layer: silo.clump_layer.clone(),
+                        mass: silo.mass,
+                        height: silo.height,
+                        bulk_density: silo.bulk_density,
+                        fill_time: silo.fill_time,
+                        settled: silo.settled,
+                    },
+                    layers,
+                    discharge: None,
+                    panels: Vec::new(),
+                    next_picture: 0,
+                    next_frame: 0.0,
+                    frames: Vec::new(),
+                    resumed: false,
+                };
+                (silo, st)
+            }
+        };
+        progress.finish();
         if main_run {
-            let p = &silo.world.particles;
-            let rows: Vec<Vec<f64>> = (0..p.len())
-                .map(|i| {
-                    let layer = silo.clump_layer[p.body[i] as usize];
-                    vec![
-                        p.id[i].0 as f64,
-                        p.body[i] as f64,
-                        layer as f64,
-                        p.position[i].x,
-                        p.position[i].y,
-                    ]
-                })
-                .collect();
-            exp.write_csv("layers.csv", &["id", "body", "layer", "x0_m", "y0_m"], rows)?;
+            exp.write_csv(
+                "layers.csv",
+                &["id", "body", "layer", "x0_m", "y0_m"],
+                &st.layers,
+            )?;
         }
         let total = (protocol.max_time / protocol.interval).ceil() as u64;
         let progress = exp.progress(total, &format!("discharge, opening {:.0} mm", w * 1e3));
-        let mut panels = Vec::new();
-        let mut next_picture = 0;
         let mut vtk = if main_run {
-            Some(VtkSeries::new(exp.path("vtk"), "silo")?)
+            let frames = st
+                .frames
+                .iter()
+                .map(|f| dem_io::Frame {
+                    time_s: f.0,
+                    particles: f.1.clone(),
+                    walls: f.2.clone(),
+                })
+                .collect();
+            Some(VtkSeries::new(exp.path("vtk"), "silo")?.with_frames(frames))
         } else {
             None
         };
         let vtk_every = 0.25 * protocol.pictures[0];
-        let mut next_frame = 0.0;
-        let mut next_checkpoint = every;
-        let ckpt_dir = exp.out_dir().to_path_buf();
-        let d = discharge(&mut silo, w, &protocol, |silo, t, d| {
+        let mut checkpoints = exp.checkpoint_schedule(
+            st.discharge.as_ref().map_or(0.0, |d| d.start_time),
+            silo.world.time(),
+        );
+        let start = st.discharge.take();
+        let resumed_run = st.resumed;
+        let d = discharge_from(&mut silo, w, &protocol, start, |silo, t, d| {
             progress.set_position(d.time.len() as u64 - 1);
             if main_run {
                 if t == 0.0
-                    || (next_picture < protocol.pictures.len()
-                        && t >= protocol.pictures[next_picture])
+                    || (st.next_picture < protocol.pictures.len()
+                        && t >= protocol.pictures[st.next_picture])
                 {
-                    panels.push(layer_panel(silo, t));
+                    st.panels.push(layer_panel(silo, t));
                     if t > 0.0 {
-                        next_picture += 1;
+                        st.next_picture += 1;
                     }
                 }
                 if let Some(v) = vtk.as_mut() {
-                    if t >= next_frame {
+                    if t >= st.next_frame {
                         v.write_frame(t, &silo.world.particles, &silo.world.walls)?;
-                        next_frame += vtk_every;
+                        st.next_frame += vtk_every;
                     }
                 }
             }
-            if let Some(e) = every {
-                if t >= next_checkpoint.unwrap_or(f64::INFINITY) {
-                    let step = silo.world.steps();
-                    let stem =
-                        ckpt_dir.join(format!("checkpoint_w{:.0}mm_step{step:010}", w * 1e3));
-                    silo.world
-                        .save_checkpoint(&stem.with_extension("bin"))
-                        .run_failed("checkpoint")?;
-                    let state = serde_json::json!({
-                        "opening_m": w, "time_s": d.time, "mass_kg": d.mass, "load_mass_kg": d.load,
-                    });
-                    crate::output::write_atomic(&stem.with_extension("json"), |f| {
-                        serde_json::to_writer(f, &state).map_err(std::io::Error::other)
-                    })?;
-                    next_checkpoint = Some(t + e);
-                }
+            if t == 0.0 && !resumed_run {
+                // the schedule counts from the gate's opening
+                checkpoints = exp.checkpoint_schedule(d.start_time, d.start_time);
+            }
+            if main_run && checkpoints.due(silo.world.time()) {
+                st.frames = vtk.as_ref().map_or(Vec::new(), |v| {
+                    v.frames()
+                        .iter()
+                        .map(|f| (f.time_s, f.particles.clone(), f.walls.clone()))
+                        .collect()
+                });
+                st.discharge = Some(d.clone());
+                exp.save_checkpoint(&mut silo.world, &inputs, &st)?;
+                st.discharge = None;
             }
             Ok(())
         })?;
+        let panels = std::mem::take(&mut st.panels);
         progress.finish();
         if main_run {
             CirclePlot {

@@ -110,3 +110,43 @@ fn bad_flags_exit_2_and_impossible_opening_exits_1() {
     assert_eq!(err.exit_code(), 2, "{err}");
     assert!(err.to_string().contains("--discharge-damping"), "{err}");
 }
+
+/// `--checkpoint-every 0.1` during the discharge, then `--resume` from the first checkpoint into another
+/// directory: the metrics, `mass_vs_time.csv`, `layers.csv` and the VTK collection are the same bits as
+/// the run that wrote the checkpoints (the frames before the checkpoint are copied over, so none is lost).
+/// With `--sweep-openings` both flags are refused (exit 2, naming the flag).
+#[test]
+fn resumed_discharge_gives_the_same_bits() {
+    let mut with = TINY.to_vec();
+    with.extend(["--checkpoint-every", "0.1"]);
+    let cli = parse("ckpt-full", &with);
+    let full = Report::read(run(NAME, &cli.common, |exp| run_silo_2d(exp, &cli)).unwrap()).unwrap();
+    let mut ckpts: Vec<&String> = full
+        .files
+        .iter()
+        .filter(|f| f.contains("checkpoint"))
+        .collect();
+    ckpts.sort();
+    assert_eq!(ckpts.len(), 2, "{:?}", full.files);
+    let first = dir("ckpt-full").join(ckpts[0]);
+    let mut res = TINY.to_vec();
+    let f = first.display().to_string();
+    res.extend(["--resume", &f]);
+    let cli = parse("ckpt-resumed", &res);
+    let resumed =
+        Report::read(run(NAME, &cli.common, |exp| run_silo_2d(exp, &cli)).unwrap()).unwrap();
+    assert_eq!(full.metrics, resumed.metrics);
+    assert_eq!(full.steps, resumed.steps);
+    for file in ["mass_vs_time.csv", "layers.csv", "vtk/silo.pvd"] {
+        let read = |d: &str| std::fs::read(dir(d).join(file)).unwrap();
+        assert_eq!(read("ckpt-full"), read("ckpt-resumed"), "{file}");
+    }
+    assert!(dir("ckpt-resumed").join("vtk/silo_000000.vtu").is_file());
+
+    let mut sweep = TINY.to_vec();
+    sweep.extend(["--sweep-openings", "--checkpoint-every", "0.1"]);
+    let cli = parse("ckpt-sweep", &sweep);
+    let e = run(NAME, &cli.common, |exp| run_silo_2d(exp, &cli)).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(e.to_string().contains("--checkpoint-every"), "{e}");
+}

@@ -15,7 +15,7 @@ const COLOURS: [RGBColor; 6] = [
 ];
 
 /// One panel: circles `(x, y, radius, colour index)` in data units (m), a title and text lines under it.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct CirclePanel {
     /// Title of the panel.
     pub title: String,

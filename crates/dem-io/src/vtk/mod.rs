@@ -91,6 +91,13 @@ impl VtkSeries {
         self.dir.join(format!("{}_walls.pvd", self.name))
     }
 
+    /// The series continued after `frames` (a resumed run): the next frame is number `frames.len()`, and
+    /// the `.pvd` collections list these first. Their files must be in [`VtkSeries::dir`] already.
+    pub fn with_frames(mut self, frames: Vec<Frame>) -> Self {
+        self.frames = frames;
+        self
+    }
+
     /// The frames written so far.
     pub fn frames(&self) -> &[Frame] {
         &self.frames
