@@ -155,6 +155,31 @@ fn build_box(
     })
 }
 
+/// The state of the shear loop: what a checkpoint holds beside the world.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+struct Shearing {
+    fill: crate::lab_scene::FillOutcome,
+    /// The time step, s.
+    dt: f64,
+    /// Largest relative error of the held normal stress after consolidation.
+    held_err: f64,
+    /// Platen height and time when shearing started, m and s.
+    platen_y0: f64,
+    t_shear0: f64,
+    /// Shear steps taken.
+    step: u64,
+    disp: Vec<f64>,
+    tau: Vec<f64>,
+    normal: Vec<f64>,
+    plate_tau: Vec<f64>,
+    plate_sigma: Vec<f64>,
+    dilation: Vec<f64>,
+    /// Sums over the current sample: shear force, normal force, plate shear and normal force, N.
+    acc: [f64; 4],
+    /// Steps in the current sample.
+    k: u64,
+}
+
 /// Runs the program: the body of `main`.
 pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Report> {
     let fid = exp.fidelity();
@@ -195,24 +220,36 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
         .target("bulk_density_kg_per_m3")
         .map_or(778.0, |t| t.value);
     let mass = bulk * l * fill_h * material.depth;
+    let inputs = {
+        let mut key = cli.clone();
+        key.common = CommonArgs::default();
+        crate::experiment::run_inputs(exp.common(), &key)
+    };
+    let resumed = exp.resume::<dem_core::D2, _, Shearing>(&inputs)?;
     let progress = exp.progress(3, "filling");
-    let fill = fill_corn_local(
-        &mut w,
-        mats.grain,
-        &material,
-        (0.0, l),
-        y0,
-        loose,
-        mass,
-        exp.seed(),
-        3.0,
-    )?;
+    let fill = match &resumed {
+        Some(r) => r.protocol.fill,
+        None => fill_corn_local(
+            &mut w,
+            mats.grain,
+            &material,
+            (0.0, l),
+            y0,
+            loose,
+            mass,
+            exp.seed(),
+            3.0,
+        )?,
+    };
     if !fill.settled {
         return Err(ExperimentError::run_failed(
             "the fill did not settle within 3 s",
         ));
     }
-    let dt = w.dt().run_failed("time step")?;
+    let dt = match &resumed {
+        Some(r) => r.protocol.dt,
+        None => w.dt().run_failed("time step")?,
+    };
     // platen and servo
     let area = l * material.depth;
     let platen = w
@@ -232,72 +269,89 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
     )
     .run_failed("servo")?;
     w.add_servo(servo).run_failed("servo")?;
-    progress.set_message("consolidating");
-    progress.set_position(1);
     let t_consolidate = 0.3;
-    w.run((t_consolidate / dt).ceil() as u64)
-        .run_failed("consolidation")?;
-    let mut held_err: f64 = 0.0;
-    let n_check = (0.02 / dt).ceil() as u64;
-    for _ in 0..n_check {
-        w.step().run_failed("consolidation")?;
-        held_err = held_err.max((w.servos()[0].measured / area - sigma).abs() / sigma);
-    }
-    let platen_y0 = platen_height(&w, platen);
-    // shear
-    for &i in &walls.upper {
-        w.walls[i].velocity = DVec2::new(v, 0.0);
-    }
     let n_shear = (u_max / (v * dt)).ceil() as u64;
     let every = ((1e-4 * l / 0.1875) / (v * dt)).ceil().max(1.0) as u64;
-    progress.set_message("shearing");
-    progress.set_total(n_shear + 1);
-    let checkpoint_steps = exp
-        .common()
-        .checkpoint_every
-        .map(|s| (s / dt).round().max(1.0) as u64);
-    let (mut disp, mut tau, mut normal, mut plate_tau, mut plate_sigma, mut dilation) = (
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-    );
-    let (mut acc_f, mut acc_n, mut acc_pf, mut acc_pn, mut k) = (0.0, 0.0, 0.0, 0.0, 0u64);
-    let t_shear0 = w.time();
-    for step in 1..=n_shear {
-        w.step().run_failed("shearing")?;
-        acc_f -= walls.upper.iter().map(|&i| w.walls[i].force.x).sum::<f64>();
-        acc_n += w.servos()[0].measured;
-        if let Some(p) = walls.plate {
-            acc_pf += w.walls[p].force.x;
-            acc_pn -= w.walls[p].force.y;
+    let mut st = match resumed {
+        Some(r) => {
+            // the scene as built (walls, servo), the state of the checkpoint
+            w.restore(r.world).run_failed("--resume")?;
+            r.protocol
         }
-        k += 1;
-        if k == every || step == n_shear {
-            let kf = k as f64;
-            disp.push(v * (w.time() - t_shear0));
-            tau.push(acc_f / kf / area);
-            normal.push(acc_n / kf / area);
-            plate_tau.push(acc_pf / kf / area);
-            plate_sigma.push(acc_pn / kf / area);
-            dilation.push(platen_height(&w, platen) - platen_y0);
-            (acc_f, acc_n, acc_pf, acc_pn, k) = (0.0, 0.0, 0.0, 0.0, 0);
-            progress.set_position(step + 1);
-        }
-        if let Some(c) = checkpoint_steps {
-            if step % c == 0 {
-                let path = exp.checkpoint_path(w.steps(), "ckpt");
-                w.save_checkpoint(&path).run_failed("checkpoint")?;
-                let name = path
-                    .file_name()
-                    .map(|n| n.to_string_lossy().into_owned())
-                    .unwrap_or_default();
-                exp.record_file(&name);
+        None => {
+            progress.set_message("consolidating");
+            progress.set_position(1);
+            w.run((t_consolidate / dt).ceil() as u64)
+                .run_failed("consolidation")?;
+            let mut held_err: f64 = 0.0;
+            let n_check = (0.02 / dt).ceil() as u64;
+            for _ in 0..n_check {
+                w.step().run_failed("consolidation")?;
+                held_err = held_err.max((w.servos()[0].measured / area - sigma).abs() / sigma);
+            }
+            let platen_y0 = platen_height(&w, platen);
+            // shear
+            for &i in &walls.upper {
+                w.walls[i].velocity = DVec2::new(v, 0.0);
+            }
+            Shearing {
+                fill,
+                dt,
+                held_err,
+                platen_y0,
+                t_shear0: w.time(),
+                step: 0,
+                disp: Vec::new(),
+                tau: Vec::new(),
+                normal: Vec::new(),
+                plate_tau: Vec::new(),
+                plate_sigma: Vec::new(),
+                dilation: Vec::new(),
+                acc: [0.0; 4],
+                k: 0,
             }
         }
+    };
+    progress.set_message("shearing");
+    progress.set_total(n_shear + 1);
+    let mut checkpoints = exp.checkpoint_schedule(st.t_shear0, w.time());
+    let (platen_y0, t_shear0) = (st.platen_y0, st.t_shear0);
+    while st.step < n_shear {
+        st.step += 1;
+        let step = st.step;
+        w.step().run_failed("shearing")?;
+        st.acc[0] -= walls.upper.iter().map(|&i| w.walls[i].force.x).sum::<f64>();
+        st.acc[1] += w.servos()[0].measured;
+        if let Some(p) = walls.plate {
+            st.acc[2] += w.walls[p].force.x;
+            st.acc[3] -= w.walls[p].force.y;
+        }
+        st.k += 1;
+        if st.k == every || step == n_shear {
+            let kf = st.k as f64;
+            st.disp.push(v * (w.time() - t_shear0));
+            st.tau.push(st.acc[0] / kf / area);
+            st.normal.push(st.acc[1] / kf / area);
+            st.plate_tau.push(st.acc[2] / kf / area);
+            st.plate_sigma.push(st.acc[3] / kf / area);
+            st.dilation.push(platen_height(&w, platen) - platen_y0);
+            (st.acc, st.k) = ([0.0; 4], 0);
+            progress.set_position(step + 1);
+        }
+        if checkpoints.due(w.time()) {
+            exp.save_checkpoint(&mut w, &inputs, &st)?;
+        }
     }
+    let Shearing {
+        held_err,
+        disp,
+        tau,
+        normal,
+        plate_tau,
+        plate_sigma,
+        dilation,
+        ..
+    } = st;
     progress.finish();
     let angle = friction_angle_deg(&disp, &tau, l, sigma)
         .ok_or_else(|| ExperimentError::run_failed("no sample in the strain window"))?;

@@ -84,3 +84,23 @@ fn bad_flags_exit_2() {
         assert!(e.to_string().contains(value), "{e}");
     }
 }
+
+/// `--checkpoint-every 0.1` while shearing (0.39 s of shear), then `--resume` from a middle checkpoint: the
+/// metrics and `shear_stress.csv` are the same bits as the run that wrote the checkpoints.
+#[test]
+fn resumed_shear_gives_the_same_bits() {
+    let full = go("ckpt-full", &["--checkpoint-every", "0.1"]);
+    let mut ckpts: Vec<&String> = full
+        .files
+        .iter()
+        .filter(|f| f.contains("checkpoint"))
+        .collect();
+    ckpts.sort();
+    assert!(ckpts.len() >= 2, "{:?}", full.files);
+    let middle = dir("ckpt-full").join(ckpts[ckpts.len() / 2]);
+    let resumed = go("ckpt-resumed", &["--resume", middle.to_str().unwrap()]);
+    assert_eq!(full.metrics, resumed.metrics);
+    assert_eq!(full.steps, resumed.steps);
+    let csv = |d: &str| std::fs::read(dir(d).join("shear_stress.csv")).unwrap();
+    assert_eq!(csv("ckpt-full"), csv("ckpt-resumed"));
+}
