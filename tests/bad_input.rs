@@ -289,3 +289,58 @@ fn bad_scene_inputs_give_the_documented_messages() {
         .collect();
     assert!(wrong.is_empty(), "\n{}", wrong.join("\n"));
 }
+
+/// Generated particles: a container too small for the requested count is refused by the generator
+/// (`ContainerTooSmall`, naming placed and requested counts and both volumes); a generated sample added
+/// where grains already lie (the same sample twice) overlaps and is refused at step 0 (`ExcessiveOverlap`,
+/// naming the overlap, the particles and the limit), not relaxed by an explosion.
+#[test]
+fn generated_particles_too_many_or_overlapping_are_refused() {
+    use dem::dem_clump::builtin;
+    use dem::dem_clump::generate::{
+        generate, Container, SampleSettings, SampleTarget, ShapeDistribution,
+    };
+    let shapes = ShapeDistribution::single(builtin::corn(), builtin::corn_size());
+    let mut set = SampleSettings::new(1200.0);
+    set.seed = 3;
+    let tiny = Container::<D2>::Box {
+        min: DVec2::ZERO,
+        max: DVec2::splat(0.03),
+    };
+    let e = err(generate(&shapes, &tiny, SampleTarget::Count(50), &set));
+    eprintln!("container too small: {e}");
+    assert!(
+        e.starts_with("container too small: placed ") && e.contains(" of 50 clumps after "),
+        "{e}"
+    );
+    assert!(
+        e.ends_with("enlarge the container or lower the count or mass"),
+        "{e}"
+    );
+
+    let region = Container::<D2>::Box {
+        min: DVec2::ZERO,
+        max: DVec2::new(0.1, 0.1),
+    };
+    let sample = generate(&shapes, &region, SampleTarget::Count(5), &set).unwrap();
+    let mut mats = MaterialTable::new();
+    let m = mats.add(material(1e5, 0.5, 0.5)).unwrap();
+    let mut w =
+        World::<D2, _>::new(LinearSpringDashpot::new(), mats, WorldConfig::default()).unwrap();
+    w.add_sample(&sample, m).unwrap();
+    assert_eq!(
+        err(w.step()),
+        "accepted",
+        "one sample alone does not overlap"
+    );
+    w.add_sample(&sample, m).unwrap();
+    let e = err(w.step());
+    eprintln!("overlapping sample: {e}");
+    assert!(
+        e.starts_with("overlap ")
+            && e.contains(" between particle ")
+            && e.contains("exceeds 0.5 x the radius"),
+        "{e}"
+    );
+    assert!(w.particles.position.iter().all(|p| p.is_finite()));
+}

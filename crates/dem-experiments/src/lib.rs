@@ -110,7 +110,9 @@ pub mod validate;
 
 pub use cli::{init_thread_pool, parse_or_exit, CommonArgs};
 pub use error::{ExperimentError, Result, ResultExt};
-pub use experiment::{exit_with, run, run_inputs, run_main, CheckpointSchedule, Experiment, Resumed};
+pub use experiment::{
+    exit_with, run, run_inputs, run_main, CheckpointSchedule, Experiment, Resumed,
+};
 pub use fidelity::Fidelity;
 pub use metric::Metric;
 pub use ordered_map::OrderedMap;

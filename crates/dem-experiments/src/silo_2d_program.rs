@@ -313,7 +313,10 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
     exp.common().dim_among(2, &[2])?;
     if cli.sweep_openings {
         for (flag, given) in [
-            ("--checkpoint-every", exp.common().checkpoint_every.is_some()),
+            (
+                "--checkpoint-every",
+                exp.common().checkpoint_every.is_some(),
+            ),
             ("--resume", exp.common().resume.is_some()),
         ] {
             if given {
@@ -380,10 +383,12 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
                 if let Some(from) = exp.common().resume.as_ref().and_then(|p| p.parent()) {
                     for f in &st.frames {
                         for name in std::iter::once(&f.1).chain(f.2.iter()) {
-                            let (src, dst) = (from.join("vtk").join(name), exp.path("vtk").join(name));
+                            let (src, dst) =
+                                (from.join("vtk").join(name), exp.path("vtk").join(name));
                             if src.is_file() && !dst.exists() {
                                 crate::output::create_dir(&exp.path("vtk"))?;
-                                std::fs::copy(&src, &dst).map_err(|e| ExperimentError::io(&dst, e))?;
+                                std::fs::copy(&src, &dst)
+                                    .map_err(|e| ExperimentError::io(&dst, e))?;
                             }
                         }
                     }

@@ -61,8 +61,7 @@ fn bad_flags_exit_2() {
         assert_eq!(clap_exit_code(&e), 2, "{flag} {value}");
         assert!(e.to_string().contains(value), "{e}");
     }
-    let cli =
-        try_parse_from::<OedometerCli, _, _>([
+    let cli = try_parse_from::<OedometerCli, _, _>([
         "oedometer",
         "--threads",
         "1",
