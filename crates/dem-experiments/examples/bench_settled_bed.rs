@@ -50,6 +50,9 @@ fn resolve_bed(p: &PathBuf) -> PathBuf {
 fn main() {
     let cli: Cli = parse_or_exit();
     run_main("bench_settled_bed", &cli.common, |exp| {
+        exp.common().refuse_checkpoints(
+            "bench_settled_bed times a fixed number of steps: a resumed benchmark would time nothing",
+        )?;
         let path = resolve_bed(&cli.bed);
         let bed = read_xyzr(&path)
             .map_err(|e| ExperimentError::bad_flag("--bed", path.display(), e.to_string()))?;

@@ -113,6 +113,20 @@ impl CommonArgs {
     }
 }
 
+impl CommonArgs {
+    /// For a program without a time loop to checkpoint: `--checkpoint-every` or `--resume`, if given, is
+    /// refused with exit status 2, naming the flag, its value and `why`.
+    pub fn refuse_checkpoints(&self, why: &str) -> Result<()> {
+        if let Some(s) = self.checkpoint_every {
+            return Err(ExperimentError::bad_flag("--checkpoint-every", s, why));
+        }
+        if let Some(p) = &self.resume {
+            return Err(ExperimentError::bad_flag("--resume", p.display(), why));
+        }
+        Ok(())
+    }
+}
+
 /// Every core the operating system offers this process, 1 if it cannot say.
 pub fn available_cores() -> usize {
     std::thread::available_parallelism().map_or(1, usize::from)
@@ -392,6 +406,29 @@ mod tests {
         assert_eq!(e.exit_code(), 2);
         assert!(e.to_string().contains("--dim") && e.to_string().contains('2'));
         assert_eq!(CommonArgs::default().dim_among(3, &[3]).unwrap(), 3);
+    }
+
+    #[test]
+    fn programs_without_a_time_loop_refuse_checkpoint_flags() {
+        let why = "this program has no time loop to checkpoint";
+        assert!(CommonArgs::default().refuse_checkpoints(why).is_ok());
+        let c = CommonArgs {
+            checkpoint_every: Some(0.5),
+            ..CommonArgs::default()
+        };
+        let e = c.refuse_checkpoints(why).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert_eq!(
+            e.to_string(),
+            "invalid value '0.5' for '--checkpoint-every': this program has no time loop to checkpoint"
+        );
+        let c = CommonArgs {
+            resume: Some(PathBuf::from("/tmp/x.ckpt")),
+            ..CommonArgs::default()
+        };
+        let e = c.refuse_checkpoints(why).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("'--resume'"), "{e}");
     }
 
     #[test]

@@ -137,6 +137,9 @@ fn template_metrics<D: ClumpDim>(
 
 /// Runs the program: the body of `main`.
 pub fn run_clump_gallery(exp: &mut Experiment, cli: &ClumpGalleryCli) -> Result<Report> {
+    exp.common().refuse_checkpoints(
+        "clump_gallery generates samples and draws them: no time loop to checkpoint",
+    )?;
     let count = cli
         .count
         .unwrap_or_else(|| exp.fidelity().choose(300, 1000, 3000));

@@ -23,6 +23,7 @@ pub struct Experiment {
     out_dir: PathBuf,
     threads: usize,
     files: Vec<String>,
+    dim: Option<u8>,
 }
 
 impl Experiment {
@@ -40,6 +41,7 @@ impl Experiment {
             out_dir,
             threads,
             files: Vec::new(),
+            dim: common.dim,
         })
     }
 
@@ -81,6 +83,31 @@ impl Experiment {
     /// `out_dir/file`.
     pub fn path(&self, file: &str) -> PathBuf {
         self.out_dir.join(file)
+    }
+
+    /// The dimension of the run, for the report of a failed run (set by [`Experiment::report`] and the
+    /// checkpoint calls; `--dim` before that).
+    pub fn set_dim(&mut self, dim: u8) {
+        self.dim = Some(dim);
+    }
+
+    /// Writes `report.json` for a run that stopped with `error`: the common fields, `status: "failed"`, the
+    /// error's text, the files written so far (CSV, VTK, checkpoints: they stay on disk) and the wall time;
+    /// `dim` is 0 if the program failed before it knew its dimension. Returns its path.
+    pub fn finish_failed(&self, error: &ExperimentError) -> Result<PathBuf> {
+        let mut r = Report::from_common(self.name.clone(), self.dim.unwrap_or(0), &self.common);
+        r.threads = self.threads;
+        r.files = self.files.clone();
+        r.status = Some("failed".into());
+        r.error = Some(error.to_string());
+        r.wall_seconds = crate::clock::wall_seconds();
+        let path = self.path(crate::report::REPORT_FILE);
+        let json = r.to_json();
+        crate::output::write_atomic(&path, |w| {
+            w.write_all(json.as_bytes())?;
+            w.write_all(b"\n")
+        })?;
+        Ok(path)
     }
 
     /// A report for this run in dimension `dim`, with `experiment`, `fidelity`, `seed` and `threads` filled in.
@@ -168,6 +195,7 @@ impl Experiment {
         let encode = |what: &str, e: postcard::Error| {
             ExperimentError::run_failed(format!("checkpoint: encoding the {what}: {e}"))
         };
+        self.dim = Some(D::N as u8);
         let state = world
             .state()
             .map_err(|e| ExperimentError::run_failed(format!("checkpoint: {e}")))?;
@@ -354,18 +382,25 @@ where
 {
     let mut exp = Experiment::new(name, common)?;
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| body(&mut exp)));
-    let report = match outcome {
-        Ok(r) => r?,
+    let error = match outcome {
+        Ok(Ok(report)) => return exp.finish(report),
+        Ok(Err(e)) => e,
         Err(panic) => {
             let msg = panic
                 .downcast_ref::<&str>()
                 .map(|s| s.to_string())
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".into());
-            return Err(ExperimentError::RunFailed(format!("panicked: {msg}")));
+            ExperimentError::RunFailed(format!("panicked: {msg}"))
         }
     };
-    exp.finish(report)
+    if error.exit_code() == 1 {
+        // a failed run keeps what it wrote and says so; the error stays the outcome
+        if let Err(e) = exp.finish_failed(&error) {
+            eprintln!("warning: the failed run's report could not be written: {e}");
+        }
+    }
+    Err(error)
 }
 
 /// Exits the process for an outcome: on success prints `report: PATH` as the last stdout line and exits 0;
@@ -450,7 +485,78 @@ mod tests {
         .unwrap_err();
         assert!(e.to_string().contains("overlap runaway"));
         assert_eq!(e.exit_code(), 1);
-        assert!(!dir.join("report.json").exists());
+        // a failed run writes a report saying so
+        let r = Report::read(dir.join("report.json")).unwrap();
+        assert_eq!(r.status.as_deref(), Some("failed"));
+        assert!(r.error.unwrap().contains("overlap runaway"));
+        // a bad flag is no run: no report
+        let dir2 = test_dir::fresh("run-err-flag");
+        let e = run("impact", &common(&dir2), |_| -> Result<Report> {
+            Err(ExperimentError::bad_flag("--radius", -1, "must be > 0"))
+        })
+        .unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(!dir2.join("report.json").exists());
+    }
+
+    /// An injected blow-up: a particle's velocity set to NaN after step 5 of a run. The run stops with an
+    /// error naming the step and the particle (exit status 1); the CSV and the checkpoint written before it
+    /// stay on disk, and `report.json` says `status: "failed"`, gives the error and lists both files.
+    #[test]
+    fn a_blow_up_stops_naming_step_and_particle_and_keeps_what_was_written() {
+        use dem::prelude::*;
+        let dir = test_dir::fresh("run-blowup").join("out");
+        let e = run("impact", &common(&dir), |exp| {
+            let mut mats = MaterialTable::new();
+            let m = mats
+                .add(
+                    Material::new("glass", 2500.0)
+                        .and_then(|x| x.with_stiffness(1e5, 1e5))
+                        .unwrap(),
+                )
+                .unwrap();
+            let mut w =
+                World::<D3, _>::new(LinearSpringDashpot::new(), mats, WorldConfig::default())
+                    .unwrap();
+            for k in 0..3 {
+                w.add_ball(
+                    DVec3::new(0.03 * f64::from(k), 0.0, 0.0),
+                    DVec3::ZERO,
+                    0.01,
+                    m,
+                )
+                .unwrap();
+            }
+            let mut rows = Vec::new();
+            for _ in 0..5 {
+                w.step().map_err(ExperimentError::run_failed)?;
+                rows.push([w.time(), w.particles.position[1].z]);
+            }
+            exp.write_csv("series.csv", &["time_s", "z_m"], &rows)?;
+            exp.save_checkpoint(&mut w, "inputs", &rows)?;
+            w.particles.velocity[1] = DVec3::new(0.0, f64::NAN, 0.0);
+            for _ in 0..5 {
+                w.step().map_err(ExperimentError::run_failed)?;
+            }
+            Ok(exp.report(3))
+        })
+        .unwrap_err();
+        assert_eq!(e.exit_code(), 1);
+        let msg = e.to_string();
+        assert!(
+            msg.contains("non-finite") && msg.contains("step 5") && msg.contains("ParticleId(1)"),
+            "{msg}"
+        );
+        let r = Report::read(dir.join("report.json")).unwrap();
+        assert_eq!(r.status.as_deref(), Some("failed"));
+        assert_eq!(r.error.as_deref(), Some(msg.as_str()));
+        assert_eq!(r.dim, 3);
+        assert_eq!(r.files.len(), 2, "{:?}", r.files);
+        for f in &r.files {
+            assert!(dir.join(f).is_file(), "{f}");
+        }
+        let csv = std::fs::read_to_string(dir.join("series.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 6, "{csv}");
     }
 
     #[test]

@@ -61,6 +61,12 @@ pub struct Report {
     pub parameters: OrderedMap<serde_json::Value>,
     /// Output files written, relative to the output directory, `report.json` not included.
     pub files: Vec<String>,
+    /// `"failed"` in the report of a run that stopped with an error (exit status 1); absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub status: Option<String>,
+    /// The error of a failed run, as printed on stderr; absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
 }
 
 impl Report {
@@ -82,6 +88,8 @@ impl Report {
             references: Vec::new(),
             parameters: OrderedMap::new(),
             files: Vec::new(),
+            status: None,
+            error: None,
         }
     }
 

@@ -466,7 +466,10 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         );
         let start = st.discharge.take();
         let resumed_run = st.resumed;
-        let d = discharge_from(&mut silo, w, &protocol, start, |silo, t, d| {
+        // the series so far, kept for the CSV of a run that fails part way
+        let mut so_far: Option<Discharge> = start.clone();
+        let outcome = discharge_from(&mut silo, w, &protocol, start, |silo, t, d| {
+            so_far = Some(d.clone());
             progress.set_position(d.time.len() as u64 - 1);
             if main_run {
                 if t == 0.0
@@ -501,7 +504,18 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
                 st.discharge = None;
             }
             Ok(())
-        })?;
+        });
+        let d = match outcome {
+            Ok(d) => d,
+            Err(e) => {
+                // keep the series up to the failure (the VTK frames are on disk already)
+                if let Some(d) = so_far.filter(|_| main_run) {
+                    write_series(exp, "mass_vs_time.csv", &d)?;
+                    exp.record_file("vtk/silo.pvd");
+                }
+                return Err(e);
+            }
+        };
         let panels = std::mem::take(&mut st.panels);
         progress.finish();
         if main_run {

@@ -132,3 +132,86 @@ fn bad_flag_values_exit_2_naming_flag_and_value() {
     }
     assert!(wrong.is_empty(), "\n{}", wrong.join("\n"));
 }
+
+/// Bad values of the laboratory programs' own flags and of the checkpoint flags: exit status 2, the first
+/// line of the message exactly as in `docs/bad-input.md`.
+#[test]
+fn lab_program_flags_exit_2_with_the_documented_message() {
+    use dem_experiments::direct_shear::DirectShearCli;
+    use dem_experiments::oedometer::OedometerCli;
+    use dem_experiments::silo_2d::Silo2dCli;
+    fn first<P: clap::Parser>(args: &[&str]) -> (i32, String) {
+        match try_parse_from::<P, _, _>(args.iter().copied()) {
+            Err(e) => (
+                clap_exit_code(&e),
+                e.to_string().lines().next().unwrap_or("").to_string(),
+            ),
+            Ok(_) => (0, "accepted".into()),
+        }
+    }
+    let cases: Vec<((i32, String), &str)> = vec![
+        (
+            first::<OedometerCli>(&["oedometer", "--width", "-1"]),
+            "error: invalid value '-1' for '--width <M>': must be > 0",
+        ),
+        (
+            first::<OedometerCli>(&["oedometer", "--cycles", "0"]),
+            "error: invalid value '0' for '--cycles <N>': must be at least 1",
+        ),
+        (
+            first::<DirectShearCli>(&["direct_shear", "--normal-stress-pa", "-5"]),
+            "error: invalid value '-5' for '--normal-stress-pa <PA>': must be > 0",
+        ),
+        (
+            first::<DirectShearCli>(&["direct_shear", "--against", "wood"]),
+            "error: invalid value 'wood' for '--against <AGAINST>'",
+        ),
+        (
+            first::<Silo2dCli>(&["silo_2d", "--opening-mm", "-5"]),
+            "error: invalid value '-5' for '--opening-mm <MM>': must be > 0",
+        ),
+        (
+            first::<Silo2dCli>(&["silo_2d", "--checkpoint-every", "0"]),
+            "error: invalid value '0' for '--checkpoint-every <S>': must be > 0",
+        ),
+        (
+            first::<Silo2dCli>(&["silo_2d", "--resume", "/no/such.ckpt"]),
+            "error: invalid value '/no/such.ckpt' for '--resume <FILE>': no such file",
+        ),
+    ];
+    let mut wrong = Vec::new();
+    for ((code, got), want) in &cases {
+        if *code != 2 || got != want {
+            wrong.push(format!("exit {code}: {got:?}, want {want:?}"));
+        }
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}
+
+/// `clump_gallery` has no time loop: the checkpoint flags are refused with exit status 2 naming the flag.
+#[test]
+fn clump_gallery_refuses_checkpoint_flags() {
+    use dem_experiments::clump_gallery::{run_clump_gallery, ClumpGalleryCli};
+    let out = std::env::temp_dir().join(format!("clump-gallery-ckpt-{}", std::process::id()));
+    let o = out.display().to_string();
+    let cli: ClumpGalleryCli = try_parse_from([
+        "clump_gallery",
+        "--quiet",
+        "--threads",
+        "1",
+        "--checkpoint-every",
+        "1",
+        "--out",
+        &o,
+    ])
+    .unwrap();
+    let e = dem_experiments::run("clump_gallery", &cli.common, |exp| {
+        run_clump_gallery(exp, &cli)
+    })
+    .unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert_eq!(
+        e.to_string(),
+        "invalid value '1' for '--checkpoint-every': clump_gallery generates samples and draws them: no time loop to checkpoint"
+    );
+}
