@@ -35,17 +35,17 @@
 //! `--allow-tension`; with the clamp a receding contact may still overlap with exactly zero force).
 //!
 //! ## Checkpoints
-//! A collision takes a few hundred steps, milliseconds of wall time. A checkpoint (`--checkpoint-every S`)
-//! therefore holds the resolved inputs, the step reached and the World's state hash; `--resume FILE` replays the
-//! run from t = 0 with the checkpoint's inputs, verifies the state hash at that step (exit 1 if it differs) and
-//! continues, so the result is bit for bit the uninterrupted run's. (The World offers no state serialisation:
-//! contact histories and the energy ledger are private.)
+//! `--checkpoint-every S` writes, every S s of simulated time, the World's state and the collision loop's
+//! (the time series so far, the contact counters and maxima) through the harness
+//! ([`Experiment::save_checkpoint`]); `--resume FILE` builds the same initial scene (which gives the "before"
+//! values), restores the checkpoint's state and continues: the same bits as the uninterrupted run. A
+//! checkpoint of other inputs is refused (exit 2).
 
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result, ResultExt};
 use crate::experiment::Experiment;
 use crate::fidelity::Fidelity;
-use crate::output::{write_atomic, LinePlot};
+use crate::output::LinePlot;
 use crate::report::Report;
 use crate::validate::{in_range_open, in_range_open_closed, spin_vector};
 use crate::validate::{parse_finite, parse_non_negative, parse_positive};
@@ -59,8 +59,6 @@ use dem::{World, WorldConfig};
 use dem_core::{Dim, Material, MaterialId, MaterialTable, PairProperties, VecOps, D2, D3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
-use std::io::Write;
-use std::path::Path;
 
 /// Name of the experiment, as in `report.json`.
 pub const NAME: &str = "impact";
@@ -273,41 +271,19 @@ pub fn steps_per_contact(f: Fidelity) -> u32 {
     f.choose(100, 200, 1000)
 }
 
-/// A checkpoint: the resolved inputs, the step reached, and the World's state hash there (see the module docs).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ImpactCheckpoint {
-    /// Always `impact`.
-    pub experiment: String,
-    /// The inputs of the run.
-    pub config: ImpactConfig,
-    /// Steps completed.
-    pub step: u64,
-    /// Simulated time, s.
-    pub time_s: f64,
-    /// [`World::state_hash`] after `step` steps.
-    pub state_hash: u64,
-}
-
-impl ImpactCheckpoint {
-    /// Reads a checkpoint file.
-    pub fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| ExperimentError::io(path, e))?;
-        let c: Self = serde_json::from_str(&text).map_err(|e| {
-            ExperimentError::bad_flag(
-                "--resume",
-                path.display(),
-                format!("not an impact checkpoint: {e}"),
-            )
-        })?;
-        if c.experiment != NAME {
-            return Err(ExperimentError::bad_flag(
-                "--resume",
-                path.display(),
-                format!("a checkpoint of '{}', not of '{NAME}'", c.experiment),
-            ));
-        }
-        Ok(c)
-    }
+/// The state of the collision loop: what a checkpoint holds beside the world.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+struct Collision {
+    /// Rows of `time_series.csv` so far.
+    rows: Vec<Vec<f64>>,
+    /// Steps with a non-zero normal force.
+    contact_steps: u64,
+    /// Largest overlap, m, and normal force, N, so far.
+    max_overlap: f64,
+    max_force: f64,
+    /// Whether the contact has begun, and the steps since it ended.
+    started: bool,
+    apart: u32,
 }
 
 /// The analytic side of the scene: effective quantities, the closed-form time scale, the expected peak overlap
@@ -556,25 +532,12 @@ fn hertz_setup<D: Dim>(cfg: &ImpactConfig) -> Result<Setup<D, HertzMindlin>> {
 /// Runs the `impact` experiment: validates the flags (exit 2), sets up and runs the collision, writes
 /// `time_series.csv` and `normal_force.png`, and returns the report.
 pub fn run_impact(exp: &mut Experiment, cli: &ImpactCli) -> Result<Report> {
-    let from_flags = cli.config()?;
-    let (cfg, resume) = match &cli.common.resume {
-        None => (from_flags, None),
-        Some(path) => {
-            let c = ImpactCheckpoint::read(path)?;
-            if c.config != from_flags {
-                eprintln!(
-                    "note: --resume {}: continuing with the checkpoint's inputs, which differ from the flags given",
-                    path.display()
-                );
-            }
-            (c.config.clone(), Some(c))
-        }
-    };
+    let cfg = cli.config()?;
     match (cfg.dim, cfg.model) {
-        (2, Model::Linear) => simulate::<D2, _>(exp, &cfg, linear_setup(&cfg)?, resume.as_ref()),
-        (2, Model::Hertz) => simulate::<D2, _>(exp, &cfg, hertz_setup(&cfg)?, resume.as_ref()),
-        (_, Model::Linear) => simulate::<D3, _>(exp, &cfg, linear_setup(&cfg)?, resume.as_ref()),
-        (_, Model::Hertz) => simulate::<D3, _>(exp, &cfg, hertz_setup(&cfg)?, resume.as_ref()),
+        (2, Model::Linear) => simulate::<D2, _>(exp, &cfg, linear_setup(&cfg)?),
+        (2, Model::Hertz) => simulate::<D2, _>(exp, &cfg, hertz_setup(&cfg)?),
+        (_, Model::Linear) => simulate::<D3, _>(exp, &cfg, linear_setup(&cfg)?),
+        (_, Model::Hertz) => simulate::<D3, _>(exp, &cfg, hertz_setup(&cfg)?),
     }
 }
 
@@ -613,7 +576,6 @@ fn simulate<D: Dim, L: ContactLaw<D>>(
     exp: &mut Experiment,
     cfg: &ImpactConfig,
     setup: Setup<D, L>,
-    resume: Option<&ImpactCheckpoint>,
 ) -> Result<Report> {
     let pair = cfg.target == Target::Particle;
     let a = analytic(cfg, D::ball_volume(cfg.radius, cfg.depth));
@@ -755,15 +717,26 @@ fn simulate<D: Dim, L: ContactLaw<D>>(
         ((a.duration + 2.0 * gap / a.v_rel) / dt).ceil() as u64 + 10,
         "colliding",
     );
-    let mut rows: Vec<Vec<f64>> = Vec::new();
-    let mut contact_steps: u64 = 0;
-    let mut max_overlap = 0.0f64;
-    let mut max_force = 0.0f64;
-    let mut started = false;
-    let mut apart: u32 = 0;
-    let mut next_checkpoint = cli_checkpoint(exp.common());
-    let mut checkpoints: Vec<String> = Vec::new();
+    // the initial state is built above either way (it gives the "before" values); a resumed run then takes
+    // the checkpoint's state and the loop's
+    let inputs = crate::experiment::run_inputs(exp.common(), cfg);
+    let mut st = match exp.resume::<D, L::History, Collision>(&inputs)? {
+        Some(r) => {
+            world.restore(r.world).run_failed("--resume")?;
+            r.protocol
+        }
+        None => Collision::default(),
+    };
+    let mut checkpoints = exp.checkpoint_schedule(0.0, world.time());
     loop {
+        let Collision {
+            rows,
+            contact_steps,
+            max_overlap,
+            max_force,
+            started,
+            apart,
+        } = &mut st;
         // Measure the current state (the forces are those at the current positions).
         let j0 = index_of(&world, id0);
         let j1 = id1.map(|id| index_of(&world, id));
@@ -798,18 +771,18 @@ fn simulate<D: Dim, L: ContactLaw<D>>(
         }
         rows.push(row);
         if touching {
-            started = true;
-            apart = 0;
-            max_overlap = max_overlap.max(overlap);
+            *started = true;
+            *apart = 0;
+            *max_overlap = max_overlap.max(overlap);
             // Non-zero: with --allow-tension the dashpot's pull at the end of the contact counts too; with the
             // clamp a contact that overlaps while separating faster than the spring recovers has exactly zero force.
             if normal_force != 0.0 {
-                contact_steps += 1;
+                *contact_steps += 1;
             }
-            max_force = max_force.max(normal_force);
-        } else if started {
-            apart += 1;
-            if apart >= STEPS_AFTER_SEPARATION {
+            *max_force = max_force.max(normal_force);
+        } else if *started {
+            *apart += 1;
+            if *apart >= STEPS_AFTER_SEPARATION {
                 break;
             }
         }
@@ -822,36 +795,18 @@ fn simulate<D: Dim, L: ContactLaw<D>>(
         }
         world.step().run_failed("step")?;
         progress.set_position(world.steps());
-        if let Some(c) = resume.filter(|c| c.step == world.steps()) {
-            let h = world.state_hash();
-            if h != c.state_hash {
-                return Err(ExperimentError::run_failed(format!(
-                    "--resume: the replayed state at step {} has hash {h:#x}, the checkpoint {:#x}: not the same run",
-                    c.step, c.state_hash
-                )));
-            }
-        }
-        if let Some((every, next)) = next_checkpoint.as_mut() {
-            if world.time() >= *next {
-                while *next <= world.time() {
-                    *next += *every;
-                }
-                let file = write_checkpoint(exp, cfg, &world)?;
-                checkpoints.push(file);
-            }
+        if checkpoints.due(world.time()) {
+            exp.save_checkpoint(&mut world, &inputs, &st)?;
         }
     }
     progress.finish();
-    if let Some(c) = resume {
-        if c.step > world.steps() {
-            return Err(ExperimentError::run_failed(format!(
-                "--resume: the checkpoint is at step {}, but the run ends at step {}",
-                c.step,
-                world.steps()
-            )));
-        }
-    }
-
+    let Collision {
+        rows,
+        contact_steps,
+        max_overlap,
+        max_force,
+        ..
+    } = st;
     let j0 = index_of(&world, id0);
     let j1 = id1.map(|id| index_of(&world, id));
     let p = &world.particles;
@@ -982,9 +937,6 @@ fn simulate<D: Dim, L: ContactLaw<D>>(
         "normal_force.png",
         &LinePlot::new(title, "time (s)", "normal force (N)").series_xy("DEM", &t, &f),
     )?;
-    for c in checkpoints {
-        exp.record_file(&c);
-    }
     Ok(report)
 }
 
@@ -1028,32 +980,6 @@ fn sliding_reference<D: Dim>(
             ),
         )
     })
-}
-
-fn cli_checkpoint(common: &CommonArgs) -> Option<(f64, f64)> {
-    common.checkpoint_every.map(|s| (s, s))
-}
-
-fn write_checkpoint<D: Dim, L: ContactLaw<D>>(
-    exp: &Experiment,
-    cfg: &ImpactConfig,
-    world: &World<D, L>,
-) -> Result<String> {
-    let c = ImpactCheckpoint {
-        experiment: NAME.into(),
-        config: cfg.clone(),
-        step: world.steps(),
-        time_s: world.time(),
-        state_hash: world.state_hash(),
-    };
-    let path = exp.checkpoint_path(world.steps(), "json");
-    let json = serde_json::to_string_pretty(&c)
-        .map_err(|e| ExperimentError::run_failed(format!("checkpoint: {e}")))?;
-    write_atomic(&path, |w| w.write_all(json.as_bytes()))?;
-    Ok(path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default())
 }
 
 #[cfg(test)]

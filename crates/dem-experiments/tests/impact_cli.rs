@@ -189,12 +189,15 @@ fn sliding_disc_and_checkpoint_resume() {
             "0.2",
         ],
     );
-    let ckpt = full
+    let mut ckpts: Vec<&String> = full
         .files
         .iter()
-        .find(|f| f.contains("checkpoint"))
-        .expect("a checkpoint written");
-    let file = dir("ckpt").join(ckpt);
+        .filter(|f| f.contains("checkpoint"))
+        .collect();
+    ckpts.sort();
+    assert!(ckpts.len() >= 2, "{:?}", full.files);
+    // a checkpoint in the middle of the run (World state and loop state, restored)
+    let file = dir("ckpt").join(ckpts[ckpts.len() / 2]);
     let resumed = impact(
         "resumed",
         &[
@@ -208,6 +211,19 @@ fn sliding_disc_and_checkpoint_resume() {
     );
     assert_eq!(full.metrics, resumed.metrics);
     assert_eq!((full.steps, full.dt_s), (resumed.steps, resumed.dt_s));
+    let csv = |d: &str| std::fs::read(dir(d).join("time_series.csv")).unwrap();
+    assert_eq!(csv("ckpt"), csv("resumed"));
+    // other inputs than the checkpoint's: refused, naming --resume (exit 2)
+    let cli = parse(
+        "resumed-other",
+        &["--resume", file.to_str().unwrap(), "--friction", "0.3"],
+    );
+    let e = dem_experiments::run("impact", &cli.common, |exp| {
+        dem_experiments::impact::run_impact(exp, &cli)
+    })
+    .unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(e.to_string().contains("--resume"), "{e}");
 }
 
 /// Values wrong on their own exit with status 2 naming the flag and the value; a time step above the stable
