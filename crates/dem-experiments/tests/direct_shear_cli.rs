@@ -8,6 +8,10 @@ use dem_experiments::direct_shear::{run_direct_shear, DirectShearCli, NAME};
 use dem_experiments::{run, Metric, Report};
 mod common;
 
+fn dir(name: &str) -> std::path::PathBuf {
+    common::out_dir("direct_shear", name)
+}
+
 fn go(name: &str, extra: &[&str]) -> Report {
     let mut args = vec!["--length", "0.09"];
     args.extend_from_slice(extra);
@@ -62,4 +66,24 @@ fn bad_flags_exit_2() {
         assert_eq!(clap_exit_code(&e), 2, "{flag} {value}");
         assert!(e.to_string().contains(value), "{e}");
     }
+}
+
+/// `--checkpoint-every 0.1` while shearing (0.59 s of shear on the 90 mm box), then `--resume` from a middle checkpoint: the
+/// metrics and `shear_stress.csv` are the same bits as the run that wrote the checkpoints.
+#[test]
+fn resumed_shear_gives_the_same_bits() {
+    let full = go("ckpt-full", &["--checkpoint-every", "0.1"]);
+    let mut ckpts: Vec<&String> = full
+        .files
+        .iter()
+        .filter(|f| f.contains("checkpoint"))
+        .collect();
+    ckpts.sort();
+    assert!(ckpts.len() >= 2, "{:?}", full.files);
+    let middle = dir("ckpt-full").join(ckpts[ckpts.len() / 2]);
+    let resumed = go("ckpt-resumed", &["--resume", middle.to_str().unwrap()]);
+    assert_eq!(full.metrics, resumed.metrics);
+    assert_eq!(full.steps, resumed.steps);
+    let csv = |d: &str| std::fs::read(dir(d).join("shear_stress.csv")).unwrap();
+    assert_eq!(csv("ckpt-full"), csv("ckpt-resumed"));
 }
