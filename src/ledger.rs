@@ -2,10 +2,14 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Energy bookkeeping of a run, J. Positive dissipation is energy taken out of the particles;
-/// `work_walls` is the work done on the particles by moving walls.
+/// Energy bookkeeping of a run, J. Positive dissipation is energy taken out of the system;
+/// `work_walls` is the work done on the particles by moving walls (prescribed, servo-driven, or
+/// carried by a prescribed body; the walls of a dynamic body exchange work with its kinetic
+/// energy instead), `work_external` the work of body constraints, external body loads and
+/// winches.
 ///
-/// Closure: `kinetic + potential + elastic + dissipated - work_walls` should stay equal to its
+/// Closure: `kinetic + potential + elastic + dissipated - work_walls - work_external` (kinetic,
+/// elastic and dissipated including the bodies' and ropes' terms) should stay equal to its
 /// initial value. [`EnergyLedger::closure_error`] is the largest deviation seen, relative to the
 /// largest `kinetic + elastic + |potential|` seen (potential measured from its initial value,
 /// so the choice of origin does not matter).
@@ -15,10 +19,15 @@ pub struct EnergyLedger {
     pub kinetic_translational: f64,
     /// Rotational kinetic energy, J.
     pub kinetic_rotational: f64,
-    /// Gravitational potential energy relative to the initial state, J.
+    /// Kinetic energy of the dynamic rigid bodies (translation and rotation), J.
+    pub kinetic_bodies: f64,
+    /// Gravitational potential energy of the particles and the dynamic bodies' (scaled)
+    /// weights, relative to the initial state, J.
     pub potential: f64,
     /// Elastic energy in contact springs, J.
     pub elastic: f64,
+    /// Elastic energy in taut ropes, `k s^2 / 2`, J.
+    pub elastic_ropes: f64,
     /// Cumulative dissipation by viscous dashpots, J.
     pub dissipated_dashpot: f64,
     /// Cumulative dissipation by Coulomb slip, J.
@@ -27,8 +36,12 @@ pub struct EnergyLedger {
     pub dissipated_rolling: f64,
     /// Cumulative dissipation by PFC local damping, J.
     pub dissipated_local_damping: f64,
+    /// Cumulative dissipation in rope dashpots, J.
+    pub dissipated_ropes: f64,
     /// Cumulative work of moving walls on the particles, J.
     pub work_walls: f64,
+    /// Cumulative work of body constraints, external body loads and winches, J.
+    pub work_external: f64,
     /// `kinetic + potential + elastic` at the start, J.
     pub initial_total: f64,
     /// Largest `kinetic + elastic + |potential|` seen, J: the scale of `closure_error`.
@@ -40,9 +53,14 @@ pub struct EnergyLedger {
 }
 
 impl EnergyLedger {
-    /// Kinetic + potential + elastic, J.
+    /// Kinetic + potential + elastic (particles, bodies, ropes), J.
     pub fn mechanical(&self) -> f64 {
-        self.kinetic_translational + self.kinetic_rotational + self.potential + self.elastic
+        self.kinetic_translational
+            + self.kinetic_rotational
+            + self.kinetic_bodies
+            + self.potential
+            + self.elastic
+            + self.elastic_ropes
     }
 
     /// Total dissipation, J.
@@ -51,11 +69,16 @@ impl EnergyLedger {
             + self.dissipated_slip
             + self.dissipated_rolling
             + self.dissipated_local_damping
+            + self.dissipated_ropes
     }
 
-    /// The current closure residual, J: mechanical + dissipated - wall work - initial.
+    /// The current closure residual, J: mechanical + dissipated - wall work - external work -
+    /// initial.
     pub fn residual(&self) -> f64 {
-        self.mechanical() + self.dissipated() - self.work_walls - self.initial_total
+        self.mechanical() + self.dissipated()
+            - self.work_walls
+            - self.work_external
+            - self.initial_total
     }
 
     /// Records the current state: updates the scale and the largest closure error.
@@ -66,7 +89,9 @@ impl EnergyLedger {
         }
         let s = self.kinetic_translational
             + self.kinetic_rotational
+            + self.kinetic_bodies
             + self.elastic
+            + self.elastic_ropes
             + self.potential.abs();
         self.scale = self.scale.max(s);
         if self.scale > 0.0 {

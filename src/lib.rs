@@ -53,6 +53,7 @@ mod kernels;
 mod ledger;
 mod machines;
 mod mesh_kernel;
+mod recorder;
 mod world;
 mod world_machines;
 
@@ -67,6 +68,7 @@ pub use world::{
     write_atomically, MachinesState, MeshWallState, WallContactState, World, WorldState,
     CHECKPOINT_VERSION,
 };
+pub use recorder::{LoadSample, LoadSeries};
 pub use world_machines::DisplacementRatio;
 
 pub use dem_broadphase;

@@ -14,9 +14,34 @@
 //! [`MotionSchedule`]): a group of walls moving together.
 //!
 //! ## Ropes
-//! A [`Rope`] joins a body point to a world anchor: tension `T = max(0, k (l - l0) + c dl/dt)`
-//! while `l > l0`, zero when slack (tension only: a rope cannot push), with rest length
-//! `l0(t) = l0 + winch_speed t` (a winch reeling in at `-winch_speed`).
+//! A [`Rope`] joins a body point to a world anchor: tension `T = max(0, k s + c ds/dt)` with the
+//! stretch `s = l - l0(t)` while `l > l0`, zero when slack (tension only: a rope cannot push),
+//! with rest length `l0(t) = l0 + winch_speed t` (a winch reeling in at `-winch_speed`). The
+//! dashpot acts on the stretch rate `ds/dt = dl/dt - winch_speed`, so steady winching at the
+//! winch speed is not damped and the dashpot never supplies energy.
+//!
+//! ## Energy
+//! With `track_energy` the ledger books every dynamic body's kinetic energy, its weight's
+//! potential energy (with `gravity_scale`), each rope's elastic energy `k s^2 / 2`, the rope
+//! dissipation `(T - k s) ds/dt dt` (the dashpot's work, and the spring energy given up while
+//! the tension is clamped at zero) and, as external work, the winches (`-T winch_speed dt`),
+//! the constant external loads (`F . dx + M . w dt`) and the constraints (see below). Contacts
+//! with the walls of a dynamic body are internal (the body's kinetic energy changes by their
+//! work), those with a prescribed body's or free mesh's walls are wall work, as plain walls.
+//!
+//! ## Constraints
+//! Before each half kick the force components along constrained axes (and the whole torque of
+//! a rotation-locked body) are removed, and the constraint's work `-F_k u dt/2` (prescribed
+//! speed `u`) is booked; after the kick the velocity components are set to their targets,
+//! which changes nothing unless the constraint was just imposed (that impulse's energy change is
+//! booked as constraint work too).
+//!
+//! ## Inertia tensor
+//! [`Body::from_inertia_tensor`] (3D) takes the full symmetric tensor about the centre of mass
+//! in the body's given frame, checks it (finite, symmetric to 1e-12 of its largest entry,
+//! positive definite, each principal moment at most the sum of the other two), diagonalises it
+//! by the cyclic Jacobi method of `dem_clump::SymMat3::eigen` and stores the principal axes
+//! ([`Body::principal_axes`]); rope points and payload boxes stay in the given frame.
 //!
 //! ## Servo walls
 //! PFC's servo (Itasca PFC manual, "servo-controlled walls"): the wall velocity along its
@@ -35,6 +60,7 @@ use dem_contact::ContactLaw;
 use dem_core::{check_non_negative, check_positive, check_vector, Dim, ParticleSet, VecOps};
 use dem_integrator::RigidBody;
 use dem_walls::{MeshWall, MotionSchedule, Wall};
+use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -63,13 +89,14 @@ pub enum AxisConstraint {
 #[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(bound = "")]
 pub struct Rope<D: Dim> {
-    /// Attachment point in the body frame (relative to the centre of mass, principal axes), m.
+    /// Attachment point in the body's given frame (relative to the centre of mass; the
+    /// principal axes unless the inertia was given as a tensor), m.
     pub body_point: D::Vector,
     /// Anchor in the world, m.
     pub anchor: D::Vector,
     /// Axial stiffness, N/m.
     pub stiffness: f64,
-    /// Axial damping, N s/m. Default 0.
+    /// Axial damping on the stretch rate, N s/m. Default 0.
     pub damping: f64,
     /// Rest length at time 0, m.
     pub rest_length: f64,
@@ -77,6 +104,10 @@ pub struct Rope<D: Dim> {
     pub winch_speed: f64,
     /// Tension in the last step, N.
     pub tension: f64,
+    /// Stretch `l - l0` in the last step while taut (0 when slack), m.
+    pub stretch: f64,
+    /// Stretch rate `ds/dt = dl/dt - dl0/dt` in the last step while taut (0 when slack), m/s.
+    pub rate: f64,
 }
 
 impl<D: Dim> Rope<D> {
@@ -95,6 +126,8 @@ impl<D: Dim> Rope<D> {
             rest_length: check_non_negative("rope rest length", rest_length)?,
             winch_speed: 0.0,
             tension: 0.0,
+            stretch: 0.0,
+            rate: 0.0,
         })
     }
 
@@ -102,6 +135,16 @@ impl<D: Dim> Rope<D> {
     pub fn with_damping(mut self, c: f64) -> Result<Self, SimulationError> {
         self.damping = check_non_negative("rope damping", c)?;
         Ok(self)
+    }
+
+    /// Rate of change of the rest length at time `t` (s): the winch speed while the rest length
+    /// is positive, 0 once it has been reeled in to zero, m/s.
+    pub fn reel_speed(&self, t: f64) -> f64 {
+        if self.rest_length + self.winch_speed * t > 0.0 {
+            self.winch_speed
+        } else {
+            0.0
+        }
     }
 
     /// Sets the winch speed (m/s, rate of change of the rest length).
@@ -137,6 +180,11 @@ pub struct BodySample<D: Dim> {
     pub contact_torque: D::AngVector,
     /// Sum of the rope tensions, N.
     pub rope_tension: f64,
+    /// Resultant force on the body (contacts, ropes, weight, external; before the constraints
+    /// remove their components), N.
+    pub force: D::Vector,
+    /// Resultant torque about the centre of mass, N m.
+    pub torque: D::AngVector,
 }
 
 /// A rigid body carrying mesh walls (see the module docs).
@@ -170,6 +218,13 @@ pub struct Body<D: Dim> {
     pub series: Vec<BodySample<D>>,
     /// Record a [`BodySample`] every step. Default false.
     pub record: bool,
+    /// The principal axes in the body's given frame: the rotation taking principal-frame
+    /// coordinates to given-frame coordinates (identity unless the inertia was given as a
+    /// tensor; always identity in 2D). The orientation of the given frame in the world is
+    /// `state.orientation * principal_axes^-1`.
+    pub principal_axes: DQuat,
+    /// Resultant force and torque of the last evaluation, before the constraints.
+    resultant: (D::Vector, D::AngVector),
 }
 
 impl<D: Dim> Body<D> {
@@ -189,7 +244,143 @@ impl<D: Dim> Body<D> {
             contact_torque: D::AngVector::ZERO,
             series: Vec::new(),
             record: false,
+            principal_axes: DQuat::IDENTITY,
+            resultant: (D::Vector::ZERO, D::AngVector::ZERO),
         }
+    }
+
+    /// A free dynamic 3D body of mass `mass` (kg, > 0) whose inertia about the centre of mass
+    /// `centre` (m) is the full tensor `tensor` (kg m^2, row-major, symmetric) in the body's
+    /// given frame, that frame being at orientation `frame` (given frame -> world). The tensor
+    /// is checked (finite; symmetric to 1e-12 of its largest entry; positive definite; each
+    /// principal moment at most the sum of the other two, to 1e-12 relative, as any real mass
+    /// distribution has) and diagonalised by the cyclic Jacobi method; errors name the entry
+    /// or the moment at fault.
+    pub fn from_inertia_tensor(
+        mass: f64,
+        tensor: [[f64; 3]; 3],
+        centre: DVec3,
+        frame: DQuat,
+    ) -> Result<Body<dem_core::D3>, SimulationError> {
+        const NAMES: [[&str; 3]; 3] = [
+            ["body inertia tensor [0][0]", "body inertia tensor [0][1]", "body inertia tensor [0][2]"],
+            ["body inertia tensor [1][0]", "body inertia tensor [1][1]", "body inertia tensor [1][2]"],
+            ["body inertia tensor [2][0]", "body inertia tensor [2][1]", "body inertia tensor [2][2]"],
+        ];
+        let bad = |field: &'static str, value: f64, requirement: &'static str| {
+            SimulationError::Core(dem_core::CoreError::InvalidParameter {
+                field,
+                value,
+                requirement,
+            })
+        };
+        let mut scale: f64 = 0.0;
+        for (i, row) in tensor.iter().enumerate() {
+            for (j, &a) in row.iter().enumerate() {
+                dem_core::check_finite(NAMES[i][j], a)?;
+                scale = scale.max(a.abs());
+            }
+        }
+        for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+            if (tensor[i][j] - tensor[j][i]).abs() > 1e-12 * scale {
+                return Err(bad(
+                    NAMES[j][i],
+                    tensor[j][i],
+                    "must equal its transpose entry (the inertia tensor is symmetric)",
+                ));
+            }
+        }
+        let sym = dem_clump::SymMat3 {
+            xx: tensor[0][0],
+            yy: tensor[1][1],
+            zz: tensor[2][2],
+            xy: 0.5 * (tensor[0][1] + tensor[1][0]),
+            xz: 0.5 * (tensor[0][2] + tensor[2][0]),
+            yz: 0.5 * (tensor[1][2] + tensor[2][1]),
+        };
+        let (moments, axes) = sym.eigen();
+        if !(moments[0] > 0.0) {
+            return Err(bad(
+                "body inertia tensor smallest principal moment",
+                moments[0],
+                "must be > 0 (the tensor must be positive definite)",
+            ));
+        }
+        if moments[2] > (moments[0] + moments[1]) * (1.0 + 1e-12) {
+            return Err(bad(
+                "body inertia tensor largest principal moment",
+                moments[2],
+                "must not exceed the sum of the other two principal moments (triangle inequality)",
+            ));
+        }
+        let principal_axes = DQuat::from_mat3(&axes).normalize();
+        let state = RigidBody::<dem_core::D3>::new(
+            mass,
+            DVec3::from_array(moments),
+            centre,
+            (frame * principal_axes).normalize(),
+        )?;
+        let mut b = Body::new(state);
+        b.principal_axes = principal_axes;
+        Ok(b)
+    }
+
+    /// A given-frame vector in the principal frame.
+    fn to_principal(&self, v: D::Vector) -> D::Vector {
+        if self.principal_axes == DQuat::IDENTITY {
+            return v;
+        }
+        let w = self.principal_axes.inverse() * D::to_3d(v);
+        D::vector(w.x, w.y, w.z)
+    }
+
+    /// A principal-frame vector in the given frame.
+    pub(crate) fn to_given(&self, v: DVec3) -> DVec3 {
+        if self.principal_axes == DQuat::IDENTITY {
+            v
+        } else {
+            self.principal_axes * v
+        }
+    }
+
+    /// Kinetic energy, J (0 for a prescribed body: its motion is external).
+    pub fn kinetic_energy(&self) -> f64 {
+        match self.motion {
+            BodyMotion::Dynamic => self.state.kinetic_energy(),
+            BodyMotion::Prescribed(_) => 0.0,
+        }
+    }
+
+    /// Removes the force components along constrained axes (and the torque of a locked
+    /// rotation), half kicks by `h` (s), then sets the constrained velocity components. Returns
+    /// the constraints' work, J.
+    fn constrained_kick(&mut self, h: f64) -> f64 {
+        let mut work = 0.0;
+        (self.state.force, self.state.torque) = self.resultant;
+        if self.rotation_locked {
+            self.state.torque = D::AngVector::ZERO;
+        }
+        if self.axes.iter().any(|a| *a != AxisConstraint::Free) {
+            let mut f = [0.0; 3];
+            for (k, c) in f.iter_mut().enumerate().take(D::N) {
+                let fk = self.state.force.get(k);
+                *c = match self.axes[k] {
+                    AxisConstraint::Free => fk,
+                    AxisConstraint::Fixed => 0.0,
+                    AxisConstraint::Velocity(u) => {
+                        work -= fk * u * h;
+                        0.0
+                    }
+                };
+            }
+            if let Some(f) = D::Vector::from_components(&f[..D::N]) {
+                self.state.force = f;
+            }
+        }
+        self.state.kick(h);
+        let before = self.state.kinetic_energy();
+        self.constrain();
+        work + self.state.kinetic_energy() - before
     }
 
     fn constrain(&mut self) {
@@ -212,9 +403,10 @@ impl<D: Dim> Body<D> {
         }
     }
 
-    /// World position of a body-frame point, m.
+    /// World position of a point given in the body's given frame (relative to the centre of
+    /// mass), m.
     pub fn world_point(&self, body_point: D::Vector) -> D::Vector {
-        self.state.position + D::rotate(self.state.orientation, body_point)
+        self.state.position + D::rotate(self.state.orientation, self.to_principal(body_point))
     }
 }
 
@@ -294,6 +486,15 @@ impl<D: Dim> Servo<D> {
     }
 }
 
+/// Energy of the machines booked over one step (see the module docs), J.
+#[derive(Copy, Clone, Debug, Default)]
+pub(crate) struct StepEnergy {
+    /// Work of constraints, external loads and winches on the bodies and ropes.
+    pub work_external: f64,
+    /// Rope dissipation.
+    pub dissipated_ropes: f64,
+}
+
 /// Mesh walls, bodies and servos of a world.
 pub(crate) struct Machines<D: Dim, L: ContactLaw<D>> {
     pub meshes: Vec<MeshWall<D>>,
@@ -303,6 +504,8 @@ pub(crate) struct Machines<D: Dim, L: ContactLaw<D>> {
     pub servos: Vec<Servo<D>>,
     /// Whether each mesh is carried by a body.
     pub carried: Vec<bool>,
+    /// Energy booked in the current step (reset by `advance`).
+    pub step_energy: StepEnergy,
 }
 
 impl<D: Dim, L: ContactLaw<D>> Default for Machines<D, L> {
@@ -314,6 +517,7 @@ impl<D: Dim, L: ContactLaw<D>> Default for Machines<D, L> {
             bodies: Vec::new(),
             servos: Vec::new(),
             carried: Vec::new(),
+            step_energy: StepEnergy::default(),
         }
     }
 }
@@ -328,11 +532,15 @@ impl<D: Dim, L: ContactLaw<D>> Machines<D, L> {
     /// Half kick and drift of the bodies, then every mesh's motion over `dt`; rebuilds the
     /// candidates of a mesh that moved more than half the skin.
     pub fn advance(&mut self, t: f64, dt: f64, p: &ParticleSet<D>, skin: f64) {
+        self.step_energy = StepEnergy::default();
         for b in &mut self.bodies {
             match &b.motion {
                 BodyMotion::Dynamic => {
-                    b.state.kick(0.5 * dt);
-                    b.constrain();
+                    self.step_energy.work_external += b.constrained_kick(0.5 * dt);
+                    // the constant external loads' work over the drift
+                    self.step_energy.work_external += (b.external_force.dot(b.state.velocity)
+                        + b.external_torque.dot(b.state.omega()))
+                        * dt;
                 }
                 BodyMotion::Prescribed(s) => {
                     let (v, w) = s.at(t);
@@ -363,7 +571,21 @@ impl<D: Dim, L: ContactLaw<D>> Machines<D, L> {
         }
     }
 
+    /// Whether mesh `k` is carried by a dynamic body (its contacts' work is then internal).
+    fn dynamic_meshes(&self) -> Vec<bool> {
+        let mut d = vec![false; self.meshes.len()];
+        for b in &self.bodies {
+            if b.motion == BodyMotion::Dynamic {
+                for &m in &b.walls {
+                    d[m] = true;
+                }
+            }
+        }
+        d
+    }
+
     /// Mesh contact forces onto the particles; the load on each mesh.
+    #[allow(clippy::too_many_arguments)]
     pub fn forces<const TRACK: bool>(
         &mut self,
         law: &L,
@@ -373,6 +595,11 @@ impl<D: Dim, L: ContactLaw<D>> Machines<D, L> {
         step: u64,
         stats: &mut ContactStats,
     ) -> Result<(), SimulationError> {
+        let internal = if TRACK && !self.bodies.is_empty() {
+            self.dynamic_meshes()
+        } else {
+            Vec::new()
+        };
         for k in 0..self.meshes.len() {
             let mut ms = ContactStats::default();
             let load = mesh_forces::<D, L, TRACK>(
@@ -395,6 +622,10 @@ impl<D: Dim, L: ContactLaw<D>> Machines<D, L> {
                     limit_fraction: limit,
                 });
             }
+            if internal.get(k) == Some(&true) {
+                // the body's kinetic energy takes this work
+                ms.wall_work = 0.0;
+            }
             let m = &mut self.meshes[k];
             m.force = load.force;
             m.torque = load.torque;
@@ -405,13 +636,26 @@ impl<D: Dim, L: ContactLaw<D>> Machines<D, L> {
     }
 
     /// After the particle forces: body forces and their second half kick, servo velocities for
-    /// the next step, time series.
-    pub fn finish(&mut self, t: f64, dt: f64, gravity: D::Vector, walls: &mut [Wall<D>]) {
+    /// the next step, time series. `track`: book the machines' energy of the step.
+    pub fn finish(
+        &mut self,
+        t: f64,
+        dt: f64,
+        gravity: D::Vector,
+        walls: &mut [Wall<D>],
+        track: bool,
+    ) {
         self.body_forces(t, gravity);
         for b in &mut self.bodies {
             if b.motion == BodyMotion::Dynamic {
-                b.state.kick(0.5 * dt);
-                b.constrain();
+                if track {
+                    for r in &b.ropes {
+                        self.step_energy.dissipated_ropes +=
+                            (r.tension - r.stiffness * r.stretch) * r.rate * dt;
+                        self.step_energy.work_external -= r.tension * r.reel_speed(t) * dt;
+                    }
+                }
+                self.step_energy.work_external += b.constrained_kick(0.5 * dt);
             }
             if b.record {
                 b.series.push(BodySample {
@@ -421,10 +665,36 @@ impl<D: Dim, L: ContactLaw<D>> Machines<D, L> {
                     contact_force: b.contact_force,
                     contact_torque: b.contact_torque,
                     rope_tension: b.ropes.iter().map(|r| r.tension).sum(),
+                    force: b.resultant.0,
+                    torque: b.resultant.1,
                 });
             }
         }
         self.update_servos(dt, walls);
+    }
+
+    /// Kinetic energy of the dynamic bodies, J.
+    pub fn kinetic_energy(&self) -> f64 {
+        self.bodies.iter().map(|b| b.kinetic_energy()).sum()
+    }
+
+    /// Potential energy of the dynamic bodies' (scaled) weights, `-m s g . x`, J.
+    pub fn potential_energy(&self, gravity: D::Vector) -> f64 {
+        self.bodies
+            .iter()
+            .filter(|b| b.motion == BodyMotion::Dynamic)
+            .map(|b| -b.state.mass * b.gravity_scale * gravity.dot(b.state.position))
+            .sum()
+    }
+
+    /// Elastic energy of the ropes at the last evaluation, `k s^2 / 2`, J.
+    pub fn rope_energy(&self) -> f64 {
+        self.bodies
+            .iter()
+            .filter(|b| b.motion == BodyMotion::Dynamic)
+            .flat_map(|b| &b.ropes)
+            .map(|r| 0.5 * r.stiffness * r.stretch * r.stretch)
+            .sum()
     }
 
     /// Body forces at the current state (contact loads of the last evaluation, ropes, gravity,
@@ -440,23 +710,32 @@ impl<D: Dim, L: ContactLaw<D>> Machines<D, L> {
             b.contact_force = f;
             b.contact_torque = tq;
             if b.motion == BodyMotion::Dynamic {
-                for r in &mut b.ropes {
-                    let arm = D::rotate(b.state.orientation, r.body_point);
+                let q = b.state.orientation;
+                for k in 0..b.ropes.len() {
+                    let arm = D::rotate(q, b.to_principal(b.ropes[k].body_point));
+                    let r = &mut b.ropes[k];
                     let d = r.anchor - (b.state.position + arm);
                     let l = d.length();
                     let l0 = (r.rest_length + r.winch_speed * t).max(0.0);
                     r.tension = 0.0;
+                    r.stretch = 0.0;
+                    r.rate = 0.0;
                     if l > l0 && l > 0.0 {
                         let u = d / l;
                         let ldot = -b.state.point_velocity(arm).dot(u);
-                        let tn = (r.stiffness * (l - l0) + r.damping * ldot).max(0.0);
+                        // the dashpot acts on the stretch rate
+                        let sdot = ldot - r.reel_speed(t);
+                        let tn = (r.stiffness * (l - l0) + r.damping * sdot).max(0.0);
                         r.tension = tn;
+                        r.stretch = l - l0;
+                        r.rate = sdot;
                         f += u * tn;
                         tq += D::cross(arm, u * tn);
                     }
                 }
                 b.state.force = f + gravity * (b.state.mass * b.gravity_scale) + b.external_force;
                 b.state.torque = tq + b.external_torque;
+                b.resultant = (b.state.force, b.state.torque);
             }
         }
     }

@@ -111,9 +111,9 @@ pub(crate) fn mesh_forces<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
                 continue;
             }
             let normal = wall.vector_to_world(c.normal);
-            let point = wall.point_to_world(c.point);
             let lever = normal * (r - 0.5 * overlap);
-            let vw = wall.point_velocity(point);
+            // the wall's velocity at the contact point (where the torque on the wall acts)
+            let vw = wall.point_velocity(x + lever);
             let input = ContactInput::<D> {
                 normal,
                 overlap,

@@ -64,6 +64,8 @@ pub struct World<D: Dim, L: ContactLaw<D>> {
     /// ones are appended and storage is reordered only inside `prepare` and rebuilds.
     prepared_count: usize,
     clumps: ClumpSet<D>,
+    /// Per-step wall loads, when recording (see [`World::record_loads`]).
+    pub(crate) load_series: Option<Box<crate::LoadSeries<D>>>,
 }
 
 impl<D: Dim, L: ContactLaw<D>> World<D, L> {
@@ -112,6 +114,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             skin: config.skin.unwrap_or(1.0),
             prepared_count: 0,
             clumps: ClumpSet::new(),
+            load_series: None,
         })
     }
 
@@ -527,6 +530,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         let g = self.config.gravity;
         -deterministic_sum(p.len(), |i| p.mass[i] * g.dot(p.position[i]))
             + self.clumps.energy_correction(p, g)[2]
+            + self.machines.as_ref().map_or(0.0, |m| m.potential_energy(g))
     }
 
     /// Forces at the current positions with the current velocities. On error the velocities are
@@ -768,7 +772,17 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         };
         l.kinetic_translational += c[0];
         l.kinetic_rotational += c[1];
-        l.potential = pe + c[2] - self.potential_origin;
+        let mut pe = pe + c[2];
+        if let Some(m) = self.machines.as_ref() {
+            l.kinetic_bodies = m.kinetic_energy();
+            l.elastic_ropes = m.rope_energy();
+            pe += m.potential_energy(g);
+            if l.started {
+                l.work_external += m.step_energy.work_external;
+                l.dissipated_ropes += m.step_energy.dissipated_ropes;
+            }
+        }
+        l.potential = pe - self.potential_origin;
         l.close();
     }
 
@@ -817,7 +831,8 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         }
         let stats = self.compute_forces(dt)?;
         if let Some(m) = self.machines.as_mut() {
-            m.finish(self.time, dt, self.config.gravity, &mut self.walls);
+            let track = self.config.track_energy;
+            m.finish(self.time, dt, self.config.gravity, &mut self.walls, track);
         }
         self.half_kick(h);
         if !self.clumps.is_empty() {
@@ -826,6 +841,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         self.steps += 1;
         if self.config.track_energy {
             self.update_ledger(&stats);
+        }
+        if self.load_series.is_some() {
+            self.record_step_loads();
         }
         Ok(())
     }

@@ -100,8 +100,10 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         self.machines.as_ref().map_or(&[], |m| &m.servos)
     }
 
-    /// Mass (kg) of the particles whose centres lie in the box `[lo, hi]` of body `body`'s frame
-    /// (relative to its centre of mass, principal axes): the payload of a bucket (Figure 25).
+    /// Mass (kg) of the particles whose centres lie in the box `[lo, hi]` (m, closed) of body
+    /// `body`'s given frame (relative to its centre of mass; the principal axes unless the
+    /// inertia was given as a tensor): the payload of a bucket (Figure 25). 0 for a body that
+    /// does not exist.
     pub fn mass_in_body_box(&self, body: usize, lo: D::Vector, hi: D::Vector) -> f64 {
         let Some(b) = self.bodies().get(body) else {
             return 0.0;
@@ -111,7 +113,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         let p = &self.particles;
         let mut m = 0.0;
         for i in 0..p.len() {
-            let x = frame.to_local(p.position[i]);
+            let x = b.to_given(frame.to_local(p.position[i]));
             let inside = (0..D::N).all(|k| x[k] >= lo[k] && x[k] <= hi[k]);
             if inside {
                 m += p.mass[i];

@@ -24,8 +24,9 @@ use dem_walls::Wall;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// Version of the checkpoint layout; a file of another version is refused.
-pub const CHECKPOINT_VERSION: u32 = 1;
+/// Version of the checkpoint layout; a file of another version is refused. 2: bodies carry
+/// their principal axes and resultant, ropes their stretch, the ledger the body and rope terms.
+pub const CHECKPOINT_VERSION: u32 = 2;
 
 /// Candidate particles of one wall with their contact histories (by global id).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
