@@ -571,6 +571,28 @@ impl<D: Dim, L: ContactLaw<D>> Machines<D, L> {
         }
     }
 
+    /// Sets the velocities of scheduled meshes and prescribed bodies (and their walls) to the
+    /// schedule's at time `t`, so the force evaluation of `prepare` sees the motion the first
+    /// step will have.
+    pub fn sync_schedules(&mut self, t: f64) {
+        for b in &mut self.bodies {
+            if let BodyMotion::Prescribed(s) = &b.motion {
+                let (v, w) = s.at(t);
+                b.state.velocity = v;
+                b.state.set_omega(w);
+                for &m in &b.walls {
+                    self.meshes[m].velocity = v;
+                    self.meshes[m].omega = b.state.omega();
+                }
+            }
+        }
+        for (k, mesh) in self.meshes.iter_mut().enumerate() {
+            if let (false, Some(s)) = (self.carried[k], &mesh.schedule) {
+                (mesh.velocity, mesh.omega) = s.at(t);
+            }
+        }
+    }
+
     /// Whether mesh `k` is carried by a dynamic body (its contacts' work is then internal).
     fn dynamic_meshes(&self) -> Vec<bool> {
         let mut d = vec![false; self.meshes.len()];

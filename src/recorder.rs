@@ -51,10 +51,10 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     }
 
     pub(crate) fn record_step_loads(&mut self) {
+        let time = self.time();
         let Some(s) = self.load_series.as_mut() else {
             return;
         };
-        let time = self.time();
         s.walls.resize(self.walls.len(), Vec::new());
         for (series, w) in s.walls.iter_mut().zip(&self.walls) {
             series.push(LoadSample {

@@ -64,6 +64,8 @@ pub struct World<D: Dim, L: ContactLaw<D>> {
     /// ones are appended and storage is reordered only inside `prepare` and rebuilds.
     prepared_count: usize,
     clumps: ClumpSet<D>,
+    /// The bookings of the last force evaluation (the ledger's trapezoid).
+    pub(crate) ledger_prev: ContactStats,
     /// Per-step wall loads, when recording (see [`World::record_loads`]).
     pub(crate) load_series: Option<Box<crate::LoadSeries<D>>>,
 }
@@ -115,6 +117,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             prepared_count: 0,
             clumps: ClumpSet::new(),
             load_series: None,
+            ledger_prev: ContactStats::default(),
         })
     }
 
@@ -438,6 +441,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             });
             (self.contacts.history().to_vec(), walls, meshes)
         });
+        if let Some(m) = self.machines.as_mut() {
+            m.sync_schedules(self.time);
+        }
         let stats = self.compute_forces(dt);
         if let Some((pairs, walls, meshes)) = saved {
             self.contacts.history_mut().copy_from_slice(&pairs);
@@ -757,12 +763,18 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         l.kinetic_translational = p.kinetic_energy_translational();
         l.kinetic_rotational = p.kinetic_energy_rotational();
         l.elastic = stats.elastic;
+        // the dissipation of an evaluation is that of the spring increment since the last one
+        // (booked as it comes); a wall force acts over two half kicks (the end of its step and
+        // the start of the next), so a step books the mean of its own and the last
+        // evaluation's wall work (trapezoid): the booked work then matches the kicks made,
+        // also for a scene that starts in contact with a moving wall
         if l.started {
             l.dissipated_dashpot += stats.dashpot;
             l.dissipated_slip += stats.slip;
             l.dissipated_rolling += stats.rolling;
-            l.work_walls += stats.wall_work;
+            l.work_walls += 0.5 * (self.ledger_prev.wall_work + stats.wall_work);
         }
+        self.ledger_prev = *stats;
         let g = self.config.gravity;
         let pe = -deterministic_sum(p.len(), |i| p.mass[i] * g.dot(p.position[i]));
         let c = if self.clumps.is_empty() {

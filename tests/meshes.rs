@@ -11,9 +11,9 @@
 mod common;
 use common::material;
 use dem::dem_walls::bucket::{push_grid, rectangle_mesh};
-use dem::dem_walls::{MeshGeometry, MeshWall};
+use dem::dem_walls::{MeshGeometry, MeshWall, MotionSchedule};
 use dem::prelude::*;
-use glam::{DVec2, DVec3};
+use glam::{DQuat, DVec2, DVec3};
 use std::sync::Arc;
 
 fn world<D: Dim>(m: Material) -> (World<D, LinearSpringDashpot>, MaterialId) {
@@ -232,4 +232,265 @@ fn convex_edge_gives_one_contact() {
         (f - expect).length() < 1e-9 * expect.length(),
         "{f} vs {expect}"
     );
+}
+
+/// Equilibrium height of a ball of radius `r` resting on a floor under gravity: `r - m g / k`
+/// with `k` the series stiffness of ball and wall springs (`material(1e5, ..)`: 5e4 N/m).
+fn rest_height(mass: f64, r: f64) -> f64 {
+    r - mass * 9.81 / 0.5e5
+}
+
+/// A ball at rest on a mesh floor that starts to translate at `v` (a belt): friction is the only
+/// horizontal force and acts at the contact point, so the ball's angular momentum about the
+/// contact point in the belt's frame is conserved and it ends rolling with its centre at
+/// `2/7 v` (uniform sphere, `I = 2/5 m r^2`; e.g. Kleppner & Kolenkow, problem 7.x, the
+/// bowling ball), its contact point moving with the belt; the belt's work is
+/// `v . (m 2/7 v) = 2/7 m v^2` (the impulse it gives). Tolerance 1e-3 relative after the
+/// slip and the tangential-spring ringing have died out (contact dashpot, e = 0.6). The
+/// same scene with a plain plane moving at `v` gives the same trajectory to 1e-9 relative,
+/// and both energy ledgers close to 2e-3 (first-order booking of slip, see README).
+#[test]
+fn translating_mesh_floor_carries_a_resting_ball() {
+    let v = DVec3::new(0.04, 0.03, 0.0);
+    let run = |mesh: bool| {
+        let (mut w, m) = world::<D3>(material(1e5, 0.5, 0.6));
+        let mut cfg_track = w.config().clone();
+        cfg_track.track_energy = true;
+        let mut mats = MaterialTable::new();
+        mats.add(material(1e5, 0.5, 0.6)).unwrap();
+        w = World::new(LinearSpringDashpot::new(), mats, cfg_track).unwrap();
+        if mesh {
+            let g = rectangle_mesh(
+                DVec3::new(-0.2, -0.2, 0.0),
+                DVec3::X * 0.4,
+                DVec3::Y * 0.4,
+                16,
+                16,
+            )
+            .unwrap();
+            let s = MotionSchedule::new(vec![(0.0, v, DVec3::ZERO)]).unwrap();
+            w.add_mesh_wall(MeshWall::new(Arc::new(g), m).unwrap().with_schedule(s))
+                .unwrap();
+        } else {
+            w.add_wall(
+                Wall::new(WallShape::plane(DVec3::ZERO, DVec3::Z).unwrap(), m)
+                    .with_velocity(v)
+                    .unwrap(),
+            )
+            .unwrap();
+        }
+        let r: f64 = 0.01;
+        let mass = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+        w.add_ball(
+            DVec3::new(0.003, 0.007, rest_height(mass, r)),
+            DVec3::ZERO,
+            r,
+            m,
+        )
+        .unwrap();
+        w.set_dt(5e-5).unwrap();
+        let mut path = Vec::new();
+        for _ in 0..3000 {
+            w.step().unwrap();
+            path.push((w.particles.position[0], w.particles.velocity[0], w.particles.force[0]));
+        }
+        (w, path, mass)
+    };
+    let (wm, pm, mass) = run(true);
+    let (wp, pp, _) = run(false);
+    let p = &wm.particles;
+    let vc = p.velocity[0];
+    let expect = v * (2.0 / 7.0);
+    assert!(
+        (vc - expect).length() < 1e-3 * expect.length(),
+        "centre {vc} vs 2/7 v = {expect}"
+    );
+    let contact = vc + p.omega[0].cross(DVec3::Z * -0.01);
+    assert!(
+        (contact - v).length() < 1e-3 * v.length(),
+        "contact point {contact} vs belt {v}"
+    );
+    let work = wm.ledger().work_walls;
+    let w_expect = 2.0 / 7.0 * mass * v.length_squared();
+    assert!(
+        (work - w_expect).abs() < 1e-3 * w_expect,
+        "belt work {work:e} vs 2/7 m v^2 = {w_expect:e}"
+    );
+    let mut worst: f64 = 0.0;
+    for ((xa, va, fa), (xb, vb, fb)) in pm.iter().zip(&pp) {
+        worst = worst
+            .max((*xa - *xb).length() / 0.01)
+            .max((*va - *vb).length() / v.length())
+            .max((*fa - *fb).length() / (mass * 9.81));
+    }
+    assert!(worst < 1e-9, "moving mesh vs moving plane: {worst:e}");
+    eprintln!(
+        "belt: centre {:e}, work {:e} relative; mesh vs plane {worst:e}; closure {:e} / {:e}",
+        (vc - expect).length() / expect.length(),
+        (work - w_expect).abs() / w_expect,
+        wm.ledger().closure_error,
+        wp.ledger().closure_error
+    );
+    for w in [&wm, &wp] {
+        let e = w.ledger().closure_error;
+        assert!(e < 2e-3, "ledger closure {e:e}");
+    }
+}
+
+/// A ball rolling without slip on a mesh turntable spinning at `W` (rad/s, about z through
+/// the origin): the no-slip condition `v + w x (-r z) = W z x x` and the contact torque give
+/// `dv/dt = (2/7) W z x v` (uniform sphere; Weltner, Am. J. Phys. 47 (1979) 984; Ehrlich &
+/// Tuszynski, Am. J. Phys. 63 (1995) 351), so the centre runs on a circle at `2/7 W`. Started
+/// at `x0` with `v0 = W z x x0` and no spin (rolling from the first step), after a quarter
+/// turn of that circle the centre must be where the closed form puts it, within 1e-3 of the
+/// circle's radius (the contact's compliance and the discrete rolling condition), and its
+/// contact point must move with the table, `W z x x`, within 1e-3 of `|v0|`; the ledger
+/// closes to 2e-3.
+#[test]
+fn rotating_mesh_gives_a_ball_the_turntable_motion() {
+    let mut mats = MaterialTable::new();
+    let m = mats.add(material(1e5, 0.5, 0.6)).unwrap();
+    let cfg = WorldConfig::<D3> {
+        track_energy: true,
+        ..WorldConfig::default()
+    };
+    let mut w = World::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
+    let big = 10.0;
+    let table = rectangle_mesh(
+        DVec3::new(-0.5, -0.5, 0.0),
+        DVec3::X,
+        DVec3::Y,
+        8,
+        8,
+    )
+    .unwrap();
+    let spin = DVec3::Z * big;
+    w.add_mesh_wall(
+        MeshWall::new(Arc::new(table), m)
+            .unwrap()
+            .with_motion(DVec3::ZERO, spin)
+            .unwrap(),
+    )
+    .unwrap();
+    let r: f64 = 0.01;
+    let mass = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let x0 = DVec3::new(0.05, 0.0, rest_height(mass, r));
+    let v0 = spin.cross(DVec3::new(x0.x, x0.y, 0.0));
+    w.add_ball(x0, v0, r, m).unwrap();
+    let dt = 5e-5;
+    w.set_dt(dt).unwrap();
+    let rate = 2.0 / 7.0 * big;
+    let quarter = std::f64::consts::FRAC_PI_2 / rate;
+    let n = (quarter / dt).round() as usize;
+    w.run(n as u64).unwrap();
+    let t = w.time();
+    // closed form: v(t) = Rot_z(rate t) v0, centre of the circle c = x0 + z x v0 / rate
+    let radius = v0.length() / rate;
+    let c = DVec3::new(x0.x, x0.y, 0.0) + DVec3::Z.cross(v0) / rate;
+    let a = rate * t;
+    let start = DVec3::new(x0.x, x0.y, 0.0) - c;
+    let expect = c + DQuat::from_rotation_z(a) * start;
+    let x = w.particles.position[0];
+    let err = (DVec3::new(x.x, x.y, 0.0) - expect).length() / radius;
+    assert!(err < 1e-3, "centre {x} vs {expect}: {err:e} of the radius");
+    let p = &w.particles;
+    let contact = p.velocity[0] + p.omega[0].cross(DVec3::Z * -r);
+    let table_v = spin.cross(DVec3::new(x.x, x.y, 0.0));
+    let slip = (contact - table_v).length() / v0.length();
+    assert!(slip < 1e-3, "contact point {contact} vs table {table_v}: {slip:e}");
+    let e = w.ledger().closure_error;
+    assert!(e < 2e-3, "ledger closure {e:e}");
+    eprintln!("turntable: centre {err:e} of the radius, slip {slip:e}, closure {e:e}");
+}
+
+/// Runs a ball with a loaded tangential spring (started sliding at `v0` with no spin, friction
+/// high enough that it never slips: the contact point rings on the spring while the centre
+/// rolls on at `2/7 v0`) once on the analytic plane z = 0 and once on `mesh`, and returns the
+/// largest difference of the contact force per step relative to `m g`, the largest tangential
+/// force seen (relative to the Coulomb limit) and the ball's final position.
+fn loaded_spring_across(mesh: MeshGeometry, x0: DVec3, v0: DVec3, steps: usize) -> (f64, f64, DVec3) {
+    let mat = material(1e5, 0.9, 1.0);
+    let (mut a, ma) = world::<D3>(mat.clone());
+    let (mut b, mb) = world::<D3>(mat);
+    a.add_wall(Wall::new(WallShape::plane(DVec3::ZERO, DVec3::Z).unwrap(), ma))
+        .unwrap();
+    b.add_mesh_wall(MeshWall::new(Arc::new(mesh), mb).unwrap())
+        .unwrap();
+    let r: f64 = 0.01;
+    let mass = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let mg = mass * 9.81;
+    for w in [&mut a, &mut b] {
+        w.add_ball(DVec3::new(x0.x, x0.y, rest_height(mass, r)), v0, r, MaterialId(0))
+            .unwrap();
+        w.set_dt(2e-5).unwrap();
+    }
+    let (mut worst, mut loaded): (f64, f64) = (0.0, 0.0);
+    for _ in 0..steps {
+        a.step().unwrap();
+        b.step().unwrap();
+        assert_eq!(b.touching_wall_contacts(), 1, "one contact, always");
+        let (fa, fb) = (a.particles.force[0], b.particles.force[0]);
+        worst = worst.max((fa - fb).length() / mg);
+        let ft = (fa + DVec3::Z * mg).truncate().length();
+        loaded = loaded.max(ft / (0.9 * mg));
+    }
+    (worst, loaded, b.particles.position[0])
+}
+
+/// Contact history follows a contact over the shared edge of two coplanar triangles: the
+/// ball's centre crosses the diagonal y = x of a two-triangle square while its tangential
+/// spring is loaded (up to about half the Coulomb limit, below slip). A reset or a second
+/// contact at the edge would change the force by O(the spring force, 0.4 m g); it must stay
+/// the analytic plane's to 1e-9 m g at every step (the flat-mesh rule of README).
+#[test]
+fn tangential_history_survives_a_coplanar_edge() {
+    let v = vec![
+        DVec3::new(-0.1, -0.1, 0.0),
+        DVec3::new(0.1, -0.1, 0.0),
+        DVec3::new(0.1, 0.1, 0.0),
+        DVec3::new(-0.1, 0.1, 0.0),
+    ];
+    let mesh = MeshGeometry::triangles(v, vec![[0, 1, 2], [0, 2, 3]]).unwrap();
+    // start 2e-5 m on the upper-left side of the diagonal, drift at 2/7 v0 = 1.4e-3 m/s
+    let x0 = DVec3::new(-2e-5, 0.0, 0.0);
+    let (worst, loaded, x) = loaded_spring_across(mesh, x0, DVec3::X * 0.005, 3000);
+    assert!(x.y - x.x < -2e-5, "the ball must cross the edge: {x}");
+    assert!(loaded > 0.3 && loaded < 1.0, "spring loaded below slip: {loaded}");
+    assert!(worst < 1e-9, "force difference to the plane {worst:e} m g");
+    eprintln!("coplanar edge: difference {worst:e} m g, spring at {loaded:.2} of the limit");
+}
+
+/// Rolling with a loaded tangential spring over a convex edge bent by `b` = 0.2 degrees
+/// (z = 0 for x < 0, z = -x tan b beyond): the contact goes face -> edge -> face in one region,
+/// its history is rotated into each new tangent plane, so the force may differ from the flat
+/// plane's only by O(b): the normal turns by at most `b` and the slope adds `m g sin b`
+/// along it, so |F_bent - F_flat| <= (1 + mu + 1) b m g (spring force <= mu m g, turned by b;
+/// weight component; normal force turned by b). A reset or a double contact at the edge
+/// would be O(0.4 m g), 50 times that bound.
+#[test]
+fn rolling_over_a_slightly_bent_convex_edge_has_no_jump() {
+    let b: f64 = 0.2f64.to_radians();
+    let dz = 0.1 * b.tan();
+    let v = vec![
+        DVec3::new(-0.1, -0.1, 0.0),
+        DVec3::new(0.0, -0.1, 0.0),
+        DVec3::new(0.0, 0.1, 0.0),
+        DVec3::new(-0.1, 0.1, 0.0),
+        DVec3::new(0.1, -0.1, -dz),
+        DVec3::new(0.1, 0.1, -dz),
+    ];
+    let mesh =
+        MeshGeometry::triangles(v, vec![[0, 1, 2], [0, 2, 3], [1, 4, 5], [1, 5, 2]]).unwrap();
+    let x0 = DVec3::new(-2e-5, 0.0, 0.0);
+    // the edge region is x in [0, r sin b] = [0, 3.5e-5]: 5000 steps (0.1 s) take the centre
+    // over it and onto the far face
+    let (worst, loaded, x) = loaded_spring_across(mesh, x0, DVec3::X * 0.005, 5000);
+    assert!(x.x > 0.01 * b.sin(), "the ball must pass the edge region: {x}");
+    assert!(loaded > 0.3 && loaded < 1.0, "spring loaded below slip: {loaded}");
+    let bound = (2.0 + 0.9) * b;
+    assert!(
+        worst < bound,
+        "force difference to the flat plane {worst:e} m g > {bound:e}"
+    );
+    eprintln!("bent edge: difference {worst:e} m g (bound {bound:e})");
 }

@@ -114,6 +114,8 @@ pub struct WorldState<D: Dim, H: Serialize + for<'a> Deserialize<'a>> {
     pub ledger: EnergyLedger,
     /// Potential energy at the start, J.
     pub potential_origin: f64,
+    /// The wall work booked by the last force evaluation, J (the ledger's trapezoid).
+    pub ledger_wall_work: f64,
     /// Touching particle pairs at the last evaluation.
     pub touching_pairs: usize,
     /// Touching wall contacts at the last evaluation.
@@ -157,6 +159,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             damp_torque: self.damp_torque.clone(),
             ledger: self.ledger,
             potential_origin: self.potential_origin,
+            ledger_wall_work: self.ledger_prev.wall_work,
             touching_pairs: self.touching_pairs,
             touching_wall: self.touching_wall,
             prepared_count: self.prepared_count,
@@ -268,6 +271,10 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         self.damp_torque = state.damp_torque;
         self.ledger = state.ledger;
         self.potential_origin = state.potential_origin;
+        self.ledger_prev = crate::kernels::ContactStats {
+            wall_work: state.ledger_wall_work,
+            ..Default::default()
+        };
         self.touching_pairs = state.touching_pairs;
         self.touching_wall = state.touching_wall;
         self.prepared_count = state.prepared_count;
