@@ -207,3 +207,358 @@ fn servo_wall_holds_target_stress_on_a_bed() {
     }
     assert!(worst < 0.01, "servo error {worst:e} (target {target} N)");
 }
+
+/// The 4 x 4 disc bed of `servo_wall_holds_target_stress_on_a_bed` with its top made of
+/// `top`: (plain walls, mesh walls) returned by the closure, all moved by one servo. Returns
+/// the largest relative error of the servo's measured force and of the floor's force over the
+/// last 2000 steps, and the world.
+fn servo_bed(
+    top: impl Fn(&mut World<D2, LinearSpringDashpot>, MaterialId, f64, f64) -> Vec<WallRef>,
+) -> (f64, World<D2, LinearSpringDashpot>) {
+    use glam::DVec2;
+    let mut mats = MaterialTable::new();
+    let m = mats.add(material(1e5, 0.3, 0.5)).unwrap();
+    let cfg = WorldConfig::<D2> {
+        depth: 0.01,
+        local_damping: Some(LocalDamping::new(0.7).unwrap()),
+        ..WorldConfig::zero_gravity()
+    };
+    let mut w = World::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
+    let r = 0.005;
+    let width = 8.0 * r;
+    let floor = w
+        .add_wall(Wall::new(
+            WallShape::plane(DVec2::ZERO, DVec2::Y).unwrap(),
+            m,
+        ))
+        .unwrap();
+    w.add_wall(Wall::new(
+        WallShape::plane(DVec2::ZERO, DVec2::X).unwrap(),
+        m,
+    ))
+    .unwrap();
+    w.add_wall(Wall::new(
+        WallShape::plane(DVec2::new(width, 0.0), -DVec2::X).unwrap(),
+        m,
+    ))
+    .unwrap();
+    let walls = top(&mut w, m, width, 8.0 * r + 5e-4);
+    for i in 0..4 {
+        for j in 0..4 {
+            let x = DVec2::new(r + 2.0 * r * i as f64, r + 2.0 * r * j as f64);
+            w.add_ball(x, DVec2::ZERO, r, m).unwrap();
+        }
+    }
+    let stress = 1e4;
+    let area = width * 0.01;
+    let servo = Servo::new(walls, -DVec2::Y, ServoTarget::Stress { stress, area }, 0.05).unwrap();
+    w.add_servo(servo).unwrap();
+    w.run(10_000).unwrap();
+    let target = stress * area;
+    let mut worst: f64 = 0.0;
+    for _ in 0..2000 {
+        w.step().unwrap();
+        let top_f = w.servos()[0].measured;
+        let floor_f = -w.walls[floor].force.y;
+        worst = worst
+            .max(((top_f - target) / target).abs())
+            .max(((floor_f - target) / target).abs());
+    }
+    (worst, w)
+}
+
+/// A servo moving a mesh wall (a 2D polyline top platen of 3 segments): the same bed and
+/// target as the plain-wall servo test, held within 1 % (top and floor).
+#[test]
+fn servo_holds_target_stress_with_a_mesh_wall() {
+    use dem::dem_walls::{MeshGeometry, MeshWall};
+    use glam::DVec2;
+    let (worst, w) = servo_bed(|w, m, width, y| {
+        let pts: Vec<DVec2> = (0..4)
+            .map(|k| DVec2::new(-0.01 + (width + 0.02) * k as f64 / 3.0, y))
+            .collect();
+        let g = MeshGeometry::polyline_path(&pts, false).unwrap();
+        let k = w
+            .add_mesh_wall(MeshWall::new(std::sync::Arc::new(g), m).unwrap())
+            .unwrap();
+        vec![WallRef::Mesh(k)]
+    });
+    assert!(worst < 0.01, "mesh servo error {worst:e}");
+    assert_eq!(w.mesh_walls()[0].contacts, 4, "the four top discs touch the platen");
+    eprintln!("mesh servo: largest error {worst:e}");
+}
+
+/// A group: the top platen is a plain segment over the left half and a mesh polyline over the
+/// right half, moved by one servo on their summed load. The target is held within 1 % and the
+/// two walls move together (the same displacement to 1e-12 m).
+#[test]
+fn servo_moves_a_group_of_plain_and_mesh_walls_together() {
+    use dem::dem_walls::{MeshGeometry, MeshWall};
+    use glam::DVec2;
+    let (worst, w) = servo_bed(|w, m, width, y| {
+        let p = w
+            .add_wall(Wall::new(
+                WallShape::segment(DVec2::new(-0.01, y), DVec2::new(0.5 * width, y)).unwrap(),
+                m,
+            ))
+            .unwrap();
+        let g = MeshGeometry::polyline_path(
+            &[DVec2::new(0.5 * width, y), DVec2::new(width + 0.01, y)],
+            false,
+        )
+        .unwrap();
+        let k = w
+            .add_mesh_wall(MeshWall::new(std::sync::Arc::new(g), m).unwrap())
+            .unwrap();
+        vec![WallRef::Plain(p), WallRef::Mesh(k)]
+    });
+    assert!(worst < 0.01, "group servo error {worst:e}");
+    let y0 = 8.0 * 0.005 + 5e-4;
+    // the segment's height from its distance to a point above it; the mesh's from its pose
+    let probe = DVec2::new(0.01, 1.0);
+    let plain_y = probe.y - w.walls[3].shape.distance(probe).0;
+    let mesh_dy = w.mesh_walls()[0].position().y;
+    assert!(
+        ((plain_y - y0) - mesh_dy).abs() < 1e-12,
+        "plain moved {:e}, mesh {mesh_dy:e}",
+        plain_y - y0
+    );
+    assert!(mesh_dy < -1e-5, "the platen must have moved down: {mesh_dy:e}");
+    assert!(w.walls[3].contacts == 2 && w.mesh_walls()[0].contacts == 2);
+    eprintln!("group servo: largest error {worst:e}");
+}
+
+/// Payload in a box fixed to a rotated body: particles at known body-frame points, some just
+/// inside the box corners and faces, some 1 mm outside; the mass must be exactly the sum of the
+/// inside particles' masses (same summation order). The same for a body given by a
+/// non-diagonal inertia tensor (box in its given frame, not its principal frame).
+#[test]
+fn payload_in_a_rotated_body_box_is_exact() {
+    let q = DQuat::from_axis_angle(DVec3::new(1.0, 1.0, 0.3).normalize(), 0.7);
+    let c = DVec3::new(0.3, -0.2, 0.5);
+    let (lo, hi) = (DVec3::new(-0.05, -0.03, -0.02), DVec3::new(0.05, 0.03, 0.02));
+    let pts = [
+        (DVec3::ZERO, 0.002, true),
+        (DVec3::new(0.04, -0.02, 0.01), 0.003, true),
+        (DVec3::new(-0.049, 0.029, -0.019), 0.001, true),
+        (DVec3::new(0.049, -0.029, 0.019), 0.0015, true),
+        (DVec3::new(0.051, 0.0, 0.0), 0.002, false),
+        (DVec3::new(0.0, 0.031, 0.0), 0.002, false),
+        (DVec3::new(0.0, 0.0, -0.021), 0.002, false),
+        (DVec3::new(-0.06, 0.04, 0.03), 0.002, false),
+    ];
+    let tensor = {
+        let r = glam::DMat3::from_quat(DQuat::from_rotation_y(0.4));
+        let d = glam::DMat3::from_diagonal(DVec3::new(0.02, 0.03, 0.04));
+        (r * d * r.transpose()).transpose().to_cols_array_2d()
+    };
+    for given in [false, true] {
+        let mut w = empty::<D3>();
+        let body = if given {
+            Body::<D3>::from_inertia_tensor(2.0, tensor, c, q).unwrap()
+        } else {
+            Body::new(RigidBody::new(2.0, DVec3::ONE, c, q).unwrap())
+        };
+        w.add_body(body, &[]).unwrap();
+        let mut expect = 0.0;
+        for (p, r, inside) in pts {
+            let i = w.add_ball(c + q * p, DVec3::ZERO, r, MaterialId(0)).unwrap();
+            if inside {
+                expect += w.particles.mass[i];
+            }
+        }
+        let got = w.mass_in_body_box(0, lo, hi);
+        assert!(
+            (got - expect).abs() <= 1e-15 * expect,
+            "tensor body {given}: {got} vs {expect}"
+        );
+        assert_eq!(w.mass_in_body_box(1, lo, hi), 0.0, "no such body");
+    }
+}
+
+/// Displacement ratio (section 5.2): reset, move the body on by a known amount, and every
+/// particle's displacement over the body's: a particle moving with the body gives 1, a still
+/// one 0, one at twice the body's velocity 2, one moving across at half its speed 0.5 (no
+/// gravity, no contacts: each moves at constant velocity). Tolerance 1e-9: the round-off of
+/// 300 position updates at |x| <= 0.5 m (300 x 0.5 x 1.1e-16 = 2e-14 m) over a displacement of
+/// 9e-5 m is 2e-10; before the body moves the ratios are empty.
+#[test]
+fn displacement_ratio_is_as_defined() {
+    let mut w = empty::<D3>();
+    w.set_gravity(DVec3::ZERO).unwrap();
+    w.set_dt(1e-5).unwrap();
+    let vb = DVec3::new(0.02, 0.0, 0.01);
+    let mut body = Body::new(RigidBody::new(1.0, DVec3::ONE, DVec3::ZERO, DQuat::IDENTITY).unwrap());
+    body.motion = dem::BodyMotion::Prescribed(
+        dem::dem_walls::MotionSchedule::new(vec![(0.0, vb, DVec3::ZERO)]).unwrap(),
+    );
+    w.add_body(body, &[]).unwrap();
+    let cases = [
+        (vb, 1.0),
+        (DVec3::ZERO, 0.0),
+        (vb * 2.0, 2.0),
+        (DVec3::new(0.0, 0.5 * vb.length(), 0.0), 0.5),
+    ];
+    for (k, (v, _)) in cases.iter().enumerate() {
+        w.add_ball(DVec3::new(0.1 * k as f64, 0.5, 0.0), *v, 0.002, MaterialId(0))
+            .unwrap();
+    }
+    w.run(100).unwrap();
+    let reference = |w: &World<D3, LinearSpringDashpot>| w.bodies()[0].state.position;
+    let dr = dem::DisplacementRatio::reset(&w, reference(&w));
+    assert!(dr.ratios(&w, reference(&w)).is_empty());
+    w.run(300).unwrap();
+    let ratios = dr.ratios(&w, reference(&w));
+    assert_eq!(ratios.len(), cases.len());
+    for ((id, ratio), (_, expect)) in ratios.iter().zip(cases) {
+        assert!((ratio - expect).abs() < 1e-9, "particle {id:?}: {ratio} vs {expect}");
+    }
+    let moved = (reference(&w) - DVec3::ZERO).length();
+    assert!((moved - 400.0 * 1e-5 * vb.length()).abs() < 1e-15);
+}
+
+/// An inertia tensor as input (full, symmetric, non-diagonal, in the body's given frame): it
+/// is refused by name when asymmetric, not positive definite, violating the triangle
+/// inequality of the principal moments, or not finite.
+#[test]
+fn inertia_tensor_input_is_validated_by_name() {
+    let ok = [[0.03, 0.004, 0.0], [0.004, 0.02, 0.001], [0.0, 0.001, 0.025]];
+    assert!(Body::<D3>::from_inertia_tensor(1.0, ok, DVec3::ZERO, DQuat::IDENTITY).is_ok());
+    let check = |t: [[f64; 3]; 3], what: &str| {
+        let e = Body::<D3>::from_inertia_tensor(1.0, t, DVec3::ZERO, DQuat::IDENTITY)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(what), "{e} should name {what}");
+    };
+    let mut asym = ok;
+    asym[1][0] = 0.005;
+    check(asym, "[1][0]");
+    check(
+        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -0.5]],
+        "smallest principal moment",
+    );
+    check(
+        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 2.5]],
+        "largest principal moment",
+    );
+    let mut nan = ok;
+    nan[2][1] = f64::NAN;
+    check(nan, "[2][1]");
+    let e = Body::<D3>::from_inertia_tensor(0.0, ok, DVec3::ZERO, DQuat::IDENTITY).unwrap_err();
+    assert!(e.to_string().contains("mass"), "{e}");
+}
+
+/// A torque-free body given by a non-diagonal tensor `T = R0 diag(1, 2, 3) 1e-2 R0^T` in a
+/// frame at orientation `qg`: its angular momentum at the start is `I_w w0` with
+/// `I_w = Rg T Rg^T` from the input (1e-12 relative: the diagonalisation is right), stays
+/// constant (1e-12), its kinetic energy is conserved to 1e-6 relative over 2 s (the NO_SQUISH
+/// splitting's bounded error at w dt = 4e-4), and it moves exactly as the same body built from
+/// its principal moments and axes `qg R0` by hand (world position of a body point, 1e-9 m).
+#[test]
+fn tensor_body_conserves_momentum_and_matches_the_principal_body() {
+    let r0 = DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 0.9);
+    let qg = DQuat::from_rotation_x(0.4);
+    let m0 = glam::DMat3::from_quat(r0);
+    let tm = m0 * glam::DMat3::from_diagonal(DVec3::new(1.0, 2.0, 3.0) * 1e-2) * m0.transpose();
+    let tensor = tm.transpose().to_cols_array_2d(); // row-major
+    let c = DVec3::new(0.1, 0.2, 0.3);
+    let w0 = DVec3::new(3.0, -1.0, 2.0);
+    let mut a = Body::<D3>::from_inertia_tensor(2.0, tensor, c, qg).unwrap();
+    a.state.set_omega(w0);
+    let mut b = Body::new(RigidBody::new(2.0, DVec3::new(1.0, 2.0, 3.0) * 1e-2, c, qg * r0).unwrap());
+    b.state.set_omega(w0);
+    let rg = glam::DMat3::from_quat(qg);
+    let l0 = rg * tm * rg.transpose() * w0;
+    assert!(
+        (a.state.angular_momentum - l0).length() < 1e-12 * l0.length(),
+        "L {} vs I_w w0 {l0}",
+        a.state.angular_momentum
+    );
+    let mut w = empty::<D3>();
+    w.set_gravity(DVec3::ZERO).unwrap();
+    w.set_dt(1e-4).unwrap();
+    w.add_body(a, &[]).unwrap();
+    w.add_body(b, &[]).unwrap();
+    let e0 = w.bodies()[0].state.kinetic_energy();
+    let p = DVec3::new(0.05, -0.02, 0.03); // a point of the given frame
+    let mut worst_e: f64 = 0.0;
+    let mut worst_x: f64 = 0.0;
+    for _ in 0..20_000 {
+        w.step().unwrap();
+        let (a, b) = (&w.bodies()[0], &w.bodies()[1]);
+        worst_e = worst_e.max((a.state.kinetic_energy() - e0).abs() / e0);
+        let xb = b.state.position + b.state.orientation * (r0.inverse() * p);
+        worst_x = worst_x.max((a.world_point(p) - xb).length());
+        assert!((a.state.angular_momentum - l0).length() < 1e-12 * l0.length());
+    }
+    assert!(worst_e < 1e-6, "energy drift {worst_e:e}");
+    assert!(worst_x < 1e-9, "tensor body vs principal body {worst_x:e} m");
+    eprintln!("tensor body: energy {worst_e:e}, vs principal body {worst_x:e} m");
+}
+
+/// The opt-in load recorder: a ball bouncing off a plain floor and another off a mesh wall (no
+/// gravity). Each series has one sample per step equal to the wall's load read after that
+/// step, and its impulse `sum F dt` is the ball's momentum change `-m dv` (velocity Verlet:
+/// exact when the force is zero at both ends), 1e-12 relative. A body records its resultant
+/// force each step. Off by default.
+#[test]
+fn load_series_match_the_per_step_loads_and_the_impulse() {
+    use dem::dem_walls::{bucket::rectangle_mesh, MeshWall};
+    let mut w = empty::<D3>();
+    w.set_gravity(DVec3::ZERO).unwrap();
+    let dt = 5e-5;
+    w.set_dt(dt).unwrap();
+    assert!(w.load_series().is_none());
+    w.add_wall(Wall::new(
+        WallShape::plane(DVec3::ZERO, DVec3::Z).unwrap(),
+        MaterialId(0),
+    ))
+    .unwrap();
+    let g = rectangle_mesh(
+        DVec3::new(0.5, 0.2, 0.2),
+        DVec3::Y * 0.2,
+        DVec3::Z * 0.2,
+        4,
+        4,
+    )
+    .unwrap();
+    w.add_mesh_wall(MeshWall::new(std::sync::Arc::new(g), MaterialId(0)).unwrap())
+        .unwrap();
+    let v = 0.1;
+    w.add_ball(DVec3::new(0.0, 0.0, 0.0102), DVec3::Z * -v, 0.01, MaterialId(0))
+        .unwrap();
+    w.add_ball(DVec3::new(0.4898, 0.3, 0.3), DVec3::X * v, 0.01, MaterialId(0))
+        .unwrap();
+    let mut body = Body::new(RigidBody::new(1.0, DVec3::ONE, DVec3::new(5.0, 5.0, 5.0), DQuat::IDENTITY).unwrap());
+    body.external_force = DVec3::new(0.5, 0.0, -0.25);
+    body.record = true;
+    w.add_body(body, &[]).unwrap();
+    w.record_loads(true);
+    let n = 2000;
+    let mut seen = Vec::new();
+    for _ in 0..n {
+        w.step().unwrap();
+        seen.push((w.walls[0].force, w.mesh_walls()[0].force));
+    }
+    let s = w.load_series().unwrap();
+    assert_eq!((s.walls.len(), s.meshes.len()), (1, 1));
+    assert_eq!((s.walls[0].len(), s.meshes[0].len()), (n, n));
+    for (k, (fp, fm)) in seen.iter().enumerate() {
+        assert_eq!(s.walls[0][k].force, *fp);
+        assert_eq!(s.meshes[0][k].force, *fm);
+    }
+    let impulse = |series: &[dem::LoadSample<D3>]| series.iter().map(|x| x.force * dt).sum::<DVec3>();
+    let p = &w.particles;
+    // storage may be reordered: find the balls by id
+    let ball = |id: u64| (0..p.len()).find(|&i| p.id[i].0 == id).unwrap();
+    let (a, b) = (ball(0), ball(1));
+    let dpa = (p.velocity[a] - DVec3::Z * -v) * p.mass[a];
+    let dpb = (p.velocity[b] - DVec3::X * v) * p.mass[b];
+    assert!(p.velocity[a].z > 0.0 && p.velocity[b].x < 0.0, "both balls bounced");
+    let (ia, ib) = (impulse(&s.walls[0]), impulse(&s.meshes[0]));
+    assert!((ia + dpa).length() < 1e-12 * dpa.length(), "floor {ia} vs {dpa}");
+    assert!((ib + dpb).length() < 1e-12 * dpb.length(), "mesh {ib} vs {dpb}");
+    let series = &w.bodies()[0].series;
+    assert_eq!(series.len(), n);
+    assert!(series.iter().all(|x| x.force == DVec3::new(0.5, 0.0, -0.25)));
+}
