@@ -562,3 +562,179 @@ fn load_series_match_the_per_step_loads_and_the_impulse() {
     assert_eq!(series.len(), n);
     assert!(series.iter().all(|x| x.force == DVec3::new(0.5, 0.0, -0.25)));
 }
+
+fn tracked<D: Dim>() -> World<D, LinearSpringDashpot> {
+    let mut mats = MaterialTable::new();
+    mats.add(material(1e5, 0.3, 0.5)).unwrap();
+    let cfg = WorldConfig::<D> {
+        track_energy: true,
+        ..WorldConfig::default()
+    };
+    let mut w = World::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
+    w.set_dt(1e-4).unwrap();
+    w
+}
+
+/// A pendulum (1 kg) on a damped rope (k = 1e4 N/m, damping ratio 0.1 on the stretch rate)
+/// started 10 mm beyond its static stretch, swinging from `th` (rad); 2 s at `dt`. Returns the
+/// ledger.
+fn damped_rope_pendulum(th: f64, dt: f64) -> dem::EnergyLedger {
+    let mut w = tracked::<D3>();
+    w.set_dt(dt).unwrap();
+    let (m, k, l0): (f64, f64, f64) = (1.0, 1e4, 1.0);
+    let c = 0.1 * 2.0 * (k * m).sqrt();
+    let l = l0 + m * 9.81 * th.cos() / k + 0.01;
+    let anchor = DVec3::new(0.0, 0.0, 1.0);
+    let x0 = anchor + DVec3::new(th.sin(), 0.0, -th.cos()) * l;
+    let mut body = Body::new(RigidBody::new(m, DVec3::splat(1e-3), x0, DQuat::IDENTITY).unwrap());
+    body.ropes.push(
+        Rope::new(DVec3::ZERO, anchor, k, l0)
+            .unwrap()
+            .with_damping(c)
+            .unwrap(),
+    );
+    w.add_body(body, &[]).unwrap();
+    w.run((2.0 / dt).round() as u64).unwrap();
+    *w.ledger()
+}
+
+/// Body and rope energy in the ledger. Hanging still (th = 0) the axial mode rings down
+/// (damping ratio 0.1 at 100 rad/s: e^-40 of its energy left after 2 s) and its energy
+/// `k d^2 / 2 = 0.5 J` (d = 10 mm) must all be booked as rope dissipation, 1e-3 relative.
+/// Swinging from 0.3 rad, the ledger (body kinetic and potential, rope elastic, rope
+/// dissipation) must close to 1e-3 of its scale at dt = 1e-4 s (w dt = 0.01 for the axial
+/// mode), and the error must fall as dt (first-order booking of the dashpot, as for the
+/// contact dashpots): at dt / 4 below 0.35 of it.
+#[test]
+fn pendulum_on_a_damped_rope_closes_the_ledger() {
+    let still = damped_rope_pendulum(0.0, 1e-4);
+    let d = still.dissipated_ropes;
+    assert!((d - 0.5).abs() < 1e-3 * 0.5, "rope dissipation {d} J vs 0.5 J");
+    let coarse = damped_rope_pendulum(0.3, 1e-4);
+    let fine = damped_rope_pendulum(0.3, 2.5e-5);
+    assert!(coarse.kinetic_bodies + coarse.potential.abs() > 0.01, "still swinging");
+    assert!(coarse.closure_error < 1e-3, "closure {:e}", coarse.closure_error);
+    assert!(
+        fine.closure_error < 0.35 * coarse.closure_error,
+        "closure {:e} -> {:e}",
+        coarse.closure_error,
+        fine.closure_error
+    );
+    eprintln!(
+        "damped rope pendulum: still: dissipated {d} J; swinging: closure {:e} -> {:e}",
+        coarse.closure_error, fine.closure_error
+    );
+}
+
+/// A body dragged at 10 mm/s along x (prescribed), fixed in y, free in z, rotation locked,
+/// with a side force and a torque, falling onto a slack damped rope whose winch reels in at
+/// 0.1 m/s (the rope snaps taut, then lifts it): the constraint, external-load and winch
+/// work close the ledger to 5e-3 at dt = 1e-4 s, falling as dt (below 0.35 of that at dt / 4).
+#[test]
+fn constrained_body_winch_and_loads_close_the_ledger() {
+    let run = |dt: f64| {
+        let mut w = tracked::<D3>();
+        w.set_dt(dt).unwrap();
+        let anchor = DVec3::new(0.0, 0.0, 2.0);
+        let mut body =
+            Body::new(RigidBody::new(2.0, DVec3::ONE, DVec3::ZERO, DQuat::IDENTITY).unwrap());
+        body.axes = [
+            AxisConstraint::Velocity(0.01),
+            AxisConstraint::Fixed,
+            AxisConstraint::Free,
+        ];
+        body.rotation_locked = true;
+        body.external_force = DVec3::new(5.0, 3.0, -4.0);
+        body.external_torque = DVec3::new(1.0, -2.0, 0.5);
+        body.ropes.push(
+            Rope::new(DVec3::new(0.05, 0.0, 0.1), anchor, 1e4, 1.99)
+                .unwrap()
+                .with_damping(100.0)
+                .unwrap()
+                .with_winch(-0.1)
+                .unwrap(),
+        );
+        w.add_body(body, &[]).unwrap();
+        w.run((2.0 / dt).round() as u64).unwrap();
+        let b = &w.bodies()[0];
+        assert!(b.state.velocity.z > 0.05, "lifted: {}", b.state.velocity.z);
+        assert!((b.state.position.x - 0.02).abs() < 1e-9 && b.state.position.y == 0.0);
+        *w.ledger()
+    };
+    let (coarse, fine) = (run(1e-4), run(2.5e-5));
+    assert!(coarse.work_external > 1.0, "winch work {}", coarse.work_external);
+    assert!(coarse.closure_error < 5e-3, "closure {:e}", coarse.closure_error);
+    assert!(
+        fine.closure_error < 0.35 * coarse.closure_error,
+        "closure {:e} -> {:e}",
+        coarse.closure_error,
+        fine.closure_error
+    );
+    eprintln!(
+        "winch + constraints: external work {:.3} J, closure {:e} -> {:e}",
+        coarse.work_external, coarse.closure_error, fine.closure_error
+    );
+}
+
+/// A ball (restitution 0.5, friction 0.3) dropped on a plate mesh carried by a dynamic body
+/// that hangs on a damped rope: the contact work goes into the body's kinetic energy (no wall
+/// work is booked), and particles, contacts, body and rope close the ledger as well as the
+/// same ball on a fixed plate does (the particle ledger's first-order dashpot booking sets
+/// both: measured 1.2e-2 fixed, 8e-3 carried at 72 steps per contact): below 1.5e-2 at
+/// dt = 2e-5 s and below 0.35 of that at dt / 4.
+#[test]
+fn body_with_a_mesh_hit_by_a_ball_closes_the_ledger() {
+    use dem::dem_walls::{bucket::rectangle_mesh, MeshWall};
+    let run = |dt: f64| {
+        let mut w = tracked::<D3>();
+        w.set_dt(dt).unwrap();
+        let g = rectangle_mesh(
+            DVec3::new(-0.1, -0.1, 0.0),
+            DVec3::X * 0.2,
+            DVec3::Y * 0.2,
+            6,
+            6,
+        )
+        .unwrap();
+        let k = w
+            .add_mesh_wall(MeshWall::new(std::sync::Arc::new(g), MaterialId(0)).unwrap())
+            .unwrap();
+        let mass = 0.05;
+        let mut body = Body::new(
+            RigidBody::new(mass, DVec3::new(2e-4, 2e-4, 4e-4), DVec3::ZERO, DQuat::IDENTITY)
+                .unwrap(),
+        );
+        let anchor = DVec3::new(0.0, 0.0, 0.5);
+        let kr = 50.0;
+        body.ropes.push(
+            Rope::new(DVec3::ZERO, anchor, kr, 0.5 - mass * 9.81 / kr)
+                .unwrap()
+                .with_damping(0.2)
+                .unwrap(),
+        );
+        w.add_body(body, &[k]).unwrap();
+        w.add_ball(
+            DVec3::new(0.02, 0.01, 0.03),
+            DVec3::new(0.1, 0.0, -0.5),
+            0.01,
+            MaterialId(0),
+        )
+        .unwrap();
+        w.run((0.2 / dt).round() as u64).unwrap();
+        *w.ledger()
+    };
+    let (coarse, fine) = (run(2e-5), run(5e-6));
+    assert!(coarse.dissipated_dashpot > 0.0 && coarse.kinetic_bodies > 0.0);
+    assert_eq!(coarse.work_walls, 0.0, "the walls of a dynamic body do no external work");
+    assert!(coarse.closure_error < 1.5e-2, "closure {:e}", coarse.closure_error);
+    assert!(
+        fine.closure_error < 0.35 * coarse.closure_error,
+        "closure {:e} -> {:e}",
+        coarse.closure_error,
+        fine.closure_error
+    );
+    eprintln!(
+        "ball on a hanging body: closure {:e} -> {:e}",
+        coarse.closure_error, fine.closure_error
+    );
+}
