@@ -64,11 +64,11 @@ pub use ledger::EnergyLedger;
 pub use machines::{
     AxisConstraint, Body, BodyMotion, BodySample, Rope, Servo, ServoTarget, WallRef,
 };
+pub use recorder::{LoadSample, LoadSeries};
 pub use world::{
     write_atomically, MachinesState, MeshWallState, WallContactState, World, WorldState,
     CHECKPOINT_VERSION,
 };
-pub use recorder::{LoadSample, LoadSeries};
 pub use world_machines::DisplacementRatio;
 
 pub use dem_broadphase;

@@ -263,9 +263,21 @@ impl<D: Dim> Body<D> {
         frame: DQuat,
     ) -> Result<Body<dem_core::D3>, SimulationError> {
         const NAMES: [[&str; 3]; 3] = [
-            ["body inertia tensor [0][0]", "body inertia tensor [0][1]", "body inertia tensor [0][2]"],
-            ["body inertia tensor [1][0]", "body inertia tensor [1][1]", "body inertia tensor [1][2]"],
-            ["body inertia tensor [2][0]", "body inertia tensor [2][1]", "body inertia tensor [2][2]"],
+            [
+                "body inertia tensor [0][0]",
+                "body inertia tensor [0][1]",
+                "body inertia tensor [0][2]",
+            ],
+            [
+                "body inertia tensor [1][0]",
+                "body inertia tensor [1][1]",
+                "body inertia tensor [1][2]",
+            ],
+            [
+                "body inertia tensor [2][0]",
+                "body inertia tensor [2][1]",
+                "body inertia tensor [2][2]",
+            ],
         ];
         let bad = |field: &'static str, value: f64, requirement: &'static str| {
             SimulationError::Core(dem_core::CoreError::InvalidParameter {
@@ -299,7 +311,7 @@ impl<D: Dim> Body<D> {
             yz: 0.5 * (tensor[1][2] + tensor[2][1]),
         };
         let (moments, axes) = sym.eigen();
-        if !(moments[0] > 0.0) {
+        if moments[0].is_nan() || moments[0] <= 0.0 {
             return Err(bad(
                 "body inertia tensor smallest principal moment",
                 moments[0],

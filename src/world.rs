@@ -536,7 +536,10 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         let g = self.config.gravity;
         -deterministic_sum(p.len(), |i| p.mass[i] * g.dot(p.position[i]))
             + self.clumps.energy_correction(p, g)[2]
-            + self.machines.as_ref().map_or(0.0, |m| m.potential_energy(g))
+            + self
+                .machines
+                .as_ref()
+                .map_or(0.0, |m| m.potential_energy(g))
     }
 
     /// Forces at the current positions with the current velocities. On error the velocities are

@@ -284,7 +284,11 @@ fn servo_holds_target_stress_with_a_mesh_wall() {
         vec![WallRef::Mesh(k)]
     });
     assert!(worst < 0.01, "mesh servo error {worst:e}");
-    assert_eq!(w.mesh_walls()[0].contacts, 4, "the four top discs touch the platen");
+    assert_eq!(
+        w.mesh_walls()[0].contacts,
+        4,
+        "the four top discs touch the platen"
+    );
     eprintln!("mesh servo: largest error {worst:e}");
 }
 
@@ -323,7 +327,10 @@ fn servo_moves_a_group_of_plain_and_mesh_walls_together() {
         "plain moved {:e}, mesh {mesh_dy:e}",
         plain_y - y0
     );
-    assert!(mesh_dy < -1e-5, "the platen must have moved down: {mesh_dy:e}");
+    assert!(
+        mesh_dy < -1e-5,
+        "the platen must have moved down: {mesh_dy:e}"
+    );
     assert!(w.walls[3].contacts == 2 && w.mesh_walls()[0].contacts == 2);
     eprintln!("group servo: largest error {worst:e}");
 }
@@ -336,7 +343,10 @@ fn servo_moves_a_group_of_plain_and_mesh_walls_together() {
 fn payload_in_a_rotated_body_box_is_exact() {
     let q = DQuat::from_axis_angle(DVec3::new(1.0, 1.0, 0.3).normalize(), 0.7);
     let c = DVec3::new(0.3, -0.2, 0.5);
-    let (lo, hi) = (DVec3::new(-0.05, -0.03, -0.02), DVec3::new(0.05, 0.03, 0.02));
+    let (lo, hi) = (
+        DVec3::new(-0.05, -0.03, -0.02),
+        DVec3::new(0.05, 0.03, 0.02),
+    );
     let pts = [
         (DVec3::ZERO, 0.002, true),
         (DVec3::new(0.04, -0.02, 0.01), 0.003, true),
@@ -362,7 +372,9 @@ fn payload_in_a_rotated_body_box_is_exact() {
         w.add_body(body, &[]).unwrap();
         let mut expect = 0.0;
         for (p, r, inside) in pts {
-            let i = w.add_ball(c + q * p, DVec3::ZERO, r, MaterialId(0)).unwrap();
+            let i = w
+                .add_ball(c + q * p, DVec3::ZERO, r, MaterialId(0))
+                .unwrap();
             if inside {
                 expect += w.particles.mass[i];
             }
@@ -388,7 +400,8 @@ fn displacement_ratio_is_as_defined() {
     w.set_gravity(DVec3::ZERO).unwrap();
     w.set_dt(1e-5).unwrap();
     let vb = DVec3::new(0.02, 0.0, 0.01);
-    let mut body = Body::new(RigidBody::new(1.0, DVec3::ONE, DVec3::ZERO, DQuat::IDENTITY).unwrap());
+    let mut body =
+        Body::new(RigidBody::new(1.0, DVec3::ONE, DVec3::ZERO, DQuat::IDENTITY).unwrap());
     body.motion = dem::BodyMotion::Prescribed(
         dem::dem_walls::MotionSchedule::new(vec![(0.0, vb, DVec3::ZERO)]).unwrap(),
     );
@@ -400,8 +413,13 @@ fn displacement_ratio_is_as_defined() {
         (DVec3::new(0.0, 0.5 * vb.length(), 0.0), 0.5),
     ];
     for (k, (v, _)) in cases.iter().enumerate() {
-        w.add_ball(DVec3::new(0.1 * k as f64, 0.5, 0.0), *v, 0.002, MaterialId(0))
-            .unwrap();
+        w.add_ball(
+            DVec3::new(0.1 * k as f64, 0.5, 0.0),
+            *v,
+            0.002,
+            MaterialId(0),
+        )
+        .unwrap();
     }
     w.run(100).unwrap();
     let reference = |w: &World<D3, LinearSpringDashpot>| w.bodies()[0].state.position;
@@ -411,7 +429,10 @@ fn displacement_ratio_is_as_defined() {
     let ratios = dr.ratios(&w, reference(&w));
     assert_eq!(ratios.len(), cases.len());
     for ((id, ratio), (_, expect)) in ratios.iter().zip(cases) {
-        assert!((ratio - expect).abs() < 1e-9, "particle {id:?}: {ratio} vs {expect}");
+        assert!(
+            (ratio - expect).abs() < 1e-9,
+            "particle {id:?}: {ratio} vs {expect}"
+        );
     }
     let moved = (reference(&w) - DVec3::ZERO).length();
     assert!((moved - 400.0 * 1e-5 * vb.length()).abs() < 1e-15);
@@ -422,7 +443,11 @@ fn displacement_ratio_is_as_defined() {
 /// inequality of the principal moments, or not finite.
 #[test]
 fn inertia_tensor_input_is_validated_by_name() {
-    let ok = [[0.03, 0.004, 0.0], [0.004, 0.02, 0.001], [0.0, 0.001, 0.025]];
+    let ok = [
+        [0.03, 0.004, 0.0],
+        [0.004, 0.02, 0.001],
+        [0.0, 0.001, 0.025],
+    ];
     assert!(Body::<D3>::from_inertia_tensor(1.0, ok, DVec3::ZERO, DQuat::IDENTITY).is_ok());
     let check = |t: [[f64; 3]; 3], what: &str| {
         let e = Body::<D3>::from_inertia_tensor(1.0, t, DVec3::ZERO, DQuat::IDENTITY)
@@ -465,7 +490,8 @@ fn tensor_body_conserves_momentum_and_matches_the_principal_body() {
     let w0 = DVec3::new(3.0, -1.0, 2.0);
     let mut a = Body::<D3>::from_inertia_tensor(2.0, tensor, c, qg).unwrap();
     a.state.set_omega(w0);
-    let mut b = Body::new(RigidBody::new(2.0, DVec3::new(1.0, 2.0, 3.0) * 1e-2, c, qg * r0).unwrap());
+    let mut b =
+        Body::new(RigidBody::new(2.0, DVec3::new(1.0, 2.0, 3.0) * 1e-2, c, qg * r0).unwrap());
     b.state.set_omega(w0);
     let rg = glam::DMat3::from_quat(qg);
     let l0 = rg * tm * rg.transpose() * w0;
@@ -492,7 +518,10 @@ fn tensor_body_conserves_momentum_and_matches_the_principal_body() {
         assert!((a.state.angular_momentum - l0).length() < 1e-12 * l0.length());
     }
     assert!(worst_e < 1e-6, "energy drift {worst_e:e}");
-    assert!(worst_x < 1e-9, "tensor body vs principal body {worst_x:e} m");
+    assert!(
+        worst_x < 1e-9,
+        "tensor body vs principal body {worst_x:e} m"
+    );
     eprintln!("tensor body: energy {worst_e:e}, vs principal body {worst_x:e} m");
 }
 
@@ -525,11 +554,23 @@ fn load_series_match_the_per_step_loads_and_the_impulse() {
     w.add_mesh_wall(MeshWall::new(std::sync::Arc::new(g), MaterialId(0)).unwrap())
         .unwrap();
     let v = 0.1;
-    w.add_ball(DVec3::new(0.0, 0.0, 0.0102), DVec3::Z * -v, 0.01, MaterialId(0))
-        .unwrap();
-    w.add_ball(DVec3::new(0.4898, 0.3, 0.3), DVec3::X * v, 0.01, MaterialId(0))
-        .unwrap();
-    let mut body = Body::new(RigidBody::new(1.0, DVec3::ONE, DVec3::new(5.0, 5.0, 5.0), DQuat::IDENTITY).unwrap());
+    w.add_ball(
+        DVec3::new(0.0, 0.0, 0.0102),
+        DVec3::Z * -v,
+        0.01,
+        MaterialId(0),
+    )
+    .unwrap();
+    w.add_ball(
+        DVec3::new(0.4898, 0.3, 0.3),
+        DVec3::X * v,
+        0.01,
+        MaterialId(0),
+    )
+    .unwrap();
+    let mut body = Body::new(
+        RigidBody::new(1.0, DVec3::ONE, DVec3::new(5.0, 5.0, 5.0), DQuat::IDENTITY).unwrap(),
+    );
     body.external_force = DVec3::new(0.5, 0.0, -0.25);
     body.record = true;
     w.add_body(body, &[]).unwrap();
@@ -547,20 +588,32 @@ fn load_series_match_the_per_step_loads_and_the_impulse() {
         assert_eq!(s.walls[0][k].force, *fp);
         assert_eq!(s.meshes[0][k].force, *fm);
     }
-    let impulse = |series: &[dem::LoadSample<D3>]| series.iter().map(|x| x.force * dt).sum::<DVec3>();
+    let impulse =
+        |series: &[dem::LoadSample<D3>]| series.iter().map(|x| x.force * dt).sum::<DVec3>();
     let p = &w.particles;
     // storage may be reordered: find the balls by id
     let ball = |id: u64| (0..p.len()).find(|&i| p.id[i].0 == id).unwrap();
     let (a, b) = (ball(0), ball(1));
     let dpa = (p.velocity[a] - DVec3::Z * -v) * p.mass[a];
     let dpb = (p.velocity[b] - DVec3::X * v) * p.mass[b];
-    assert!(p.velocity[a].z > 0.0 && p.velocity[b].x < 0.0, "both balls bounced");
+    assert!(
+        p.velocity[a].z > 0.0 && p.velocity[b].x < 0.0,
+        "both balls bounced"
+    );
     let (ia, ib) = (impulse(&s.walls[0]), impulse(&s.meshes[0]));
-    assert!((ia + dpa).length() < 1e-12 * dpa.length(), "floor {ia} vs {dpa}");
-    assert!((ib + dpb).length() < 1e-12 * dpb.length(), "mesh {ib} vs {dpb}");
+    assert!(
+        (ia + dpa).length() < 1e-12 * dpa.length(),
+        "floor {ia} vs {dpa}"
+    );
+    assert!(
+        (ib + dpb).length() < 1e-12 * dpb.length(),
+        "mesh {ib} vs {dpb}"
+    );
     let series = &w.bodies()[0].series;
     assert_eq!(series.len(), n);
-    assert!(series.iter().all(|x| x.force == DVec3::new(0.5, 0.0, -0.25)));
+    assert!(series
+        .iter()
+        .all(|x| x.force == DVec3::new(0.5, 0.0, -0.25)));
 }
 
 fn tracked<D: Dim>() -> World<D, LinearSpringDashpot> {
@@ -609,11 +662,21 @@ fn damped_rope_pendulum(th: f64, dt: f64) -> dem::EnergyLedger {
 fn pendulum_on_a_damped_rope_closes_the_ledger() {
     let still = damped_rope_pendulum(0.0, 1e-4);
     let d = still.dissipated_ropes;
-    assert!((d - 0.5).abs() < 1e-3 * 0.5, "rope dissipation {d} J vs 0.5 J");
+    assert!(
+        (d - 0.5).abs() < 1e-3 * 0.5,
+        "rope dissipation {d} J vs 0.5 J"
+    );
     let coarse = damped_rope_pendulum(0.3, 1e-4);
     let fine = damped_rope_pendulum(0.3, 2.5e-5);
-    assert!(coarse.kinetic_bodies + coarse.potential.abs() > 0.01, "still swinging");
-    assert!(coarse.closure_error < 1e-3, "closure {:e}", coarse.closure_error);
+    assert!(
+        coarse.kinetic_bodies + coarse.potential.abs() > 0.01,
+        "still swinging"
+    );
+    assert!(
+        coarse.closure_error < 1e-3,
+        "closure {:e}",
+        coarse.closure_error
+    );
     assert!(
         fine.closure_error < 0.35 * coarse.closure_error,
         "closure {:e} -> {:e}",
@@ -662,8 +725,16 @@ fn constrained_body_winch_and_loads_close_the_ledger() {
         *w.ledger()
     };
     let (coarse, fine) = (run(1e-4), run(2.5e-5));
-    assert!(coarse.work_external > 1.0, "winch work {}", coarse.work_external);
-    assert!(coarse.closure_error < 5e-3, "closure {:e}", coarse.closure_error);
+    assert!(
+        coarse.work_external > 1.0,
+        "winch work {}",
+        coarse.work_external
+    );
+    assert!(
+        coarse.closure_error < 5e-3,
+        "closure {:e}",
+        coarse.closure_error
+    );
     assert!(
         fine.closure_error < 0.35 * coarse.closure_error,
         "closure {:e} -> {:e}",
@@ -701,8 +772,13 @@ fn body_with_a_mesh_hit_by_a_ball_closes_the_ledger() {
             .unwrap();
         let mass = 0.05;
         let mut body = Body::new(
-            RigidBody::new(mass, DVec3::new(2e-4, 2e-4, 4e-4), DVec3::ZERO, DQuat::IDENTITY)
-                .unwrap(),
+            RigidBody::new(
+                mass,
+                DVec3::new(2e-4, 2e-4, 4e-4),
+                DVec3::ZERO,
+                DQuat::IDENTITY,
+            )
+            .unwrap(),
         );
         let anchor = DVec3::new(0.0, 0.0, 0.5);
         let kr = 50.0;
@@ -725,8 +801,15 @@ fn body_with_a_mesh_hit_by_a_ball_closes_the_ledger() {
     };
     let (coarse, fine) = (run(2e-5), run(5e-6));
     assert!(coarse.dissipated_dashpot > 0.0 && coarse.kinetic_bodies > 0.0);
-    assert_eq!(coarse.work_walls, 0.0, "the walls of a dynamic body do no external work");
-    assert!(coarse.closure_error < 1.5e-2, "closure {:e}", coarse.closure_error);
+    assert_eq!(
+        coarse.work_walls, 0.0,
+        "the walls of a dynamic body do no external work"
+    );
+    assert!(
+        coarse.closure_error < 1.5e-2,
+        "closure {:e}",
+        coarse.closure_error
+    );
     assert!(
         fine.closure_error < 0.35 * coarse.closure_error,
         "closure {:e} -> {:e}",

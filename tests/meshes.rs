@@ -253,12 +253,13 @@ fn rest_height(mass: f64, r: f64) -> f64 {
 fn translating_mesh_floor_carries_a_resting_ball() {
     let v = DVec3::new(0.04, 0.03, 0.0);
     let run = |mesh: bool| {
-        let (mut w, m) = world::<D3>(material(1e5, 0.5, 0.6));
-        let mut cfg_track = w.config().clone();
-        cfg_track.track_energy = true;
         let mut mats = MaterialTable::new();
-        mats.add(material(1e5, 0.5, 0.6)).unwrap();
-        w = World::new(LinearSpringDashpot::new(), mats, cfg_track).unwrap();
+        let m = mats.add(material(1e5, 0.5, 0.6)).unwrap();
+        let cfg = WorldConfig::<D3> {
+            track_energy: true,
+            ..WorldConfig::default()
+        };
+        let mut w = World::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
         if mesh {
             let g = rectangle_mesh(
                 DVec3::new(-0.2, -0.2, 0.0),
@@ -292,7 +293,11 @@ fn translating_mesh_floor_carries_a_resting_ball() {
         let mut path = Vec::new();
         for _ in 0..3000 {
             w.step().unwrap();
-            path.push((w.particles.position[0], w.particles.velocity[0], w.particles.force[0]));
+            path.push((
+                w.particles.position[0],
+                w.particles.velocity[0],
+                w.particles.force[0],
+            ));
         }
         (w, path, mass)
     };
@@ -356,14 +361,7 @@ fn rotating_mesh_gives_a_ball_the_turntable_motion() {
     };
     let mut w = World::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
     let big = 10.0;
-    let table = rectangle_mesh(
-        DVec3::new(-0.5, -0.5, 0.0),
-        DVec3::X,
-        DVec3::Y,
-        8,
-        8,
-    )
-    .unwrap();
+    let table = rectangle_mesh(DVec3::new(-0.5, -0.5, 0.0), DVec3::X, DVec3::Y, 8, 8).unwrap();
     let spin = DVec3::Z * big;
     w.add_mesh_wall(
         MeshWall::new(Arc::new(table), m)
@@ -397,7 +395,10 @@ fn rotating_mesh_gives_a_ball_the_turntable_motion() {
     let contact = p.velocity[0] + p.omega[0].cross(DVec3::Z * -r);
     let table_v = spin.cross(DVec3::new(x.x, x.y, 0.0));
     let slip = (contact - table_v).length() / v0.length();
-    assert!(slip < 1e-3, "contact point {contact} vs table {table_v}: {slip:e}");
+    assert!(
+        slip < 1e-3,
+        "contact point {contact} vs table {table_v}: {slip:e}"
+    );
     let e = w.ledger().closure_error;
     assert!(e < 2e-3, "ledger closure {e:e}");
     eprintln!("turntable: centre {err:e} of the radius, slip {slip:e}, closure {e:e}");
@@ -408,20 +409,33 @@ fn rotating_mesh_gives_a_ball_the_turntable_motion() {
 /// rolls on at `2/7 v0`) once on the analytic plane z = 0 and once on `mesh`, and returns the
 /// largest difference of the contact force per step relative to `m g`, the largest tangential
 /// force seen (relative to the Coulomb limit) and the ball's final position.
-fn loaded_spring_across(mesh: MeshGeometry, x0: DVec3, v0: DVec3, steps: usize) -> (f64, f64, DVec3) {
+fn loaded_spring_across(
+    mesh: MeshGeometry,
+    x0: DVec3,
+    v0: DVec3,
+    steps: usize,
+) -> (f64, f64, DVec3) {
     let mat = material(1e5, 0.9, 1.0);
     let (mut a, ma) = world::<D3>(mat.clone());
     let (mut b, mb) = world::<D3>(mat);
-    a.add_wall(Wall::new(WallShape::plane(DVec3::ZERO, DVec3::Z).unwrap(), ma))
-        .unwrap();
+    a.add_wall(Wall::new(
+        WallShape::plane(DVec3::ZERO, DVec3::Z).unwrap(),
+        ma,
+    ))
+    .unwrap();
     b.add_mesh_wall(MeshWall::new(Arc::new(mesh), mb).unwrap())
         .unwrap();
     let r: f64 = 0.01;
     let mass = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
     let mg = mass * 9.81;
     for w in [&mut a, &mut b] {
-        w.add_ball(DVec3::new(x0.x, x0.y, rest_height(mass, r)), v0, r, MaterialId(0))
-            .unwrap();
+        w.add_ball(
+            DVec3::new(x0.x, x0.y, rest_height(mass, r)),
+            v0,
+            r,
+            MaterialId(0),
+        )
+        .unwrap();
         w.set_dt(2e-5).unwrap();
     }
     let (mut worst, mut loaded): (f64, f64) = (0.0, 0.0);
@@ -439,8 +453,9 @@ fn loaded_spring_across(mesh: MeshGeometry, x0: DVec3, v0: DVec3, steps: usize) 
 
 /// Contact history follows a contact over the shared edge of two coplanar triangles: the
 /// ball's centre crosses the diagonal y = x of a two-triangle square while its tangential
-/// spring is loaded (up to about half the Coulomb limit, below slip). A reset or a second
-/// contact at the edge would change the force by O(the spring force, 0.4 m g); it must stay
+/// spring is loaded (its peak must lie between 0.3 and 1 of the Coulomb limit: loaded, no
+/// slip; 0.66 measured). A reset or a second contact at the edge would change the force by
+/// O(the spring force, 0.4 m g); it must stay
 /// the analytic plane's to 1e-9 m g at every step (the flat-mesh rule of README).
 #[test]
 fn tangential_history_survives_a_coplanar_edge() {
@@ -455,7 +470,10 @@ fn tangential_history_survives_a_coplanar_edge() {
     let x0 = DVec3::new(-2e-5, 0.0, 0.0);
     let (worst, loaded, x) = loaded_spring_across(mesh, x0, DVec3::X * 0.005, 3000);
     assert!(x.y - x.x < -2e-5, "the ball must cross the edge: {x}");
-    assert!(loaded > 0.3 && loaded < 1.0, "spring loaded below slip: {loaded}");
+    assert!(
+        loaded > 0.3 && loaded < 1.0,
+        "spring loaded below slip: {loaded}"
+    );
     assert!(worst < 1e-9, "force difference to the plane {worst:e} m g");
     eprintln!("coplanar edge: difference {worst:e} m g, spring at {loaded:.2} of the limit");
 }
@@ -485,8 +503,14 @@ fn rolling_over_a_slightly_bent_convex_edge_has_no_jump() {
     // the edge region is x in [0, r sin b] = [0, 3.5e-5]: 5000 steps (0.1 s) take the centre
     // over it and onto the far face
     let (worst, loaded, x) = loaded_spring_across(mesh, x0, DVec3::X * 0.005, 5000);
-    assert!(x.x > 0.01 * b.sin(), "the ball must pass the edge region: {x}");
-    assert!(loaded > 0.3 && loaded < 1.0, "spring loaded below slip: {loaded}");
+    assert!(
+        x.x > 0.01 * b.sin(),
+        "the ball must pass the edge region: {x}"
+    );
+    assert!(
+        loaded > 0.3 && loaded < 1.0,
+        "spring loaded below slip: {loaded}"
+    );
     let bound = (2.0 + 0.9) * b;
     assert!(
         worst < bound,

@@ -184,13 +184,7 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
         top: y0 + loose + 0.1 * fill_h,
         ext,
     };
-    let walls = build_box(
-        &mut w,
-        &geometry,
-        cli.against,
-        mats.steel,
-        plate_mat,
-    )?;
+    let walls = build_box(&mut w, &geometry, cli.against, mats.steel, plate_mat)?;
     let bulk = material
         .target("bulk_density_kg_per_m3")
         .map_or(778.0, |t| t.value);
