@@ -181,7 +181,7 @@ pub struct BodySample<D: Dim> {
     /// Sum of the rope tensions, N.
     pub rope_tension: f64,
     /// Resultant force on the body (contacts, ropes, weight, external; before the constraints
-    /// remove their components), N.
+    /// remove their components; a prescribed body: the contacts only), N.
     pub force: D::Vector,
     /// Resultant torque about the centre of mass, N m.
     pub torque: D::AngVector,
@@ -247,94 +247,6 @@ impl<D: Dim> Body<D> {
             principal_axes: DQuat::IDENTITY,
             resultant: (D::Vector::ZERO, D::AngVector::ZERO),
         }
-    }
-
-    /// A free dynamic 3D body of mass `mass` (kg, > 0) whose inertia about the centre of mass
-    /// `centre` (m) is the full tensor `tensor` (kg m^2, row-major, symmetric) in the body's
-    /// given frame, that frame being at orientation `frame` (given frame -> world). The tensor
-    /// is checked (finite; symmetric to 1e-12 of its largest entry; positive definite; each
-    /// principal moment at most the sum of the other two, to 1e-12 relative, as any real mass
-    /// distribution has) and diagonalised by the cyclic Jacobi method; errors name the entry
-    /// or the moment at fault.
-    pub fn from_inertia_tensor(
-        mass: f64,
-        tensor: [[f64; 3]; 3],
-        centre: DVec3,
-        frame: DQuat,
-    ) -> Result<Body<dem_core::D3>, SimulationError> {
-        const NAMES: [[&str; 3]; 3] = [
-            [
-                "body inertia tensor [0][0]",
-                "body inertia tensor [0][1]",
-                "body inertia tensor [0][2]",
-            ],
-            [
-                "body inertia tensor [1][0]",
-                "body inertia tensor [1][1]",
-                "body inertia tensor [1][2]",
-            ],
-            [
-                "body inertia tensor [2][0]",
-                "body inertia tensor [2][1]",
-                "body inertia tensor [2][2]",
-            ],
-        ];
-        let bad = |field: &'static str, value: f64, requirement: &'static str| {
-            SimulationError::Core(dem_core::CoreError::InvalidParameter {
-                field,
-                value,
-                requirement,
-            })
-        };
-        let mut scale: f64 = 0.0;
-        for (i, row) in tensor.iter().enumerate() {
-            for (j, &a) in row.iter().enumerate() {
-                dem_core::check_finite(NAMES[i][j], a)?;
-                scale = scale.max(a.abs());
-            }
-        }
-        for (i, j) in [(0, 1), (0, 2), (1, 2)] {
-            if (tensor[i][j] - tensor[j][i]).abs() > 1e-12 * scale {
-                return Err(bad(
-                    NAMES[j][i],
-                    tensor[j][i],
-                    "must equal its transpose entry (the inertia tensor is symmetric)",
-                ));
-            }
-        }
-        let sym = dem_clump::SymMat3 {
-            xx: tensor[0][0],
-            yy: tensor[1][1],
-            zz: tensor[2][2],
-            xy: 0.5 * (tensor[0][1] + tensor[1][0]),
-            xz: 0.5 * (tensor[0][2] + tensor[2][0]),
-            yz: 0.5 * (tensor[1][2] + tensor[2][1]),
-        };
-        let (moments, axes) = sym.eigen();
-        if moments[0].is_nan() || moments[0] <= 0.0 {
-            return Err(bad(
-                "body inertia tensor smallest principal moment",
-                moments[0],
-                "must be > 0 (the tensor must be positive definite)",
-            ));
-        }
-        if moments[2] > (moments[0] + moments[1]) * (1.0 + 1e-12) {
-            return Err(bad(
-                "body inertia tensor largest principal moment",
-                moments[2],
-                "must not exceed the sum of the other two principal moments (triangle inequality)",
-            ));
-        }
-        let principal_axes = DQuat::from_mat3(&axes).normalize();
-        let state = RigidBody::<dem_core::D3>::new(
-            mass,
-            DVec3::from_array(moments),
-            centre,
-            (frame * principal_axes).normalize(),
-        )?;
-        let mut b = Body::new(state);
-        b.principal_axes = principal_axes;
-        Ok(b)
     }
 
     /// A given-frame vector in the principal frame.
@@ -419,6 +331,96 @@ impl<D: Dim> Body<D> {
     /// mass), m.
     pub fn world_point(&self, body_point: D::Vector) -> D::Vector {
         self.state.position + D::rotate(self.state.orientation, self.to_principal(body_point))
+    }
+}
+
+impl Body<dem_core::D3> {
+    /// A free dynamic 3D body of mass `mass` (kg, > 0) whose inertia about the centre of mass
+    /// `centre` (m) is the full tensor `tensor` (kg m^2, row-major, symmetric) in the body's
+    /// given frame, that frame being at orientation `frame` (given frame -> world). The tensor
+    /// is checked (finite; symmetric to 1e-12 of its largest entry; positive definite; each
+    /// principal moment at most the sum of the other two, to 1e-12 relative, as any real mass
+    /// distribution has) and diagonalised by the cyclic Jacobi method; errors name the entry
+    /// or the moment at fault.
+    pub fn from_inertia_tensor(
+        mass: f64,
+        tensor: [[f64; 3]; 3],
+        centre: DVec3,
+        frame: DQuat,
+    ) -> Result<Self, SimulationError> {
+        const NAMES: [[&str; 3]; 3] = [
+            [
+                "body inertia tensor [0][0]",
+                "body inertia tensor [0][1]",
+                "body inertia tensor [0][2]",
+            ],
+            [
+                "body inertia tensor [1][0]",
+                "body inertia tensor [1][1]",
+                "body inertia tensor [1][2]",
+            ],
+            [
+                "body inertia tensor [2][0]",
+                "body inertia tensor [2][1]",
+                "body inertia tensor [2][2]",
+            ],
+        ];
+        let bad = |field: &'static str, value: f64, requirement: &'static str| {
+            SimulationError::Core(dem_core::CoreError::InvalidParameter {
+                field,
+                value,
+                requirement,
+            })
+        };
+        let mut scale: f64 = 0.0;
+        for (i, row) in tensor.iter().enumerate() {
+            for (j, &a) in row.iter().enumerate() {
+                dem_core::check_finite(NAMES[i][j], a)?;
+                scale = scale.max(a.abs());
+            }
+        }
+        for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+            if (tensor[i][j] - tensor[j][i]).abs() > 1e-12 * scale {
+                return Err(bad(
+                    NAMES[j][i],
+                    tensor[j][i],
+                    "must equal its transpose entry (the inertia tensor is symmetric)",
+                ));
+            }
+        }
+        let sym = dem_clump::SymMat3 {
+            xx: tensor[0][0],
+            yy: tensor[1][1],
+            zz: tensor[2][2],
+            xy: 0.5 * (tensor[0][1] + tensor[1][0]),
+            xz: 0.5 * (tensor[0][2] + tensor[2][0]),
+            yz: 0.5 * (tensor[1][2] + tensor[2][1]),
+        };
+        let (moments, axes) = sym.eigen();
+        if moments[0].is_nan() || moments[0] <= 0.0 {
+            return Err(bad(
+                "body inertia tensor smallest principal moment",
+                moments[0],
+                "must be > 0 (the tensor must be positive definite)",
+            ));
+        }
+        if moments[2] > (moments[0] + moments[1]) * (1.0 + 1e-12) {
+            return Err(bad(
+                "body inertia tensor largest principal moment",
+                moments[2],
+                "must not exceed the sum of the other two principal moments (triangle inequality)",
+            ));
+        }
+        let principal_axes = DQuat::from_mat3(&axes).normalize();
+        let state = RigidBody::<dem_core::D3>::new(
+            mass,
+            DVec3::from_array(moments),
+            centre,
+            (frame * principal_axes).normalize(),
+        )?;
+        let mut b = Body::new(state);
+        b.principal_axes = principal_axes;
+        Ok(b)
     }
 }
 
@@ -770,6 +772,9 @@ impl<D: Dim, L: ContactLaw<D>> Machines<D, L> {
                 b.state.force = f + gravity * (b.state.mass * b.gravity_scale) + b.external_force;
                 b.state.torque = tq + b.external_torque;
                 b.resultant = (b.state.force, b.state.torque);
+            } else {
+                // a prescribed body feels only the contacts (its driver takes the rest)
+                b.resultant = (f, tq);
             }
         }
     }
