@@ -53,6 +53,7 @@ mod kernels;
 mod ledger;
 mod machines;
 mod mesh_kernel;
+mod recorder;
 mod world;
 mod world_machines;
 
@@ -63,6 +64,7 @@ pub use ledger::EnergyLedger;
 pub use machines::{
     AxisConstraint, Body, BodyMotion, BodySample, Rope, Servo, ServoTarget, WallRef,
 };
+pub use recorder::{LoadSample, LoadSeries};
 pub use world::{
     write_atomically, MachinesState, MeshWallState, WallContactState, World, WorldState,
     CHECKPOINT_VERSION,

@@ -64,6 +64,10 @@ pub struct World<D: Dim, L: ContactLaw<D>> {
     /// ones are appended and storage is reordered only inside `prepare` and rebuilds.
     prepared_count: usize,
     clumps: ClumpSet<D>,
+    /// The bookings of the last force evaluation (the ledger's trapezoid).
+    pub(crate) ledger_prev: ContactStats,
+    /// Per-step wall loads, when recording (see [`World::record_loads`]).
+    pub(crate) load_series: Option<Box<crate::LoadSeries<D>>>,
 }
 
 impl<D: Dim, L: ContactLaw<D>> World<D, L> {
@@ -112,6 +116,8 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             skin: config.skin.unwrap_or(1.0),
             prepared_count: 0,
             clumps: ClumpSet::new(),
+            load_series: None,
+            ledger_prev: ContactStats::default(),
         })
     }
 
@@ -435,6 +441,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             });
             (self.contacts.history().to_vec(), walls, meshes)
         });
+        if let Some(m) = self.machines.as_mut() {
+            m.sync_schedules(self.time);
+        }
         let stats = self.compute_forces(dt);
         if let Some((pairs, walls, meshes)) = saved {
             self.contacts.history_mut().copy_from_slice(&pairs);
@@ -527,6 +536,10 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         let g = self.config.gravity;
         -deterministic_sum(p.len(), |i| p.mass[i] * g.dot(p.position[i]))
             + self.clumps.energy_correction(p, g)[2]
+            + self
+                .machines
+                .as_ref()
+                .map_or(0.0, |m| m.potential_energy(g))
     }
 
     /// Forces at the current positions with the current velocities. On error the velocities are
@@ -753,12 +766,18 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         l.kinetic_translational = p.kinetic_energy_translational();
         l.kinetic_rotational = p.kinetic_energy_rotational();
         l.elastic = stats.elastic;
+        // the dissipation of an evaluation is that of the spring increment since the last one
+        // (booked as it comes); a wall force acts over two half kicks (the end of its step and
+        // the start of the next), so a step books the mean of its own and the last
+        // evaluation's wall work (trapezoid): the booked work then matches the kicks made,
+        // also for a scene that starts in contact with a moving wall
         if l.started {
             l.dissipated_dashpot += stats.dashpot;
             l.dissipated_slip += stats.slip;
             l.dissipated_rolling += stats.rolling;
-            l.work_walls += stats.wall_work;
+            l.work_walls += 0.5 * (self.ledger_prev.wall_work + stats.wall_work);
         }
+        self.ledger_prev = *stats;
         let g = self.config.gravity;
         let pe = -deterministic_sum(p.len(), |i| p.mass[i] * g.dot(p.position[i]));
         let c = if self.clumps.is_empty() {
@@ -768,7 +787,17 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         };
         l.kinetic_translational += c[0];
         l.kinetic_rotational += c[1];
-        l.potential = pe + c[2] - self.potential_origin;
+        let mut pe = pe + c[2];
+        if let Some(m) = self.machines.as_ref() {
+            l.kinetic_bodies = m.kinetic_energy();
+            l.elastic_ropes = m.rope_energy();
+            pe += m.potential_energy(g);
+            if l.started {
+                l.work_external += m.step_energy.work_external;
+                l.dissipated_ropes += m.step_energy.dissipated_ropes;
+            }
+        }
+        l.potential = pe - self.potential_origin;
         l.close();
     }
 
@@ -817,7 +846,8 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         }
         let stats = self.compute_forces(dt)?;
         if let Some(m) = self.machines.as_mut() {
-            m.finish(self.time, dt, self.config.gravity, &mut self.walls);
+            let track = self.config.track_energy;
+            m.finish(self.time, dt, self.config.gravity, &mut self.walls, track);
         }
         self.half_kick(h);
         if !self.clumps.is_empty() {
@@ -826,6 +856,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         self.steps += 1;
         if self.config.track_energy {
             self.update_ledger(&stats);
+        }
+        if self.load_series.is_some() {
+            self.record_step_loads();
         }
         Ok(())
     }

@@ -100,10 +100,11 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         self.machines.as_ref().map_or(&[], |m| &m.servos)
     }
 
-    /// Mass (kg) inside the box `[lo, hi]` of body `body`'s frame (relative to its centre of mass,
-    /// principal axes): the payload of a bucket (Figure 25). A free particle counts when its centre
-    /// is inside, a clump when its centre of mass is (its members, which each carry the clump's
-    /// whole mass, are not summed). 0 for a body index that does not exist.
+    /// Mass (kg) inside the box `[lo, hi]` (m, closed) of body `body`'s given frame (relative to
+    /// its centre of mass; the principal axes unless the inertia was given as a tensor): the
+    /// payload of a bucket (Figure 25). A free particle counts when its centre is inside, a clump
+    /// when its centre of mass is (its members, which each carry the clump's whole mass, are not
+    /// summed). 0 for a body that does not exist.
     pub fn mass_in_body_box(&self, body: usize, lo: D::Vector, hi: D::Vector) -> f64 {
         let Some(b) = self.bodies().get(body) else {
             return 0.0;
@@ -111,7 +112,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         let frame = MeshWall::<D>::frame(b.state.position, b.state.orientation);
         let (lo, hi) = (D::to_3d(lo), D::to_3d(hi));
         let inside = |x: D::Vector| {
-            let x = frame.to_local(x);
+            let x = b.to_given(frame.to_local(x));
             (0..D::N).all(|k| x[k] >= lo[k] && x[k] <= hi[k])
         };
         let clumps: f64 = self
