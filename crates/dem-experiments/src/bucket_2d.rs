@@ -22,7 +22,8 @@
 //! **Measured** every `--sample-mm` of drag: the drag force, the material's resistance along the drag
 //! (minus the x component of the particles' force on the bucket, averaged over the sample; the drive must add
 //! `W sin a` to this on an inclined rig, which is not counted); the bucket's vertical position relative to its
-//! start (positive up, normal to the floor); the payload (mass of grains whose centres lie inside the
+//! start (positive up, normal to the floor); the support (the particles' force on the bucket normal to the
+//! floor, which balances `W cos a` while the vertical motion is steady); the payload (mass of grains whose centres lie inside the
 //! bucket's floor-lip-back rectangle, in the bucket's frame).
 //!
 //! **Particle displacement ratio** (Figure 17, section 5.2): at drag distances 100, 500 and 800 mm (scaled by
@@ -36,7 +37,7 @@
 //! the lower fidelities and are stated in the report's parameters (`drag_speed_m_per_s`,
 //! `drag_speed_factor`).
 //!
-//! Outputs: `drag.csv` (distance, force, vertical, payload), `drag_force.png` (Figure 15),
+//! Outputs: `drag.csv` (distance, force, vertical, payload, support), `drag_force.png` (Figure 15),
 //! `bucket_vertical.png`, `free_surface.png` (Figures 13-14: the grains coloured by their initial layer at
 //! four drag distances, the bucket drawn in black), `pdr.png` and `pdr.csv` (Figure 17), `vtk/bucket.pvd`
 //! (particles, bin walls and the bucket polyline).
@@ -230,6 +231,9 @@ pub struct DragSeries {
     pub vertical: Vec<f64>,
     /// Payload, kg.
     pub payload: Vec<f64>,
+    /// Support: the y component of the particles' force on the bucket, averaged over the sample, N
+    /// (balances `W cos a` while the bucket's vertical motion is steady).
+    pub support: Vec<f64>,
 }
 
 /// The bed's free surface height at x (m): the highest grain top in each 20 mm column, the median over
@@ -435,11 +439,12 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
     let drag_t0 = lab.world.time();
     let progress = exp.progress(samples, "dragging the bucket");
     for k in 0..=samples {
-        let mut fx = 0.0;
+        let (mut fx, mut fy) = (0.0, 0.0);
         if k > 0 {
             for _ in 0..per {
                 lab.world.step().run_failed("drag step")?;
                 fx -= lab.world.bodies()[b].contact_force.x;
+                fy += lab.world.bodies()[b].contact_force.y;
                 // the PDR resets fall between samples: take them at the step they are due
                 let d = lab.world.bodies()[b].state.position.x - pos0.x;
                 for (mark, reset) in pdr_pending.iter_mut() {
@@ -455,6 +460,7 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
         let d = body.state.position.x - pos0.x;
         series.distance.push(d);
         series.force.push(fx / per as f64);
+        series.support.push(fy / per as f64);
         series.vertical.push(body.state.position.y - pos0.y);
         series
             .payload
@@ -604,7 +610,8 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
 
     let n = series.force.len();
     let tail = (n / 20).max(1);
-    let final_force = series.force[n - tail..].iter().sum::<f64>() / tail as f64;
+    let tail_mean = |v: &[f64]| v[n - tail..].iter().sum::<f64>() / tail as f64;
+    let final_force = tail_mean(&series.force);
     let mut r = exp.report(2);
     r.particles(lab.world.particles.len())
         .stepping(lab.world.steps(), dt);
@@ -644,6 +651,8 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
         .metric_array("bucket_vertical_m", &series.vertical)
         .metric_array("payload_kg", &series.payload)
         .metric("drag_force_final_n", final_force)
+        .metric("support_force_final_n", tail_mean(&series.support))
+        .metric("weight_along_free_axis_n", spec.weight * a.cos())
         .metric(
             "bucket_vertical_final_m",
             *series.vertical.last().unwrap_or(&0.0),
