@@ -22,7 +22,7 @@
 //! values is never `-0.0` in round-to-nearest, so skipping the zeros (here) and adding them (in
 //! the gather) agree bit for bit.
 
-use crate::kernels::{eval_pair, ContactStats, PairCtx, PairForce};
+use crate::kernels::{eval_pair, ContactStats, PairCtx, PairForce, PairView};
 use dem_contact::ContactLaw;
 use dem_core::{Dim, VecOps};
 
@@ -37,13 +37,19 @@ pub(crate) struct BlockPlan {
     particles: Vec<usize>,
     /// Pair boundaries: block `t` owns pairs `pairs[t]..pairs[t + 1]`.
     pairs: Vec<usize>,
-    /// Per block, the cross pairs it owns (ascending).
-    cross_owned: Vec<Vec<u32>>,
-    /// Per block, the cross pairs whose non-owner particle it holds (ascending; all below the
-    /// block's own pair range).
+    /// The cross pairs (pair indices, ascending); block `t` owns
+    /// `cross[cross_lo[t]..cross_lo[t + 1]]`. Their forces go to a buffer of one entry per
+    /// cross pair (not per pair: the buffer is a few per cent of the pairs).
+    cross: Vec<u32>,
+    /// Cross-pair boundaries per block.
+    cross_lo: Vec<usize>,
+    /// Per block, the indices into `cross` of the cross pairs whose non-owner particle it
+    /// holds (ascending; all below the block's own pair range).
     incoming: Vec<Vec<u32>>,
     /// Number of pairs the plan was built for.
     n_pairs: usize,
+    /// False until built, and again after [`BlockPlan::invalidate`].
+    valid: bool,
 }
 
 impl BlockPlan {
@@ -52,35 +58,55 @@ impl BlockPlan {
         self.particles.len().saturating_sub(1)
     }
 
+    /// Number of cross pairs (the length of the buffer [`fused_forces`] needs).
+    pub fn cross_pairs(&self) -> usize {
+        self.cross.len()
+    }
+
+    /// Marks the plan stale: the pair list changed (a rebuild can give the same number of
+    /// pairs with other members).
+    pub fn invalidate(&mut self) {
+        self.valid = false;
+    }
+
     /// Whether the plan fits `n` particles, `n_pairs` pairs and `workers` threads.
     pub fn fits(&self, n: usize, n_pairs: usize, workers: usize) -> bool {
-        self.particles.last() == Some(&n)
+        self.valid
+            && self.particles.last() == Some(&n)
             && self.n_pairs == n_pairs
-            && self.blocks() == (n / MIN_BLOCK).clamp(1, workers.max(1))
+            && self.blocks() == block_count(n, workers)
     }
 
     /// Cuts `n` particles into blocks for `workers` threads (blocks of at least
     /// [`MIN_BLOCK`] particles). `pairs` must be sorted by owner (the lower of the two local
     /// indices), as the neighbour list emits them.
     pub fn build(&mut self, n: usize, pairs: &[[u32; 2]], workers: usize) {
-        self.build_blocks(n, pairs, (n / MIN_BLOCK).clamp(1, workers.max(1)));
+        self.build_blocks(n, pairs, block_count(n, workers));
     }
 
     /// Cuts `n` particles into `t` blocks.
     fn build_blocks(&mut self, n: usize, pairs: &[[u32; 2]], t: usize) {
         let t = t.clamp(1, n.max(1));
-        self.particles = (0..=t).map(|b| b * n / t).collect();
+        self.particles.clear();
+        self.particles.extend((0..=t).map(|b| b * n / t));
         let owner = |p: &[u32; 2]| p[0].min(p[1]) as usize;
         debug_assert!(pairs.windows(2).all(|w| owner(&w[0]) <= owner(&w[1])));
-        self.pairs = self
-            .particles
-            .iter()
-            .map(|&lo| pairs.partition_point(|p| owner(p) < lo))
-            .collect();
-        self.cross_owned = vec![Vec::new(); t];
-        self.incoming = vec![Vec::new(); t];
+        self.pairs.clear();
+        self.pairs.extend(
+            self.particles
+                .iter()
+                .map(|&lo| pairs.partition_point(|p| owner(p) < lo)),
+        );
+        self.cross.clear();
+        self.cross_lo.clear();
+        self.incoming.resize_with(t, Vec::new);
+        self.incoming.truncate(t);
+        for v in &mut self.incoming {
+            v.clear();
+        }
         let block_of = |i: usize| self.particles.partition_point(|&lo| lo <= i) - 1;
         for b in 0..t {
+            self.cross_lo.push(self.cross.len());
             let hi = self.particles[b + 1];
             for (k, p) in pairs
                 .iter()
@@ -90,13 +116,20 @@ impl BlockPlan {
             {
                 let other = p[0].max(p[1]) as usize;
                 if other >= hi {
-                    self.cross_owned[b].push(k as u32);
-                    self.incoming[block_of(other)].push(k as u32);
+                    self.incoming[block_of(other)].push(self.cross.len() as u32);
+                    self.cross.push(k as u32);
                 }
             }
         }
+        self.cross_lo.push(self.cross.len());
         self.n_pairs = pairs.len();
+        self.valid = true;
     }
+}
+
+/// Blocks for `n` particles on `workers` threads.
+fn block_count(n: usize, workers: usize) -> usize {
+    (n / MIN_BLOCK).clamp(1, workers.max(1))
 }
 
 /// Everything a block needs, split off the shared arrays.
@@ -105,6 +138,8 @@ struct BlockSlices<'a, D: Dim, H> {
     p0: usize,
     /// First pair of the block.
     k0: usize,
+    /// First cross pair (index into the plan's `cross`) of the block.
+    c0: usize,
     force: &'a mut [D::Vector],
     torque: &'a mut [D::AngVector],
     history: &'a mut [H],
@@ -135,13 +170,15 @@ fn for_each_block<'a, D: Dim, H: Send, R: Send>(
     }
     let mid = (lo + hi) / 2;
     let (pm, km) = (plan.particles[mid] - s.p0, plan.pairs[mid] - s.k0);
+    let cm = plan.cross_lo[mid] - s.c0;
     let (f1, f2) = split(s.force, pm);
     let (t1, t2) = split(s.torque, pm);
     let (h1, h2) = split(s.history, km);
-    let (o1, o2) = split(s.out, km);
+    let (o1, o2) = split(s.out, cm);
     let left = BlockSlices {
         p0: s.p0,
         k0: s.k0,
+        c0: s.c0,
         force: f1,
         torque: t1,
         history: h1,
@@ -150,6 +187,7 @@ fn for_each_block<'a, D: Dim, H: Send, R: Send>(
     let right = BlockSlices {
         p0: plan.particles[mid],
         k0: plan.pairs[mid],
+        c0: plan.cross_lo[mid],
         force: f2,
         torque: t2,
         history: h2,
@@ -164,9 +202,10 @@ fn for_each_block<'a, D: Dim, H: Send, R: Send>(
 
 /// Contact forces summed onto `force` / `torque` (which are overwritten: `m g` plus the pair
 /// contributions), histories updated. Returns the stats and the lowest index of a particle with
-/// a non-finite force or torque. `out` is scratch of one entry per pair.
+/// a non-finite force or torque. `out` is scratch of one entry per cross pair
+/// ([`BlockPlan::cross_pairs`]).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
+pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
     ctx: &PairCtx<'_, D, L>,
     plan: &BlockPlan,
     pairs: &[[u32; 2]],
@@ -175,7 +214,8 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
     force: &mut [D::Vector],
     torque: &mut [D::AngVector],
     gravity: D::Vector,
-) -> (ContactStats, Option<usize>) {
+    side: impl FnOnce() -> R + Send,
+) -> (ContactStats, Option<usize>, R) {
     let t = plan.blocks();
     let merge_stats = |mut a: ContactStats, b: ContactStats| {
         a.merge(&b);
@@ -183,28 +223,36 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
     };
     // pass 1: the cross pairs, into the buffer
     let mut stats = ContactStats::default();
+    let mut side = Some(side);
+    let mut side_out = None;
     if t > 1 {
         let slices = BlockSlices {
             p0: 0,
             k0: 0,
+            c0: 0,
             force: &mut [],
             torque: &mut [],
             history: &mut *history,
             out: &mut *out,
         };
-        // force/torque are not touched in this pass: each block gets empty slices
-        stats = for_each_block(
+        // force/torque are not touched in this pass: each block gets empty slices. `side`
+        // (work that reads the particles but not the forces) runs beside it.
+        let side = side.take().expect("side job runs once");
+        let pass1 = move || for_each_block(
             plan,
             0,
             t,
             slices,
             &|b, s: BlockSlices<'_, D, L::History>| {
                 let mut st = ContactStats::default();
-                for &k in &plan.cross_owned[b] {
+                let view = PairView::new(ctx.p);
+                let own = &plan.cross[plan.cross_lo[b]..plan.cross_lo[b + 1]];
+                for (o, &k) in s.out.iter_mut().zip(own) {
                     let k = k as usize;
                     let [i, j] = pairs[k];
-                    s.out[k - s.k0] = eval_pair::<D, L, false>(
+                    *o = eval_pair::<D, L, false>(
                         ctx,
+                        &view,
                         k,
                         i as usize,
                         j as usize,
@@ -217,13 +265,21 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
             },
             &merge_stats,
         );
+        let (st, r) = rayon::join(pass1, side);
+        stats = st;
+        side_out = Some(r);
     }
+    let side_out = match side.take() {
+        Some(f) => f(),
+        None => side_out.expect("side job ran"),
+    };
     // pass 2: every block sums its particles
     let out_ro: &[PairForce<D>] = out;
     let mass = &ctx.p.mass;
     let slices = BlockSlices {
         p0: 0,
         k0: 0,
+        c0: 0,
         force,
         torque,
         history,
@@ -237,50 +293,63 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
         &|b, s: BlockSlices<'_, D, L::History>| {
             let (p0, k0) = (s.p0, s.k0);
             let phi = plan.particles[b + 1];
-            for (k, f) in s.force.iter_mut().enumerate() {
-                *f = gravity * mass[p0 + k] + D::Vector::ZERO;
+            let view = PairView::new(ctx.p);
+            // force and torque of the same length: one bounds check covers both
+            let nb = s.force.len();
+            let force = &mut s.force[..nb];
+            let torque = &mut s.torque[..nb];
+            for (f, &m) in force.iter_mut().zip(&mass[p0..p0 + nb]) {
+                *f = gravity * m + D::Vector::ZERO;
             }
-            for w in s.torque.iter_mut() {
+            for w in torque.iter_mut() {
                 *w = D::AngVector::ZERO;
             }
-            for &k in &plan.incoming[b] {
-                let [i, j] = pairs[k as usize];
-                let pf = &out_ro[k as usize];
+            for &c in &plan.incoming[b] {
+                let [i, j] = pairs[plan.cross[c as usize] as usize];
+                let pf = &out_ro[c as usize];
                 let (i, j) = (i as usize, j as usize);
                 // the non-owner (higher index) is ours
                 if j > i {
-                    s.force[j - p0] -= pf.force;
-                    s.torque[j - p0] += pf.torque_b;
+                    force[j - p0] -= pf.force;
+                    torque[j - p0] += pf.torque_b;
                 } else {
-                    s.force[i - p0] += pf.force;
-                    s.torque[i - p0] += pf.torque_a;
+                    force[i - p0] += pf.force;
+                    torque[i - p0] += pf.torque_a;
                 }
             }
             let mut st = ContactStats::default();
+            let mut c = plan.cross_lo[b];
             for k in plan.pairs[b]..plan.pairs[b + 1] {
                 let [i, j] = pairs[k];
                 let (i, j) = (i as usize, j as usize);
                 if i.max(j) >= phi {
                     // cross pair: evaluated in pass 1; add our (owner) side only
-                    let pf = &out_ro[k];
+                    let pf = &out_ro[c];
+                    c += 1;
                     if i < j {
-                        s.force[i - p0] += pf.force;
-                        s.torque[i - p0] += pf.torque_a;
+                        force[i - p0] += pf.force;
+                        torque[i - p0] += pf.torque_a;
                     } else {
-                        s.force[j - p0] -= pf.force;
-                        s.torque[j - p0] += pf.torque_b;
+                        force[j - p0] -= pf.force;
+                        torque[j - p0] += pf.torque_b;
                     }
                     continue;
                 }
-                let Some(pf) =
-                    eval_pair::<D, L, false>(ctx, k, i, j, &mut s.history[k - k0], &mut st)
-                else {
+                let Some(pf) = eval_pair::<D, L, false>(
+                    ctx,
+                    &view,
+                    k,
+                    i,
+                    j,
+                    &mut s.history[k - k0],
+                    &mut st,
+                ) else {
                     continue;
                 };
-                s.force[i - p0] += pf.force;
-                s.torque[i - p0] += pf.torque_a;
-                s.force[j - p0] -= pf.force;
-                s.torque[j - p0] += pf.torque_b;
+                force[i - p0] += pf.force;
+                torque[i - p0] += pf.torque_a;
+                force[j - p0] -= pf.force;
+                torque[j - p0] += pf.torque_b;
             }
             let bad = (0..s.force.len())
                 .find(|&k| !(s.force[k].is_finite_vec() && s.torque[k].is_finite_vec()))
@@ -290,7 +359,7 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
         &|(a, ba): (ContactStats, Option<usize>), (b, bb)| (merge_stats(a, b), ba.or(bb)),
     );
     stats.merge(&st2);
-    (stats, bad)
+    (stats, bad, side_out)
 }
 
 #[cfg(test)]
@@ -361,7 +430,7 @@ mod tests {
             let mut plan = BlockPlan::default();
             plan.build_blocks(q.len(), store.pairs(), t);
             assert_eq!(plan.blocks(), t);
-            let mut out = vec![PairForce::default(); store.len()];
+            let mut out = vec![PairForce::default(); plan.cross_pairs()];
             for _ in 0..2 {
                 let mut force = std::mem::take(&mut q.force);
                 let mut torque = std::mem::take(&mut q.torque);
@@ -373,7 +442,7 @@ mod tests {
                     dt: 1e-5,
                 };
                 let (pairs, hist) = store.pairs_and_history_mut();
-                let (st, bad) = fused_forces(
+                let (st, bad, ()) = fused_forces(
                     &ctx,
                     &plan,
                     pairs,
@@ -382,6 +451,7 @@ mod tests {
                     &mut force,
                     &mut torque,
                     g,
+                    || (),
                 );
                 assert!(bad.is_none());
                 touching = st.touching;
@@ -389,7 +459,7 @@ mod tests {
                 q.torque = torque;
             }
             if t > 1 {
-                assert!(plan.cross_owned.iter().map(Vec::len).sum::<usize>() > 0);
+                assert!(plan.cross_pairs() > 0);
             }
             for i in 0..q.len() {
                 assert_eq!(

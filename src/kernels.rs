@@ -82,19 +82,47 @@ pub(crate) struct PairCtx<'a, D: Dim, L: ContactLaw<D>> {
     pub dt: f64,
 }
 
+/// The particle arrays the pair kernel reads, each sliced to the same length `n`: an index
+/// checked against one of them is known in range for all, so the compiler keeps one bounds
+/// check per particle of a pair instead of one per array. Build it inside the loop's closure
+/// (not stored), so the common length stays visible to the optimiser.
+pub(crate) struct PairView<'a, D: Dim> {
+    pub position: &'a [D::Vector],
+    pub velocity: &'a [D::Vector],
+    pub omega: &'a [D::AngVector],
+    pub radius: &'a [f64],
+    pub inv_mass: &'a [f64],
+    pub material: &'a [dem_core::MaterialId],
+}
+
+impl<'a, D: Dim> PairView<'a, D> {
+    #[inline(always)]
+    pub fn new(p: &'a ParticleSet<D>) -> Self {
+        let n = p.position.len();
+        Self {
+            position: &p.position[..n],
+            velocity: &p.velocity[..n],
+            omega: &p.omega[..n],
+            radius: &p.radius[..n],
+            inv_mass: &p.inv_mass[..n],
+            material: &p.material[..n],
+        }
+    }
+}
+
 /// Evaluates pair `k` = (`a`, `b`): the force and torques if the two touch (and can move),
 /// updating the history and the chunk stats `s`. Shared by the buffered and the fused kernels,
 /// so both compute the same bits.
 #[inline(always)]
 pub(crate) fn eval_pair<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
     ctx: &PairCtx<'_, D, L>,
+    p: &PairView<'_, D>,
     k: usize,
     a: usize,
     b: usize,
     hist: &mut L::History,
     s: &mut ContactStats,
 ) -> Option<PairForce<D>> {
-    let p = ctx.p;
     let d = p.position[b] - p.position[a];
     let (ra, rb) = (p.radius[a], p.radius[b]);
     let rsum = ra + rb;
@@ -105,12 +133,17 @@ pub(crate) fn eval_pair<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
     }
     let dist = dist2.sqrt();
     let overlap = rsum - dist;
-    let ratio = if dist == 0.0 {
-        f64::INFINITY
-    } else {
-        overlap / ra.min(rb)
-    };
-    s.note_overlap(ratio, k, overlap);
+    let r_min = ra.min(rb);
+    // the ratio overlap / r_min only matters when it may beat the chunk's worst: skip the
+    // division when it certainly cannot (the factor covers the rounding of both sides)
+    if dist == 0.0 || overlap >= s.worst_ratio * r_min * (1.0 - 4.0 * f64::EPSILON) {
+        let ratio = if dist == 0.0 {
+            f64::INFINITY
+        } else {
+            overlap / r_min
+        };
+        s.note_overlap(ratio, k, overlap);
+    }
     let ims = p.inv_mass[a] + p.inv_mass[b];
     if dist == 0.0 || ims == 0.0 {
         return None;
@@ -131,7 +164,12 @@ pub(crate) fn eval_pair<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
         effective_radius: ra * rb / rsum,
         dt: ctx.dt,
     };
-    let prm = &ctx.params[p.material[a].0 as usize * ctx.n_materials + p.material[b].0 as usize];
+    // one material (the common case): no lookup
+    let prm = if ctx.params.len() == 1 {
+        &ctx.params[0]
+    } else {
+        &ctx.params[p.material[a].0 as usize * ctx.n_materials + p.material[b].0 as usize]
+    };
     let r = ctx.law.compute(prm, &input, hist);
     if TRACK {
         s.elastic += r.elastic_energy;
@@ -161,11 +199,13 @@ pub(crate) fn pair_forces<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
         .zip(stats.par_iter_mut())
         .enumerate()
         .for_each(|(c, (((pc, hc), oc), st))| {
+            let view = PairView::new(ctx.p);
             let mut s = ContactStats::default();
             for k in 0..pc.len() {
                 let [a, b] = pc[k];
                 oc[k] = eval_pair::<D, L, TRACK>(
                     ctx,
+                    &view,
                     c * PAIR_CHUNK + k,
                     a as usize,
                     b as usize,
@@ -357,4 +397,30 @@ pub(crate) fn wall_forces<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
             touching: true,
         });
     }
+}
+
+/// The contacts of every wall with its candidates: walls in parallel (each wall's own loop is
+/// sequential, so its output and stats do not depend on the thread count), into `out[w]` and
+/// `stats[w]`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn wall_stage<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
+    law: &L,
+    params: &[Vec<L::Params>],
+    walls: &[Wall<D>],
+    contacts: &mut [WallContacts<L::History>],
+    out: &mut [Vec<WallForce<D>>],
+    stats: &mut [ContactStats],
+    p: &ParticleSet<D>,
+    dt: f64,
+) {
+    walls
+        .par_iter()
+        .zip(params.par_iter())
+        .zip(contacts.par_iter_mut())
+        .zip(out.par_iter_mut())
+        .zip(stats.par_iter_mut())
+        .for_each(|((((wall, prm), wc), o), st)| {
+            *st = ContactStats::default();
+            wall_forces::<D, L, TRACK>(law, prm, wall, wc, p, dt, o, st);
+        });
 }

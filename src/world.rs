@@ -2,7 +2,7 @@
 
 use crate::fused::{fused_forces, BlockPlan};
 use crate::kernels::{
-    gather, pair_forces, wall_forces, ContactStats, PairCtx, PairForce, WallContacts, WallForce,
+    gather, pair_forces, wall_stage, ContactStats, PairCtx, PairForce, WallContacts, WallForce,
     PAIR_CHUNK,
 };
 use crate::machines::Machines;
@@ -40,10 +40,16 @@ pub struct World<D: Dim, L: ContactLaw<D>> {
     pair_params: Vec<L::Params>,
     pub(crate) wall_params: Vec<Vec<L::Params>>,
     wall_contacts: Vec<WallContacts<L::History>>,
-    wall_out: Vec<WallForce<D>>,
+    /// Per wall, the force on each candidate of the last evaluation.
+    wall_out: Vec<Vec<WallForce<D>>>,
+    /// Per wall, the contact stats of the last evaluation.
+    wall_stats: Vec<ContactStats>,
     neighbors: NeighborList<D>,
     contacts: ContactStore<L::History>,
+    /// Per-pair force buffer of the energy-tracking path (empty otherwise).
     pair_out: Vec<PairForce<D>>,
+    /// Forces of the cross-block pairs of the fused path.
+    cross_out: Vec<PairForce<D>>,
     pair_stats: Vec<ContactStats>,
     blocks: BlockPlan,
     damp_force: Vec<D::Vector>,
@@ -92,9 +98,11 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             wall_params: Vec::new(),
             wall_contacts: Vec::new(),
             wall_out: Vec::new(),
+            wall_stats: Vec::new(),
             neighbors,
             contacts: ContactStore::new(),
             pair_out: Vec::new(),
+            cross_out: Vec::new(),
             pair_stats: Vec::new(),
             blocks: BlockPlan::default(),
             damp_force: Vec::new(),
@@ -151,6 +159,8 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         self.materials.get(wall.material)?;
         self.walls.push(wall);
         self.wall_contacts.push(WallContacts::default());
+        self.wall_out.push(Vec::new());
+        self.wall_stats.push(ContactStats::default());
         self.ready = false;
         Ok(self.walls.len() - 1)
     }
@@ -504,6 +514,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         let n = p.len();
         self.neighbors.build(&p.position, &p.radius, n, &p.body);
         self.contacts.sync(self.neighbors.pairs(), &p.id);
+        self.blocks.invalidate();
         self.size_buffers();
         let p = &self.particles;
         for (w, wc) in self.walls.iter().zip(self.wall_contacts.iter_mut()) {
@@ -514,12 +525,22 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         }
     }
 
-    /// Sizes the per-pair buffers to the contact store.
+    /// Sizes the per-pair buffers to the contact store (the energy-tracking path only: the
+    /// fused path needs a buffer for the cross-block pairs alone, sized with its plan).
     fn size_buffers(&mut self) {
-        let np = self.contacts.len();
+        let np = if self.config.track_energy {
+            self.contacts.len()
+        } else {
+            0
+        };
         self.pair_out.resize(np, PairForce::default());
+        self.pair_out.shrink_to(np);
         self.pair_stats
             .resize(np.div_ceil(PAIR_CHUNK), ContactStats::default());
+        self.blocks.invalidate();
+        self.wall_out.resize_with(self.walls.len(), Vec::new);
+        self.wall_stats
+            .resize(self.walls.len(), ContactStats::default());
     }
 
     fn gravity_potential(&self) -> f64 {
@@ -554,6 +575,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 p: &self.particles,
                 dt,
             };
+            debug_assert_eq!(self.pair_out.len(), self.contacts.len());
             let (pairs, hist) = self.contacts.pairs_and_history_mut();
             pair_forces::<D, L, TRACK>(&ctx, pairs, hist, &mut self.pair_out, &mut self.pair_stats);
             let mut stats = ContactStats::default();
@@ -567,6 +589,16 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 self.contacts.incidence_offsets(),
                 self.contacts.incidence(),
             );
+            wall_stage::<D, L, TRACK>(
+                &self.law,
+                &self.wall_params,
+                &self.walls,
+                &mut self.wall_contacts,
+                &mut self.wall_out,
+                &mut self.wall_stats,
+                &self.particles,
+                dt,
+            );
             (stats, bad)
         } else {
             // fused: the same bits without the buffer pass (see `fused`)
@@ -574,6 +606,8 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             let workers = rayon::current_num_threads();
             if !self.blocks.fits(n, self.contacts.len(), workers) {
                 self.blocks.build(n, self.contacts.pairs(), workers);
+                self.cross_out
+                    .resize(self.blocks.cross_pairs(), PairForce::default());
             }
             let mut force = std::mem::take(&mut self.particles.force);
             let mut torque = std::mem::take(&mut self.particles.torque);
@@ -585,15 +619,33 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 dt,
             };
             let (pairs, hist) = self.contacts.pairs_and_history_mut();
-            let (stats, bad) = fused_forces::<D, L>(
+            let (law, wall_params, walls) = (&self.law, &self.wall_params, &self.walls);
+            let (wall_contacts, wall_out) = (&mut self.wall_contacts, &mut self.wall_out);
+            let wall_stats = &mut self.wall_stats;
+            let particles = &self.particles;
+            // the wall contacts read positions and velocities only: they run beside the
+            // cross-block pairs
+            let (stats, bad, ()) = fused_forces::<D, L, ()>(
                 &ctx,
                 &self.blocks,
                 pairs,
                 hist,
-                &mut self.pair_out,
+                &mut self.cross_out,
                 &mut force,
                 &mut torque,
                 gravity,
+                || {
+                    wall_stage::<D, L, TRACK>(
+                        law,
+                        wall_params,
+                        walls,
+                        wall_contacts,
+                        wall_out,
+                        wall_stats,
+                        particles,
+                        dt,
+                    )
+                },
             );
             self.particles.force = force;
             self.particles.torque = torque;
@@ -631,32 +683,11 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         }
         self.touching_wall = 0;
         for w in 0..self.walls.len() {
-            let mut ws = ContactStats::default();
-            wall_forces::<D, L, TRACK>(
-                &self.law,
-                &self.wall_params[w],
-                &self.walls[w],
-                &mut self.wall_contacts[w],
-                &self.particles,
-                dt,
-                &mut self.wall_out,
-                &mut ws,
-            );
-            if ws.worst_ratio > limit {
-                let i = self.wall_contacts[w].particles[ws.worst_index] as usize;
-                return Err(SimulationError::ExcessiveOverlap {
-                    step: self.steps,
-                    particle: self.particles.id[i],
-                    other: format!("wall {w}"),
-                    overlap: ws.worst_overlap,
-                    radius: self.particles.radius[i],
-                    limit_fraction: limit,
-                });
-            }
+            let ws = self.wall_stats[w];
             let wall = &mut self.walls[w];
             let mut wf = D::Vector::ZERO;
             let mut wt = D::AngVector::ZERO;
-            for (k, f) in self.wall_out.iter().enumerate() {
+            for (k, f) in self.wall_out[w].iter().enumerate() {
                 if !f.touching {
                     continue;
                 }
@@ -778,11 +809,23 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         self.prepare()?;
         let dt = self.dt.unwrap_or(self.config.safety_factor * self.limit);
         let h = 0.5 * dt;
-        let bad = if self.config.track_energy && self.config.local_damping.is_some() {
+        // `Some(moved)`: the neighbour-list displacement test done in the drift pass
+        let (bad, moved) = if self.config.track_energy && self.config.local_damping.is_some() {
             self.half_kick(h);
-            VelocityVerlet::drift(&mut self.particles, dt)
+            (VelocityVerlet::drift(&mut self.particles, dt), None)
+        } else if self.clumps.is_empty() {
+            let half = 0.5 * self.neighbors.skin();
+            let (bad, moved) = VelocityVerlet::kick_drift_moved(
+                &mut self.particles,
+                h,
+                dt,
+                self.neighbors.reference_positions(),
+                half * half,
+            );
+            (bad, Some(moved))
         } else {
-            VelocityVerlet::kick_drift(&mut self.particles, h, dt)
+            // clump members move again in `clump_kick_drift`: test after it
+            (VelocityVerlet::kick_drift(&mut self.particles, h, dt), None)
         };
         if let Some(i) = bad {
             return Err(SimulationError::NonFinite {
@@ -806,7 +849,11 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             m.advance(self.time, dt, &self.particles, self.skin);
         }
         self.time += dt;
-        if self.neighbors.needs_rebuild(&self.particles.position) {
+        let stale = match moved {
+            Some(m) => m,
+            None => self.neighbors.needs_rebuild(&self.particles.position),
+        };
+        if stale {
             self.rebuild_neighbors();
         } else if wall_moved {
             for (w, wc) in self.walls.iter().zip(self.wall_contacts.iter_mut()) {
@@ -832,23 +879,17 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
 
     /// Runs `n` steps, stopping at the first error.
     ///
-    /// On a one-thread pool the loop runs inside the pool, so the parallel stages run inline
-    /// instead of being handed to the pool's thread and back several times per step (measured:
-    /// 1.6x on the 5000-sphere bench bed). On more threads the caller's thread hands each stage
-    /// to the pool, which wakes every worker at once and balances the few chunks of a small
-    /// scene better.
+    /// The loop runs inside the pool (on one of its workers), so each parallel stage forks
+    /// onto the worker's own queue and the others steal from it, instead of the caller's
+    /// thread handing every stage to the pool and sleeping until it is done (on one thread
+    /// the stages then run inline).
     pub fn run(&mut self, n: u64) -> Result<(), SimulationError> {
-        let mut steps = || {
+        rayon::scope(|_| {
             for _ in 0..n {
                 self.step()?;
             }
             Ok(())
-        };
-        if rayon::current_num_threads() == 1 {
-            rayon::scope(|_| steps())
-        } else {
-            steps()
-        }
+        })
     }
 
     /// A hash of the dynamic state (positions, velocities, spins, orientations, forces, time),

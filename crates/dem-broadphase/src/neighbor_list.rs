@@ -187,6 +187,14 @@ impl<D: Dim> NeighborList<D> {
             })
     }
 
+    /// The positions saved at the last build (m), when the list is built: a caller that moves
+    /// the particles itself can test the displacement in the same pass (a particle further than
+    /// `skin / 2` from its saved position, or a non-finite one, means the list is stale; see
+    /// [`needs_rebuild`](Self::needs_rebuild)). `None` when the list must be rebuilt anyway.
+    pub fn reference_positions(&self) -> Option<&[D::Vector]> {
+        self.built.then_some(&self.saved[..])
+    }
+
     /// Rebuilds the list from `positions` (m) and `radii` (m); `n_local` particles are local,
     /// the rest ghosts; `body` holds each particle's clump id or [`NO_BODY`] (an empty slice
     /// means no clumps). Saves the positions for [`needs_rebuild`](Self::needs_rebuild).

@@ -2,7 +2,7 @@
 
 use dem_core::{Dim, ParticleSet, VecOps};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Particles per parallel work item. Fixed, so that chunked reductions add in the same order
 /// whatever the thread count (bitwise-reproducible sums).
@@ -40,22 +40,20 @@ impl VelocityVerlet {
             inv_inertia,
             ..
         } = p;
+        // one parallel pass for both halves (one fork-join per call, not two)
         velocity
             .par_chunks_mut(CHUNK)
             .zip(force.par_chunks(CHUNK))
             .zip(inv_mass.par_chunks(CHUNK))
-            .for_each(|((v, f), im)| {
-                for k in 0..v.len() {
-                    v[k] += f[k] * (im[k] * h);
-                }
-            });
-        omega
-            .par_chunks_mut(CHUNK)
+            .zip(omega.par_chunks_mut(CHUNK))
             .zip(torque.par_chunks(CHUNK))
             .zip(inv_inertia.par_chunks(CHUNK))
-            .for_each(|((w, t), ii)| {
-                for k in 0..w.len() {
-                    w[k] += t[k] * (ii[k] * h);
+            .for_each(|(((((v, f), im), w), t), ii)| {
+                for ((v, f), im) in v.iter_mut().zip(f).zip(im) {
+                    *v += *f * (*im * h);
+                }
+                for ((w, t), ii) in w.iter_mut().zip(t).zip(ii) {
+                    *w += *t * (*ii * h);
                 }
             });
     }
@@ -116,6 +114,21 @@ impl VelocityVerlet {
     /// arrays (the same arithmetic as [`VelocityVerlet::kick`] then [`VelocityVerlet::drift`],
     /// so the same bits). Returns the smallest index whose new position is not finite.
     pub fn kick_drift<D: Dim>(p: &mut ParticleSet<D>, h: f64, dt: f64) -> Option<usize> {
+        Self::kick_drift_moved(p, h, dt, None, 0.0).0
+    }
+
+    /// [`VelocityVerlet::kick_drift`], and in the same pass whether some particle ended
+    /// further than `sqrt(limit_sq)` (m) from its position in `reference` (or at a non-finite
+    /// position): the neighbour-list displacement test without a second pass over the
+    /// positions. With `reference = None` (or one of another length) the second value is
+    /// `true`. One parallel pass over fixed chunks: the same bits on any number of threads.
+    pub fn kick_drift_moved<D: Dim>(
+        p: &mut ParticleSet<D>,
+        h: f64,
+        dt: f64,
+        reference: Option<&[D::Vector]>,
+        limit_sq: f64,
+    ) -> (Option<usize>, bool) {
         let ParticleSet {
             position,
             velocity,
@@ -127,40 +140,51 @@ impl VelocityVerlet {
             inv_inertia,
             ..
         } = p;
+        let n = position.len();
+        let reference = reference.filter(|r| r.len() == n);
         let bad = AtomicUsize::new(usize::MAX);
+        let moved = AtomicBool::new(reference.is_none());
         position
             .par_chunks_mut(CHUNK)
             .zip(velocity.par_chunks_mut(CHUNK))
             .zip(force.par_chunks(CHUNK))
             .zip(inv_mass.par_chunks(CHUNK))
+            .zip(orientation.par_chunks_mut(CHUNK))
+            .zip(omega.par_chunks_mut(CHUNK))
+            .zip(torque.par_chunks(CHUNK))
+            .zip(inv_inertia.par_chunks(CHUNK))
             .enumerate()
-            .for_each(|(c, (((x, v), f), im))| {
+            .for_each(|(c, (((((((x, v), f), im), q), w), t), ii))| {
                 let mut ok = true;
-                for k in 0..x.len() {
-                    v[k] += f[k] * (im[k] * h);
-                    x[k] += v[k] * dt;
-                    ok &= x[k].is_finite_vec();
+                for (((x, v), f), im) in x.iter_mut().zip(v.iter_mut()).zip(f).zip(im) {
+                    *v += *f * (*im * h);
+                    *x += *v * dt;
+                    ok &= x.is_finite_vec();
+                }
+                for (((q, w), t), ii) in q.iter_mut().zip(w.iter_mut()).zip(t).zip(ii) {
+                    *w += *t * (*ii * h);
+                    *q = D::integrate_rotation(*q, *w, dt);
+                }
+                if let Some(r) = reference {
+                    let r = &r[c * CHUNK..c * CHUNK + x.len()];
+                    let far = x.iter().zip(r).any(|(&x, &x0)| {
+                        let d2 = (x - x0).length_squared();
+                        d2 > limit_sq || d2.is_nan()
+                    });
+                    if far {
+                        moved.store(true, Ordering::Relaxed);
+                    }
                 }
                 if !ok {
                     let first = x.iter().position(|x| !x.is_finite_vec()).unwrap_or(0);
                     bad.fetch_min(c * CHUNK + first, Ordering::Relaxed);
                 }
             });
-        orientation
-            .par_chunks_mut(CHUNK)
-            .zip(omega.par_chunks_mut(CHUNK))
-            .zip(torque.par_chunks(CHUNK))
-            .zip(inv_inertia.par_chunks(CHUNK))
-            .for_each(|(((q, w), t), ii)| {
-                for k in 0..q.len() {
-                    w[k] += t[k] * (ii[k] * h);
-                    q[k] = D::integrate_rotation(q[k], w[k], dt);
-                }
-            });
-        match bad.into_inner() {
+        let bad = match bad.into_inner() {
             usize::MAX => None,
             i => Some(i),
-        }
+        };
+        (bad, moved.into_inner())
     }
 
     /// `x += v dt` and the orientation advanced by the spin over `dt`. Returns the smallest
