@@ -1,12 +1,17 @@
 //! Criterion benches of the hot paths on the peer benchmark scene (`shared/peer-bench`):
-//! one full step of the 5000-sphere settled bed, and one neighbour-list build of it.
+//! one full step of the 5000-sphere settled bed, one neighbour-list build of it, and the
+//! contact-force kernel (the bench law on every touching pair of the bed, with history).
 //! Run: `cargo bench -p dem --bench step`. Without the shared bed file the bench builds a
 //! lattice bed of the same size and law, so it still runs from a bare clone.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dem::bench_scene::{read_xyzr, settled_bed_world};
 use dem::dem_broadphase::NeighborList;
+use dem::dem_contact::{
+    ContactInput, ContactLaw, DashpotSpec, LinearHistory, LinearParams, LinearSpringDashpot,
+};
 use dem::dem_core::{DVec3, D3};
+use std::hint::black_box;
 use std::path::Path;
 
 fn bed() -> (Vec<(DVec3, f64)>, f64, f64) {
@@ -46,6 +51,59 @@ fn step(c: &mut Criterion) {
     c.bench_function("settled_bed_5000_neighbor_build", |bench| {
         bench.iter(|| nl.build(&pos, &rad, pos.len(), &[]))
     });
+    // the contact law alone on the touching pairs of the settled bed (normal, overlap and
+    // relative velocity as the step computes them), histories carried between iterations
+    let p = &w.particles;
+    let inputs: Vec<ContactInput<D3>> = nl
+        .pairs()
+        .iter()
+        .filter_map(|&[a, b]| {
+            let (a, b) = (a as usize, b as usize);
+            let d = p.position[b] - p.position[a];
+            let dist = d.length();
+            let overlap = p.radius[a] + p.radius[b] - dist;
+            (overlap > 0.0).then(|| {
+                let n = d / dist;
+                let la = n * (p.radius[a] - 0.5 * overlap);
+                let lb = -n * (p.radius[b] - 0.5 * overlap);
+                ContactInput {
+                    normal: n,
+                    overlap,
+                    relative_velocity: p.velocity[a] + p.omega[a].cross(la)
+                        - p.velocity[b]
+                        - p.omega[b].cross(lb),
+                    relative_omega: p.omega[a] - p.omega[b],
+                    effective_mass: 1.0 / (p.inv_mass[a] + p.inv_mass[b]),
+                    effective_radius: p.radius[a] * p.radius[b] / (p.radius[a] + p.radius[b]),
+                    dt: dem::bench_scene::BENCH_DT,
+                }
+            })
+        })
+        .collect();
+    let law = LinearSpringDashpot::new();
+    let prm = LinearParams::direct(
+        dem::bench_scene::BENCH_KN,
+        dem::bench_scene::BENCH_KT,
+        dem::bench_scene::BENCH_MU,
+        DashpotSpec::MassProportional {
+            gamma_n: dem::bench_scene::BENCH_GAMMA_N,
+            gamma_t: dem::bench_scene::BENCH_GAMMA_T,
+        },
+    )
+    .expect("bench law");
+    let mut hist = vec![LinearHistory::<D3>::default(); inputs.len()];
+    c.bench_function(
+        &format!("settled_bed_5000_contact_law_{}_contacts", inputs.len()),
+        |bench| {
+            bench.iter(|| {
+                let mut f = DVec3::ZERO;
+                for (x, h) in inputs.iter().zip(hist.iter_mut()) {
+                    f += ContactLaw::<D3>::compute(&law, &prm, x, h).force;
+                }
+                black_box(f)
+            })
+        },
+    );
 }
 
 criterion_group! {

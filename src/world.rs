@@ -684,6 +684,17 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         self.touching_wall = 0;
         for w in 0..self.walls.len() {
             let ws = self.wall_stats[w];
+            if ws.worst_ratio > limit {
+                let i = self.wall_contacts[w].particles[ws.worst_index] as usize;
+                return Err(SimulationError::ExcessiveOverlap {
+                    step: self.steps,
+                    particle: self.particles.id[i],
+                    other: format!("wall {w}"),
+                    overlap: ws.worst_overlap,
+                    radius: self.particles.radius[i],
+                    limit_fraction: limit,
+                });
+            }
             let wall = &mut self.walls[w];
             let mut wf = D::Vector::ZERO;
             let mut wt = D::AngVector::ZERO;
