@@ -238,33 +238,35 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
         // force/torque are not touched in this pass: each block gets empty slices. `side`
         // (work that reads the particles but not the forces) runs beside it.
         let side = side.take().expect("side job runs once");
-        let pass1 = move || for_each_block(
-            plan,
-            0,
-            t,
-            slices,
-            &|b, s: BlockSlices<'_, D, L::History>| {
-                let mut st = ContactStats::default();
-                let view = PairView::new(ctx.p);
-                let own = &plan.cross[plan.cross_lo[b]..plan.cross_lo[b + 1]];
-                for (o, &k) in s.out.iter_mut().zip(own) {
-                    let k = k as usize;
-                    let [i, j] = pairs[k];
-                    *o = eval_pair::<D, L, false>(
-                        ctx,
-                        &view,
-                        k,
-                        i as usize,
-                        j as usize,
-                        &mut s.history[k - s.k0],
-                        &mut st,
-                    )
-                    .unwrap_or_default();
-                }
-                st
-            },
-            &merge_stats,
-        );
+        let pass1 = move || {
+            for_each_block(
+                plan,
+                0,
+                t,
+                slices,
+                &|b, s: BlockSlices<'_, D, L::History>| {
+                    let mut st = ContactStats::default();
+                    let view = PairView::new(ctx.p);
+                    let own = &plan.cross[plan.cross_lo[b]..plan.cross_lo[b + 1]];
+                    for (o, &k) in s.out.iter_mut().zip(own) {
+                        let k = k as usize;
+                        let [i, j] = pairs[k];
+                        *o = eval_pair::<D, L, false>(
+                            ctx,
+                            &view,
+                            k,
+                            i as usize,
+                            j as usize,
+                            &mut s.history[k - s.k0],
+                            &mut st,
+                        )
+                        .unwrap_or_default();
+                    }
+                    st
+                },
+                &merge_stats,
+            )
+        };
         let (st, r) = rayon::join(pass1, side);
         stats = st;
         side_out = Some(r);
@@ -319,8 +321,9 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
             }
             let mut st = ContactStats::default();
             let mut c = plan.cross_lo[b];
-            for k in plan.pairs[b]..plan.pairs[b + 1] {
-                let [i, j] = pairs[k];
+            let k_lo = plan.pairs[b];
+            for (dk, &[i, j]) in pairs[k_lo..plan.pairs[b + 1]].iter().enumerate() {
+                let k = k_lo + dk;
                 let (i, j) = (i as usize, j as usize);
                 if i.max(j) >= phi {
                     // cross pair: evaluated in pass 1; add our (owner) side only
@@ -335,15 +338,9 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
                     }
                     continue;
                 }
-                let Some(pf) = eval_pair::<D, L, false>(
-                    ctx,
-                    &view,
-                    k,
-                    i,
-                    j,
-                    &mut s.history[k - k0],
-                    &mut st,
-                ) else {
+                let Some(pf) =
+                    eval_pair::<D, L, false>(ctx, &view, k, i, j, &mut s.history[k - k0], &mut st)
+                else {
                     continue;
                 };
                 force[i - p0] += pf.force;
