@@ -70,6 +70,9 @@ pub struct World<D: Dim, L: ContactLaw<D>> {
     /// ones are appended and storage is reordered only inside `prepare` and rebuilds.
     prepared_count: usize,
     clumps: ClumpSet<D>,
+    /// A half kick (s) left by the last step for the next one's kick-drift pass; 0 outside
+    /// [`World::run`].
+    deferred_kick: f64,
 }
 
 impl<D: Dim, L: ContactLaw<D>> World<D, L> {
@@ -120,6 +123,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             skin: config.skin.unwrap_or(1.0),
             prepared_count: 0,
             clumps: ClumpSet::new(),
+            deferred_kick: 0.0,
         })
     }
 
@@ -817,17 +821,40 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     /// Advances one time step. On error the state is left readable: positions are those of the
     /// failed step (finite), velocities at the half step.
     pub fn step(&mut self) -> Result<(), SimulationError> {
+        self.step_impl(false)
+    }
+
+    /// Whether a step's closing half kick may be left to the next step's kick-drift pass
+    /// (the same arithmetic in the same order, one pass over the arrays fewer): only when
+    /// nothing between the two reads the velocities (no energy ledger, no clumps, no machines).
+    fn can_defer_kick(&self) -> bool {
+        !self.config.track_energy && self.clumps.is_empty() && self.machines.is_none()
+    }
+
+    /// One step; with `defer` the closing half kick is left in `deferred_kick` for the next
+    /// step (only [`World::run`] asks, never for its last step, so the particles seen between
+    /// calls are always fully kicked).
+    fn step_impl(&mut self, defer: bool) -> Result<(), SimulationError> {
+        let mut pre = std::mem::take(&mut self.deferred_kick);
+        if pre != 0.0 && (!self.ready || !self.clumps.is_empty()) {
+            VelocityVerlet::kick(&mut self.particles, pre);
+            pre = 0.0;
+        }
         self.prepare()?;
         let dt = self.dt.unwrap_or(self.config.safety_factor * self.limit);
         let h = 0.5 * dt;
         // `Some(moved)`: the neighbour-list displacement test done in the drift pass
         let (bad, moved) = if self.config.track_energy && self.config.local_damping.is_some() {
+            if pre != 0.0 {
+                VelocityVerlet::kick(&mut self.particles, pre);
+            }
             self.half_kick(h);
             (VelocityVerlet::drift(&mut self.particles, dt), None)
         } else if self.clumps.is_empty() {
             let half = 0.5 * self.neighbors.skin();
             let (bad, moved) = VelocityVerlet::kick_drift_moved(
                 &mut self.particles,
+                pre,
                 h,
                 dt,
                 self.neighbors.reference_positions(),
@@ -877,7 +904,11 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         if let Some(m) = self.machines.as_mut() {
             m.finish(self.time, dt, self.config.gravity, &mut self.walls);
         }
-        self.half_kick(h);
+        if defer && self.can_defer_kick() {
+            self.deferred_kick = h;
+        } else {
+            self.half_kick(h);
+        }
         if !self.clumps.is_empty() {
             self.clump_kick(h);
         }
@@ -896,8 +927,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     /// the stages then run inline).
     pub fn run(&mut self, n: u64) -> Result<(), SimulationError> {
         rayon::scope(|_| {
-            for _ in 0..n {
-                self.step()?;
+            for k in 0..n {
+                // every step but the last leaves its closing half kick to the next one
+                self.step_impl(k + 1 < n)?;
             }
             Ok(())
         })

@@ -109,3 +109,27 @@ fn adding_a_far_particle_mid_run_changes_nothing() {
     let diff = a.iter().zip(&b).filter(|(x, y)| x != y).count();
     assert_eq!(diff, 0, "{diff} of {} particles differ", a.len());
 }
+
+/// `run(n)` leaves each step's closing half kick to the next step's kick-drift pass; that must
+/// give the bits of `n` single steps, including across neighbour rebuilds, and leave the
+/// velocities fully kicked when it returns.
+#[test]
+fn run_gives_the_bits_of_single_steps() {
+    let mut a = scene::<D3>();
+    let mut b = scene::<D3>();
+    a.run(150).unwrap();
+    a.run(150).unwrap();
+    for _ in 0..300 {
+        b.step().unwrap();
+    }
+    assert!(a.neighbor_rebuilds() > 1);
+    assert_eq!(a.state_hash(), b.state_hash());
+    let v = |w: &World<D3, LinearSpringDashpot>| {
+        w.particles
+            .velocity
+            .iter()
+            .map(|v| v.to_array().map(f64::to_bits))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(v(&a), v(&b));
+}

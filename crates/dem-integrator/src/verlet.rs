@@ -114,7 +114,7 @@ impl VelocityVerlet {
     /// arrays (the same arithmetic as [`VelocityVerlet::kick`] then [`VelocityVerlet::drift`],
     /// so the same bits). Returns the smallest index whose new position is not finite.
     pub fn kick_drift<D: Dim>(p: &mut ParticleSet<D>, h: f64, dt: f64) -> Option<usize> {
-        Self::kick_drift_moved(p, h, dt, None, 0.0).0
+        Self::kick_drift_moved(p, 0.0, h, dt, None, 0.0).0
     }
 
     /// [`VelocityVerlet::kick_drift`], and in the same pass whether some particle ended
@@ -122,8 +122,13 @@ impl VelocityVerlet {
     /// position): the neighbour-list displacement test without a second pass over the
     /// positions. With `reference = None` (or one of another length) the second value is
     /// `true`. One parallel pass over fixed chunks: the same bits on any number of threads.
+    ///
+    /// `pre` (s), when not 0, is a half kick left over from the previous step, applied first
+    /// (the same arithmetic as a separate [`VelocityVerlet::kick`] by `pre`, so the same bits,
+    /// without its pass over the arrays).
     pub fn kick_drift_moved<D: Dim>(
         p: &mut ParticleSet<D>,
+        pre: f64,
         h: f64,
         dt: f64,
         reference: Option<&[D::Vector]>,
@@ -156,6 +161,14 @@ impl VelocityVerlet {
             .enumerate()
             .for_each(|(c, (((((((x, v), f), im), q), w), t), ii))| {
                 let mut ok = true;
+                if pre != 0.0 {
+                    for ((v, f), im) in v.iter_mut().zip(f).zip(im) {
+                        *v += *f * (*im * pre);
+                    }
+                    for ((w, t), ii) in w.iter_mut().zip(t).zip(ii) {
+                        *w += *t * (*ii * pre);
+                    }
+                }
                 for (((x, v), f), im) in x.iter_mut().zip(v.iter_mut()).zip(f).zip(im) {
                     *v += *f * (*im * h);
                     *x += *v * dt;
