@@ -180,13 +180,25 @@ pub fn surface_points<D: Dim>(p: &dem_core::ParticleSet<D>) -> Vec<(f64, f64)> {
 /// world and the steps so far (progress, checkpoints).
 pub fn run_angle_of_repose<D: LabDim, F>(
     p: &ReposeParams,
+    hook: F,
+) -> Result<(ReposeOutcome, Lab<D>)>
+where
+    F: FnMut(&mut dem::World<D, dem::prelude::LinearSpringDashpot>) -> Result<()>,
+{
+    run_angle_of_repose_with(&p.material.bulk(), p, hook)
+}
+
+/// [`run_angle_of_repose`] of the material `bulk` (density, stiffness, frictions) instead of
+/// the paper's: the library primitive of the calibration.
+pub fn run_angle_of_repose_with<D: LabDim, F>(
+    bulk: &crate::materials::BulkMaterial,
+    p: &ReposeParams,
     mut hook: F,
 ) -> Result<(ReposeOutcome, Lab<D>)>
 where
     F: FnMut(&mut dem::World<D, dem::prelude::LinearSpringDashpot>) -> Result<()>,
 {
-    let bulk = p.material.bulk();
-    let mut lab = Lab::<D>::new(&bulk, bulk.particle_density)?;
+    let mut lab = Lab::<D>::new(bulk, bulk.particle_density)?;
     let steel = lab.steel;
     lab.add_plane(D::Vector::ZERO, D::up(), steel)?;
     let g = D::grain_size();

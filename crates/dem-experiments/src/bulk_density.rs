@@ -23,6 +23,7 @@
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result};
 use crate::experiment::Experiment;
+use crate::materials::BulkMaterial;
 use crate::lab::{box_volume, Lab, LabDim, LabMaterial, SettleCriteria};
 use crate::output::{vtk::VtkSeries, CirclePanel, CirclePlot, LinePlot};
 use crate::report::Report;
@@ -155,12 +156,26 @@ fn corners<D: Dim>(c: &[f64]) -> (D::Vector, D::Vector) {
 /// chunk with the lab and the summed steps (progress, checkpoints).
 pub fn run_bulk_density<D: LabDim, F>(
     p: &BulkDensityParams,
+    hook: F,
+) -> Result<(BulkDensityOutcome, Lab<D>)>
+where
+    F: FnMut(&mut dem::World<D, dem::prelude::LinearSpringDashpot>, u64) -> Result<()>,
+{
+    run_bulk_density_with(&p.material.bulk(), p, hook)
+}
+
+/// [`run_bulk_density`] of the material `bulk` (its stiffness, frictions and damping; the
+/// density is `p.start_density`) instead of the paper's: the library primitive of the
+/// calibration.
+pub fn run_bulk_density_with<D: LabDim, F>(
+    bulk: &BulkMaterial,
+    p: &BulkDensityParams,
     mut hook: F,
 ) -> Result<(BulkDensityOutcome, Lab<D>)>
 where
     F: FnMut(&mut dem::World<D, dem::prelude::LinearSpringDashpot>, u64) -> Result<()>,
 {
-    let bulk = p.material.bulk();
+    let bulk = bulk.clone();
     let (lo, hi) = corners::<D>(&p.container);
     let volume = box_volume::<D>(lo, hi, bulk.depth);
     let mut lab = Lab::<D>::new(&bulk, p.start_density)?;

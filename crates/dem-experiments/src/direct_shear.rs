@@ -27,9 +27,9 @@
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result, ResultExt};
 use crate::experiment::Experiment;
-use crate::lab_scene::{corn_world, fill_corn_local, window_mean, CornWorld};
+use crate::lab_scene::{corn_world, fill_corn_local, window_mean, CornWorld, FillOutcome};
 use crate::materials::BulkMaterial;
-use crate::output::LinePlot;
+use crate::output::{LinePlot, Progress};
 use crate::report::Report;
 use crate::validate::parse_positive;
 use dem::dem_clump::builtin::CORN_WIDTH;
@@ -55,7 +55,8 @@ pub enum Against {
 }
 
 impl Against {
-    fn as_str(self) -> &'static str {
+    /// `material`, `steel` or `glass`.
+    pub fn as_str(self) -> &'static str {
         match self {
             Against::Material => "material",
             Against::Steel => "steel",
@@ -155,25 +156,91 @@ fn build_box(
     })
 }
 
-/// Runs the program: the body of `main`.
-pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Report> {
-    let fid = exp.fidelity();
-    let material = BulkMaterial::by_name(&cli.material)
-        .ok_or_else(|| ExperimentError::bad_flag("--material", &cli.material, "corn or gravel"))?;
-    exp.common().dim_among(2, &[2])?;
-    let sigma = cli.normal_stress_pa;
-    let l = cli.length.unwrap_or(fid.choose(0.1875, 0.375, 0.375));
-    let v = cli.speed.unwrap_or(fid.choose(0.01, 0.005, 0.0025));
+/// The inputs of one shear test (besides the material and the seed).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct ShearParams {
+    /// What the lower half is.
+    pub against: Against,
+    /// Normal stress held by the servo platen, Pa.
+    pub normal_stress: f64,
+    /// Box length, m (the height is `175 / 375` of it).
+    pub length: f64,
+    /// Shear speed of the upper half, m/s.
+    pub speed: f64,
+}
+
+impl ShearParams {
+    /// The program's defaults at fidelity `f`: length 0.1875 m quick, 0.375 m standard and paper;
+    /// speed 0.01, 0.005, 0.0025 m/s.
+    pub fn for_fidelity(f: crate::Fidelity, against: Against, normal_stress: f64) -> Self {
+        Self {
+            against,
+            normal_stress,
+            length: f.choose(0.1875, 0.375, 0.375),
+            speed: f.choose(0.01, 0.005, 0.0025),
+        }
+    }
+}
+
+/// What one shear test measured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShearOutcome {
+    /// Friction angle, deg ([`friction_angle_deg`]).
+    pub friction_angle_deg: f64,
+    /// Shear displacement of each output sample, m.
+    pub displacement: Vec<f64>,
+    /// Shear stress of each sample, Pa.
+    pub shear_stress: Vec<f64>,
+    /// Platen normal stress of each sample, Pa.
+    pub normal_stress: Vec<f64>,
+    /// Plate shear stress (against steel or glass), Pa; zeros otherwise.
+    pub plate_shear_stress: Vec<f64>,
+    /// Plate normal stress, Pa; zeros otherwise.
+    pub plate_normal_stress: Vec<f64>,
+    /// Platen rise since the start of shearing, m.
+    pub dilation: Vec<f64>,
+    /// Window mean of the platen normal stress, Pa.
+    pub held_normal_stress: f64,
+    /// Largest relative error of the platen stress over 0.02 s after consolidation.
+    pub held_error_consolidated: f64,
+    /// Plate friction angle, deg (the plate's shear over normal load in the window), with a plate.
+    pub plate_friction_angle_deg: Option<f64>,
+    /// The fill.
+    pub fill: FillOutcome,
+    /// Specimen height at the start of shearing, m.
+    pub specimen_height: f64,
+    /// Particles in the world.
+    pub particles: usize,
+    /// Steps, fill included.
+    pub steps: u64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Wall time of the test, s.
+    pub wall_seconds: f64,
+}
+
+/// Runs one shear test of `material` (its density, stiffness, frictions) with inputs `p` and fill
+/// seed `seed`: the library primitive the program and the calibration share. With `exp`, progress
+/// is drawn and `--checkpoint-every` honoured; without, the test runs silently.
+pub fn shear_test(
+    material: &BulkMaterial,
+    p: &ShearParams,
+    seed: u64,
+    mut exp: Option<&mut Experiment>,
+) -> Result<ShearOutcome> {
+    let clock = std::time::Instant::now();
+    let sigma = p.normal_stress;
+    let (l, v) = (p.length, p.speed);
     let h_total = l * 175.0 / 375.0;
     let h = 0.5 * h_total;
     let u_max = 0.065 * l;
     let ext = u_max + 2.0 * CORN_WIDTH;
-    let (mut w, mats) = corn_world(&material, 0.2, 0.5)?;
-    let plate_mat = match cli.against {
+    let (mut w, mats) = corn_world(material, 0.2, 0.5)?;
+    let plate_mat = match p.against {
         Against::Glass => mats.glass,
         _ => mats.steel,
     };
-    let (y0, fill_h) = match cli.against {
+    let (y0, fill_h) = match p.against {
         Against::Material => (0.0, h_total),
         _ => (h, h),
     };
@@ -184,27 +251,22 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
         top: y0 + loose + 0.1 * fill_h,
         ext,
     };
-    let walls = build_box(
-        &mut w,
-        &geometry,
-        cli.against,
-        mats.steel,
-        plate_mat,
-    )?;
-    let bulk = material
-        .target("bulk_density_kg_per_m3")
-        .map_or(778.0, |t| t.value);
+    let walls = build_box(&mut w, &geometry, p.against, mats.steel, plate_mat)?;
+    let bulk = fill_bulk_density(material);
     let mass = bulk * l * fill_h * material.depth;
-    let progress = exp.progress(3, "filling");
+    let progress = match exp.as_deref() {
+        Some(e) => e.progress(3, "filling"),
+        None => Progress::hidden(3),
+    };
     let fill = fill_corn_local(
         &mut w,
         mats.grain,
-        &material,
+        material,
         (0.0, l),
         y0,
         loose,
         mass,
-        exp.seed(),
+        seed,
         3.0,
     )?;
     if !fill.settled {
@@ -234,8 +296,7 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
     w.add_servo(servo).run_failed("servo")?;
     progress.set_message("consolidating");
     progress.set_position(1);
-    let t_consolidate = 0.3;
-    w.run((t_consolidate / dt).ceil() as u64)
+    w.run((CONSOLIDATION_S / dt).ceil() as u64)
         .run_failed("consolidation")?;
     let mut held_err: f64 = 0.0;
     let n_check = (0.02 / dt).ceil() as u64;
@@ -253,8 +314,8 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
     progress.set_message("shearing");
     progress.set_total(n_shear + 1);
     let checkpoint_steps = exp
-        .common()
-        .checkpoint_every
+        .as_deref()
+        .and_then(|e| e.common().checkpoint_every)
         .map(|s| (s / dt).round().max(1.0) as u64);
     let (mut disp, mut tau, mut normal, mut plate_tau, mut plate_sigma, mut dilation) = (
         Vec::new(),
@@ -286,7 +347,7 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
             (acc_f, acc_n, acc_pf, acc_pn, k) = (0.0, 0.0, 0.0, 0.0, 0);
             progress.set_position(step + 1);
         }
-        if let Some(c) = checkpoint_steps {
+        if let (Some(c), Some(exp)) = (checkpoint_steps, exp.as_deref_mut()) {
             if step % c == 0 {
                 let path = exp.checkpoint_path(w.steps(), "ckpt");
                 w.save_checkpoint(&path).run_failed("checkpoint")?;
@@ -303,6 +364,68 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
         .ok_or_else(|| ExperimentError::run_failed("no sample in the strain window"))?;
     let strain: Vec<f64> = disp.iter().map(|u| u / l).collect();
     let held = window_mean(&strain, &normal, STRAIN_WINDOW.0, STRAIN_WINDOW.1).unwrap_or(f64::NAN);
+    let plate_angle = walls.plate.map(|_| {
+        let pt =
+            window_mean(&strain, &plate_tau, STRAIN_WINDOW.0, STRAIN_WINDOW.1).unwrap_or(f64::NAN);
+        let pn = window_mean(&strain, &plate_sigma, STRAIN_WINDOW.0, STRAIN_WINDOW.1)
+            .unwrap_or(f64::NAN);
+        (pt / pn).atan().to_degrees()
+    });
+    Ok(ShearOutcome {
+        friction_angle_deg: angle,
+        displacement: disp,
+        shear_stress: tau,
+        normal_stress: normal,
+        plate_shear_stress: plate_tau,
+        plate_normal_stress: plate_sigma,
+        dilation,
+        held_normal_stress: held,
+        held_error_consolidated: held_err,
+        plate_friction_angle_deg: plate_angle,
+        fill,
+        specimen_height: platen_y0 - y0,
+        particles: w.particles.len(),
+        steps: w.steps(),
+        dt,
+        wall_seconds: clock.elapsed().as_secs_f64(),
+    })
+}
+
+/// Consolidation time under the servo before shearing, s.
+pub const CONSOLIDATION_S: f64 = 0.3;
+
+/// The bulk density the box is filled at, kg/m^3: the material's measured one (778 for corn).
+fn fill_bulk_density(material: &BulkMaterial) -> f64 {
+    material
+        .target("bulk_density_kg_per_m3")
+        .map_or(778.0, |t| t.value)
+}
+
+/// Runs the program: the body of `main`.
+pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Report> {
+    let fid = exp.fidelity();
+    let material = BulkMaterial::by_name(&cli.material)
+        .ok_or_else(|| ExperimentError::bad_flag("--material", &cli.material, "corn or gravel"))?;
+    exp.common().dim_among(2, &[2])?;
+    let sigma = cli.normal_stress_pa;
+    let mut p = ShearParams::for_fidelity(fid, cli.against, sigma);
+    p.length = cli.length.unwrap_or(p.length);
+    p.speed = cli.speed.unwrap_or(p.speed);
+    let (l, v) = (p.length, p.speed);
+    let h_total = l * 175.0 / 375.0;
+    let u_max = 0.065 * l;
+    let bulk = fill_bulk_density(&material);
+    let seed = exp.seed();
+    let o = shear_test(&material, &p, seed, Some(exp))?;
+    let angle = o.friction_angle_deg;
+    let (disp, tau, normal) = (&o.displacement, &o.shear_stress, &o.normal_stress);
+    let (plate_tau, plate_sigma, dilation) = (
+        &o.plate_shear_stress,
+        &o.plate_normal_stress,
+        &o.dilation,
+    );
+    let fill = o.fill;
+    let strain: Vec<f64> = disp.iter().map(|u| u / l).collect();
     let disp_mm: Vec<f64> = disp.iter().map(|u| u * 1e3).collect();
     let tau_kpa: Vec<f64> = tau.iter().map(|t| t * 1e-3).collect();
     exp.write_csv_columns(
@@ -317,13 +440,13 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
             "platen_rise_m",
         ],
         &[
-            &disp,
+            disp,
             &strain,
-            &tau,
-            &normal,
-            &plate_tau,
-            &plate_sigma,
-            &dilation,
+            tau,
+            normal,
+            plate_tau,
+            plate_sigma,
+            dilation,
         ],
     )?;
     let (a, b) = (STRAIN_WINDOW.0 * l * 1e3, STRAIN_WINDOW.1 * l * 1e3);
@@ -347,12 +470,12 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
         ),
     )?;
     let mut r = exp.report(2);
-    r.particles(w.particles.len()).stepping(w.steps(), dt);
+    r.particles(o.particles).stepping(o.steps, o.dt);
     r.metric("friction_angle_deg", angle)
-        .metric_array("shear_stress_pa", &tau)
-        .metric_array("shear_displacement_m", &disp)
-        .metric("normal_stress_pa", held)
-        .metric("normal_stress_error_consolidated", held_err)
+        .metric_array("shear_stress_pa", tau)
+        .metric_array("shear_displacement_m", disp)
+        .metric("normal_stress_pa", o.held_normal_stress)
+        .metric("normal_stress_error_consolidated", o.held_error_consolidated)
         .metric(
             "inertial_number",
             v / (10.0 * CORN_WIDTH) * CORN_WIDTH * (material.particle_density / sigma).sqrt(),
@@ -361,20 +484,12 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
         .metric("fill_clumps", fill.clumps as f64)
         .metric("fill_mass_kg", fill.mass)
         .metric("fill_time_s", fill.time)
-        .metric("specimen_height_m", platen_y0 - y0)
+        .metric("specimen_height_m", o.specimen_height)
         .metric("dilation_m", dilation.last().copied().unwrap_or(0.0));
-    if walls.plate.is_some() {
-        let pt =
-            window_mean(&strain, &plate_tau, STRAIN_WINDOW.0, STRAIN_WINDOW.1).unwrap_or(f64::NAN);
-        let pn = window_mean(&strain, &plate_sigma, STRAIN_WINDOW.0, STRAIN_WINDOW.1)
-            .unwrap_or(f64::NAN);
-        r.metric("plate_friction_angle_deg", (pt / pn).atan().to_degrees());
+    if let Some(a) = o.plate_friction_angle_deg {
+        r.metric("plate_friction_angle_deg", a);
     }
-    let (measured, dem_val, what) = match cli.against {
-        Against::Material => (23.0, 24.0, "internal friction angle"),
-        Against::Steel => (14.9, 14.0, "material-steel friction angle"),
-        Against::Glass => (12.0, 12.0, "material-glass friction angle"),
-    };
+    let (measured, dem_val, what) = reference_angles(cli.against);
     if material.name == "corn" {
         r.add_reference(
             "friction_angle_deg",
@@ -395,7 +510,7 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
         .parameter("depth_m", material.depth)
         .parameter("shear_speed_m_per_s", v)
         .parameter("max_displacement_m", u_max)
-        .parameter("consolidation_s", t_consolidate)
+        .parameter("consolidation_s", CONSOLIDATION_S)
         .parameter("particle_density_kg_per_m3", material.particle_density)
         .parameter("stiffness_n_per_m", material.normal_stiffness)
         .parameter("friction", material.friction)
@@ -407,6 +522,15 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
         .parameter("platen_friction", 0.0)
         .parameter("safety_factor", 0.2);
     Ok(r)
+}
+
+/// Corn's Table 1 angles for a shear test against `against`, deg: (measured, paper DEM, what).
+pub fn reference_angles(against: Against) -> (f64, f64, &'static str) {
+    match against {
+        Against::Material => (23.0, 24.0, "internal friction angle"),
+        Against::Steel => (14.9, 14.0, "material-steel friction angle"),
+        Against::Glass => (12.0, 12.0, "material-glass friction angle"),
+    }
 }
 
 fn platen_height(w: &CornWorld, platen: usize) -> f64 {

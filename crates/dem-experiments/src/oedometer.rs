@@ -21,9 +21,9 @@
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result, ResultExt};
 use crate::experiment::Experiment;
-use crate::lab_scene::{corn_world, fill_corn_local, CornWorld};
+use crate::lab_scene::{corn_world, fill_corn_local, CornWorld, FillOutcome};
 use crate::materials::BulkMaterial;
-use crate::output::LinePlot;
+use crate::output::{LinePlot, Progress};
 use crate::report::Report;
 use crate::validate::parse_positive;
 use dem::dem_clump::builtin::CORN_WIDTH;
@@ -103,32 +103,104 @@ fn platen_y(w: &CornWorld, i: usize) -> f64 {
     }
 }
 
-/// One output sample of the test.
-#[derive(Copy, Clone, Debug, Default)]
-struct Row {
-    time: f64,
-    travel: f64,
-    stress: f64,
-    cycle: usize,
-    loading: bool,
+
+/// The inputs of one confined compression test (besides the material and the seed).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct OedometerParams {
+    /// Cylinder diameter (2D: width), m.
+    pub width: f64,
+    /// Specimen height, m.
+    pub height: f64,
+    /// Peak stress of each cycle, Pa (at least 80 kPa).
+    pub peak_stress: f64,
+    /// Load-unload cycles.
+    pub cycles: usize,
+    /// Platen speed, m/s.
+    pub speed: f64,
 }
 
-/// Runs the program: the body of `main`.
-pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report> {
-    let fid = exp.fidelity();
-    let material = BulkMaterial::by_name(&cli.material)
-        .ok_or_else(|| ExperimentError::bad_flag("--material", &cli.material, "corn or gravel"))?;
-    exp.common().dim_among(2, &[2])?;
-    if cli.peak_stress_pa < MODULUS_STRESSES.1 {
+impl OedometerParams {
+    /// The program's defaults at fidelity `f`: 250 x 80 mm, 80 kPa, three cycles, platen speed
+    /// 0.02 m/s quick, 0.01 standard, 0.005 paper.
+    pub fn for_fidelity(f: crate::Fidelity) -> Self {
+        Self {
+            width: 0.25,
+            height: 0.08,
+            peak_stress: 80e3,
+            cycles: 3,
+            speed: f.choose(0.02, 0.01, 0.005),
+        }
+    }
+}
+
+/// One output sample of the test.
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct OedometerRow {
+    /// Simulated time, s.
+    pub time: f64,
+    /// Platen travel since its start, m (down positive).
+    pub travel: f64,
+    /// Platen stress, Pa (compression positive).
+    pub stress: f64,
+    /// Cycle, from 1.
+    pub cycle: usize,
+    /// Loading (true) or unloading.
+    pub loading: bool,
+}
+
+/// What one confined compression test measured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OedometerOutcome {
+    /// Confined modulus, Pa: mean of the cycles after the first (eq. 6).
+    pub confined_modulus: f64,
+    /// The modulus of each cycle, Pa (NaN where a branch gave none).
+    pub per_cycle: Vec<f64>,
+    /// Every output sample.
+    pub rows: Vec<OedometerRow>,
+    /// Strain of each sample (zero where the platen first carried 1 kPa).
+    pub strain: Vec<f64>,
+    /// Index of the first sample at 1 kPa.
+    pub first: usize,
+    /// Platen travel at that sample, m.
+    pub travel0: f64,
+    /// Specimen height then, m.
+    pub specimen_height: f64,
+    /// Platen travel at each peak, m, from the start.
+    pub peak_travel: Vec<f64>,
+    /// Floor load over platen load at each peak.
+    pub floor_ratio: Vec<f64>,
+    /// The fill.
+    pub fill: FillOutcome,
+    /// Particles in the world.
+    pub particles: usize,
+    /// Steps, fill included.
+    pub steps: u64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Wall time of the test, s.
+    pub wall_seconds: f64,
+}
+
+/// Runs one confined compression test of `material` with inputs `p` and fill seed `seed`: the
+/// library primitive the program and the calibration share. With `exp`, progress is drawn and
+/// `--checkpoint-every` honoured; without, the test runs silently.
+pub fn oedometer_test(
+    material: &BulkMaterial,
+    p: &OedometerParams,
+    seed: u64,
+    mut exp: Option<&mut Experiment>,
+) -> Result<OedometerOutcome> {
+    let clock = std::time::Instant::now();
+    if p.peak_stress < MODULUS_STRESSES.1 {
         return Err(ExperimentError::bad_flag(
             "--peak-stress-pa",
-            cli.peak_stress_pa,
+            p.peak_stress,
             "must be at least 80 kPa (eq. 6 needs the 80 kPa point)",
         ));
     }
-    let v = cli.speed.unwrap_or(fid.choose(0.02, 0.01, 0.005));
-    let (wd, ht) = (cli.width, cli.height);
-    let (mut w, mats) = corn_world(&material, 0.2, MAX_OVERLAP)?;
+    let v = p.speed;
+    let (wd, ht) = (p.width, p.height);
+    let (mut w, mats) = corn_world(material, 0.2, MAX_OVERLAP)?;
     for (p, n) in [
         (DVec2::ZERO, DVec2::Y),
         (DVec2::ZERO, DVec2::X),
@@ -139,19 +211,20 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
             .run_failed("cylinder wall")?;
     }
     let floor = 0;
-    let bulk = material
-        .target("bulk_density_kg_per_m3")
-        .map_or(778.0, |t| t.value);
-    let progress = exp.progress(1, "filling");
+    let bulk = fill_bulk_density(material);
+    let progress = match exp.as_deref() {
+        Some(e) => e.progress(1, "filling"),
+        None => Progress::hidden(1),
+    };
     let fill = fill_corn_local(
         &mut w,
         mats.grain,
-        &material,
+        material,
         (0.0, wd),
         0.0,
         2.4 * ht,
         bulk * wd * ht * material.depth,
-        exp.seed(),
+        seed,
         3.0,
     )?;
     if !fill.settled {
@@ -170,21 +243,21 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
     let y_start = platen_y(&w, platen);
     let every = (1e-5 / (v * dt)).ceil().max(1.0) as u64;
     // an upper bound of the steps: 30 % strain per leg
-    let max_steps = ((0.3 * ht * 2.0 * cli.cycles as f64 + fill.top) / (v * dt)).ceil() as u64;
+    let max_steps = ((0.3 * ht * 2.0 * p.cycles as f64 + fill.top) / (v * dt)).ceil() as u64;
     progress.set_total(max_steps);
     progress.set_message("compressing");
     let checkpoint_steps = exp
-        .common()
-        .checkpoint_every
+        .as_deref()
+        .and_then(|e| e.common().checkpoint_every)
         .map(|s| (s / dt).round().max(1.0) as u64);
-    let mut rows: Vec<Row> = Vec::new();
+    let mut rows: Vec<OedometerRow> = Vec::new();
     let (mut cycle, mut loading) = (0usize, true);
     let (mut acc, mut k, mut steps) = (0.0, 0u64, 0u64);
     let mut peak_travel = Vec::new();
     let mut floor_ratio = Vec::new();
     let mut acc_floor = 0.0;
     w.walls[platen].velocity = DVec2::new(0.0, -v);
-    while cycle < cli.cycles {
+    while cycle < p.cycles {
         if steps >= max_steps {
             return Err(ExperimentError::run_failed(format!(
                 "no 80 kPa after {steps} steps (cycle {}, {})",
@@ -199,14 +272,14 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
         k += 1;
         if k == every {
             let s = acc / k as f64 / area;
-            rows.push(Row {
+            rows.push(OedometerRow {
                 time: w.time(),
                 travel: y_start - platen_y(&w, platen),
                 stress: s,
                 cycle: cycle + 1,
                 loading,
             });
-            if loading && s >= cli.peak_stress_pa {
+            if loading && s >= p.peak_stress {
                 loading = false;
                 peak_travel.push(y_start - platen_y(&w, platen));
                 floor_ratio.push(acc_floor / acc);
@@ -219,7 +292,7 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
             (acc, acc_floor, k) = (0.0, 0.0, 0);
             progress.set_position(steps);
         }
-        if let Some(c) = checkpoint_steps {
+        if let (Some(c), Some(exp)) = (checkpoint_steps, exp.as_deref_mut()) {
             if steps % c == 0 {
                 let path = exp.checkpoint_path(w.steps(), "ckpt");
                 w.save_checkpoint(&path).run_failed("checkpoint")?;
@@ -242,7 +315,7 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
     let strain: Vec<f64> = rows.iter().map(|r| (r.travel - travel0) / h0).collect();
     let stress: Vec<f64> = rows.iter().map(|r| r.stress).collect();
     let mut per_cycle = Vec::new();
-    for c in 1..=cli.cycles {
+    for c in 1..=p.cycles {
         let idx: Vec<usize> = (0..rows.len())
             .filter(|&i| rows[i].cycle == c && rows[i].loading && i >= first)
             .collect();
@@ -258,6 +331,51 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
     } else {
         stable.iter().sum::<f64>() / stable.len() as f64
     };
+    Ok(OedometerOutcome {
+        confined_modulus: ec,
+        per_cycle,
+        rows,
+        strain,
+        first,
+        travel0,
+        specimen_height: h0,
+        peak_travel,
+        floor_ratio,
+        fill,
+        particles: w.particles.len(),
+        steps: w.steps(),
+        dt,
+        wall_seconds: clock.elapsed().as_secs_f64(),
+    })
+}
+
+/// The bulk density the cylinder is filled at, kg/m^3: the material's measured one (778 for corn).
+fn fill_bulk_density(material: &BulkMaterial) -> f64 {
+    material
+        .target("bulk_density_kg_per_m3")
+        .map_or(778.0, |t| t.value)
+}
+
+/// Runs the program: the body of `main`.
+pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report> {
+    let fid = exp.fidelity();
+    let material = BulkMaterial::by_name(&cli.material)
+        .ok_or_else(|| ExperimentError::bad_flag("--material", &cli.material, "corn or gravel"))?;
+    exp.common().dim_among(2, &[2])?;
+    let p = OedometerParams {
+        width: cli.width,
+        height: cli.height,
+        peak_stress: cli.peak_stress_pa,
+        cycles: cli.cycles,
+        speed: cli.speed.unwrap_or(OedometerParams::for_fidelity(fid).speed),
+    };
+    let (v, wd, ht) = (p.speed, p.width, p.height);
+    let bulk = fill_bulk_density(&material);
+    let seed = exp.seed();
+    let o = oedometer_test(&material, &p, seed, Some(exp))?;
+    let (rows, strain, first, travel0) = (&o.rows, &o.strain, o.first, o.travel0);
+    let stress: Vec<f64> = rows.iter().map(|r| r.stress).collect();
+    let (ec, per_cycle, fill, h0) = (o.confined_modulus, &o.per_cycle, o.fill, o.specimen_height);
     let cols: [Vec<f64>; 6] = [
         rows.iter().map(|r| r.time).collect(),
         rows.iter().map(|r| r.travel - travel0).collect(),
@@ -298,14 +416,14 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
     }
     exp.write_plot("stress_strain.png", &plot)?;
     let mut r = exp.report(2);
-    r.particles(w.particles.len()).stepping(w.steps(), dt);
+    r.particles(o.particles).stepping(o.steps, o.dt);
     r.metric("confined_modulus_pa", ec)
-        .metric_array("confined_modulus_per_cycle_pa", &per_cycle)
+        .metric_array("confined_modulus_per_cycle_pa", per_cycle)
         .metric_array(
             "peak_displacement_m",
-            &peak_travel.iter().map(|p| p - travel0).collect::<Vec<_>>(),
+            &o.peak_travel.iter().map(|p| p - travel0).collect::<Vec<_>>(),
         )
-        .metric_array("floor_to_platen_load_ratio", &floor_ratio)
+        .metric_array("floor_to_platen_load_ratio", &o.floor_ratio)
         .metric("specimen_height_m", h0)
         .metric(
             "inertial_number",
@@ -316,7 +434,7 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
         .metric("fill_mass_kg", fill.mass)
         .metric("fill_time_s", fill.time)
         .metric_array("stress_pa", &stress)
-        .metric_array("strain", &strain);
+        .metric_array("strain", strain);
     if material.name == "corn" {
         r.add_reference(
             "confined_modulus_pa",
