@@ -80,16 +80,20 @@
 //! - [`free_rotation`]: the `free_rotation` program (a torque-free rigid body against Euler's analytic solution);
 //! - [`lab`]: shared laboratory primitives (corn 2D / gravel 3D scene, container, rain fill, settle, mass in a
 //!   box); [`heap`]: heap surface and flank fit; [`bulk_density`], [`angle_of_repose`]: those programs;
+//! - [`calibrate`]: the `calibrate` program (the inverse calibration of Table 1, the sweep of Figures 4
+//!   and 7); [`error_vs_runtime`]: relative error against wall time over the fidelities;
 //! - [`fidelity`]: [`Fidelity`]; [`clock`]: the program's wall clock; [`error`]: [`ExperimentError`].
 #![warn(missing_docs)]
 
 pub mod angle_of_repose;
 pub mod bulk_density;
+pub mod calibrate;
 pub mod cli;
 pub mod clock;
 pub mod clump_gallery;
 pub mod direct_shear;
 pub mod error;
+pub mod error_vs_runtime;
 pub mod experiment;
 pub mod fidelity;
 pub mod free_rotation;
