@@ -23,8 +23,8 @@
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result};
 use crate::experiment::Experiment;
-use crate::materials::BulkMaterial;
 use crate::lab::{box_volume, Lab, LabDim, LabMaterial, SettleCriteria};
+use crate::materials::BulkMaterial;
 use crate::output::{vtk::VtkSeries, CirclePanel, CirclePlot, LinePlot};
 use crate::report::Report;
 use crate::validate::{parse_count, parse_positive, vector};

@@ -4,19 +4,25 @@
 //!
 //! ## Algorithm
 //! Every macro property is measured over the seeds `seed, seed + 1, ...` (`--seeds N`, run in
-//! parallel): the function inverted is the seed mean, so the calibration is deterministic given the
-//! seeds; the seeds' standard deviation is carried into an uncertainty of each parameter through the
-//! local slope, `u(param) = (std(macro) / sqrt(n)) / |d macro / d param|` (the standard error of the
-//! mean, as the mean is what is matched).
+//! parallel): the function inverted is the seeds' median, so the calibration is deterministic given
+//! the seeds. The median, not the mean: small shear boxes now and then jam between their side walls
+//! and shear at a fraction of the angle (measured at the 60 mm box against steel: one fill in six at
+//! 1 to 6 deg where the others give 9 to 16 deg), which drags the mean of a few fills; with two seeds
+//! the median is the mean. The seeds' standard deviation is carried into an uncertainty of each
+//! parameter through the local slope, `u(param) = (std(macro) / sqrt(n)) / |d macro / d param|` (the
+//! standard error of the mean; the median's is about 1.25 x larger for normal scatter). Table 1 and
+//! the report give the median and the standard deviation.
 //! 1. **Density** (section 3.2): the ratio iteration of [`crate::bulk_density`] for each seed
 //!    (`rho <- rho x target / measured`, until within 0.1 %); the particle density is the seeds'
 //!    mean, its uncertainty the standard error of the seeds' values.
 //! 2. **Stiffness** (section 3.4): the confined modulus is linear in `k_n = k_s` and independent of
 //!    friction (the paper's Figure 7), so `E_c(k)` is measured at the start stiffness and at the
 //!    stiffness the proportional model `E_c ~ k` predicts for the target, a straight line
-//!    `E_c = a + b k` is fitted (least squares) through every measured point and inverted for the
-//!    target; the modulus is measured there, the point added and the line refitted, until it is
-//!    within `--modulus-tolerance` (default 2 %) of the target or 5 measurements were made.
+//!    `E_c = a + b k` is fitted through the points and inverted for the target; the modulus is
+//!    measured there, the point added and the line refitted through all points (our moduli grow a
+//!    little less than linearly; the points gather near the target), until it is within
+//!    `--modulus-tolerance` (default 2 %) of the target or within its standard error over the seeds,
+//!    or 6 measurements were made ([`calibrate_stiffness`]).
 //! 3. **Friction** (section 3.3): at that stiffness, the particle friction whose internal friction
 //!    angle is the target's: a root find on `mu` (the angle grows with `mu`, Figure 4), bracketed by
 //!    stepping from the start value (doubling steps, within [0, 1.5]), then Brent's method until the
@@ -171,6 +177,8 @@ impl Targets {
 /// A macro property over seeds.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Stats {
+    /// Median over the seeds: the value the calibration matches (module docs).
+    pub median: f64,
     /// Mean over the seeds.
     pub mean: f64,
     /// Sample standard deviation (n - 1); 0 for one seed.
@@ -191,7 +199,16 @@ impl Stats {
         } else {
             0.0
         };
+        let mut sorted = values.clone();
+        sorted.sort_by(f64::total_cmp);
+        let h = sorted.len() / 2;
+        let median = if sorted.len() % 2 == 1 {
+            sorted[h]
+        } else {
+            0.5 * (sorted[h - 1] + sorted[h])
+        };
         Self {
+            median,
             mean,
             std,
             values,
@@ -268,7 +285,8 @@ fn bulk_params(m: &BulkMaterial, s: &Sizes, target: Option<f64>, seed: u64) -> B
 /// Bulk density of one settled fill of `m` (kg/m^3, no iteration) over `seeds`.
 pub fn bulk_density(m: &BulkMaterial, s: &Sizes, seeds: &[u64]) -> Result<Stats> {
     over_seeds(seeds, |seed| {
-        let (o, _) = run_bulk_density_with::<D2, _>(m, &bulk_params(m, s, None, seed), |_, _| Ok(()))?;
+        let (o, _) =
+            run_bulk_density_with::<D2, _>(m, &bulk_params(m, s, None, seed), |_, _| Ok(()))?;
         Ok(o.last().bulk_density)
     })
 }
@@ -292,7 +310,7 @@ pub struct Root {
     pub bracketed: bool,
     /// Slope of the macro property with the parameter, from the last bracket's secant.
     pub slope: f64,
-    /// Every evaluation: (parameter, macro mean, macro std).
+    /// Every evaluation: (parameter, macro median, macro std).
     pub history: Vec<(f64, f64, f64)>,
 }
 
@@ -315,8 +333,8 @@ pub struct RootOptions {
 
 /// The parameter `x` in `[lo, hi]` where `g(x) = target`, for `g` increasing: bracketing from `x0`
 /// with doubling steps, then Brent's method (inverse quadratic interpolation, secant and bisection,
-/// always keeping a bracket). `g` returns the macro property's statistics over the seeds; their mean
-/// is matched.
+/// always keeping a bracket). `g` returns the macro property's statistics over the seeds; their
+/// median is matched.
 pub fn find_root<G>(mut g: G, x0: f64, target: f64, o: &RootOptions) -> Result<Root>
 where
     G: FnMut(f64) -> Result<Stats>,
@@ -324,8 +342,8 @@ where
     let mut history = Vec::new();
     let mut eval = |x: f64, history: &mut Vec<(f64, f64, f64)>| -> Result<(f64, Stats)> {
         let s = g(x)?;
-        history.push((x, s.mean, s.std));
-        Ok((s.mean - target, s))
+        history.push((x, s.median, s.std));
+        Ok((s.median - target, s))
     };
     let x0 = x0.clamp(o.lo, o.hi);
     let (fa0, sa0) = eval(x0, &mut history)?;
@@ -450,16 +468,24 @@ pub fn fit_line(pts: &[(f64, f64)]) -> Option<(f64, f64)> {
 pub struct StiffnessFit {
     /// Calibrated stiffness `k_n = k_s`, N/m.
     pub stiffness: f64,
-    /// The fitted line `E_c = a + b k`: `(a` Pa, `b` Pa per N/m`)`.
+    /// The local line `E_c = a + b k` at the result (through it and the measurement nearest in
+    /// `k`): `(a` Pa, `b` Pa per N/m`)`.
     pub line: (f64, f64),
     /// The modulus measured at the calibrated stiffness.
     pub at: Stats,
-    /// Every measurement: (k, E_c mean, E_c std).
+    /// Every measurement: (k, E_c median, E_c std).
     pub history: Vec<(f64, f64, f64)>,
 }
 
 /// Step 2: the stiffness whose confined modulus is `target` (Pa), from the start material `m`
 /// (module docs). `rel_tol`: the relative modulus error accepted.
+///
+/// A stiffness at which the test stops on a runaway overlap (the grains interpenetrate by more than
+/// 0.9 of a radius under 80 kPa: the modulus is undefined there) is doubled and measured again, at
+/// most four times. Each line is the least-squares fit through every point so far (robust to the
+/// seeds' scatter; the points gather near the target, so a modulus not quite linear in the stiffness
+/// still converges). The step ends when the modulus is within `rel_tol` of the target, or within its
+/// standard error over the seeds (closer is chasing the scatter), or after 6 measurements.
 pub fn calibrate_stiffness(
     m: &BulkMaterial,
     s: &Sizes,
@@ -473,15 +499,32 @@ pub fn calibrate_stiffness(
         mk.shear_stiffness = k;
         confined_modulus(&mk, s, seeds)
     };
-    let k0 = m.normal_stiffness;
-    let mut pts: Vec<(f64, Stats)> = vec![(k0, at_k(k0)?)];
-    let mut k1 = (k0 * target / pts[0].1.mean).clamp(0.1 * k0, 10.0 * k0);
+    let mut k0 = m.normal_stiffness;
+    let mut first = None;
+    for _ in 0..5 {
+        match at_k(k0) {
+            Ok(e) => {
+                first = Some(e);
+                break;
+            }
+            Err(ExperimentError::RunFailed(msg)) if msg.contains("overlap") => k0 *= 2.0,
+            Err(e) => return Err(e),
+        }
+    }
+    let first = first.ok_or_else(|| {
+        ExperimentError::run_failed(format!(
+            "the oedometer overlaps up to k = {:.3e} N/m",
+            k0 / 2.0
+        ))
+    })?;
+    let mut pts: Vec<(f64, Stats)> = vec![(k0, first)];
+    let mut k1 = (k0 * target / pts[0].1.median).clamp(0.1 * k0, 10.0 * k0);
     if (k1 / k0 - 1.0).abs() < 0.1 {
         k1 = if k1 > k0 { 1.1 * k0 } else { 0.9 * k0 };
     }
     pts.push((k1, at_k(k1)?));
     loop {
-        let xy: Vec<(f64, f64)> = pts.iter().map(|(k, e)| (*k, e.mean)).collect();
+        let xy: Vec<(f64, f64)> = pts.iter().map(|(k, e)| (*k, e.median)).collect();
         let (a, b) = fit_line(&xy).ok_or_else(|| ExperimentError::run_failed("no line fit"))?;
         if b <= 0.0 {
             return Err(ExperimentError::run_failed(format!(
@@ -495,16 +538,23 @@ pub fn calibrate_stiffness(
             )));
         }
         let e = at_k(k)?;
-        let done = ((e.mean - target) / target).abs() <= rel_tol || pts.len() >= 4;
+        let miss = (e.median - target).abs();
+        let done = miss <= rel_tol * target || e.sem().is_some_and(|u| miss <= u) || pts.len() >= 5;
         pts.push((k, e.clone()));
         if done {
-            let xy: Vec<(f64, f64)> = pts.iter().map(|(k, e)| (*k, e.mean)).collect();
-            let line = fit_line(&xy).unwrap_or((a, b));
+            // the local slope at the result: the line through it and its nearest neighbour in k
+            let near = pts[..pts.len() - 1]
+                .iter()
+                .min_by(|x, y| (x.0 - k).abs().total_cmp(&(y.0 - k).abs()))
+                .map(|(kk, ee)| (*kk, ee.median));
+            let line = near
+                .and_then(|n| fit_line(&[n, (k, e.median)]))
+                .unwrap_or((a, b));
             return Ok(StiffnessFit {
                 stiffness: k,
                 line,
                 at: e,
-                history: pts.iter().map(|(k, e)| (*k, e.mean, e.std)).collect(),
+                history: pts.iter().map(|(k, e)| (*k, e.median, e.std)).collect(),
             });
         }
     }
@@ -519,8 +569,10 @@ pub struct Steps {
     pub stiffness: bool,
     /// Step 3, the particle friction.
     pub friction: bool,
-    /// Step 4, the wall frictions.
-    pub walls: bool,
+    /// Step 4, the particle-steel friction.
+    pub steel: bool,
+    /// Step 4, the particle-glass friction.
+    pub glass: bool,
     /// Step 5, the check (bulk density, modulus, repose at the calibrated material).
     pub check: bool,
 }
@@ -531,8 +583,19 @@ impl Steps {
         density: true,
         stiffness: true,
         friction: true,
-        walls: true,
+        steel: true,
+        glass: true,
         check: true,
+    };
+
+    /// No step.
+    pub const NONE: Steps = Steps {
+        density: false,
+        stiffness: false,
+        friction: false,
+        steel: false,
+        glass: false,
+        check: false,
     };
 }
 
@@ -553,7 +616,7 @@ pub struct StepRecord {
     pub converged: bool,
     /// Wall time of the step, s.
     pub wall_seconds: f64,
-    /// Every evaluation: (parameter, macro mean, macro std).
+    /// Every evaluation: (parameter, macro median, macro std).
     pub history: Vec<(f64, f64, f64)>,
 }
 
@@ -627,16 +690,21 @@ pub fn calibrate(
                 let p = bulk_params(&m, s, Some(t.bulk_density), seed);
                 let (o, _) = run_bulk_density_with::<D2, _>(&m, &p, |_, _| Ok(()))?;
                 let l = o.last();
-                Ok((l.particle_density, l.bulk_density, o.history.len(), o.converged))
+                Ok((
+                    l.particle_density,
+                    l.bulk_density,
+                    o.history.len(),
+                    o.converged,
+                ))
             })
             .collect::<Result<_>>()?;
         let wall = clock.elapsed().as_secs_f64();
         let rho = Stats::of(runs.iter().map(|r| r.0).collect(), wall);
         let bulk = Stats::of(runs.iter().map(|r| r.1).collect(), wall);
-        m.particle_density = rho.mean;
+        m.particle_density = rho.median;
         out.push(StepRecord {
             name: "density",
-            value: rho.mean,
+            value: rho.median,
             uncertainty: rho.sem(),
             reached: vec![("bulk_density_kg_per_m3", bulk)],
             evaluations: runs.iter().map(|r| r.2).max().unwrap_or(0),
@@ -651,7 +719,7 @@ pub fn calibrate(
         let f = calibrate_stiffness(&m, s, t.confined_modulus, seeds, modulus_tol)?;
         m.normal_stiffness = f.stiffness;
         m.shear_stiffness = f.stiffness;
-        let conv = ((f.at.mean - t.confined_modulus) / t.confined_modulus).abs() <= modulus_tol;
+        let conv = ((f.at.median - t.confined_modulus) / t.confined_modulus).abs() <= modulus_tol;
         out.push(StepRecord {
             name: "stiffness",
             value: f.stiffness,
@@ -689,7 +757,7 @@ pub fn calibrate(
             history: r.history,
         });
     }
-    if steps.walls {
+    {
         for (name, metric, against, target) in [
             (
                 "wall_friction_steel",
@@ -704,6 +772,13 @@ pub fn calibrate(
                 t.glass_angle_deg,
             ),
         ] {
+            let on = match against {
+                Against::Steel => steps.steel,
+                _ => steps.glass,
+            };
+            if !on {
+                continue;
+            }
             progress(&format!("{name}: root find on the {metric}"));
             let clock = Instant::now();
             let base = m.clone();
@@ -819,7 +894,7 @@ pub fn table1(c: &Calibration, t: &Targets) -> Vec<TableRow> {
             unit,
             measured: Some(measured),
             paper: Some(paper),
-            ours: r.map(|s| s.mean),
+            ours: r.map(|s| s.median),
             spread: r.map(|s| s.std),
             step: who,
             step_seconds: step_s(who),
@@ -1011,7 +1086,13 @@ pub const SWEEP_STIFFNESSES: [f64; 6] = [10e3, 50e3, 100e3, 300e3, 450e3, 500e3]
 /// The sweep of Figures 4 and 7: every (friction, stiffness) pair of `m` (every point in
 /// parallel; the results in the order of the pairs, so independent of the thread count). A failed
 /// run (say, a runaway overlap at a low stiffness) is kept as its message, not an error.
-pub fn sweep(m: &BulkMaterial, s: &Sizes, seeds: &[u64], mus: &[f64], ks: &[f64]) -> Vec<SweepPoint> {
+pub fn sweep(
+    m: &BulkMaterial,
+    s: &Sizes,
+    seeds: &[u64],
+    mus: &[f64],
+    ks: &[f64],
+) -> Vec<SweepPoint> {
     let pairs: Vec<(f64, f64)> = mus
         .iter()
         .flat_map(|&mu| ks.iter().map(move |&k| (mu, k)))
@@ -1057,7 +1138,8 @@ pub struct CalibrateCli {
     /// Only the sweep, no calibration.
     #[arg(long)]
     pub sweep_only: bool,
-    /// Steps to run, comma-separated among density, stiffness, friction, walls, check.
+    /// Steps to run, comma-separated among density, stiffness, friction, walls (steel and glass;
+    /// or one of steel, glass), check.
     #[arg(long, default_value = "density,stiffness,friction,walls,check")]
     pub steps: String,
     /// Start particle density, kg/m^3 [default: Table 1's 855].
@@ -1138,25 +1220,26 @@ impl CalibrateCli {
 
     /// The steps of `--steps`; an unknown name exits 2.
     pub fn steps(&self) -> Result<Steps> {
-        let mut st = Steps {
-            density: false,
-            stiffness: false,
-            friction: false,
-            walls: false,
-            check: false,
-        };
-        for w in self.steps.split(',').map(str::trim).filter(|w| !w.is_empty()) {
+        let mut st = Steps::NONE;
+        for w in self
+            .steps
+            .split(',')
+            .map(str::trim)
+            .filter(|w| !w.is_empty())
+        {
             match w {
                 "density" => st.density = true,
                 "stiffness" => st.stiffness = true,
                 "friction" => st.friction = true,
-                "walls" => st.walls = true,
+                "walls" => (st.steel, st.glass) = (true, true),
+                "steel" => st.steel = true,
+                "glass" => st.glass = true,
                 "check" => st.check = true,
                 _ => {
                     return Err(ExperimentError::bad_flag(
                         "--steps",
                         &self.steps,
-                        "steps are density, stiffness, friction, walls, check",
+                        "steps are density, stiffness, friction, walls (or steel, glass), check",
                     ))
                 }
             }
@@ -1195,7 +1278,8 @@ fn write_text(exp: &mut Experiment, file: &str, text: &str) -> Result<()> {
 
 /// Runs the program: the body of `main`.
 pub fn run_calibrate(exp: &mut Experiment, cli: &CalibrateCli) -> Result<Report> {
-    exp.common().dim_among(cli.material.dim(), &[cli.material.dim()])?;
+    exp.common()
+        .dim_among(cli.material.dim(), &[cli.material.dim()])?;
     if cli.material == LabMaterial::Gravel {
         return Err(ExperimentError::impossible(
             "calibrate --material gravel: the 3D calibration (Table 3) is not implemented yet; corn (2D) is",
@@ -1301,7 +1385,7 @@ fn record_calibration(
     ];
     for (metric, std) in macros {
         if let Some(s) = c.reached(metric) {
-            r.metric(metric, s.mean).metric(std, s.std);
+            r.metric(metric, s.median).metric(std, s.std);
         }
     }
     for s in &c.steps {
@@ -1315,10 +1399,18 @@ fn record_calibration(
             continue;
         }
         if let Some(v) = row.measured {
-            r.add_reference(row.metric, v, "Coetzee & Els 2009, Table 1, measured (the target)")?;
+            r.add_reference(
+                row.metric,
+                v,
+                "Coetzee & Els 2009, Table 1, measured (the target)",
+            )?;
         }
         if let Some(v) = row.paper {
-            r.add_reference(row.metric, v, "Coetzee & Els 2009, Table 1, DEM / calibrated")?;
+            r.add_reference(
+                row.metric,
+                v,
+                "Coetzee & Els 2009, Table 1, DEM / calibrated",
+            )?;
         }
     }
     let header = format!(
@@ -1329,7 +1421,7 @@ fn record_calibration(
     write_text(exp, "table1.md", &table_markdown(&rows, &header))?;
     write_text(exp, "table1.csv", &table_csv(&rows))?;
     // every evaluation of every step
-    let mut h = String::from("step,parameter,macro_mean,macro_std\n");
+    let mut h = String::from("step,parameter,macro_median,macro_std\n");
     for s in &c.steps {
         for (x, y, z) in &s.history {
             h += &format!("{},{x:.9e},{y:.9e},{z:.9e}\n", s.name);
@@ -1345,11 +1437,14 @@ fn write_sweep(exp: &mut Experiment, pts: &[SweepPoint]) -> Result<()> {
         "friction,stiffness_n_per_m,friction_angle_deg,friction_angle_std_deg,confined_modulus_pa,confined_modulus_std_pa,error\n",
     );
     for p in pts {
-        let (a, sa) = p.angle.as_ref().map_or((f64::NAN, f64::NAN), |s| (s.mean, s.std));
+        let (a, sa) = p
+            .angle
+            .as_ref()
+            .map_or((f64::NAN, f64::NAN), |s| (s.median, s.std));
         let (e, se) = p
             .modulus
             .as_ref()
-            .map_or((f64::NAN, f64::NAN), |s| (s.mean, s.std));
+            .map_or((f64::NAN, f64::NAN), |s| (s.median, s.std));
         let err: Vec<String> = [p.angle.as_ref().err(), p.modulus.as_ref().err()]
             .into_iter()
             .flatten()
@@ -1433,12 +1528,14 @@ mod tests {
         assert!(fit_line(&[(1.0, 5.0), (1.0, 6.0)]).is_none());
     }
 
-    /// Sample statistics: mean 2, std 1 of (1, 2, 3); standard error 1/sqrt 3; one value: std 0, no
+    /// Sample statistics: mean 2, std 1, median 2 of (1, 2, 3); median 2.5 of (9, 1, 2, 3); standard
+    /// error 1/sqrt 3; one value: std 0, no
     /// standard error.
     #[test]
     fn seed_statistics() {
         let s = Stats::of(vec![1.0, 2.0, 3.0], 0.0);
-        assert_eq!((s.mean, s.std), (2.0, 1.0));
+        assert_eq!((s.mean, s.std, s.median), (2.0, 1.0, 2.0));
+        assert_eq!(Stats::of(vec![9.0, 1.0, 2.0, 3.0], 0.0).median, 2.5);
         assert!((s.sem().unwrap() - 1.0 / 3f64.sqrt()).abs() < 1e-15);
         assert_eq!(Stats::of(vec![4.0], 0.0).sem(), None);
     }

@@ -27,7 +27,9 @@
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result, ResultExt};
 use crate::experiment::Experiment;
-use crate::lab_scene::{corn_world, fill_corn_local, window_mean, CornWorld, FillOutcome};
+use crate::lab_scene::{
+    corn_world, fill_corn_local, window_mean, CornWorld, FillOutcome, LOOSE_HEIGHT_FACTOR,
+};
 use crate::materials::BulkMaterial;
 use crate::output::{LinePlot, Progress};
 use crate::report::Report;
@@ -244,7 +246,7 @@ pub fn shear_test(
         Against::Material => (0.0, h_total),
         _ => (h, h),
     };
-    let loose = 2.4 * fill_h;
+    let loose = LOOSE_HEIGHT_FACTOR * fill_h;
     let geometry = BoxGeometry {
         l,
         h,
@@ -419,11 +421,8 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
     let o = shear_test(&material, &p, seed, Some(exp))?;
     let angle = o.friction_angle_deg;
     let (disp, tau, normal) = (&o.displacement, &o.shear_stress, &o.normal_stress);
-    let (plate_tau, plate_sigma, dilation) = (
-        &o.plate_shear_stress,
-        &o.plate_normal_stress,
-        &o.dilation,
-    );
+    let (plate_tau, plate_sigma, dilation) =
+        (&o.plate_shear_stress, &o.plate_normal_stress, &o.dilation);
     let fill = o.fill;
     let strain: Vec<f64> = disp.iter().map(|u| u / l).collect();
     let disp_mm: Vec<f64> = disp.iter().map(|u| u * 1e3).collect();
@@ -439,15 +438,7 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
             "plate_normal_stress_pa",
             "platen_rise_m",
         ],
-        &[
-            disp,
-            &strain,
-            tau,
-            normal,
-            plate_tau,
-            plate_sigma,
-            dilation,
-        ],
+        &[disp, &strain, tau, normal, plate_tau, plate_sigma, dilation],
     )?;
     let (a, b) = (STRAIN_WINDOW.0 * l * 1e3, STRAIN_WINDOW.1 * l * 1e3);
     let mean_tau = sigma * angle.to_radians().tan() * 1e-3;
@@ -475,7 +466,10 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
         .metric_array("shear_stress_pa", tau)
         .metric_array("shear_displacement_m", disp)
         .metric("normal_stress_pa", o.held_normal_stress)
-        .metric("normal_stress_error_consolidated", o.held_error_consolidated)
+        .metric(
+            "normal_stress_error_consolidated",
+            o.held_error_consolidated,
+        )
         .metric(
             "inertial_number",
             v / (10.0 * CORN_WIDTH) * CORN_WIDTH * (material.particle_density / sigma).sqrt(),

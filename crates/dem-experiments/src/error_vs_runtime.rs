@@ -87,7 +87,10 @@ pub fn run_experiment(name: &str, args: &[String]) -> Result<std::path::PathBuf>
             crate::direct_shear::DirectShearCli,
             crate::direct_shear::run_direct_shear
         ),
-        "oedometer" => go!(crate::oedometer::OedometerCli, crate::oedometer::run_oedometer),
+        "oedometer" => go!(
+            crate::oedometer::OedometerCli,
+            crate::oedometer::run_oedometer
+        ),
         "bulk_density" => go!(
             crate::bulk_density::BulkDensityCli,
             crate::bulk_density::run_bulk_density_program
@@ -104,7 +107,10 @@ pub fn run_experiment(name: &str, args: &[String]) -> Result<std::path::PathBuf>
             crate::clump_gallery::ClumpGalleryCli,
             crate::clump_gallery::run_clump_gallery
         ),
-        "calibrate" => go!(crate::calibrate::CalibrateCli, crate::calibrate::run_calibrate),
+        "calibrate" => go!(
+            crate::calibrate::CalibrateCli,
+            crate::calibrate::run_calibrate
+        ),
         other => Err(ExperimentError::bad_flag(
             "--experiment",
             other,
@@ -163,7 +169,11 @@ fn write_text(exp: &mut Experiment, file: &str, text: &str) -> Result<()> {
 pub fn run_error_vs_runtime(exp: &mut Experiment, cli: &ErrorVsRuntimeCli) -> Result<Report> {
     let fids = fidelities(&cli.fidelities)?;
     if cli.experiment == NAME {
-        return Err(ExperimentError::bad_flag("--experiment", NAME, "not itself"));
+        return Err(ExperimentError::bad_flag(
+            "--experiment",
+            NAME,
+            "not itself",
+        ));
     }
     let extra: Vec<String> = cli.args.split_whitespace().map(str::to_string).collect();
     let mut runs = Vec::new();

@@ -107,6 +107,11 @@ pub fn corn_world(
     ))
 }
 
+/// Height of the loose sample of the shear box and the oedometer before it settles, as a multiple
+/// of the settled fill height: 3 (2.4 left the random placement in the smallest boxes, 60 mm wide,
+/// one grain short for some seeds).
+pub const LOOSE_HEIGHT_FACTOR: f64 = 3.0;
+
 /// What [`fill_corn_local`] did.
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct FillOutcome {

@@ -21,7 +21,7 @@
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result, ResultExt};
 use crate::experiment::Experiment;
-use crate::lab_scene::{corn_world, fill_corn_local, CornWorld, FillOutcome};
+use crate::lab_scene::{corn_world, fill_corn_local, CornWorld, FillOutcome, LOOSE_HEIGHT_FACTOR};
 use crate::materials::BulkMaterial;
 use crate::output::{LinePlot, Progress};
 use crate::report::Report;
@@ -102,7 +102,6 @@ fn platen_y(w: &CornWorld, i: usize) -> f64 {
         WallShape::Segment { a, .. } => a.y,
     }
 }
-
 
 /// The inputs of one confined compression test (besides the material and the seed).
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -222,7 +221,7 @@ pub fn oedometer_test(
         material,
         (0.0, wd),
         0.0,
-        2.4 * ht,
+        LOOSE_HEIGHT_FACTOR * ht,
         bulk * wd * ht * material.depth,
         seed,
         3.0,
@@ -367,7 +366,9 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
         height: cli.height,
         peak_stress: cli.peak_stress_pa,
         cycles: cli.cycles,
-        speed: cli.speed.unwrap_or(OedometerParams::for_fidelity(fid).speed),
+        speed: cli
+            .speed
+            .unwrap_or(OedometerParams::for_fidelity(fid).speed),
     };
     let (v, wd, ht) = (p.speed, p.width, p.height);
     let bulk = fill_bulk_density(&material);
@@ -421,7 +422,10 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
         .metric_array("confined_modulus_per_cycle_pa", per_cycle)
         .metric_array(
             "peak_displacement_m",
-            &o.peak_travel.iter().map(|p| p - travel0).collect::<Vec<_>>(),
+            &o.peak_travel
+                .iter()
+                .map(|p| p - travel0)
+                .collect::<Vec<_>>(),
         )
         .metric_array("floor_to_platen_load_ratio", &o.floor_ratio)
         .metric("specimen_height_m", h0)
