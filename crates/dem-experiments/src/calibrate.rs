@@ -78,7 +78,7 @@ pub struct Sizes {
 impl Sizes {
     /// The sizes at fidelity `f`. `paper` and `standard` are the single programs' paper and quick
     /// sizes; `quick` is smaller still (a 90 mm shear box, a 100 x 40 mm oedometer of two cycles, a
-    /// 80 mm container, 100 grains), so that the whole calibration fits the minute.
+    /// 80 mm container, a heap of 60 grains), so that the whole calibration fits the minute.
     pub fn for_fidelity(f: Fidelity) -> Self {
         let o = OedometerParams::for_fidelity(f);
         match f {
@@ -93,7 +93,7 @@ impl Sizes {
                     cycles: 2,
                     ..o
                 },
-                repose_grains: 100,
+                repose_grains: 60,
             },
             Fidelity::Standard => Self {
                 container: vec![0.12, 0.12],

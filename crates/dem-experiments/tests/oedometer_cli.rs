@@ -5,7 +5,8 @@ use dem_experiments::cli::{clap_exit_code, try_parse_from};
 use dem_experiments::oedometer::{run_oedometer, OedometerCli, NAME};
 use dem_experiments::{run, Metric, Report};
 
-/// Two cycles to 80 kPa: the contract's metrics, files and references are there; each cycle has a positive
+/// Two cycles to 80 kPa (default threads: `bad_flags_exit_2` runs in the same binary with them, and
+/// rayon's global pool can be set up once only): the contract's metrics, files and references are there; each cycle has a positive
 /// finite modulus; the floor carries at most the platen load plus the grains' weight (side-wall friction can
 /// only take load off it: ratio <= 1 + weight / (80 kPa x area), about 1.003 here; 1.01 allowed for the
 /// averaging) and more than half of it.
@@ -19,8 +20,6 @@ fn small_specimen_run_writes_the_contract() {
         "--quiet",
         "--fidelity",
         "quick",
-        "--threads",
-        "1",
         "--width",
         "0.06",
         "--height",
