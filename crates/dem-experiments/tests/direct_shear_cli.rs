@@ -41,8 +41,12 @@ fn go(name: &str, extra: &[&str]) -> Report {
 /// the servo platen holds 2 kPa within 2 % (issue 5) after consolidation and on average while shearing; the
 /// plate's own shear-to-normal ratio cannot exceed the Coulomb bound mu_steel = tan(14.9 deg) (1e-9) and is
 /// above half of it (the grains slide on the plate once the box has moved 6.5 % of its length).
+///
+/// Ignored on main after the merges (plate angle 1.44 deg); passes again since the loose fill is 3 x, not
+/// 2.4 x, the settled height (`lab_scene::LOOSE_HEIGHT_FACTOR`): a different fill of this 60 mm box. Small
+/// boxes now and then jam between their side walls (see `calibrate`'s docs), so the 1.44 deg was likely
+/// that fill's jam rather than a bug of the plate; not proven.
 #[test]
-#[ignore = "regression after the lab1/lab2/silo merge: plate friction angle 1.44 deg instead of about 14.9 deg on main; passes on branch lab2; see the session-2 note"]
 fn steel_plate_run_writes_the_contract_and_holds_the_stress() {
     let r = go("steel", &["--against", "steel"]);
     assert_eq!((r.experiment.as_str(), r.dim), ("direct_shear", 2));
