@@ -1285,6 +1285,11 @@ pub fn run_calibrate(exp: &mut Experiment, cli: &CalibrateCli) -> Result<Report>
             "calibrate --material gravel: the 3D calibration (Table 3) is not implemented yet; corn (2D) is",
         ));
     }
+    if exp.common().resume.is_some() || exp.common().checkpoint_every.is_some() {
+        return Err(ExperimentError::impossible(
+            "calibrate runs many short tests: --checkpoint-every and --resume are not supported (run the single lab programs for checkpoints)",
+        ));
+    }
     let fid = exp.fidelity();
     let sizes = cli.sizes(fid)?;
     let steps = cli.steps()?;

@@ -247,7 +247,8 @@ fn program_writes_table1_and_the_report() {
     }
 }
 
-/// Values wrong on their own exit with status 2 naming the flag and the value.
+/// Values wrong on their own exit with status 2 naming the flag and the value; `--checkpoint-every`, valid
+/// on its own but not supported by this program, exits 1.
 #[test]
 fn bad_flags_exit_2() {
     for (flag, value) in [
@@ -263,6 +264,14 @@ fn bad_flags_exit_2() {
     let e = cli.steps().unwrap_err();
     assert_eq!(e.exit_code(), 2);
     assert!(e.to_string().contains("density,magic"));
+    // valid on their own, refused by the program: exit 1 naming the cause
+    let out = std::env::temp_dir().join(format!("calibrate-cli-ckpt-{}", std::process::id()));
+    let o = out.display().to_string();
+    let cli: CalibrateCli =
+        try_parse_from([NAME, "--quiet", "--out", &o, "--checkpoint-every", "0.1"]).unwrap();
+    let e = run(NAME, &cli.common, |exp| run_calibrate(exp, &cli)).unwrap_err();
+    assert_eq!(e.exit_code(), 1);
+    assert!(e.to_string().contains("--checkpoint-every"), "{e}");
     let cli: CalibrateCli = try_parse_from([NAME, "--oedometer-size", "0.1,-1"]).unwrap();
     assert_eq!(
         cli.sizes(dem_experiments::Fidelity::Quick)
