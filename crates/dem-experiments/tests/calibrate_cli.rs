@@ -106,8 +106,11 @@ fn synthetic_truth_recovers_the_steel_friction() {
 /// (1..8). Ignored: minutes in release. At the tiny size the seeds' scatter of the internal friction
 /// angle (9 to 14 deg for one fill, measured) is larger than the whole effect of mu between 0.05 and 1.5:
 /// the mean of four fills is not even monotone in mu there, so no fast test of this step can be honest.
+/// Last run (release, 183 s, shared machine): target 25.3 deg (median of the eight fills, std 2.8 deg);
+/// recovered mu = 0.179, off by 0.021, just outside the 0.02: the median angle over eight fills
+/// is still not monotone in mu at a resolution of 0.01 (0.173: 22.9 deg, 0.179: 26.4, 0.186: 25.6).
 #[test]
-#[ignore = "minutes in release: cargo test --release -p dem-experiments --test calibrate_cli -- --ignored"]
+#[ignore = "minutes in release, and it fails by 0.001 (mu 0.179 for 0.2, last run): cargo test --release -p dem-experiments --test calibrate_cli -- --ignored"]
 fn synthetic_truth_recovers_the_particle_friction() {
     let s = Sizes::for_fidelity(dem_experiments::Fidelity::Standard);
     let truth = corn(450e3, 0.2);
