@@ -1,11 +1,16 @@
 //! [`Experiment`]: the run context a program works in, and [`run_main`], which maps its outcome to the
 //! contract's exit statuses and last stdout line.
 
-use crate::cli::{init_thread_pool, CommonArgs};
+use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result};
 use crate::fidelity::Fidelity;
 use crate::output::{CsvWriter, LinePlot, Progress};
 use crate::report::Report;
+use dem::dem_contact::ContactLaw;
+use dem::{World, WorldState};
+use dem_core::Dim;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -18,23 +23,24 @@ pub struct Experiment {
     out_dir: PathBuf,
     threads: usize,
     files: Vec<String>,
+    dim: Option<u8>,
 }
 
 impl Experiment {
-    /// Starts a run: starts the wall clock if nothing did, creates the output directory (`--out`, default
-    /// `target/experiments/NAME`) and sets up rayon's global pool with `--threads`.
+    /// Starts a run: starts the wall clock if nothing did and creates the output directory (`--out`, default
+    /// `target/experiments/NAME`). The `--threads` pool is set up by [`run`], not here.
     pub fn new(name: &str, common: &CommonArgs) -> Result<Self> {
         crate::clock::start_clock();
         let out_dir = common.out_dir(name);
         crate::output::create_dir(&out_dir)?;
         let threads = common.threads();
-        init_thread_pool(threads)?;
         Ok(Self {
             name: name.to_string(),
             common: common.clone(),
             out_dir,
             threads,
             files: Vec::new(),
+            dim: common.dim,
         })
     }
 
@@ -76,6 +82,31 @@ impl Experiment {
     /// `out_dir/file`.
     pub fn path(&self, file: &str) -> PathBuf {
         self.out_dir.join(file)
+    }
+
+    /// The dimension of the run, for the report of a failed run (set by [`Experiment::report`] and the
+    /// checkpoint calls; `--dim` before that).
+    pub fn set_dim(&mut self, dim: u8) {
+        self.dim = Some(dim);
+    }
+
+    /// Writes `report.json` for a run that stopped with `error`: the common fields, `status: "failed"`, the
+    /// error's text, the files written so far (CSV, VTK, checkpoints: they stay on disk) and the wall time;
+    /// `dim` is 0 if the program failed before it knew its dimension. Returns its path.
+    pub fn finish_failed(&self, error: &ExperimentError) -> Result<PathBuf> {
+        let mut r = Report::from_common(self.name.clone(), self.dim.unwrap_or(0), &self.common);
+        r.threads = self.threads;
+        r.files = self.files.clone();
+        r.status = Some("failed".into());
+        r.error = Some(error.to_string());
+        r.wall_seconds = crate::clock::wall_seconds();
+        let path = self.path(crate::report::REPORT_FILE);
+        let json = r.to_json();
+        crate::output::write_atomic(&path, |w| {
+            w.write_all(json.as_bytes())?;
+            w.write_all(b"\n")
+        })?;
+        Ok(path)
     }
 
     /// A report for this run in dimension `dim`, with `experiment`, `fidelity`, `seed` and `threads` filled in.
@@ -148,6 +179,101 @@ impl Experiment {
         self.path(&format!("checkpoint_step{step:010}.{ext}"))
     }
 
+    /// Writes a program checkpoint after the world's current step: the [`World`]'s state plus the program's
+    /// `protocol` state (phase, loop counters, the series recorded so far), with `inputs` (see
+    /// [`run_inputs`]) so that a resume with other inputs is refused. Binary (postcard), written to
+    /// [`Experiment::checkpoint_path`] (`checkpoint_stepNNNNNNNNNN.ckpt`) through a temporary file and a
+    /// rename ([`dem::write_atomically`]): a kill mid-write leaves the previous checkpoints intact. Records
+    /// the file and returns its path.
+    pub fn save_checkpoint<D: Dim, L: ContactLaw<D>, P: Serialize>(
+        &mut self,
+        world: &mut World<D, L>,
+        inputs: &str,
+        protocol: &P,
+    ) -> Result<PathBuf> {
+        let encode = |what: &str, e: postcard::Error| {
+            ExperimentError::run_failed(format!("checkpoint: encoding the {what}: {e}"))
+        };
+        self.dim = Some(D::N as u8);
+        let state = world
+            .state()
+            .map_err(|e| ExperimentError::run_failed(format!("checkpoint: {e}")))?;
+        let file = ProgramCheckpoint {
+            magic: CHECKPOINT_MAGIC.into(),
+            version: PROGRAM_CHECKPOINT_VERSION,
+            experiment: self.name.clone(),
+            inputs: inputs.to_string(),
+            step: world.steps(),
+            time_s: world.time(),
+            world: postcard::to_stdvec(&state).map_err(|e| encode("world", e))?,
+            protocol: postcard::to_stdvec(protocol).map_err(|e| encode("protocol", e))?,
+        };
+        let bytes = postcard::to_stdvec(&file).map_err(|e| encode("file", e))?;
+        let path = self.checkpoint_path(world.steps(), "ckpt");
+        dem::write_atomically(&path, &bytes)
+            .map_err(|e| ExperimentError::run_failed(format!("checkpoint: {e}")))?;
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        self.record_file(&name);
+        Ok(path)
+    }
+
+    /// The checkpoint of `--resume`, if given: the world state to [`World::restore`] into the program's
+    /// rebuilt scene, and the program's protocol state. A file that is no checkpoint, or one of another
+    /// program, is refused naming `--resume` and the file (exit status 2); one written with other `inputs`
+    /// too, saying which differ (exit status 2: the flag's value does not fit the other flags' run).
+    pub fn resume<D: Dim, H, P>(&self, inputs: &str) -> Result<Option<Resumed<D, H, P>>>
+    where
+        H: Serialize + DeserializeOwned,
+        P: DeserializeOwned,
+    {
+        let Some(path) = self.common.resume.as_ref() else {
+            return Ok(None);
+        };
+        let bad = |why: String| ExperimentError::bad_flag("--resume", path.display(), why);
+        let bytes = std::fs::read(path).map_err(|e| bad(e.to_string()))?;
+        let file: ProgramCheckpoint = postcard::from_bytes(&bytes)
+            .ok()
+            .filter(|f: &ProgramCheckpoint| f.magic == CHECKPOINT_MAGIC)
+            .ok_or_else(|| bad("not a checkpoint of an experiment program".into()))?;
+        if file.version != PROGRAM_CHECKPOINT_VERSION {
+            return Err(bad(format!(
+                "checkpoint layout version {} (this build reads {PROGRAM_CHECKPOINT_VERSION})",
+                file.version
+            )));
+        }
+        if file.experiment != self.name {
+            return Err(bad(format!(
+                "a checkpoint of '{}', not of '{}'",
+                file.experiment, self.name
+            )));
+        }
+        if file.inputs != inputs {
+            return Err(bad(format!(
+                "the checkpoint was written with other inputs: it has {}, the flags give {inputs}",
+                file.inputs
+            )));
+        }
+        let world = postcard::from_bytes(&file.world)
+            .map_err(|e| bad(format!("world state unreadable: {e}")))?;
+        let protocol = postcard::from_bytes(&file.protocol)
+            .map_err(|e| bad(format!("program state unreadable: {e}")))?;
+        Ok(Some(Resumed {
+            step: file.step,
+            time_s: file.time_s,
+            world,
+            protocol,
+        }))
+    }
+
+    /// When to write checkpoints from simulated time `now` (s) on: every `--checkpoint-every` seconds
+    /// counted from `origin` (the time the checkpointed phase started). None without the flag.
+    pub fn checkpoint_schedule(&self, origin: f64, now: f64) -> CheckpointSchedule {
+        CheckpointSchedule::new(self.common.checkpoint_every, origin, now)
+    }
+
     /// Lists the recorded files in `report`, sets its `wall_seconds` from the program's clock, and writes
     /// `out_dir/report.json`. Returns its path.
     pub fn finish(&self, mut report: Report) -> Result<PathBuf> {
@@ -155,6 +281,83 @@ impl Experiment {
             report.file(f.clone());
         }
         report.finish(&self.out_dir)
+    }
+}
+
+/// Marks a program checkpoint file (so that another file given to `--resume` is named as such).
+const CHECKPOINT_MAGIC: &str = "dem-experiments checkpoint";
+
+/// Layout version of [`Experiment::save_checkpoint`]'s files; another version is refused.
+pub const PROGRAM_CHECKPOINT_VERSION: u32 = 1;
+
+/// What a program checkpoint file holds (postcard).
+#[derive(Debug, Serialize, Deserialize)]
+struct ProgramCheckpoint {
+    magic: String,
+    version: u32,
+    experiment: String,
+    inputs: String,
+    step: u64,
+    time_s: f64,
+    /// postcard of the [`WorldState`].
+    world: Vec<u8>,
+    /// postcard of the program's protocol state.
+    protocol: Vec<u8>,
+}
+
+/// A checkpoint read back by [`Experiment::resume`].
+#[derive(Debug)]
+pub struct Resumed<D: Dim, H: Serialize + DeserializeOwned, P> {
+    /// The world's step count at the checkpoint.
+    pub step: u64,
+    /// The world's simulated time at the checkpoint, s.
+    pub time_s: f64,
+    /// The world's state, for [`World::restore`].
+    pub world: WorldState<D, H>,
+    /// The program's protocol state.
+    pub protocol: P,
+}
+
+/// The inputs that determine a run, as text, for [`Experiment::save_checkpoint`] and
+/// [`Experiment::resume`]: `program` (a program's own flags, `Debug`-formatted) with the common flags that
+/// do not change the results (`--out`, `--threads`, `--quiet`, `--checkpoint-every`, `--resume`) left out.
+pub fn run_inputs(common: &CommonArgs, program: &impl std::fmt::Debug) -> String {
+    format!(
+        "fidelity {:?}, seed {}, dim {:?}; {program:?}",
+        common.fidelity, common.seed, common.dim
+    )
+}
+
+/// When a checkpoint is due: every `every` seconds of simulated time after `origin`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CheckpointSchedule {
+    every: Option<f64>,
+    next: f64,
+}
+
+impl CheckpointSchedule {
+    /// The schedule `origin + k every` (k = 1, 2, ...), from the first time after `now` on (a resumed run
+    /// passes its checkpoint's time, so the one it resumed from is not written again). `every = None`:
+    /// never due.
+    pub fn new(every: Option<f64>, origin: f64, now: f64) -> Self {
+        let next = every.map_or(f64::INFINITY, |e| {
+            let k = ((now - origin) / e).floor().max(0.0) + 1.0;
+            origin + k * e
+        });
+        Self { every, next }
+    }
+
+    /// Whether a checkpoint is due at simulated time `t` (s); if so, the next one is scheduled after `t`.
+    pub fn due(&mut self, t: f64) -> bool {
+        match self.every {
+            Some(e) if t >= self.next => {
+                while self.next <= t {
+                    self.next += e;
+                }
+                true
+            }
+            _ => false,
+        }
     }
 }
 
@@ -166,7 +369,7 @@ impl Experiment {
 /// otherwise. A panic in `body` (a bug, or an assertion on the state) counts as a failed run: exit 1.
 pub fn run_main<F>(name: &str, common: &CommonArgs, body: F) -> !
 where
-    F: FnOnce(&mut Experiment) -> Result<Report>,
+    F: FnOnce(&mut Experiment) -> Result<Report> + Send,
 {
     exit_with(run(name, common, body))
 }
@@ -174,22 +377,37 @@ where
 /// [`run_main`] without the exit: the report's path, or the error. For tests of a program's body.
 pub fn run<F>(name: &str, common: &CommonArgs, body: F) -> Result<PathBuf>
 where
-    F: FnOnce(&mut Experiment) -> Result<Report>,
+    F: FnOnce(&mut Experiment) -> Result<Report> + Send,
 {
     let mut exp = Experiment::new(name, common)?;
-    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| body(&mut exp)));
-    let report = match outcome {
-        Ok(r) => r?,
+    // A pool of its own rather than rayon's global one: a process (a test binary, a calibration) may run
+    // several experiments with different `--threads`, and results do not depend on the count anyway.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(exp.threads.max(1))
+        .thread_name(|i| format!("dem-worker-{i}"))
+        .build()
+        .map_err(|e| ExperimentError::ThreadPool(format!("{} threads: {e}", exp.threads)))?;
+    let outcome =
+        pool.install(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| body(&mut exp))));
+    let error = match outcome {
+        Ok(Ok(report)) => return exp.finish(report),
+        Ok(Err(e)) => e,
         Err(panic) => {
             let msg = panic
                 .downcast_ref::<&str>()
                 .map(|s| s.to_string())
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".into());
-            return Err(ExperimentError::RunFailed(format!("panicked: {msg}")));
+            ExperimentError::RunFailed(format!("panicked: {msg}"))
         }
     };
-    exp.finish(report)
+    if error.exit_code() == 1 {
+        // a failed run keeps what it wrote and says so; the error stays the outcome
+        if let Err(e) = exp.finish_failed(&error) {
+            eprintln!("warning: the failed run's report could not be written: {e}");
+        }
+    }
+    Err(error)
 }
 
 /// Exits the process for an outcome: on success prints `report: PATH` as the last stdout line and exits 0;
@@ -274,7 +492,78 @@ mod tests {
         .unwrap_err();
         assert!(e.to_string().contains("overlap runaway"));
         assert_eq!(e.exit_code(), 1);
-        assert!(!dir.join("report.json").exists());
+        // a failed run writes a report saying so
+        let r = Report::read(dir.join("report.json")).unwrap();
+        assert_eq!(r.status.as_deref(), Some("failed"));
+        assert!(r.error.unwrap().contains("overlap runaway"));
+        // a bad flag is no run: no report
+        let dir2 = test_dir::fresh("run-err-flag");
+        let e = run("impact", &common(&dir2), |_| -> Result<Report> {
+            Err(ExperimentError::bad_flag("--radius", -1, "must be > 0"))
+        })
+        .unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(!dir2.join("report.json").exists());
+    }
+
+    /// An injected blow-up: a particle's velocity set to NaN after step 5 of a run. The run stops with an
+    /// error naming the step and the particle (exit status 1); the CSV and the checkpoint written before it
+    /// stay on disk, and `report.json` says `status: "failed"`, gives the error and lists both files.
+    #[test]
+    fn a_blow_up_stops_naming_step_and_particle_and_keeps_what_was_written() {
+        use dem::prelude::*;
+        let dir = test_dir::fresh("run-blowup").join("out");
+        let e = run("impact", &common(&dir), |exp| {
+            let mut mats = MaterialTable::new();
+            let m = mats
+                .add(
+                    Material::new("glass", 2500.0)
+                        .and_then(|x| x.with_stiffness(1e5, 1e5))
+                        .unwrap(),
+                )
+                .unwrap();
+            let mut w =
+                World::<D3, _>::new(LinearSpringDashpot::new(), mats, WorldConfig::default())
+                    .unwrap();
+            for k in 0..3 {
+                w.add_ball(
+                    DVec3::new(0.03 * f64::from(k), 0.0, 0.0),
+                    DVec3::ZERO,
+                    0.01,
+                    m,
+                )
+                .unwrap();
+            }
+            let mut rows = Vec::new();
+            for _ in 0..5 {
+                w.step().map_err(ExperimentError::run_failed)?;
+                rows.push([w.time(), w.particles.position[1].z]);
+            }
+            exp.write_csv("series.csv", &["time_s", "z_m"], &rows)?;
+            exp.save_checkpoint(&mut w, "inputs", &rows)?;
+            w.particles.velocity[1] = DVec3::new(0.0, f64::NAN, 0.0);
+            for _ in 0..5 {
+                w.step().map_err(ExperimentError::run_failed)?;
+            }
+            Ok(exp.report(3))
+        })
+        .unwrap_err();
+        assert_eq!(e.exit_code(), 1);
+        let msg = e.to_string();
+        assert!(
+            msg.contains("non-finite") && msg.contains("step 5") && msg.contains("ParticleId(1)"),
+            "{msg}"
+        );
+        let r = Report::read(dir.join("report.json")).unwrap();
+        assert_eq!(r.status.as_deref(), Some("failed"));
+        assert_eq!(r.error.as_deref(), Some(msg.as_str()));
+        assert_eq!(r.dim, 3);
+        assert_eq!(r.files.len(), 2, "{:?}", r.files);
+        for f in &r.files {
+            assert!(dir.join(f).is_file(), "{f}");
+        }
+        let csv = std::fs::read_to_string(dir.join("series.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 6, "{csv}");
     }
 
     #[test]

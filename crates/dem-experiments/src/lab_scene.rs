@@ -113,7 +113,7 @@ pub fn corn_world(
 pub const LOOSE_HEIGHT_FACTOR: f64 = 3.0;
 
 /// What [`fill_corn_local`] did.
-#[derive(Copy, Clone, Debug, PartialEq)]
+#[derive(Copy, Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FillOutcome {
     /// Clumps added.
     pub clumps: usize,

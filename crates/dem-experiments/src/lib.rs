@@ -75,6 +75,8 @@
 //! - [`experiment`]: [`Experiment`], [`run_main`];
 //! - [`impact`]: the scene of the `impact` program (one collision), shared by its example and its tests;
 //! - [`clump_gallery`]: the `clump_gallery` program (built-in clump templates and a sampled gravel batch);
+//! - [`bucket_2d`]: the `bucket_2d` program (section 5: a bucket dragged through a corn bed, drag force, payload,
+//!   free surface and particle displacement ratio pictures);
 //! - [`silo_2d`], [`silo_2d_program`], [`silo_flow`]: the `silo_2d` program (section 4: silo discharge, flow rate,
 //!   Beverloo fit);
 //! - [`free_rotation`]: the `free_rotation` program (a torque-free rigid body against Euler's analytic solution);
@@ -86,6 +88,7 @@
 #![warn(missing_docs)]
 
 pub mod angle_of_repose;
+pub mod bucket_2d;
 pub mod bulk_density;
 pub mod calibrate;
 pub mod cli;
@@ -114,7 +117,9 @@ pub mod validate;
 
 pub use cli::{init_thread_pool, parse_or_exit, CommonArgs};
 pub use error::{ExperimentError, Result, ResultExt};
-pub use experiment::{exit_with, run, run_main, Experiment};
+pub use experiment::{
+    exit_with, run, run_inputs, run_main, CheckpointSchedule, Experiment, Resumed,
+};
 pub use fidelity::Fidelity;
 pub use metric::Metric;
 pub use ordered_map::OrderedMap;

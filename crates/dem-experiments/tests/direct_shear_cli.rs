@@ -1,38 +1,22 @@
 //! The `direct_shear` program's body run through the library as the example's `main` runs it, on the smallest
-//! box that still shears (`--length 0.06`: about 20 corn grains), so that it takes seconds in the dev profile.
+//! box that still shears like a granular layer (`--length 0.09`: 26 corn grains, about two layers), so that it
+//! takes about a second in the dev profile. At `--length 0.06` the 12 grains form 1.5 layers and roll over the
+//! plate instead of sliding on it (plate friction angle 1.4 deg measured, seed 1): too small to test friction.
 
 use dem_experiments::cli::{clap_exit_code, try_parse_from};
 use dem_experiments::direct_shear::{run_direct_shear, DirectShearCli, NAME};
 use dem_experiments::{run, Metric, Report};
-use std::path::PathBuf;
+mod common;
 
-fn dir(name: &str) -> PathBuf {
-    std::env::temp_dir().join(format!(
-        "direct-shear-cli-test-{}-{name}",
-        std::process::id()
-    ))
+fn dir(name: &str) -> std::path::PathBuf {
+    common::out_dir("direct_shear", name)
 }
 
 fn go(name: &str, extra: &[&str]) -> Report {
-    let out = dir(name);
-    let _ = std::fs::remove_dir_all(&out);
-    let mut args: Vec<String> = [
-        "direct_shear",
-        "--quiet",
-        "--fidelity",
-        "quick",
-        "--threads",
-        "1",
-        "--length",
-        "0.06",
-        "--out",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    args.push(out.display().to_string());
-    args.extend(extra.iter().map(|s| s.to_string()));
-    let cli: DirectShearCli = try_parse_from(args).expect("valid flags");
+    let mut args = vec!["--length", "0.09"];
+    args.extend_from_slice(extra);
+    let cli: DirectShearCli =
+        try_parse_from(common::quick_args("direct_shear", name, &args)).expect("valid flags");
     let path = run(NAME, &cli.common, |exp| run_direct_shear(exp, &cli)).expect("the run succeeds");
     Report::read(path).unwrap()
 }
@@ -87,4 +71,24 @@ fn bad_flags_exit_2() {
         assert_eq!(clap_exit_code(&e), 2, "{flag} {value}");
         assert!(e.to_string().contains(value), "{e}");
     }
+}
+
+/// `--checkpoint-every 0.1` while shearing (0.59 s of shear on the 90 mm box), then `--resume` from a middle checkpoint: the
+/// metrics and `shear_stress.csv` are the same bits as the run that wrote the checkpoints.
+#[test]
+fn resumed_shear_gives_the_same_bits() {
+    let full = go("ckpt-full", &["--checkpoint-every", "0.1"]);
+    let mut ckpts: Vec<&String> = full
+        .files
+        .iter()
+        .filter(|f| f.contains("checkpoint"))
+        .collect();
+    ckpts.sort();
+    assert!(ckpts.len() >= 2, "{:?}", full.files);
+    let middle = dir("ckpt-full").join(ckpts[ckpts.len() / 2]);
+    let resumed = go("ckpt-resumed", &["--resume", middle.to_str().unwrap()]);
+    assert_eq!(full.metrics, resumed.metrics);
+    assert_eq!(full.steps, resumed.steps);
+    let csv = |d: &str| std::fs::read(dir(d).join("shear_stress.csv")).unwrap();
+    assert_eq!(csv("ckpt-full"), csv("ckpt-resumed"));
 }
