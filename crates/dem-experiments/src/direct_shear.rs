@@ -26,12 +26,12 @@
 
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result, ResultExt};
-use crate::experiment::{run_inputs, CheckpointSchedule, Experiment};
+use crate::experiment::{start_protocol, CheckpointSchedule, Experiment};
 use crate::lab_scene::{
     corn_world, fill_corn_local, window_mean, CornWorld, FillOutcome, LOOSE_HEIGHT_FACTOR,
 };
 use crate::materials::BulkMaterial;
-use crate::output::{LinePlot, Progress};
+use crate::output::LinePlot;
 use crate::report::Report;
 use crate::validate::parse_positive;
 use dem::dem_clump::builtin::CORN_WIDTH;
@@ -283,18 +283,8 @@ pub fn shear_test(
     let walls = build_box(&mut w, &geometry, p.against, mats.steel, plate_mat)?;
     let bulk = fill_bulk_density(material);
     let mass = bulk * l * fill_h * material.depth;
-    let inputs = exp
-        .as_deref()
-        .map(|e| run_inputs(e.common(), &(material, p)))
-        .unwrap_or_default();
-    let resumed = match exp.as_deref() {
-        Some(e) => e.resume::<dem_core::D2, _, Shearing>(&inputs)?,
-        None => None,
-    };
-    let progress = match exp.as_deref() {
-        Some(e) => e.progress(3, "filling"),
-        None => Progress::hidden(3),
-    };
+    let (inputs, resumed, progress) =
+        start_protocol::<dem_core::D2, _, Shearing>(exp.as_deref(), &(material, p), 3, "filling")?;
     let fill = match &resumed {
         Some(r) => r.protocol.fill,
         None => fill_corn_local(

@@ -318,6 +318,32 @@ pub struct Resumed<D: Dim, H: Serialize + DeserializeOwned, P> {
     pub protocol: P,
 }
 
+/// What [`start_protocol`] gives: the resume key, the checkpoint to continue from, the progress bar.
+pub type ProtocolStart<D, H, P> = (String, Option<Resumed<D, H, P>>, Progress);
+
+/// The start of a library test that may run under a program or silently (`exp` = `None`, as the
+/// calibration calls it): the resume key of its inputs `key` ([`run_inputs`]; empty without an
+/// experiment), the checkpoint to continue from (only with an experiment given `--resume`), and a
+/// progress bar of `total` steps showing `message` (hidden without an experiment).
+pub fn start_protocol<D, H, P>(
+    exp: Option<&Experiment>,
+    key: &impl std::fmt::Debug,
+    total: u64,
+    message: &str,
+) -> Result<ProtocolStart<D, H, P>>
+where
+    D: Dim,
+    H: Serialize + DeserializeOwned,
+    P: DeserializeOwned,
+{
+    let Some(e) = exp else {
+        return Ok((String::new(), None, Progress::hidden(total)));
+    };
+    let inputs = run_inputs(e.common(), key);
+    let resumed = e.resume::<D, H, P>(&inputs)?;
+    Ok((inputs, resumed, e.progress(total, message)))
+}
+
 /// The inputs that determine a run, as text, for [`Experiment::save_checkpoint`] and
 /// [`Experiment::resume`]: `program` (a program's own flags, `Debug`-formatted) with the common flags that
 /// do not change the results (`--out`, `--threads`, `--quiet`, `--checkpoint-every`, `--resume`) left out.

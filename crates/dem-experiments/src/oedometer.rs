@@ -20,10 +20,10 @@
 
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result, ResultExt};
-use crate::experiment::{run_inputs, CheckpointSchedule, Experiment};
+use crate::experiment::{start_protocol, CheckpointSchedule, Experiment};
 use crate::lab_scene::{corn_world, fill_corn_local, CornWorld, FillOutcome, LOOSE_HEIGHT_FACTOR};
 use crate::materials::BulkMaterial;
-use crate::output::{LinePlot, Progress};
+use crate::output::LinePlot;
 use crate::report::Report;
 use crate::validate::parse_positive;
 use dem::dem_clump::builtin::CORN_WIDTH;
@@ -237,18 +237,8 @@ pub fn oedometer_test(
     }
     let floor = 0;
     let bulk = fill_bulk_density(material);
-    let inputs = exp
-        .as_deref()
-        .map(|e| run_inputs(e.common(), &(material, p)))
-        .unwrap_or_default();
-    let resumed = match exp.as_deref() {
-        Some(e) => e.resume::<dem_core::D2, _, Loading>(&inputs)?,
-        None => None,
-    };
-    let progress = match exp.as_deref() {
-        Some(e) => e.progress(1, "filling"),
-        None => Progress::hidden(1),
-    };
+    let (inputs, resumed, progress) =
+        start_protocol::<dem_core::D2, _, Loading>(exp.as_deref(), &(material, p), 1, "filling")?;
     let fill = match &resumed {
         Some(r) => r.protocol.fill,
         None => fill_corn_local(

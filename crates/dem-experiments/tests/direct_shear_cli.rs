@@ -78,14 +78,8 @@ fn bad_flags_exit_2() {
 #[test]
 fn resumed_shear_gives_the_same_bits() {
     let full = go("ckpt-full", &["--checkpoint-every", "0.1"]);
-    let mut ckpts: Vec<&String> = full
-        .files
-        .iter()
-        .filter(|f| f.contains("checkpoint"))
-        .collect();
-    ckpts.sort();
-    assert!(ckpts.len() >= 2, "{:?}", full.files);
-    let middle = dir("ckpt-full").join(ckpts[ckpts.len() / 2]);
+    let middle_name = common::middle_checkpoint(&full);
+    let middle = dir("ckpt-full").join(&middle_name);
     let resumed = go("ckpt-resumed", &["--resume", middle.to_str().unwrap()]);
     assert_eq!(full.metrics, resumed.metrics);
     assert_eq!(full.steps, resumed.steps);

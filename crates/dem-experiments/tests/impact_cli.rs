@@ -173,15 +173,9 @@ fn sliding_disc_and_checkpoint_resume() {
             "0.2",
         ],
     );
-    let mut ckpts: Vec<&String> = full
-        .files
-        .iter()
-        .filter(|f| f.contains("checkpoint"))
-        .collect();
-    ckpts.sort();
-    assert!(ckpts.len() >= 2, "{:?}", full.files);
+    let middle_name = common::middle_checkpoint(&full);
     // a checkpoint in the middle of the run (World state and loop state, restored)
-    let file = dir("ckpt").join(ckpts[ckpts.len() / 2]);
+    let file = dir("ckpt").join(&middle_name);
     let resumed = impact(
         "resumed",
         &[

@@ -93,14 +93,8 @@ fn resumed_run_gives_the_same_bits() {
         run(NAME, &cli.common, |exp| run_oedometer(exp, &cli))
     };
     let full = Report::read(go("full", &["--checkpoint-every", "0.02"]).unwrap()).unwrap();
-    let mut ckpts: Vec<&String> = full
-        .files
-        .iter()
-        .filter(|f| f.contains("checkpoint"))
-        .collect();
-    ckpts.sort();
-    assert!(ckpts.len() >= 2, "{:?}", full.files);
-    let middle = base.join("full").join(ckpts[ckpts.len() / 2]);
+    let middle_name = common::middle_checkpoint(&full);
+    let middle = base.join("full").join(&middle_name);
     let m = middle.display().to_string();
     let resumed = Report::read(go("resumed", &["--resume", &m]).unwrap()).unwrap();
     assert_eq!(full.metrics, resumed.metrics);

@@ -1,5 +1,8 @@
 //! What the CLI tests share: a fresh output directory per test and the flags of a quiet, quick,
 //! single-threaded run, so each test states only what it changes.
+//!
+//! Each test binary includes this module and uses a part of it.
+#![allow(dead_code)]
 
 use std::path::PathBuf;
 
@@ -28,4 +31,17 @@ pub fn quick_args(program: &str, name: &str, extra: &[&str]) -> Vec<String> {
     args.push(out.display().to_string());
     args.extend(extra.iter().map(|s| s.to_string()));
     args
+}
+
+/// The middle one (in name order, which is step order) of the checkpoint files a report lists; the
+/// test fails unless there are at least two, so a resume from it continues a run that went on.
+pub fn middle_checkpoint(report: &dem_experiments::Report) -> String {
+    let mut ckpts: Vec<&String> = report
+        .files
+        .iter()
+        .filter(|f| f.contains("checkpoint"))
+        .collect();
+    ckpts.sort();
+    assert!(ckpts.len() >= 2, "{:?}", report.files);
+    ckpts[ckpts.len() / 2].clone()
 }
