@@ -145,67 +145,17 @@ fn rope_is_tension_only_and_winch_lifts() {
 /// carries the same force, checked too).
 #[test]
 fn servo_wall_holds_target_stress_on_a_bed() {
-    let mut mats = MaterialTable::new();
-    let m = mats.add(material(1e5, 0.3, 0.5)).unwrap();
-    let cfg = WorldConfig::<D2> {
-        depth: 0.01,
-        local_damping: Some(LocalDamping::new(0.7).unwrap()),
-        ..WorldConfig::zero_gravity()
-    };
-    let mut w = World::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
-    let r = 0.005;
-    let width = 8.0 * r;
     use glam::DVec2;
-    let floor = w
-        .add_wall(Wall::new(
-            WallShape::plane(DVec2::ZERO, DVec2::Y).unwrap(),
-            m,
-        ))
-        .unwrap();
-    w.add_wall(Wall::new(
-        WallShape::plane(DVec2::ZERO, DVec2::X).unwrap(),
-        m,
-    ))
-    .unwrap();
-    w.add_wall(Wall::new(
-        WallShape::plane(DVec2::new(width, 0.0), -DVec2::X).unwrap(),
-        m,
-    ))
-    .unwrap();
-    let top = w
-        .add_wall(Wall::new(
-            WallShape::plane(DVec2::new(0.0, 8.0 * r + 5e-4), -DVec2::Y).unwrap(),
-            m,
-        ))
-        .unwrap();
-    for i in 0..4 {
-        for j in 0..4 {
-            let x = DVec2::new(r + 2.0 * r * i as f64, r + 2.0 * r * j as f64);
-            w.add_ball(x, DVec2::ZERO, r, m).unwrap();
-        }
-    }
-    let stress = 1e4;
-    let area = width * 0.01;
-    let servo = Servo::new(
-        vec![WallRef::Plain(top)],
-        -DVec2::Y,
-        ServoTarget::Stress { stress, area },
-        0.05,
-    )
-    .unwrap();
-    w.add_servo(servo).unwrap();
-    w.run(10_000).unwrap();
-    let target = stress * area;
-    let mut worst: f64 = 0.0;
-    for _ in 0..2000 {
-        w.step().unwrap();
-        let top_f = w.servos()[0].measured;
-        let floor_f = -w.walls[floor].force.y;
-        worst = worst
-            .max(((top_f - target) / target).abs())
-            .max(((floor_f - target) / target).abs());
-    }
-    assert!(worst < 0.01, "servo error {worst:e} (target {target} N)");
+    let (worst, _) = servo_bed(|w, m, _, y| {
+        let top = w
+            .add_wall(Wall::new(
+                WallShape::plane(DVec2::new(0.0, y), -DVec2::Y).unwrap(),
+                m,
+            ))
+            .unwrap();
+        vec![WallRef::Plain(top)]
+    });
+    assert!(worst < 0.01, "servo error {worst:e}");
 }
 
 /// The 4 x 4 disc bed of `servo_wall_holds_target_stress_on_a_bed` with its top made of

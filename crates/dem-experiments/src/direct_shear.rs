@@ -28,7 +28,8 @@ use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result, ResultExt};
 use crate::experiment::{start_protocol, CheckpointSchedule, Experiment};
 use crate::lab_scene::{
-    corn_world, fill_corn_local, window_mean, CornWorld, FillOutcome, LOOSE_HEIGHT_FACTOR,
+    corn_world, fill_bulk_density, fill_corn_local, window_mean, CornWorld, FillOutcome,
+    LOOSE_HEIGHT_FACTOR,
 };
 use crate::materials::BulkMaterial;
 use crate::output::LinePlot;
@@ -444,13 +445,6 @@ pub fn shear_test(
 
 /// Consolidation time under the servo before shearing, s.
 pub const CONSOLIDATION_S: f64 = 0.3;
-
-/// The bulk density the box is filled at, kg/m^3: the material's measured one (778 for corn).
-fn fill_bulk_density(material: &BulkMaterial) -> f64 {
-    material
-        .target("bulk_density_kg_per_m3")
-        .map_or(778.0, |t| t.value)
-}
 
 /// Runs the program: the body of `main`.
 pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Report> {

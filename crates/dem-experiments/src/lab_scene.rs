@@ -112,6 +112,14 @@ pub fn corn_world(
 /// one grain short for some seeds).
 pub const LOOSE_HEIGHT_FACTOR: f64 = 3.0;
 
+/// The bulk density the shear box and the oedometer are filled at, kg/m^3: the material's measured
+/// one (778 for corn).
+pub fn fill_bulk_density(material: &BulkMaterial) -> f64 {
+    material
+        .target("bulk_density_kg_per_m3")
+        .map_or(778.0, |t| t.value)
+}
+
 /// What [`fill_corn_local`] did.
 #[derive(Copy, Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FillOutcome {

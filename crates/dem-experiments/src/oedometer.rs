@@ -21,7 +21,9 @@
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result, ResultExt};
 use crate::experiment::{start_protocol, CheckpointSchedule, Experiment};
-use crate::lab_scene::{corn_world, fill_corn_local, CornWorld, FillOutcome, LOOSE_HEIGHT_FACTOR};
+use crate::lab_scene::{
+    corn_world, fill_bulk_density, fill_corn_local, CornWorld, FillOutcome, LOOSE_HEIGHT_FACTOR,
+};
 use crate::materials::BulkMaterial;
 use crate::output::LinePlot;
 use crate::report::Report;
@@ -391,13 +393,6 @@ pub fn oedometer_test(
         dt,
         wall_seconds: clock.elapsed().as_secs_f64(),
     })
-}
-
-/// The bulk density the cylinder is filled at, kg/m^3: the material's measured one (778 for corn).
-fn fill_bulk_density(material: &BulkMaterial) -> f64 {
-    material
-        .target("bulk_density_kg_per_m3")
-        .map_or(778.0, |t| t.value)
 }
 
 /// Runs the program: the body of `main`.
