@@ -7,6 +7,22 @@ use dem::{AxisConstraint, Body, Rope, Servo, ServoTarget, WallRef};
 use dem_integrator::RigidBody;
 use glam::{DQuat, DVec3};
 
+/// The ledger closes within `bound` at the coarse step and at least 0.35 times better at a
+/// quarter of it (first order in dt: 0.25, with room for the scene's own noise).
+fn assert_first_order_closure(coarse: &EnergyLedger, fine: &EnergyLedger, bound: f64) {
+    assert!(
+        coarse.closure_error < bound,
+        "closure {:e}",
+        coarse.closure_error
+    );
+    assert!(
+        fine.closure_error < 0.35 * coarse.closure_error,
+        "closure {:e} -> {:e}",
+        coarse.closure_error,
+        fine.closure_error
+    );
+}
+
 fn empty<D: Dim>() -> World<D, LinearSpringDashpot> {
     let mut mats = MaterialTable::new();
     mats.add(material(1e5, 0.0, 1.0)).unwrap();
@@ -622,17 +638,7 @@ fn pendulum_on_a_damped_rope_closes_the_ledger() {
         coarse.kinetic_bodies + coarse.potential.abs() > 0.01,
         "still swinging"
     );
-    assert!(
-        coarse.closure_error < 1e-3,
-        "closure {:e}",
-        coarse.closure_error
-    );
-    assert!(
-        fine.closure_error < 0.35 * coarse.closure_error,
-        "closure {:e} -> {:e}",
-        coarse.closure_error,
-        fine.closure_error
-    );
+    assert_first_order_closure(&coarse, &fine, 1e-3);
     eprintln!(
         "damped rope pendulum: still: dissipated {d} J; swinging: closure {:e} -> {:e}",
         coarse.closure_error, fine.closure_error
@@ -680,17 +686,7 @@ fn constrained_body_winch_and_loads_close_the_ledger() {
         "winch work {}",
         coarse.work_external
     );
-    assert!(
-        coarse.closure_error < 5e-3,
-        "closure {:e}",
-        coarse.closure_error
-    );
-    assert!(
-        fine.closure_error < 0.35 * coarse.closure_error,
-        "closure {:e} -> {:e}",
-        coarse.closure_error,
-        fine.closure_error
-    );
+    assert_first_order_closure(&coarse, &fine, 5e-3);
     eprintln!(
         "winch + constraints: external work {:.3} J, closure {:e} -> {:e}",
         coarse.work_external, coarse.closure_error, fine.closure_error
@@ -755,17 +751,7 @@ fn body_with_a_mesh_hit_by_a_ball_closes_the_ledger() {
         coarse.work_walls, 0.0,
         "the walls of a dynamic body do no external work"
     );
-    assert!(
-        coarse.closure_error < 1.5e-2,
-        "closure {:e}",
-        coarse.closure_error
-    );
-    assert!(
-        fine.closure_error < 0.35 * coarse.closure_error,
-        "closure {:e} -> {:e}",
-        coarse.closure_error,
-        fine.closure_error
-    );
+    assert_first_order_closure(&coarse, &fine, 1.5e-2);
     eprintln!(
         "ball on a hanging body: closure {:e} -> {:e}",
         coarse.closure_error, fine.closure_error
