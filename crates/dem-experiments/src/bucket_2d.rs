@@ -45,6 +45,7 @@
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result, ResultExt};
 use crate::experiment::Experiment;
+use crate::heap::surface_profile;
 use crate::lab::{Lab, SettleCriteria};
 use crate::materials::BulkMaterial;
 use crate::output::vtk::{CellTag, PolyMesh};
@@ -239,18 +240,14 @@ pub struct DragSeries {
 /// The bed's free surface height at x (m): the highest grain top in each 20 mm column, the median over
 /// the columns between `x0` and `x1`.
 fn surface_height(p: &ParticleSet<D2>, x0: f64, x1: f64) -> f64 {
-    let bin = 0.02;
-    let n = ((x1 - x0) / bin).ceil().max(1.0) as usize;
-    let mut top = vec![f64::NEG_INFINITY; n];
-    for i in 0..p.len() {
-        let x = p.position[i].x;
-        if x < x0 || x >= x1 {
-            continue;
-        }
-        let k = (((x - x0) / bin) as usize).min(n - 1);
-        top[k] = top[k].max(p.position[i].y + p.radius[i]);
-    }
-    let mut t: Vec<f64> = top.into_iter().filter(|v| v.is_finite()).collect();
+    let tops: Vec<(f64, f64)> = (0..p.len())
+        .filter(|&i| (x0..x1).contains(&p.position[i].x))
+        .map(|i| (p.position[i].x - x0, p.position[i].y + p.radius[i]))
+        .collect();
+    let mut t: Vec<f64> = surface_profile(&tops, 0.02)
+        .into_iter()
+        .map(|(_, h)| h)
+        .collect();
     if t.is_empty() {
         return 0.0;
     }
