@@ -162,9 +162,7 @@ impl<D: Dim> ClumpSet<D> {
         self.offsets.extend_from_slice(&props.body_offsets);
         self.start.push(self.offsets.len() as u32);
         self.first_id.push(first);
-        let l = props.bounding_radius();
-        self.contact_mass
-            .push(1.0 / (1.0 / props.mass + l * l / props.min_principal_inertia()));
+        self.contact_mass.push(props.min_contact_mass());
         self.bodies.push(body);
         self.damp_force.push(D::Vector::ZERO);
         self.damp_torque.push(D::AngVector::ZERO);

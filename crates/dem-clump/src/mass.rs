@@ -281,6 +281,48 @@ impl<D: ClumpDim> MassProperties<D> {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// A lower bound of the effective mass of any contact on the clump, kg: the mass
+    /// `1 / (1/M + v . I^-1 v)`, `v = c x n`, that a unit force along `n` at the contact point
+    /// `c` (relative to the centre of mass) accelerates, minimised over every point of the
+    /// surface and every direction. Two facts bound `v`: `|v| <= |c| <= l` (the
+    /// [`bounding_radius`]), and its component along principal axis `k` is at most `d_k`, the
+    /// largest distance of a surface point from that axis (over the members: distance of the
+    /// centre from the axis + radius). The largest `sum_k v_k^2 / I_k` under both is found by
+    /// giving `v_k^2 = min(d_k^2, what is left of l^2)` to the axes in ascending order of `I_k`.
+    /// In 2D (one axis) and for one sphere this is `1 / (1/M + l^2 / I_min)`; for elongated 3D
+    /// clumps it is several times larger (the long axis has a small moment but a short lever).
+    /// The stable time step uses it.
+    ///
+    /// [`bounding_radius`]: MassProperties::bounding_radius
+    pub fn min_contact_mass(&self) -> f64 {
+        let inertia = D::ang_to_3d(self.principal_inertia);
+        let mut axes: Vec<(f64, f64)> = (0..3)
+            .filter(|&k| inertia[k] > 0.0) // 2D: only the z axis rotates
+            .map(|k| {
+                let d = self
+                    .body_offsets
+                    .iter()
+                    .zip(&self.radii)
+                    .map(|(o, r)| {
+                        let o = D::to_3d(*o);
+                        (o.length_squared() - o[k] * o[k]).max(0.0).sqrt() + r
+                    })
+                    .fold(0.0, f64::max);
+                (inertia[k], d)
+            })
+            .collect();
+        axes.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let l = self.bounding_radius();
+        let mut left = l * l;
+        let mut lever2_over_i = 0.0;
+        for (ik, d) in axes {
+            let v2 = (d * d).min(left);
+            lever2_over_i += v2 / ik;
+            left -= v2;
+        }
+        1.0 / (1.0 / self.mass + lever2_over_i)
+    }
+
     /// Largest distance from the centre of mass to a member's surface, m.
     pub fn bounding_radius(&self) -> f64 {
         use dem_core::VecOps;

@@ -261,3 +261,96 @@ fn bad_templates_name_the_problem() {
     assert!(t.mass_properties(-1.0, 1.0, MassMethod::Union).is_err());
     assert!(t.mass_properties(1.0, 0.0, MassMethod::Union).is_err());
 }
+
+/// `min_contact_mass` bounds `1 / (1/M + (c x n) . I^-1 (c x n))` from below over the surface:
+/// checked against 20000 sampled surface points and directions on each gravel template and the
+/// corn (all above the bound; 1e-12 relative slack). One sphere has the closed form `M / 3.5`
+/// (`|c x n| <= r`, `I = 2/5 M r^2`), which sampling reaches within 1 %, and three aligned
+/// spheres of radius `r` `1 / (1/M + r^2/I_1 + 8 r^2/I_2)` (the lever `3 r` split as `r` along
+/// the rod axis and the rest across), which is above the old `1 / (1/M + l^2 / I_min)`.
+#[test]
+fn min_contact_mass_is_a_lower_bound_with_known_values() {
+    fn sampled_min<D: crate::ClumpDim>(p: &MassProperties<D>) -> f64 {
+        let inertia = D::ang_to_3d(p.principal_inertia);
+        let mut x = 0x9e3779b97f4a7c15u64;
+        let mut unit = || {
+            // xorshift, then a point on the unit sphere (or circle in 2D)
+            let mut next = || {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+            };
+            loop {
+                let v = DVec3::new(next(), next(), if D::N == 3 { next() } else { 0.0 });
+                if v.length_squared() > 1e-6 && v.length_squared() <= 1.0 {
+                    return v.normalize();
+                }
+            }
+        };
+        let mut best = f64::INFINITY;
+        for i in 0..20000 {
+            let m = i % p.radii.len();
+            let c = D::to_3d(p.body_offsets[m]) + unit() * p.radii[m];
+            let v = c.cross(unit());
+            let q: f64 = (0..3)
+                .filter(|&k| inertia[k] > 0.0)
+                .map(|k| v[k] * v[k] / inertia[k])
+                .sum();
+            best = best.min(1.0 / (1.0 / p.mass + q));
+        }
+        best
+    }
+    for t in [
+        builtin::gravel_elongated(),
+        builtin::gravel_pyramid(),
+        builtin::gravel_flat(),
+        builtin::gravel_sphere(),
+    ] {
+        let p = t.mass_properties(1518.0, 1.0, MassMethod::Union).unwrap();
+        let (bound, seen) = (p.min_contact_mass(), sampled_min(&p));
+        assert!(
+            seen >= bound * (1.0 - 1e-12),
+            "{}: {seen} < {bound}",
+            t.name()
+        );
+    }
+    let corn = builtin::corn()
+        .mass_properties(855.0, 1.0, MassMethod::Union)
+        .unwrap();
+    let l = corn.bounding_radius();
+    let old = 1.0 / (1.0 / corn.mass + l * l / corn.min_principal_inertia());
+    assert!(
+        rel(corn.min_contact_mass(), old) < 1e-14,
+        "2D keeps l^2 / I"
+    );
+    assert!(sampled_min(&corn) >= corn.min_contact_mass() * (1.0 - 1e-12));
+
+    let one = ClumpTemplate::<D3>::new("s", vec![DVec3::ZERO], vec![0.01]).unwrap();
+    let p = one.mass_properties(1000.0, 1.0, MassMethod::Union).unwrap();
+    assert!(rel(p.min_contact_mass(), p.mass / 3.5) < 1e-13);
+    assert!(rel(sampled_min(&p), p.mass / 3.5) < 1e-2);
+
+    let r = 0.01;
+    let rod = ClumpTemplate::<D3>::new(
+        "rod",
+        vec![
+            DVec3::new(-2.0 * r, 0.0, 0.0),
+            DVec3::ZERO,
+            DVec3::new(2.0 * r, 0.0, 0.0),
+        ],
+        vec![r; 3],
+    )
+    .unwrap();
+    let p = rod.mass_properties(1000.0, 1.0, MassMethod::Union).unwrap();
+    let (i1, i2) = (p.principal_inertia[0], p.principal_inertia[1]);
+    let expect = 1.0 / (1.0 / p.mass + r * r / i1 + 8.0 * r * r / i2);
+    assert!(rel(p.min_contact_mass(), expect) < 1e-12);
+    let old = 1.0 / (1.0 / p.mass + 9.0 * r * r / i1);
+    assert!(
+        p.min_contact_mass() > 3.0 * old,
+        "{} vs {old}",
+        p.min_contact_mass()
+    );
+    assert!(sampled_min(&p) >= p.min_contact_mass() * (1.0 - 1e-12));
+}

@@ -13,13 +13,17 @@
 //! **`--method funnel`** (gravel, 3D, section 6.1: "dropped from a given height through a funnel
 //! with a known diameter"): a steel cone (mesh wall; 2D: two segments) with outlet diameter
 //! `--outlet` (default 5 gravel sieve sizes, 95 mm), walls 60 deg from the horizontal, 3 outlet
-//! radii tall, its outlet `--drop-height` (default 150 mm) above the base; batches are generated
-//! inside the funnel's upper part (a cylinder of the outlet radius) and flow out. The next batch is
-//! released when every grain has left the funnel, or after 1 s (a heap reaching the outlet ends
-//! the pour: the batches left are not released). The paper gives neither the funnel's size nor
-//! its height: these are our choices.
+//! radii tall, its outlet `--drop-height` (default 150 mm) above the base; batches of 20 grains
+//! are generated inside the funnel's upper part (a cylinder of the outlet radius) and flow out. The next batch is released when every grain has left the funnel, or after 1 s (a heap
+//! reaching the outlet ends the pour: the batches left are not released). The paper gives neither
+//! the funnel's size nor its height: these are our choices.
 //!
-//! After the last batch the heap settles (speed < 5 mm/s). Surface points: every member's top
+//! After the last batch the heap settles. Drop: speed < 5 mm/s (at most 5 s). Funnel: a 3D gravel
+//! heap creeps at 1-2 cm/s for seconds (local damping does not act on a steady creep), and a
+//! sphere that rolled off across the base rolls on, so only grains within the *reach* count (the
+//! radius of a 20-degree cone of the charge's bulk volume, solid / 0.6: well outside a heap of the
+//! gravel's 41 deg) and the heap is settled at 1 cm/s or stopped after 2 s; grains beyond the
+//! reach are not part of the heap. Surface points: every member's top
 //! (centre height + radius) at signed distance `s` from the heap axis (2D `x`; 3D the radial
 //! distance signed by `x`), binned by one grain size; flanks between 15 % and 85 % of the heap
 //! height (toe and crest excluded).
@@ -270,16 +274,46 @@ where
             break; // the heap reached the outlet
         }
     }
-    let crit = SettleCriteria {
-        min_time: 0.2,
-        ..SettleCriteria::default()
+    let crit = match funnel {
+        // a 3D gravel heap creeps at 1-2 cm/s for seconds (local damping does not act on a
+        // steady creep): settled at 1 cm/s, or stopped after 2 s
+        Some(_) => SettleCriteria {
+            speed: 0.01,
+            min_time: 0.2,
+            max_time: 2.0,
+            ..SettleCriteria::default()
+        },
+        None => SettleCriteria {
+            min_time: 0.2,
+            ..SettleCriteria::default()
+        },
     };
-    let out = lab.settle(&crit, |w| hook(w))?;
-    let mut pts = surface_points(&lab.world.particles);
-    if funnel.is_some() {
-        // grains still in the funnel are not part of the heap
-        pts.retain(|&(_, top)| top < p.drop_height);
-    }
+    let (out, pts) = if funnel.is_some() {
+        // the heap's reach: the radius of a cone of the charge's bulk volume (solid / 0.6) at
+        // 20 deg, well outside a heap of the gravel's 41 deg; grains beyond it rolled away
+        let solid: f64 = lab
+            .world
+            .clumps()
+            .bodies()
+            .iter()
+            .map(|b| b.mass)
+            .sum::<f64>()
+            / lab.particle_density();
+        let bulk_volume = solid / 0.6;
+        let reach = if D::N == 2 {
+            (bulk_volume / bulk.depth / 20f64.to_radians().tan()).sqrt()
+        } else {
+            (3.0 * bulk_volume / (std::f64::consts::PI * 20f64.to_radians().tan())).cbrt()
+        };
+        let out = lab.settle_near_axis(&crit, reach, |w| hook(w))?;
+        let mut pts = surface_points(&lab.world.particles);
+        // grains still in the funnel and grains that rolled away are not part of the heap
+        pts.retain(|&(s, top)| top < p.drop_height && s.abs() <= reach);
+        (out, pts)
+    } else {
+        let out = lab.settle(&crit, |w| hook(w))?;
+        (out, surface_points(&lab.world.particles))
+    };
     let profile = surface_profile(&pts, g);
     let fit = fit_flanks(&profile, 0.15, 0.85)?;
     let outcome = ReposeOutcome {

@@ -646,7 +646,7 @@ impl Calibration {
     }
 }
 
-fn sem_over_slope(at: &Stats, slope: f64) -> Option<f64> {
+pub(crate) fn sem_over_slope(at: &Stats, slope: f64) -> Option<f64> {
     at.sem()
         .filter(|_| slope.is_finite() && slope != 0.0)
         .map(|u| u / slope.abs())
@@ -1125,7 +1125,8 @@ pub struct CalibrateCli {
     /// The flags every program takes.
     #[command(flatten)]
     pub common: CommonArgs,
-    /// The material: corn (2D; gravel, 3D, is not calibrated yet).
+    /// The material: corn (2D, Table 1) or gravel (3D, Table 3: density and the funnel angle of
+    /// repose only; see the module `calibrate_gravel`).
     #[arg(long, value_enum, default_value_t = LabMaterial::Corn)]
     pub material: LabMaterial,
     /// Seeds each macro property is measured over [default: 2 quick, 3 standard, 5 paper].
@@ -1166,6 +1167,10 @@ pub struct CalibrateCli {
     /// Target material-glass friction angle, deg [default: 12].
     #[arg(long, value_name = "DEG", value_parser = parse_positive)]
     pub target_glass_angle: Option<f64>,
+    /// Target angle of repose, deg (gravel only: the friction is calibrated to it) [default:
+    /// Table 3's 41].
+    #[arg(long, value_name = "DEG", value_parser = parse_positive)]
+    pub target_repose_angle: Option<f64>,
     /// Relative tolerance of the stiffness step on the modulus.
     #[arg(long, default_value_t = 0.02, value_parser = parse_positive)]
     pub modulus_tolerance: f64,
@@ -1255,6 +1260,7 @@ impl CalibrateCli {
         t.confined_modulus = self.target_confined_modulus.unwrap_or(t.confined_modulus);
         t.steel_angle_deg = self.target_steel_angle.unwrap_or(t.steel_angle_deg);
         t.glass_angle_deg = self.target_glass_angle.unwrap_or(t.glass_angle_deg);
+        t.repose_angle_deg = self.target_repose_angle.unwrap_or(t.repose_angle_deg);
         t
     }
 
@@ -1270,7 +1276,7 @@ impl CalibrateCli {
     }
 }
 
-fn write_text(exp: &mut Experiment, file: &str, text: &str) -> Result<()> {
+pub(crate) fn write_text(exp: &mut Experiment, file: &str, text: &str) -> Result<()> {
     crate::output::write_atomic(&exp.path(file), |w| w.write_all(text.as_bytes()))?;
     exp.record_file(file);
     Ok(())
@@ -1281,9 +1287,7 @@ pub fn run_calibrate(exp: &mut Experiment, cli: &CalibrateCli) -> Result<Report>
     exp.common()
         .dim_among(cli.material.dim(), &[cli.material.dim()])?;
     if cli.material == LabMaterial::Gravel {
-        return Err(ExperimentError::impossible(
-            "calibrate --material gravel: the 3D calibration (Table 3) is not implemented yet; corn (2D) is",
-        ));
+        return crate::calibrate_gravel::run_calibrate_gravel(exp, cli);
     }
     if exp.common().resume.is_some() || exp.common().checkpoint_every.is_some() {
         return Err(ExperimentError::impossible(

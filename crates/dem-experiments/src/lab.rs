@@ -300,9 +300,38 @@ impl<D: LabDim> Lab<D> {
     /// Steps until no clump or free particle moves faster than `c.speed` (after at least
     /// `c.min_time`), or `c.max_time` has passed, checking every `c.check_every` steps; `hook`
     /// runs after each chunk (progress bars, checkpoints) and may stop the run with an error.
-    pub fn settle<F>(&mut self, c: &SettleCriteria, mut hook: F) -> Result<SettleOutcome>
+    pub fn settle<F>(&mut self, c: &SettleCriteria, hook: F) -> Result<SettleOutcome>
     where
         F: FnMut(&mut World<D, LinearSpringDashpot>) -> Result<()>,
+    {
+        self.settle_by(c, max_speed, hook)
+    }
+
+    /// [`Lab::settle`] counting only the clumps and free particles whose centre lies within
+    /// `radius` (m) of the vertical axis through the origin: a heap settles while a grain that
+    /// rolled off across the floor (a sphere on a plane rolls on: nothing damps a steady roll)
+    /// still moves.
+    pub fn settle_near_axis<F>(
+        &mut self,
+        c: &SettleCriteria,
+        radius: f64,
+        hook: F,
+    ) -> Result<SettleOutcome>
+    where
+        F: FnMut(&mut World<D, LinearSpringDashpot>) -> Result<()>,
+    {
+        self.settle_by(c, |w| max_speed_near_axis(w, radius), hook)
+    }
+
+    fn settle_by<F, S>(
+        &mut self,
+        c: &SettleCriteria,
+        speed: S,
+        mut hook: F,
+    ) -> Result<SettleOutcome>
+    where
+        F: FnMut(&mut World<D, LinearSpringDashpot>) -> Result<()>,
+        S: Fn(&World<D, LinearSpringDashpot>) -> f64,
     {
         let (t0, s0) = (self.world.time(), self.world.steps());
         let mut settled = false;
@@ -310,7 +339,7 @@ impl<D: LabDim> Lab<D> {
         loop {
             self.world.run(c.check_every.max(1)).map_err(sim_err)?;
             hook(&mut self.world)?;
-            vmax = max_speed(&self.world);
+            vmax = speed(&self.world);
             let t = self.world.time() - t0;
             if vmax <= c.speed && t >= c.min_time {
                 settled = true;
@@ -429,6 +458,33 @@ pub fn max_speed<D: Dim, L: ContactLaw<D>>(world: &World<D, L>) -> f64 {
         .fold(free, f64::max)
 }
 
+/// Horizontal distance of `x` from the vertical axis through the origin, m (2D: `|x|`).
+pub fn distance_from_axis<D: Dim>(x: D::Vector) -> f64 {
+    let x = D::to_3d(x);
+    if D::N == 2 {
+        x.x.abs()
+    } else {
+        x.x.hypot(x.y)
+    }
+}
+
+/// [`max_speed`] over the clumps and free particles whose centre is within `radius` (m) of the
+/// vertical axis through the origin ([`distance_from_axis`]), m/s.
+pub fn max_speed_near_axis<D: Dim, L: ContactLaw<D>>(world: &World<D, L>, radius: f64) -> f64 {
+    let p = &world.particles;
+    let free = (0..p.len())
+        .filter(|&i| p.body[i] == NO_BODY && distance_from_axis::<D>(p.position[i]) <= radius)
+        .map(|i| p.velocity[i].length())
+        .fold(0.0, f64::max);
+    world
+        .clumps()
+        .bodies()
+        .iter()
+        .filter(|b| distance_from_axis::<D>(b.position) <= radius)
+        .map(|b| b.velocity.length())
+        .fold(free, f64::max)
+}
+
 /// Volume of the box `lo..hi`, m^3 (2D: area x `depth`).
 pub fn box_volume<D: Dim>(lo: D::Vector, hi: D::Vector, depth: f64) -> f64 {
     let v: f64 = (0..D::N).map(|k| hi.get(k) - lo.get(k)).product();
@@ -475,5 +531,35 @@ mod tests {
             ((bulk - expect) / expect).abs() < 1e-12,
             "{bulk} vs {expect}"
         );
+    }
+
+    /// `max_speed_near_axis` counts free particles and clumps by their centre's horizontal distance
+    /// from the vertical axis (3D: sqrt(x^2 + y^2), the height left out): a ball rolling at 1 m/s
+    /// 0.2 m out is seen within 0.25 m and not within 0.15 m; a ball at 0.1 m/s above the axis is.
+    #[test]
+    fn max_speed_near_axis_counts_by_horizontal_distance() {
+        let mut mats = MaterialTable::new();
+        let m = mats.add(Material::new("ball", 1000.0).unwrap()).unwrap();
+        let mut w =
+            World::<D3, _>::new(LinearSpringDashpot::new(), mats, WorldConfig::default()).unwrap();
+        w.add_ball(
+            DVec3::new(0.0, 0.0, 5.0),
+            DVec3::new(0.1, 0.0, 0.0),
+            0.01,
+            m,
+        )
+        .unwrap();
+        w.add_ball(
+            DVec3::new(0.12, 0.16, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+            0.01,
+            m,
+        )
+        .unwrap();
+        assert_eq!(max_speed(&w), 1.0);
+        assert_eq!(max_speed_near_axis(&w, 0.25), 1.0);
+        assert!((max_speed_near_axis(&w, 0.15) - 0.1).abs() < 1e-15);
+        assert!((distance_from_axis::<D3>(DVec3::new(0.12, 0.16, 7.0)) - 0.2).abs() < 1e-15);
+        assert_eq!(distance_from_axis::<D2>(DVec2::new(-0.3, 1.0)), 0.3);
     }
 }

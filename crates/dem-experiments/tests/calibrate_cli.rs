@@ -283,3 +283,25 @@ fn bad_flags_exit_2() {
         2
     );
 }
+
+/// `--material gravel` (Table 3: density and the funnel angle of repose, section 6.1) refuses the
+/// corn's flags it has no test for with exit 2 naming the flag, and wants a 3D container.
+#[test]
+fn gravel_refuses_the_corns_flags_with_exit_2() {
+    let out = std::env::temp_dir().join(format!("calibrate-cli-gravel-{}", std::process::id()));
+    let o = out.display().to_string();
+    for extra in [
+        &["--sweep"][..],
+        &["--target-friction-angle", "23"],
+        &["--shear-length", "0.1"],
+        &["--container", "0.1,0.1"],
+    ] {
+        let mut args = vec![NAME, "--quiet", "--out", &o, "--material", "gravel"];
+        args.extend_from_slice(extra);
+        let cli: CalibrateCli = try_parse_from(args).unwrap();
+        let e = run(NAME, &cli.common, |exp| run_calibrate(exp, &cli)).unwrap_err();
+        assert_eq!(e.exit_code(), 2, "{extra:?}: {e}");
+        assert!(e.to_string().contains(extra[0]), "{e}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

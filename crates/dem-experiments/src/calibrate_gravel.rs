@@ -1,0 +1,474 @@
+//! `calibrate --material gravel`: the 3D calibration of the crushed rock of the dragline
+//! (Coetzee & Els 2009, section 6.1, Table 3), by the paper's logic for gravel.
+//!
+//! The paper ran "the same calibration procedure as for the corn", with two differences it
+//! states: the shear box was too small for the rock, so the internal friction angle was not
+//! measured, and "the angle of repose is a good indication of the internal friction angle":
+//! the particle friction was varied "until the same angle was obtained" in a funnel test of the
+//! same size and mass as the experiment. Table 3 gives the calibrated parameters and the target
+//! angle only: the measured bulk density and confined modulus of the rock are not in the paper,
+//! and the exponent of the stiffness is lost in our copy ("1.75 10^? N/m").
+//!
+//! So the gravel calibration is:
+//! 1. **Density**: the bulk density of a settled fill of the gravel at Table 3's particle density
+//!    1518 kg/m^3 (one fill per seed, [`crate::bulk_density`] in 3D, no iteration: there is no
+//!    measured bulk density to iterate to; `--target-bulk-density` turns on the ratio iteration).
+//! 2. **Friction**: a root find on the particle friction for the funnel angle of repose
+//!    ([`crate::angle_of_repose`], `--method funnel`) of 41 deg (Table 3), bracketed from Table 3's
+//!    0.53 and refined by Brent's method ([`find_root`] with [`GRAVEL_ROOT`]: within 1 deg or a
+//!    bracket of 0.02, at most 6 measurements; a heap's angle scatters by a few degrees between
+//!    seeds, so a finer tolerance would chase noise).
+//! 3. **Check**: the angle of repose and the bulk density at the calibrated friction.
+//!
+//! The stiffness is not calibrated (no measured modulus): Table 3's value as we read it,
+//! 1.75e5 N/m ([`BulkMaterial::gravel`]), is used throughout and reported. The table written is
+//! Table 3: parameter, paper, ours, with the wall time of each step.
+
+use crate::angle_of_repose::{run_angle_of_repose_with, Method, ReposeParams};
+use crate::bulk_density::{run_bulk_density_with, BulkDensityParams};
+use crate::calibrate::{
+    find_root, over_seeds, sem_over_slope, table_csv, table_markdown, write_text, CalibrateCli,
+    Calibration, RootOptions, StepRecord, TableRow,
+};
+use crate::error::{ExperimentError, Result};
+use crate::experiment::Experiment;
+use crate::fidelity::Fidelity;
+use crate::lab::{LabDim, LabMaterial, SettleCriteria};
+use crate::materials::BulkMaterial;
+use crate::report::Report;
+use crate::validate::vector;
+use dem_core::D3;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Table 3's target angle of repose, deg.
+pub const TABLE3_REPOSE_DEG: f64 = 41.0;
+
+/// The friction root find of the gravel: mu in [0, 1.5], first step 0.1, bracket 0.02, 1 deg, 6
+/// measurements (module docs).
+pub const GRAVEL_ROOT: RootOptions = RootOptions {
+    lo: 0.0,
+    hi: 1.5,
+    step: 0.1,
+    x_tol: 0.02,
+    f_tol: 1.0,
+    max_evals: 6,
+};
+
+/// The sizes of the gravel tests.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GravelSizes {
+    /// Bulk-density container, m: width, depth, height.
+    pub container: Vec<f64>,
+    /// Grains poured through the funnel.
+    pub repose_grains: usize,
+    /// Funnel outlet diameter, m.
+    pub outlet: f64,
+    /// Funnel outlet height above the base, m.
+    pub drop_height: f64,
+}
+
+impl GravelSizes {
+    /// The sizes at fidelity `f`: the container of `bulk_density --material gravel` (150, 250,
+    /// 400 mm cubes) and heaps of 60, 300 and 1000 grains through the funnel of
+    /// `angle_of_repose --method funnel` (outlet 5 grain sizes, 95 mm, 150 mm above the base).
+    pub fn for_fidelity(f: Fidelity) -> Self {
+        let c = crate::bulk_density::default_container(LabMaterial::Gravel, f);
+        Self {
+            container: c,
+            repose_grains: f.choose(60, 300, 1000),
+            outlet: 5.0 * D3::grain_size(),
+            drop_height: 0.15,
+        }
+    }
+}
+
+/// The angle of repose of `m` (deg, funnel, 3D) over `seeds`.
+pub fn repose_angle(
+    m: &BulkMaterial,
+    s: &GravelSizes,
+    seeds: &[u64],
+) -> Result<crate::calibrate::Stats> {
+    over_seeds(seeds, |seed| {
+        let p = ReposeParams {
+            material: LabMaterial::Gravel,
+            method: Method::Funnel,
+            grains: s.repose_grains,
+            drop_height: s.drop_height,
+            outlet: s.outlet,
+            seed,
+        };
+        Ok(run_angle_of_repose_with::<D3, _>(m, &p, |_| Ok(()))?
+            .0
+            .fit
+            .angle_deg)
+    })
+}
+
+fn bulk_params(
+    m: &BulkMaterial,
+    s: &GravelSizes,
+    target: Option<f64>,
+    seed: u64,
+) -> BulkDensityParams {
+    BulkDensityParams {
+        material: LabMaterial::Gravel,
+        container: s.container.clone(),
+        target,
+        start_density: m.particle_density,
+        tolerance: 1e-3,
+        max_iterations: 8,
+        seed,
+        settle: SettleCriteria::default(),
+    }
+}
+
+/// Runs the gravel calibration (module docs) of `start` to the angle of repose
+/// `target_repose_deg` (and, with `target_bulk`, the ratio iteration of the particle density).
+/// `steps` = (density, friction, check).
+pub fn calibrate_gravel(
+    start: &BulkMaterial,
+    target_repose_deg: f64,
+    target_bulk: Option<f64>,
+    s: &GravelSizes,
+    seeds: &[u64],
+    steps: (bool, bool, bool),
+    mut progress: impl FnMut(&str),
+) -> Result<Calibration> {
+    if start.dim != 3 {
+        return Err(ExperimentError::impossible(
+            "calibrate_gravel: the material must be 3D (gravel)",
+        ));
+    }
+    let mut m = start.clone();
+    let mut out = Vec::new();
+    if steps.0 {
+        progress("density: settled fills");
+        let clock = Instant::now();
+        let runs: Vec<(f64, f64, usize, bool)> = seeds
+            .par_iter()
+            .map(|&seed| {
+                let p = bulk_params(&m, s, target_bulk, seed);
+                let (o, _) = run_bulk_density_with::<D3, _>(&m, &p, |_, _| Ok(()))?;
+                let l = o.last();
+                Ok((
+                    l.particle_density,
+                    l.bulk_density,
+                    o.history.len(),
+                    o.converged,
+                ))
+            })
+            .collect::<Result<_>>()?;
+        let wall = clock.elapsed().as_secs_f64();
+        let rho = crate::calibrate::Stats::of(runs.iter().map(|r| r.0).collect(), wall);
+        let bulk = crate::calibrate::Stats::of(runs.iter().map(|r| r.1).collect(), wall);
+        m.particle_density = rho.median;
+        out.push(StepRecord {
+            name: "density",
+            value: rho.median,
+            uncertainty: target_bulk.and(rho.sem()),
+            reached: vec![("bulk_density_kg_per_m3", bulk)],
+            evaluations: runs.iter().map(|r| r.2).max().unwrap_or(0),
+            converged: runs.iter().all(|r| r.3),
+            wall_seconds: wall,
+            history: runs.iter().map(|r| (r.0, r.1, r.2 as f64)).collect(),
+        });
+    }
+    if steps.1 {
+        progress("friction: root find on the funnel angle of repose");
+        let clock = Instant::now();
+        let base = m.clone();
+        let r = find_root(
+            |mu| {
+                let mut mm = base.clone();
+                mm.friction = mu;
+                repose_angle(&mm, s, seeds)
+            },
+            base.friction,
+            target_repose_deg,
+            &GRAVEL_ROOT,
+        )?;
+        m.friction = r.x;
+        out.push(StepRecord {
+            name: "friction",
+            value: r.x,
+            uncertainty: sem_over_slope(&r.at, r.slope),
+            reached: vec![("angle_of_repose_deg", r.at.clone())],
+            evaluations: r.history.len(),
+            converged: r.bracketed,
+            wall_seconds: clock.elapsed().as_secs_f64(),
+            history: r.history,
+        });
+    }
+    if steps.2 {
+        progress("check: bulk density and angle of repose");
+        let clock = Instant::now();
+        let bulk = over_seeds(seeds, |seed| {
+            let p = bulk_params(&m, s, None, seed);
+            Ok(run_bulk_density_with::<D3, _>(&m, &p, |_, _| Ok(()))?
+                .0
+                .last()
+                .bulk_density)
+        })?;
+        // the friction step's last measurement is at the calibrated friction: measure again
+        // only when that step did not run
+        let rep = match out.iter().find(|x| x.name == "friction") {
+            Some(f) => f.reached[0].1.clone(),
+            None => repose_angle(&m, s, seeds)?,
+        };
+        out.push(StepRecord {
+            name: "check",
+            value: f64::NAN,
+            uncertainty: None,
+            reached: vec![
+                ("bulk_density_kg_per_m3", bulk),
+                ("angle_of_repose_deg", rep),
+            ],
+            evaluations: 2,
+            converged: true,
+            wall_seconds: clock.elapsed().as_secs_f64(),
+            history: Vec::new(),
+        });
+    }
+    Ok(Calibration {
+        material: m,
+        steps: out,
+    })
+}
+
+/// Table 3 (paper / ours) of a gravel calibration.
+pub fn table3(c: &Calibration, target_repose_deg: f64) -> Vec<TableRow> {
+    let step_s = |n: &str| c.step(n).map(|s| s.wall_seconds);
+    let m = &c.material;
+    let micro = |property, metric, unit, paper, ours: f64, step: &'static str| {
+        let st = c.step(step);
+        TableRow {
+            property,
+            metric,
+            unit,
+            measured: None,
+            paper: Some(paper),
+            ours: Some(ours),
+            spread: st.and_then(|s| s.uncertainty),
+            step: if st.is_some() { step } else { "given" },
+            step_seconds: step_s(step),
+        }
+    };
+    let reached = |metric: &str| c.reached(metric);
+    let rep = reached("angle_of_repose_deg");
+    let bulk = reached("bulk_density_kg_per_m3");
+    let who = |metric: &str, fallback: &'static str| {
+        c.steps
+            .iter()
+            .rev()
+            .find(|s| s.reached.iter().any(|(x, _)| *x == metric))
+            .map_or(fallback, |s| s.name)
+    };
+    vec![
+        micro(
+            "Particle density",
+            "particle_density_kg_per_m3",
+            "kg/m^3",
+            1518.0,
+            m.particle_density,
+            "density",
+        ),
+        micro(
+            "Contact stiffness k_n = k_s (exponent lost in our copy: 1.75e5 taken, not calibrated)",
+            "stiffness_n_per_m",
+            "N/m",
+            1.75e5,
+            m.normal_stiffness,
+            "not calibrated",
+        ),
+        micro(
+            "Friction coefficient",
+            "friction",
+            "-",
+            0.53,
+            m.friction,
+            "friction",
+        ),
+        TableRow {
+            property: "Angle of repose",
+            metric: "angle_of_repose_deg",
+            unit: "deg",
+            measured: Some(target_repose_deg),
+            paper: None,
+            ours: rep.map(|s| s.median),
+            spread: rep.map(|s| s.std),
+            step: who("angle_of_repose_deg", "friction"),
+            step_seconds: step_s(who("angle_of_repose_deg", "friction")),
+        },
+        TableRow {
+            property: "Bulk density (not in the paper)",
+            metric: "bulk_density_kg_per_m3",
+            unit: "kg/m^3",
+            measured: None,
+            paper: None,
+            ours: bulk.map(|s| s.median),
+            spread: bulk.map(|s| s.std),
+            step: who("bulk_density_kg_per_m3", "density"),
+            step_seconds: step_s(who("bulk_density_kg_per_m3", "density")),
+        },
+    ]
+}
+
+/// The gravel sizes of the flags: `--container W,D,H` and `--repose-grains` override the
+/// fidelity's; bad values exit 2.
+fn sizes(cli: &CalibrateCli, f: Fidelity) -> Result<GravelSizes> {
+    let mut s = GravelSizes::for_fidelity(f);
+    if let Some(c) = &cli.container {
+        let v = vector("--container", c, 3)?;
+        if v.iter().any(|&x| x <= 0.0) {
+            return Err(ExperimentError::bad_flag(
+                "--container",
+                c,
+                "every size must be > 0",
+            ));
+        }
+        s.container = v;
+    }
+    if let Some(n) = cli.repose_grains {
+        s.repose_grains = n;
+    }
+    Ok(s)
+}
+
+/// The gravel branch of the `calibrate` program (module docs).
+pub fn run_calibrate_gravel(exp: &mut Experiment, cli: &CalibrateCli) -> Result<Report> {
+    for (flag, given) in [
+        ("--sweep", cli.sweep || cli.sweep_only),
+        ("--shear-length", cli.shear_length.is_some()),
+        ("--oedometer-size", cli.oedometer_size.is_some()),
+        ("--cycles", cli.cycles.is_some()),
+        (
+            "--target-friction-angle",
+            cli.target_friction_angle.is_some(),
+        ),
+        (
+            "--target-confined-modulus",
+            cli.target_confined_modulus.is_some(),
+        ),
+        ("--target-steel-angle", cli.target_steel_angle.is_some()),
+        ("--target-glass-angle", cli.target_glass_angle.is_some()),
+    ] {
+        if given {
+            return Err(ExperimentError::bad_flag(
+                flag,
+                "given",
+                "not used by the gravel calibration (section 6.1: density and the funnel angle of repose only)",
+            ));
+        }
+    }
+    if exp.common().resume.is_some() || exp.common().checkpoint_every.is_some() {
+        return Err(ExperimentError::impossible(
+            "calibrate --material gravel: --checkpoint-every and --resume are not supported yet",
+        ));
+    }
+    let mut steps = (false, false, false);
+    for w in cli
+        .steps
+        .split(',')
+        .map(str::trim)
+        .filter(|w| !w.is_empty())
+    {
+        match w {
+            "density" => steps.0 = true,
+            "friction" => steps.1 = true,
+            "check" => steps.2 = true,
+            // the corn's steps that gravel has no test for (module docs)
+            "stiffness" | "walls" | "steel" | "glass" => {}
+            _ => {
+                return Err(ExperimentError::bad_flag(
+                    "--steps",
+                    &cli.steps,
+                    "steps are density, stiffness, friction, walls (or steel, glass), check",
+                ))
+            }
+        }
+    }
+    let fid = exp.fidelity();
+    let s = sizes(cli, fid)?;
+    let n = cli.seeds.unwrap_or(fid.choose(1, 2, 3));
+    let seeds: Vec<u64> = (0..n as u64).map(|i| exp.seed().wrapping_add(i)).collect();
+    let start = cli.start();
+    let target_repose = cli.target_repose_angle.unwrap_or(TABLE3_REPOSE_DEG);
+    let quiet = exp.quiet();
+    let c = calibrate_gravel(
+        &start,
+        target_repose,
+        cli.target_bulk_density,
+        &s,
+        &seeds,
+        steps,
+        |msg| {
+            if !quiet {
+                eprintln!("calibrate: {msg}");
+            }
+        },
+    )?;
+    let mut r = exp.report(3);
+    let m = &c.material;
+    r.metric("particle_density_kg_per_m3", m.particle_density)
+        .metric("stiffness_n_per_m", m.normal_stiffness)
+        .metric("friction", m.friction);
+    if let Some(f) = c.step("friction") {
+        r.metric_opt("friction_uncertainty", f.uncertainty);
+    }
+    for (metric, std) in [
+        ("bulk_density_kg_per_m3", "bulk_density_std_kg_per_m3"),
+        ("angle_of_repose_deg", "angle_of_repose_std_deg"),
+    ] {
+        if let Some(st) = c.reached(metric) {
+            r.metric(metric, st.median).metric(std, st.std);
+        }
+    }
+    for st in &c.steps {
+        r.metric(&format!("{}_step_wall_s", st.name), st.wall_seconds)
+            .metric(&format!("{}_evaluations", st.name), st.evaluations as f64)
+            .metric(&format!("{}_converged", st.name), st.converged as u8 as f64);
+    }
+    let rows = table3(&c, target_repose);
+    for row in &rows {
+        if r.metric_number(row.metric).is_none() {
+            continue;
+        }
+        if let Some(v) = row.measured {
+            r.add_reference(row.metric, v, "Coetzee & Els 2009, Table 3 (the target)")?;
+        }
+        if let Some(v) = row.paper {
+            r.add_reference(row.metric, v, "Coetzee & Els 2009, Table 3, calibrated")?;
+        }
+    }
+    let header = format!(
+        "Table 3 (gravel, 3D): Coetzee & Els 2009 and ours ({fid} fidelity, {n} seeds); ours ± the seeds' standard deviation (macro) or the parameter's uncertainty (micro)"
+    );
+    write_text(exp, "table3.md", &table_markdown(&rows, &header))?;
+    write_text(exp, "table3.csv", &table_csv(&rows))?;
+    let mut h = String::from("step,parameter,macro_median,macro_std\n");
+    for st in &c.steps {
+        for (x, y, z) in &st.history {
+            h += &format!("{},{x:.9e},{y:.9e},{z:.9e}\n", st.name);
+        }
+    }
+    write_text(exp, "calibration_history.csv", &h)?;
+    r.parameter("material", "gravel")
+        .parameter_serialized("seeds", &seeds)?
+        .parameter("steps", cli.steps.as_str())
+        .parameter("start_density_kg_per_m3", start.particle_density)
+        .parameter("start_stiffness_n_per_m", start.normal_stiffness)
+        .parameter("start_friction", start.friction)
+        .parameter("base_friction", start.steel_friction)
+        .parameter("local_damping", start.local_damping)
+        .parameter("target_angle_of_repose_deg", target_repose)
+        .parameter_serialized("target_bulk_density_kg_per_m3", &cli.target_bulk_density)?
+        .parameter_serialized("container_m", &s.container)?
+        .parameter("repose_grains", s.repose_grains as f64)
+        .parameter("funnel_outlet_m", s.outlet)
+        .parameter("funnel_height_m", s.drop_height)
+        .parameter("friction_root_x_tol", GRAVEL_ROOT.x_tol)
+        .parameter("friction_root_f_tol_deg", GRAVEL_ROOT.f_tol)
+        .parameter("friction_root_max_evals", GRAVEL_ROOT.max_evals as f64);
+    Ok(r)
+}
