@@ -182,7 +182,8 @@ where
     let steel = lab.steel;
     lab.add_box_walls(lo, hi, steel)?;
     // loose sample from the floor up: 1.3 x the mass the container holds at the target
-    let (loose, settled) = if D::N == 2 { (0.35, 0.8) } else { (0.25, 0.58) };
+    // (the random placement of the 3D gravel clumps stops at 10-14 % solid: 0.1 leaves room)
+    let (loose, settled) = if D::N == 2 { (0.35, 0.8) } else { (0.1, 0.58) };
     let target_bulk = p.target.unwrap_or(settled * p.start_density);
     let mass = 1.3 * target_bulk * volume;
     let height = p.container[D::N - 1] * 1.3 * target_bulk / (loose * p.start_density);
