@@ -22,8 +22,8 @@
 
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result};
-use crate::experiment::Experiment;
-use crate::lab::{box_volume, Lab, LabDim, LabMaterial, SettleCriteria};
+use crate::experiment::{start_protocol, Experiment};
+use crate::lab::{box_volume, Lab, LabDim, LabMaterial, SettleCriteria, SettleStart};
 use crate::materials::BulkMaterial;
 use crate::output::{vtk::VtkSeries, CirclePanel, CirclePlot, LinePlot};
 use crate::report::Report;
@@ -88,7 +88,7 @@ pub struct BulkDensityParams {
 }
 
 /// One measurement.
-#[derive(Copy, Clone, Debug, PartialEq)]
+#[derive(Copy, Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BulkDensityStep {
     /// Particle density used, kg/m^3.
     pub particle_density: f64,
@@ -175,32 +175,98 @@ pub fn run_bulk_density_with<D: LabDim, F>(
 where
     F: FnMut(&mut dem::World<D, dem::prelude::LinearSpringDashpot>, u64) -> Result<()>,
 {
+    run_bulk_density_resumable(bulk, p, None, |w, st| hook(w, st.steps + w.steps()))
+}
+
+/// Where a bulk-density calibration is: what a checkpoint holds beside the world. The world of
+/// density iteration `history.len() + 1` (particle density `density`) is settling since `settle`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
+pub struct BulkDensityState<D: LabDim> {
+    /// Particle density of the current world, kg/m^3.
+    pub density: f64,
+    /// The clumps' mass properties at that density ([`Lab::mass_properties`]).
+    pub props: Vec<dem::dem_clump::MassProperties<D>>,
+    /// The measurements done.
+    pub history: Vec<BulkDensityStep>,
+    /// Steps and simulated time (s) of the settlings done (each iteration's world starts at 0).
+    pub steps: u64,
+    /// See `steps`.
+    pub simulated: f64,
+    /// The time step, s.
+    pub dt: f64,
+    /// Where the current settling started.
+    pub settle: SettleStart,
+}
+
+/// A checkpoint of [`run_bulk_density_resumable`]: the world's state and the calibration's.
+pub type BulkDensityResume<D> = (
+    dem::WorldState<D, <dem::prelude::LinearSpringDashpot as dem::dem_contact::ContactLaw<D>>::History>,
+    BulkDensityState<D>,
+);
+
+/// [`run_bulk_density_with`] that can continue from a checkpoint: `hook` runs after every settling
+/// chunk with the world and the calibration's state (which, with the world's, is a checkpoint);
+/// `resume` is such a checkpoint, from which the calibration continues with the same bits as the
+/// run that saved it (the scene is rebuilt without simulating: walls and materials at the saved
+/// density, the world's state restored into it).
+pub fn run_bulk_density_resumable<D: LabDim, F>(
+    bulk: &BulkMaterial,
+    p: &BulkDensityParams,
+    resume: Option<BulkDensityResume<D>>,
+    mut hook: F,
+) -> Result<(BulkDensityOutcome, Lab<D>)>
+where
+    F: FnMut(&mut dem::World<D, dem::prelude::LinearSpringDashpot>, &BulkDensityState<D>) -> Result<()>,
+{
     let bulk = bulk.clone();
     let (lo, hi) = corners::<D>(&p.container);
     let volume = box_volume::<D>(lo, hi, bulk.depth);
-    let mut lab = Lab::<D>::new(&bulk, p.start_density)?;
-    let steel = lab.steel;
-    lab.add_box_walls(lo, hi, steel)?;
-    // loose sample from the floor up: 1.3 x the mass the container holds at the target
-    let (loose, settled) = if D::N == 2 { (0.35, 0.8) } else { (0.25, 0.58) };
-    let target_bulk = p.target.unwrap_or(settled * p.start_density);
-    let mass = 1.3 * target_bulk * volume;
-    let height = p.container[D::N - 1] * 1.3 * target_bulk / (loose * p.start_density);
-    let region = lab.region_above(lo, hi, 0.0, height);
-    lab.rain(&region, SampleTarget::Mass(mass), p.seed)?;
-    let dt = lab
-        .world
-        .dt()
-        .map_err(|e| ExperimentError::run_failed(e.to_string()))?;
-    let (mut steps, mut simulated) = (0u64, 0.0);
-    let mut history = Vec::new();
+    let (mut lab, mut st, mut resumed) = match resume {
+        Some((world, st)) => {
+            let mut lab = Lab::<D>::new(&bulk, st.density)?;
+            let steel = lab.steel;
+            lab.add_box_walls(lo, hi, steel)?;
+            lab.restore(world, st.props.clone())?;
+            (lab, st, true)
+        }
+        None => {
+            let mut lab = Lab::<D>::new(&bulk, p.start_density)?;
+            let steel = lab.steel;
+            lab.add_box_walls(lo, hi, steel)?;
+            // loose sample from the floor up: 1.3 x the mass the container holds at the target
+            let (loose, settled) = if D::N == 2 { (0.35, 0.8) } else { (0.25, 0.58) };
+            let target_bulk = p.target.unwrap_or(settled * p.start_density);
+            let mass = 1.3 * target_bulk * volume;
+            let height = p.container[D::N - 1] * 1.3 * target_bulk / (loose * p.start_density);
+            let region = lab.region_above(lo, hi, 0.0, height);
+            lab.rain(&region, SampleTarget::Mass(mass), p.seed)?;
+            let dt = lab
+                .world
+                .dt()
+                .map_err(|e| ExperimentError::run_failed(e.to_string()))?;
+            let st = BulkDensityState {
+                density: lab.particle_density(),
+                props: lab.mass_properties().to_vec(),
+                history: Vec::new(),
+                steps: 0,
+                simulated: 0.0,
+                dt,
+                settle: SettleStart {
+                    time: lab.world.time(),
+                    steps: lab.world.steps(),
+                },
+            };
+            (lab, st, false)
+        }
+    };
     let converged = loop {
-        let base = steps;
-        let out = lab.settle(&p.settle, |w| hook(w, base + w.steps()))?;
-        steps += out.steps;
-        simulated += out.time;
+        let out = lab.settle_from(&p.settle, st.settle, resumed, |w| hook(w, &st))?;
+        resumed = false;
+        st.steps += out.steps;
+        st.simulated += out.time;
         let bulk_density = lab.mass_in_box(lo, hi) / volume;
-        history.push(BulkDensityStep {
+        st.history.push(BulkDensityStep {
             particle_density: lab.particle_density(),
             bulk_density,
             settle_time: out.time,
@@ -210,11 +276,17 @@ where
         if ((bulk_density - t) / t).abs() <= p.tolerance {
             break true;
         }
-        if history.len() >= p.max_iterations {
+        if st.history.len() >= p.max_iterations {
             break false;
         }
         let next = lab.particle_density() * t / bulk_density;
         lab = lab.with_density(next)?;
+        st.density = next;
+        st.props = lab.mass_properties().to_vec();
+        st.settle = SettleStart {
+            time: lab.world.time(),
+            steps: lab.world.steps(),
+        };
     };
     let clumps_inside = lab
         .world
@@ -226,14 +298,14 @@ where
         })
         .count();
     let outcome = BulkDensityOutcome {
-        history,
+        history: st.history,
         converged,
         clumps: lab.world.clumps().len(),
         particles: lab.world.particles.len(),
         clumps_inside,
-        steps,
-        dt,
-        simulated,
+        steps: st.steps,
+        dt: st.dt,
+        simulated: st.simulated,
         volume,
     };
     Ok((outcome, lab))
@@ -278,11 +350,6 @@ pub fn run_bulk_density_program(exp: &mut Experiment, cli: &BulkDensityCli) -> R
     let dim = exp
         .common()
         .dim_among(cli.material.dim(), &[cli.material.dim()])?;
-    if exp.common().resume.is_some() {
-        return Err(ExperimentError::impossible(
-            "--resume: bulk_density writes World checkpoints but cannot continue from one yet",
-        ));
-    }
     let p = cli.params(exp.fidelity(), exp.seed())?;
     match dim {
         2 => program::<D2>(exp, &p),
@@ -291,34 +358,27 @@ pub fn run_bulk_density_program(exp: &mut Experiment, cli: &BulkDensityCli) -> R
 }
 
 fn program<D: LabDim>(exp: &mut Experiment, p: &BulkDensityParams) -> Result<Report> {
-    let progress = exp.progress(200_000, "filling and settling");
-    let every = exp.common().checkpoint_every;
-    let mut next_ckpt = every;
-    let mut ckpt_files = Vec::new();
-    let mut sim_base = 0.0;
-    let mut last_time = 0.0;
-    let out_dir = exp.out_dir().to_path_buf();
-    let (outcome, lab) = run_bulk_density::<D, _>(p, |w, steps| {
+    let (inputs, resumed, progress) = start_protocol::<D, _, BulkDensityState<D>>(
+        Some(exp),
+        p,
+        200_000,
+        "filling and settling",
+    )?;
+    // the schedule counts the simulated time summed over the settlings
+    let now = resumed
+        .as_ref()
+        .map_or(0.0, |r| r.protocol.simulated + r.time_s - r.protocol.settle.time);
+    let resume = resumed.map(|r| (r.world, r.protocol));
+    let mut checkpoints = exp.checkpoint_schedule(0.0, now);
+    let (outcome, lab) = run_bulk_density_resumable::<D, _>(&p.material.bulk(), p, resume, |w, st| {
+        let steps = st.steps + w.steps() - st.settle.steps;
         progress.set_position(steps);
-        if w.time() < last_time {
-            sim_base += last_time;
-        }
-        last_time = w.time();
-        if let (Some(e), Some(n)) = (every, next_ckpt.as_mut()) {
-            if sim_base + w.time() >= *n {
-                let file = format!("checkpoint_step{steps:010}.bin");
-                w.save_checkpoint(&out_dir.join(&file))
-                    .map_err(|e| ExperimentError::run_failed(e.to_string()))?;
-                ckpt_files.push(file);
-                *n += e;
-            }
+        if checkpoints.due(st.simulated + w.time() - st.settle.time) {
+            exp.save_checkpoint_at(w, &inputs, st, steps)?;
         }
         Ok(())
     })?;
     progress.finish();
-    for f in &ckpt_files {
-        exp.record_file(f);
-    }
     let bulk = p.material.bulk();
     let last = *outcome.last();
     let n: Vec<f64> = (1..=outcome.history.len()).map(|i| i as f64).collect();

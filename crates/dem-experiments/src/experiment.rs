@@ -191,6 +191,21 @@ impl Experiment {
         inputs: &str,
         protocol: &P,
     ) -> Result<PathBuf> {
+        let step = world.steps();
+        self.save_checkpoint_at(world, inputs, protocol, step)
+    }
+
+    /// [`Experiment::save_checkpoint`] named after the program's own step count `step` (the name's
+    /// `NNNNNNNNNN`) instead of the world's: for a program whose runs go through several worlds, each
+    /// starting at step 0 (the density iterations of `bulk_density`), so that names neither collide
+    /// nor leave time order.
+    pub fn save_checkpoint_at<D: Dim, L: ContactLaw<D>, P: Serialize>(
+        &mut self,
+        world: &mut World<D, L>,
+        inputs: &str,
+        protocol: &P,
+        step: u64,
+    ) -> Result<PathBuf> {
         let encode = |what: &str, e: postcard::Error| {
             ExperimentError::run_failed(format!("checkpoint: encoding the {what}: {e}"))
         };
@@ -209,7 +224,7 @@ impl Experiment {
             protocol: postcard::to_stdvec(protocol).map_err(|e| encode("protocol", e))?,
         };
         let bytes = postcard::to_stdvec(&file).map_err(|e| encode("file", e))?;
-        let path = self.checkpoint_path(world.steps(), "ckpt");
+        let path = self.checkpoint_path(step, "ckpt");
         dem::write_atomically(&path, &bytes)
             .map_err(|e| ExperimentError::run_failed(format!("checkpoint: {e}")))?;
         let name = path

@@ -138,6 +138,15 @@ impl Default for SettleCriteria {
     }
 }
 
+/// Where a settling started: the world's simulated time (s) and step count then.
+#[derive(Copy, Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SettleStart {
+    /// Simulated time at the start, s.
+    pub time: f64,
+    /// Steps at the start.
+    pub steps: u64,
+}
+
 /// What [`Lab::settle`] reached.
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct SettleOutcome {
@@ -300,16 +309,40 @@ impl<D: LabDim> Lab<D> {
     /// Steps until no clump or free particle moves faster than `c.speed` (after at least
     /// `c.min_time`), or `c.max_time` has passed, checking every `c.check_every` steps; `hook`
     /// runs after each chunk (progress bars, checkpoints) and may stop the run with an error.
-    pub fn settle<F>(&mut self, c: &SettleCriteria, mut hook: F) -> Result<SettleOutcome>
+    pub fn settle<F>(&mut self, c: &SettleCriteria, hook: F) -> Result<SettleOutcome>
     where
         F: FnMut(&mut World<D, LinearSpringDashpot>) -> Result<()>,
     {
-        let (t0, s0) = (self.world.time(), self.world.steps());
+        let start = SettleStart {
+            time: self.world.time(),
+            steps: self.world.steps(),
+        };
+        self.settle_from(c, start, false, hook)
+    }
+
+    /// [`Lab::settle`] of a settling that started at `start`; with `resumed`, the world holds the state
+    /// a hook saw (a checkpoint taken in the hook), so the loop continues with that chunk's check, as
+    /// the uninterrupted settle did after its hook, before it steps again.
+    pub fn settle_from<F>(
+        &mut self,
+        c: &SettleCriteria,
+        start: SettleStart,
+        resumed: bool,
+        mut hook: F,
+    ) -> Result<SettleOutcome>
+    where
+        F: FnMut(&mut World<D, LinearSpringDashpot>) -> Result<()>,
+    {
+        let (t0, s0) = (start.time, start.steps);
         let mut settled = false;
         let mut vmax;
+        let mut skip_run = resumed;
         loop {
-            self.world.run(c.check_every.max(1)).map_err(sim_err)?;
-            hook(&mut self.world)?;
+            if !skip_run {
+                self.world.run(c.check_every.max(1)).map_err(sim_err)?;
+                hook(&mut self.world)?;
+            }
+            skip_run = false;
             vmax = max_speed(&self.world);
             let t = self.world.time() - t0;
             if vmax <= c.speed && t >= c.min_time {
@@ -369,6 +402,26 @@ impl<D: LabDim> Lab<D> {
             lab.props.push(p2);
         }
         Ok(lab)
+    }
+
+    /// The mass properties of every clump added, in clump order (what [`Lab::with_density`] scales).
+    pub fn mass_properties(&self) -> &[MassProperties<D>] {
+        &self.props
+    }
+
+    /// Continues a checkpointed scene: restores the world `state` (see [`World::restore`]) into this
+    /// lab, which holds the scene's walls and materials, and takes `props` as the clumps' mass
+    /// properties ([`Lab::mass_properties`] of the lab that was saved).
+    pub fn restore(
+        &mut self,
+        state: dem::WorldState<D, <LinearSpringDashpot as ContactLaw<D>>::History>,
+        props: Vec<MassProperties<D>>,
+    ) -> Result<()> {
+        self.world
+            .restore(state)
+            .map_err(|e| ExperimentError::run_failed(format!("--resume: {e}")))?;
+        self.props = props;
+        Ok(())
     }
 
     /// Total mass of the clumps, kg.

@@ -63,3 +63,34 @@ fn bad_flags_exit_2() {
         assert!(e.to_string().contains(args[2]), "{e}");
     }
 }
+
+fn bulk(name: &str, extra: &[&str]) -> Report {
+    let mut args = vec!["--container", "0.05,0.05"];
+    args.extend_from_slice(extra);
+    let cli: BulkDensityCli =
+        try_parse_from(common::quick_args("bulk_density", name, &args)).unwrap();
+    Report::read(run(NAME, &cli.common, |exp| run_bulk_density_program(exp, &cli)).unwrap())
+        .unwrap()
+}
+
+/// The tiny calibration with `--checkpoint-every 0.2` (s of settling, summed over the density iterations;
+/// two iterations of 0.54 and 0.30 s with seed 1, so checkpoints fall in both), then `--resume` from each of
+/// its checkpoints: the metrics (density history included) and `iterations.csv` are the same bits as the run
+/// that wrote them. The checkpoint names count the steps summed over the iterations: they sort in time order.
+#[test]
+fn bulk_density_resumes_to_the_same_bits() {
+    let full = bulk("ckpt-full", &["--checkpoint-every", "0.2"]);
+    assert!(full.metric_number("iterations").unwrap() >= 2.0);
+    let mut ckpts: Vec<&String> = full.files.iter().filter(|f| f.contains("checkpoint")).collect();
+    ckpts.sort();
+    assert!(ckpts.len() >= 3, "{ckpts:?}");
+    let csv = |d: &str| std::fs::read(common::out_dir("bulk_density", d).join("iterations.csv")).unwrap();
+    for (k, c) in ckpts.iter().enumerate() {
+        let from = common::out_dir("bulk_density", "ckpt-full").join(c);
+        let name = format!("ckpt-resumed-{k}");
+        let resumed = bulk(&name, &["--resume", from.to_str().unwrap()]);
+        assert_eq!(full.metrics, resumed.metrics, "from {c}");
+        assert_eq!((full.steps, full.simulated_s), (resumed.steps, resumed.simulated_s));
+        assert_eq!(csv("ckpt-full"), csv(&name), "from {c}");
+    }
+}
