@@ -26,9 +26,9 @@
 
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result};
-use crate::experiment::Experiment;
+use crate::experiment::{start_protocol, Experiment};
 use crate::heap::{fit_flanks, surface_profile, FlankFit};
-use crate::lab::{max_speed, Lab, LabDim, LabMaterial, SettleCriteria};
+use crate::lab::{max_speed, Lab, LabDim, LabMaterial, SettleCriteria, SettleStart};
 use crate::output::{vtk::VtkSeries, CirclePanel, CirclePlot, LinePlot};
 use crate::report::Report;
 use crate::validate::{parse_count, parse_positive};
@@ -198,6 +198,59 @@ pub fn run_angle_of_repose_with<D: LabDim, F>(
 where
     F: FnMut(&mut dem::World<D, dem::prelude::LinearSpringDashpot>) -> Result<()>,
 {
+    run_angle_of_repose_resumable(bulk, p, None, |w, _| hook(w))
+}
+
+/// Where a heap is in its protocol: what a checkpoint holds beside the world.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
+pub struct ReposeState<D: LabDim> {
+    /// Grains generated so far.
+    pub poured: usize,
+    /// Batches generated so far.
+    pub batches: usize,
+    /// The phase.
+    pub phase: ReposePhase,
+    /// Height the last batch has to fall below before the next one, m.
+    pub clear: f64,
+    /// The clumps' mass properties ([`Lab::mass_properties`]).
+    pub props: Vec<dem::dem_clump::MassProperties<D>>,
+}
+
+/// The phase of a heap's protocol.
+#[derive(Copy, Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum ReposePhase {
+    /// The last batch is falling since simulated time `t0`, s.
+    Pouring {
+        /// See the variant.
+        t0: f64,
+    },
+    /// The final settling, since its start.
+    Settling(SettleStart),
+}
+
+/// A checkpoint of [`run_angle_of_repose_resumable`]: the world's state and the protocol's.
+pub type ReposeResume<D> = (
+    dem::WorldState<
+        D,
+        <dem::prelude::LinearSpringDashpot as dem::dem_contact::ContactLaw<D>>::History,
+    >,
+    ReposeState<D>,
+);
+
+/// [`run_angle_of_repose_with`] that can continue from a checkpoint: `hook` runs after every chunk
+/// of steps with the world and the protocol's state (with the world's, a checkpoint); `resume` is
+/// such a checkpoint, from which the heap continues with the same bits as the run that saved it
+/// (the scene, base and funnel, is rebuilt without simulating and the world's state restored).
+pub fn run_angle_of_repose_resumable<D: LabDim, F>(
+    bulk: &crate::materials::BulkMaterial,
+    p: &ReposeParams,
+    resume: Option<ReposeResume<D>>,
+    mut hook: F,
+) -> Result<(ReposeOutcome, Lab<D>)>
+where
+    F: FnMut(&mut dem::World<D, dem::prelude::LinearSpringDashpot>, &ReposeState<D>) -> Result<()>,
+{
     let mut lab = Lab::<D>::new(bulk, bulk.particle_density)?;
     let steel = lab.steel;
     lab.add_plane(D::Vector::ZERO, D::up(), steel)?;
@@ -214,51 +267,77 @@ where
         }
         Method::Drop => None,
     };
-    let (mut poured, mut batches) = (0, 0);
+    let mut st = match resume {
+        Some((world, st)) => {
+            lab.restore(world, st.props.clone())?;
+            st
+        }
+        None => ReposeState {
+            poured: 0,
+            batches: 0,
+            phase: ReposePhase::Pouring { t0: 0.0 },
+            clear: 0.0,
+            props: Vec::new(),
+        },
+    };
+    // a resumed pour continues with the check after the chunk its checkpoint was taken at
+    let mut resumed_pour = st.batches > 0 && matches!(st.phase, ReposePhase::Pouring { .. });
     let chunk = 200u64;
-    while poured < p.grains {
-        let n = batch.min(p.grains - poured);
-        let (region, clear) = match funnel {
-            Some(h) => {
-                let base = D::up() * (p.drop_height + 0.5 * h);
-                let c = Container::Cylinder {
-                    base,
-                    radius: 0.5 * p.outlet,
-                    height: 0.5 * h + 0.3,
-                };
-                (c, p.drop_height)
-            }
-            None => {
-                let z = top_of_heap(&lab) + p.drop_height;
-                let half = 2.5 * g;
-                let mut a = [-half; 3];
-                let mut b = [half; 3];
-                a[up] = z;
-                b[up] = z + 0.1;
-                let lo = D::Vector::from_components(&a[..D::N]).expect("D::N components");
-                let hi = D::Vector::from_components(&b[..D::N]).expect("D::N components");
-                (Container::Box { min: lo, max: hi }, z)
-            }
+    while !matches!(st.phase, ReposePhase::Settling(_)) && (resumed_pour || st.poured < p.grains) {
+        if !resumed_pour {
+            let n = batch.min(p.grains - st.poured);
+            let (region, clear) = match funnel {
+                Some(h) => {
+                    let base = D::up() * (p.drop_height + 0.5 * h);
+                    let c = Container::Cylinder {
+                        base,
+                        radius: 0.5 * p.outlet,
+                        height: 0.5 * h + 0.3,
+                    };
+                    (c, p.drop_height)
+                }
+                None => {
+                    let z = top_of_heap(&lab) + p.drop_height;
+                    let half = 2.5 * g;
+                    let mut a = [-half; 3];
+                    let mut b = [half; 3];
+                    a[up] = z;
+                    b[up] = z + 0.1;
+                    let lo = D::Vector::from_components(&a[..D::N]).expect("D::N components");
+                    let hi = D::Vector::from_components(&b[..D::N]).expect("D::N components");
+                    (Container::Box { min: lo, max: hi }, z)
+                }
+            };
+            lab.rain(
+                &region,
+                SampleTarget::Count(n),
+                p.seed.wrapping_add(st.batches as u64),
+            )?;
+            st.poured += n;
+            st.batches += 1;
+            st.phase = ReposePhase::Pouring {
+                t0: lab.world.time(),
+            };
+            st.clear = clear;
+            st.props = lab.mass_properties().to_vec();
+        }
+        let ReposePhase::Pouring { t0 } = st.phase else {
+            unreachable!("pouring")
         };
-        lab.rain(
-            &region,
-            SampleTarget::Count(n),
-            p.seed.wrapping_add(batches as u64),
-        )?;
-        poured += n;
-        batches += 1;
-        let t0 = lab.world.time();
         loop {
-            lab.world
-                .run(chunk)
-                .map_err(|e| ExperimentError::run_failed(e.to_string()))?;
-            hook(&mut lab.world)?;
+            if !resumed_pour {
+                lab.world
+                    .run(chunk)
+                    .map_err(|e| ExperimentError::run_failed(e.to_string()))?;
+                hook(&mut lab.world, &st)?;
+            }
+            resumed_pour = false;
             let above = lab
                 .world
                 .clumps()
                 .bodies()
                 .iter()
-                .any(|b| b.position.get(up) > clear);
+                .any(|b| b.position.get(up) > st.clear);
             if !above || lab.world.time() - t0 > 1.0 {
                 break;
             }
@@ -274,7 +353,18 @@ where
         min_time: 0.2,
         ..SettleCriteria::default()
     };
-    let out = lab.settle(&crit, |w| hook(w))?;
+    let (start, resumed_settle) = match st.phase {
+        ReposePhase::Settling(start) => (start, true),
+        ReposePhase::Pouring { .. } => (
+            SettleStart {
+                time: lab.world.time(),
+                steps: lab.world.steps(),
+            },
+            false,
+        ),
+    };
+    st.phase = ReposePhase::Settling(start);
+    let out = lab.settle_from(&crit, start, resumed_settle, |w| hook(w, &st))?;
     let mut pts = surface_points(&lab.world.particles);
     if funnel.is_some() {
         // grains still in the funnel are not part of the heap
@@ -286,7 +376,7 @@ where
         fit,
         profile,
         grains: lab.world.clumps().len(),
-        batches,
+        batches: st.batches,
         settled: out.settled,
         steps: lab.world.steps(),
         // the step the world chose for the grains (constant: the same grains throughout)
@@ -335,11 +425,6 @@ pub fn run_angle_of_repose_program(exp: &mut Experiment, cli: &AngleOfReposeCli)
     let dim = exp
         .common()
         .dim_among(p.material.dim(), &[p.material.dim()])?;
-    if exp.common().resume.is_some() {
-        return Err(ExperimentError::impossible(
-            "--resume: angle_of_repose writes World checkpoints but cannot continue from one yet",
-        ));
-    }
     match dim {
         2 => program::<D2>(exp, &p),
         _ => program::<D3>(exp, &p),
@@ -347,28 +432,19 @@ pub fn run_angle_of_repose_program(exp: &mut Experiment, cli: &AngleOfReposeCli)
 }
 
 fn program<D: LabDim>(exp: &mut Experiment, p: &ReposeParams) -> Result<Report> {
-    let progress = exp.progress(300_000, "pouring");
-    let every = exp.common().checkpoint_every;
-    let mut next = every;
-    let mut ckpts = Vec::new();
-    let dir = exp.out_dir().to_path_buf();
-    let (o, lab) = run_angle_of_repose::<D, _>(p, |w| {
-        progress.set_position(w.steps());
-        if let (Some(e), Some(n)) = (every, next.as_mut()) {
-            if w.time() >= *n {
-                let f = format!("checkpoint_step{:010}.bin", w.steps());
-                w.save_checkpoint(&dir.join(&f))
-                    .map_err(|e| ExperimentError::run_failed(e.to_string()))?;
-                ckpts.push(f);
-                *n += e;
+    let (inputs, resumed, progress) =
+        start_protocol::<D, _, ReposeState<D>>(Some(exp), p, 300_000, "pouring")?;
+    let mut checkpoints = exp.checkpoint_schedule(0.0, resumed.as_ref().map_or(0.0, |r| r.time_s));
+    let resume = resumed.map(|r| (r.world, r.protocol));
+    let (o, lab) =
+        run_angle_of_repose_resumable::<D, _>(&p.material.bulk(), p, resume, |w, st| {
+            progress.set_position(w.steps());
+            if checkpoints.due(w.time()) {
+                exp.save_checkpoint(w, &inputs, st)?;
             }
-        }
-        Ok(())
-    })?;
+            Ok(())
+        })?;
     progress.finish();
-    for f in &ckpts {
-        exp.record_file(f);
-    }
     let (s, h): (Vec<f64>, Vec<f64>) = o.profile.iter().copied().unzip();
     exp.write_csv_columns("profile.csv", &["s_m", "height_m"], &[&s, &h])?;
     let line = |l: &crate::heap::FlankLine| {

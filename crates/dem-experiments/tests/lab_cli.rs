@@ -94,3 +94,55 @@ fn bulk_density_resumes_to_the_same_bits() {
         assert_eq!(csv("ckpt-full"), csv(&name), "from {c}");
     }
 }
+
+fn repose(name: &str, extra: &[&str]) -> Report {
+    let cli: AngleOfReposeCli =
+        try_parse_from(common::quick_args("angle_of_repose", name, extra)).unwrap();
+    let path = run(REPOSE, &cli.common, |exp| {
+        dem_experiments::angle_of_repose::run_angle_of_repose_program(exp, &cli)
+    })
+    .unwrap();
+    Report::read(path).unwrap()
+}
+
+/// A tiny heap of `method` with `--checkpoint-every EVERY`, then `--resume` from the checkpoint three quarters
+/// of the way and from the last (late ones, so the resumed runs are short): the metrics and `profile.csv` are
+/// the same bits as the run that wrote them.
+fn repose_resumes(method: &str, extra: &[&str], every: &str) {
+    let mut base = vec!["--method", method];
+    base.extend_from_slice(extra);
+    let tag = |t: &str| format!("{method}-{t}");
+    let with = |t: &str, more: &[&str]| {
+        let mut a: Vec<&str> = base.to_vec();
+        a.extend_from_slice(more);
+        repose(&tag(t), &a)
+    };
+    let full = with("full", &["--checkpoint-every", every]);
+    let mut ckpts: Vec<&String> = full.files.iter().filter(|f| f.contains("checkpoint")).collect();
+    ckpts.sort();
+    assert!(ckpts.len() >= 2, "{ckpts:?}");
+    let csv = |t: &str| {
+        std::fs::read(common::out_dir("angle_of_repose", &tag(t)).join("profile.csv")).unwrap()
+    };
+    for (k, c) in [ckpts[3 * ckpts.len() / 4], ckpts[ckpts.len() - 1]].into_iter().enumerate() {
+        let from = common::out_dir("angle_of_repose", &tag("full")).join(c);
+        let t = format!("resumed-{k}");
+        let resumed = with(&t, &["--resume", from.to_str().unwrap()]);
+        assert_eq!(full.metrics, resumed.metrics, "from {c}");
+        assert_eq!((full.steps, full.simulated_s), (resumed.steps, resumed.simulated_s));
+        assert_eq!(csv("full"), csv(&t), "from {c}");
+    }
+}
+
+/// Drop method, corn (2D), 40 grains in two batches.
+#[test]
+fn repose_drop_resumes_to_the_same_bits() {
+    repose_resumes("drop", &["--grains", "40"], "0.15");
+}
+
+/// Funnel method, gravel (3D), 20 grains in one batch through the mesh funnel (a 120 mm outlet, so they drain
+/// in a few tenths of a second).
+#[test]
+fn repose_funnel_resumes_to_the_same_bits() {
+    repose_resumes("funnel", &["--grains", "20", "--outlet", "0.12"], "0.15");
+}
