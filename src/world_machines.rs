@@ -180,7 +180,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
 
 /// The particle displacement ratio of Coetzee & Els (2009), section 5.2: reset the particle
 /// displacements, move the bucket on, divide each particle's displacement by the bucket's.
-#[derive(Clone, Debug)]
+/// Serializable, so that a program's checkpoint can hold a ratio whose reset has been taken.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(bound = "")]
 pub struct DisplacementRatio<D: Dim> {
     start: Vec<(ParticleId, D::Vector)>,
     reference: D::Vector,

@@ -44,7 +44,7 @@
 
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result, ResultExt};
-use crate::experiment::Experiment;
+use crate::experiment::{copy_resumed_frames, Experiment};
 use crate::heap::surface_profile;
 use crate::lab::{Lab, SettleCriteria};
 use crate::materials::BulkMaterial;
@@ -222,7 +222,7 @@ pub fn pdr_band(ratio: f64) -> usize {
 }
 
 /// The drag's time series (one entry per sample).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DragSeries {
     /// Drag distance (the lip's travel along x), m.
     pub distance: Vec<f64>,
@@ -306,26 +306,54 @@ fn panel(
     }
 }
 
-/// Runs the program: the body of `main`.
-pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> {
-    exp.common().dim_among(2, &[2])?;
-    if exp.common().resume.is_some() {
-        return Err(ExperimentError::impossible(
-            "--resume: bucket_2d does not yet save its protocol state (the series and the PDR marks) with \
-             the world, so a resumed run could not continue bit for bit",
-        ));
-    }
-    let spec = BucketSpec::from_cli(exp, cli)?;
-    let mut material = BulkMaterial::corn();
-    material.depth = PANEL_GAP;
-    let mut lab = Lab::<D2>::new(&material, material.particle_density)?;
-    let steel = lab.steel;
-    let (l, hb) = (spec.bed_length, spec.bed_depth);
-    lab.add_plane(DVec2::ZERO, DVec2::Y, steel)?;
-    lab.add_plane(DVec2::ZERO, DVec2::X, steel)?;
-    lab.add_plane(DVec2::new(l, 0.0), -DVec2::X, steel)?;
+/// The fill as measured, and where the bucket starts: what a resumed drag needs of the fill.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+struct FillSummary {
+    settled: bool,
+    /// Simulated time at the end of the fill (and tilt), s.
+    fill_time: f64,
+    /// Bed surface, m.
+    surface: f64,
+    bed_mass: f64,
+    clumps: usize,
+    /// Initial layer of each clump (the pictures' colours).
+    layer_of_body: Vec<usize>,
+    /// The bucket lip's start, m.
+    lip0: DVec2,
+}
 
-    // the fill: a loose sample above the bin rained in and settled with the rig level
+/// What a checkpoint of the drag holds beside the world.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+struct BucketState {
+    fill: FillSummary,
+    /// Time step, s; the body's position and the time at the start of the drag, m and s.
+    dt: f64,
+    pos0: DVec2,
+    drag_t0: f64,
+    /// The next sample's index.
+    next_sample: u64,
+    series: DragSeries,
+    /// Drag distances of the pictures still to take (last first), and those taken.
+    pictures_at: Vec<f64>,
+    surface_panels: Vec<CirclePanel>,
+    /// Rows of `pdr.csv` and the PDR pictures so far, and the marks still to come with their resets.
+    pdr_rows: Vec<Vec<f64>>,
+    pdr_panels: Vec<CirclePanel>,
+    pdr_pending: Vec<(f64, Option<DisplacementRatio<D2>>)>,
+    /// Drag distance of the next VTK frame, m, and the frames written (time, particle file, wall file).
+    next_frame: f64,
+    frames: Vec<(f64, String, Option<String>)>,
+}
+
+/// The fill rained in and settled with the rig level, then tilted and settled again; the bucket's start
+/// on its surface.
+fn fill_and_tilt(
+    exp: &Experiment,
+    lab: &mut Lab<D2>,
+    spec: &BucketSpec,
+    material: &BulkMaterial,
+) -> Result<FillSummary> {
+    let (l, hb) = (spec.bed_length, spec.bed_depth);
     let solid_area = spec.packing_fraction * l * hb;
     let box_height = solid_area / (spec.loose_fraction * l);
     let region = lab.region_above(DVec2::ZERO, DVec2::new(l, hb), 0.005, 0.005 + box_height);
@@ -358,9 +386,7 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
         )?;
     }
     progress.finish();
-    let fill_time = lab.world.time();
     let surface = surface_height(&lab.world.particles, 0.0, l);
-    let bed_mass: f64 = lab.world.clumps().bodies().iter().map(|b| b.mass).sum();
     let layer_of_body: Vec<usize> = lab
         .world
         .clumps()
@@ -371,18 +397,69 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
             (f * spec.layers as f64) as usize
         })
         .collect();
-    let layer = |_: usize, body: u32| -> usize {
-        layer_of_body.get(body as usize).copied().unwrap_or(0) % 2
-    };
-
-    // the bucket on the free surface, carried by a body dragged along x and free along y
-    // floor 1 mm above the highest grain under the bucket's footprint, so it starts touching nothing
+    // the bucket's floor 1 mm above the highest grain under its footprint, so it starts touching nothing
     let under = highest_top(
         &lab.world.particles,
         spec.start - BUCKET_2D_LENGTH,
         spec.start,
     );
-    let lip0 = DVec2::new(spec.start, under.max(surface) + 0.001);
+    Ok(FillSummary {
+        settled: fill.settled,
+        fill_time: lab.world.time(),
+        surface,
+        bed_mass: lab.world.clumps().bodies().iter().map(|b| b.mass).sum(),
+        clumps,
+        layer_of_body,
+        lip0: DVec2::new(spec.start, under.max(surface) + 0.001),
+    })
+}
+
+/// Runs the program: the body of `main`.
+pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> {
+    exp.common().dim_among(2, &[2])?;
+    let spec = BucketSpec::from_cli(exp, cli)?;
+    let mut material = BulkMaterial::corn();
+    material.depth = PANEL_GAP;
+    let mut lab = Lab::<D2>::new(&material, material.particle_density)?;
+    let steel = lab.steel;
+    let l = spec.bed_length;
+    lab.add_plane(DVec2::ZERO, DVec2::Y, steel)?;
+    lab.add_plane(DVec2::ZERO, DVec2::X, steel)?;
+    lab.add_plane(DVec2::new(l, 0.0), -DVec2::X, steel)?;
+
+    let inputs = {
+        let mut key = cli.clone();
+        key.common = CommonArgs::default();
+        crate::experiment::run_inputs(exp.common(), &key)
+    };
+    let resumed = exp.resume::<D2, _, BucketState>(&inputs)?;
+    let a = spec.rig_angle;
+    let fill = match &resumed {
+        // the scene as built (bin, tilt, bucket, drag damping), the checkpoint's state restored below
+        Some(r) => {
+            if a != 0.0 {
+                lab.world
+                    .set_gravity(DVec2::new(-G * a.sin(), -G * a.cos()))
+                    .run_failed("rig tilt")?;
+            }
+            r.protocol.fill.clone()
+        }
+        None => fill_and_tilt(exp, &mut lab, &spec, &material)?,
+    };
+    let FillSummary {
+        settled: fill_settled,
+        fill_time,
+        surface,
+        bed_mass,
+        clumps,
+        ref layer_of_body,
+        lip0,
+    } = fill;
+    let layer = |_: usize, body: u32| -> usize {
+        layer_of_body.get(body as usize).copied().unwrap_or(0) % 2
+    };
+
+    // the bucket on the free surface, carried by a body dragged along x and free along y
     let mesh = MeshWall::<D2>::new(
         Arc::new(bucket_profile_2d().impossible("bucket profile")?),
         steel,
@@ -412,30 +489,57 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
     lab.world.set_local_damping(Some(damping));
 
     // the drag
-    let dt = lab.world.dt().run_failed("drag time step")?;
+    let mut st = match resumed {
+        Some(r) => {
+            lab.world.restore(r.world).run_failed("--resume")?;
+            let st = r.protocol;
+            copy_resumed_frames(exp, &st.frames)?;
+            st
+        }
+        None => {
+            let marks = spec.pdr_marks();
+            let mut pictures_at: Vec<f64> = [0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0]
+                .iter()
+                .map(|f| f * spec.drag)
+                .collect();
+            pictures_at.reverse();
+            BucketState {
+                fill: fill.clone(),
+                dt: lab.world.dt().run_failed("drag time step")?,
+                pos0: lab.world.bodies()[b].state.position,
+                drag_t0: lab.world.time(),
+                next_sample: 0,
+                series: DragSeries::default(),
+                pictures_at,
+                surface_panels: Vec::new(),
+                pdr_rows: Vec::new(),
+                pdr_panels: Vec::new(),
+                pdr_pending: marks.iter().map(|&m| (m, None)).collect(),
+                next_frame: 0.0,
+                frames: Vec::new(),
+            }
+        }
+    };
+    let (dt, pos0, drag_t0) = (st.dt, st.pos0, st.drag_t0);
+    let marks = spec.pdr_marks();
     let per = ((spec.sample / spec.speed / dt).round() as u64).max(1);
     let samples = (spec.drag / (per as f64 * dt * spec.speed)).ceil() as u64;
-    let pos0 = lab.world.bodies()[b].state.position;
-    let mut series = DragSeries::default();
-    let mut pictures_at: Vec<f64> = [0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0]
+    let frames = st
+        .frames
         .iter()
-        .map(|f| f * spec.drag)
+        .map(|f| dem_io::Frame {
+            time_s: f.0,
+            particles: f.1.clone(),
+            walls: f.2.clone(),
+        })
         .collect();
-    pictures_at.reverse();
-    let mut surface_panels = Vec::new();
-    let marks = spec.pdr_marks();
-    let mut pdr_rows: Vec<Vec<f64>> = Vec::new();
-    let mut pdr_panels = Vec::new();
-    let mut pdr_pending: Vec<(f64, Option<DisplacementRatio<D2>>)> =
-        marks.iter().map(|&m| (m, None)).collect();
-    let mut vtk = VtkSeries::new(exp.path("vtk"), "bucket")?;
+    let mut vtk = VtkSeries::new(exp.path("vtk"), "bucket")?.with_frames(frames);
     let vtk_every = (spec.drag / 40.0).max(spec.sample);
-    let mut next_frame = 0.0;
-    let every = exp.common().checkpoint_every;
-    let mut next_checkpoint = every.unwrap_or(f64::INFINITY);
-    let drag_t0 = lab.world.time();
+    let mut checkpoints = exp.checkpoint_schedule(drag_t0, lab.world.time());
     let progress = exp.progress(samples, "dragging the bucket");
-    for k in 0..=samples {
+    let first = st.next_sample;
+    for k in first..=samples {
+        st.next_sample = k + 1;
         let (mut fx, mut fy) = (0.0, 0.0);
         if k > 0 {
             for _ in 0..per {
@@ -444,7 +548,7 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
                 fy += lab.world.bodies()[b].contact_force.y;
                 // the PDR resets fall between samples: take them at the step they are due
                 let d = lab.world.bodies()[b].state.position.x - pos0.x;
-                for (mark, reset) in pdr_pending.iter_mut() {
+                for (mark, reset) in st.pdr_pending.iter_mut() {
                     if reset.is_none() && d >= *mark - spec.pdr_window {
                         let at = lab.world.bodies()[b].state.position;
                         *reset = Some(DisplacementRatio::reset(&lab.world, at));
@@ -455,18 +559,20 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
         }
         let body = &lab.world.bodies()[b];
         let d = body.state.position.x - pos0.x;
-        series.distance.push(d);
-        series.force.push(fx / per as f64);
-        series.support.push(fy / per as f64);
-        series.vertical.push(body.state.position.y - pos0.y);
-        series
+        st.series.distance.push(d);
+        st.series.force.push(fx / per as f64);
+        st.series.support.push(fy / per as f64);
+        st.series.vertical.push(body.state.position.y - pos0.y);
+        st.series
             .payload
             .push(lab.world.mass_in_body_box(b, inside_lo, inside_hi));
         let outline = bucket_outline(&lab.world.mesh_walls()[mesh]);
         let last = k == samples;
-        if pictures_at.last().is_some_and(|&p| d >= p - 1e-9) || (last && !pictures_at.is_empty()) {
-            pictures_at.pop();
-            surface_panels.push(panel(
+        if st.pictures_at.last().is_some_and(|&p| d >= p - 1e-9)
+            || (last && !st.pictures_at.is_empty())
+        {
+            st.pictures_at.pop();
+            st.surface_panels.push(panel(
                 &lab,
                 format!("drag {:.0} mm", d * 1e3),
                 &layer,
@@ -475,7 +581,7 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
         }
         let at = body.state.position;
         let mut done = Vec::new();
-        for (j, (mark, reset)) in pdr_pending.iter().enumerate() {
+        for (j, (mark, reset)) in st.pdr_pending.iter().enumerate() {
             if let Some(r) = reset {
                 if d >= *mark - 1e-9 || last {
                     let ratios = r.ratios(&lab.world, at);
@@ -489,7 +595,7 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
                             let i = by_id[pos].1;
                             band[i] = pdr_band(*q);
                             let x = lab.world.particles.position[i];
-                            pdr_rows.push(vec![*mark, id.0 as f64, x.x, x.y, *q]);
+                            st.pdr_rows.push(vec![*mark, id.0 as f64, x.x, x.y, *q]);
                         }
                     }
                     let counts: Vec<usize> = (0..=PDR_BANDS.len())
@@ -504,15 +610,15 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
                     pnl.notes = vec![format!(
                         "bands <0.10 / 0.10-0.25 / 0.25-0.40 / 0.40-0.65 / >0.65: {counts:?} discs"
                     )];
-                    pdr_panels.push(pnl);
+                    st.pdr_panels.push(pnl);
                     done.push(j);
                 }
             }
         }
         for j in done.into_iter().rev() {
-            pdr_pending.remove(j);
+            st.pdr_pending.remove(j);
         }
-        if d >= next_frame || last {
+        if d >= st.next_frame || last {
             let mut pm = PolyMesh::new();
             let verts: Vec<DVec3> = outline.iter().map(|v| DVec3::new(v.x, v.y, 0.0)).collect();
             let segs: Vec<[u32; 2]> = (0..verts.len() as u32 - 1).map(|s| [s, s + 1]).collect();
@@ -531,18 +637,25 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
                 &lab.world.walls,
                 &pm,
             )?;
-            next_frame += vtk_every;
+            st.next_frame += vtk_every;
         }
-        let t = lab.world.time() - drag_t0;
-        if let Some(e) = every {
-            if t >= next_checkpoint {
-                let path = exp.checkpoint_path(lab.world.steps(), "bin");
-                lab.world.save_checkpoint(&path).run_failed("checkpoint")?;
-                next_checkpoint = t + e;
-            }
+        if checkpoints.due(lab.world.time()) {
+            st.frames = vtk
+                .frames()
+                .iter()
+                .map(|f| (f.time_s, f.particles.clone(), f.walls.clone()))
+                .collect();
+            exp.save_checkpoint(&mut lab.world, &inputs, &st)?;
         }
     }
     progress.finish();
+    let BucketState {
+        series,
+        surface_panels,
+        pdr_rows,
+        pdr_panels,
+        ..
+    } = st;
     exp.record_file("vtk/bucket.pvd");
     exp.record_file("vtk/bucket_walls.pvd");
 
@@ -659,7 +772,7 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
         .metric("bed_mass_kg", bed_mass)
         .metric("clumps", clumps as f64)
         .metric("fill_time_s", fill_time)
-        .metric("fill_settled", if fill.settled { 1.0 } else { 0.0 })
+        .metric("fill_settled", if fill_settled { 1.0 } else { 0.0 })
         .metric("drag_time_s", lab.world.time() - drag_t0);
     Ok(r)
 }

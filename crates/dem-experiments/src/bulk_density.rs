@@ -201,7 +201,10 @@ pub struct BulkDensityState<D: LabDim> {
 
 /// A checkpoint of [`run_bulk_density_resumable`]: the world's state and the calibration's.
 pub type BulkDensityResume<D> = (
-    dem::WorldState<D, <dem::prelude::LinearSpringDashpot as dem::dem_contact::ContactLaw<D>>::History>,
+    dem::WorldState<
+        D,
+        <dem::prelude::LinearSpringDashpot as dem::dem_contact::ContactLaw<D>>::History,
+    >,
     BulkDensityState<D>,
 );
 
@@ -217,7 +220,10 @@ pub fn run_bulk_density_resumable<D: LabDim, F>(
     mut hook: F,
 ) -> Result<(BulkDensityOutcome, Lab<D>)>
 where
-    F: FnMut(&mut dem::World<D, dem::prelude::LinearSpringDashpot>, &BulkDensityState<D>) -> Result<()>,
+    F: FnMut(
+        &mut dem::World<D, dem::prelude::LinearSpringDashpot>,
+        &BulkDensityState<D>,
+    ) -> Result<()>,
 {
     let bulk = bulk.clone();
     let (lo, hi) = corners::<D>(&p.container);
@@ -358,26 +364,23 @@ pub fn run_bulk_density_program(exp: &mut Experiment, cli: &BulkDensityCli) -> R
 }
 
 fn program<D: LabDim>(exp: &mut Experiment, p: &BulkDensityParams) -> Result<Report> {
-    let (inputs, resumed, progress) = start_protocol::<D, _, BulkDensityState<D>>(
-        Some(exp),
-        p,
-        200_000,
-        "filling and settling",
-    )?;
+    let (inputs, resumed, progress) =
+        start_protocol::<D, _, BulkDensityState<D>>(Some(exp), p, 200_000, "filling and settling")?;
     // the schedule counts the simulated time summed over the settlings
-    let now = resumed
-        .as_ref()
-        .map_or(0.0, |r| r.protocol.simulated + r.time_s - r.protocol.settle.time);
+    let now = resumed.as_ref().map_or(0.0, |r| {
+        r.protocol.simulated + r.time_s - r.protocol.settle.time
+    });
     let resume = resumed.map(|r| (r.world, r.protocol));
     let mut checkpoints = exp.checkpoint_schedule(0.0, now);
-    let (outcome, lab) = run_bulk_density_resumable::<D, _>(&p.material.bulk(), p, resume, |w, st| {
-        let steps = st.steps + w.steps() - st.settle.steps;
-        progress.set_position(steps);
-        if checkpoints.due(st.simulated + w.time() - st.settle.time) {
-            exp.save_checkpoint_at(w, &inputs, st, steps)?;
-        }
-        Ok(())
-    })?;
+    let (outcome, lab) =
+        run_bulk_density_resumable::<D, _>(&p.material.bulk(), p, resume, |w, st| {
+            let steps = st.steps + w.steps() - st.settle.steps;
+            progress.set_position(steps);
+            if checkpoints.due(st.simulated + w.time() - st.settle.time) {
+                exp.save_checkpoint_at(w, &inputs, st, steps)?;
+            }
+            Ok(())
+        })?;
     progress.finish();
     let bulk = p.material.bulk();
     let last = *outcome.last();

@@ -299,6 +299,28 @@ impl Experiment {
     }
 }
 
+/// Copies the VTK files of `frames` (time, particle file, wall file; under `vtk/`) written before the
+/// checkpoint of `--resume` from that checkpoint's directory into this run's `vtk/`, where they are
+/// missing, so that the resumed run's `.pvd` series lists files that are there. Nothing without `--resume`.
+pub fn copy_resumed_frames(
+    exp: &Experiment,
+    frames: &[(f64, String, Option<String>)],
+) -> Result<()> {
+    let Some(from) = exp.common().resume.as_ref().and_then(|p| p.parent()) else {
+        return Ok(());
+    };
+    for f in frames {
+        for name in std::iter::once(&f.1).chain(f.2.iter()) {
+            let (src, dst) = (from.join("vtk").join(name), exp.path("vtk").join(name));
+            if src.is_file() && !dst.exists() {
+                crate::output::create_dir(&exp.path("vtk"))?;
+                std::fs::copy(&src, &dst).map_err(|e| ExperimentError::io(&dst, e))?;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Marks a program checkpoint file (so that another file given to `--resume` is named as such).
 const CHECKPOINT_MAGIC: &str = "dem-experiments checkpoint";
 

@@ -132,3 +132,42 @@ fn bad_flags_exit_2_and_a_drag_past_the_bin_exits_1() {
     assert_eq!(e.exit_code(), 1, "{e}");
     assert!(e.to_string().contains("bed length"), "{e}");
 }
+
+/// The tiny bin on a rig tilted 10 deg, a 30 mm drag (0.3 s) with `--checkpoint-every 0.1`, then `--resume` from its
+/// middle checkpoint (the scene is rebuilt with the tilt and the bucket, not refilled): the metrics, `drag.csv`
+/// and `pdr.csv` are the same bits as the run that wrote it, and the resumed `vtk/bucket.pvd` lists the same
+/// frames, each of which is on disk.
+#[test]
+fn resumed_drag_gives_the_same_bits() {
+    let tilt = ["--rig-angle-deg", "10", "--drag-mm", "30"];
+    let with = |name: &str, more: &[&str]| {
+        let mut a = tilt.to_vec();
+        a.extend_from_slice(more);
+        go(name, &a).expect("the run succeeds")
+    };
+    let full = with("ckpt-full", &["--checkpoint-every", "0.1"]);
+    let middle = common::out_dir("bucket_2d", "ckpt-full").join(common::middle_checkpoint(&full));
+    let resumed = with("ckpt-resumed", &["--resume", middle.to_str().unwrap()]);
+    assert_eq!(full.metrics, resumed.metrics);
+    assert_eq!(full.steps, resumed.steps);
+    let read = |d: &str, f: &str| std::fs::read(common::out_dir("bucket_2d", d).join(f)).unwrap();
+    for f in ["drag.csv", "pdr.csv", "vtk/bucket.pvd"] {
+        assert_eq!(read("ckpt-full", f), read("ckpt-resumed", f), "{f}");
+    }
+    let pvd = String::from_utf8(read("ckpt-resumed", "vtk/bucket.pvd")).unwrap();
+    let files: Vec<&str> = pvd
+        .split("file=\"")
+        .skip(1)
+        .filter_map(|s| s.split('"').next())
+        .collect();
+    assert!(files.len() > 2, "{pvd}");
+    for f in files {
+        assert!(
+            common::out_dir("bucket_2d", "ckpt-resumed")
+                .join("vtk")
+                .join(f)
+                .is_file(),
+            "{f}"
+        );
+    }
+}

@@ -81,16 +81,24 @@ fn bulk(name: &str, extra: &[&str]) -> Report {
 fn bulk_density_resumes_to_the_same_bits() {
     let full = bulk("ckpt-full", &["--checkpoint-every", "0.2"]);
     assert!(full.metric_number("iterations").unwrap() >= 2.0);
-    let mut ckpts: Vec<&String> = full.files.iter().filter(|f| f.contains("checkpoint")).collect();
+    let mut ckpts: Vec<&String> = full
+        .files
+        .iter()
+        .filter(|f| f.contains("checkpoint"))
+        .collect();
     ckpts.sort();
     assert!(ckpts.len() >= 3, "{ckpts:?}");
-    let csv = |d: &str| std::fs::read(common::out_dir("bulk_density", d).join("iterations.csv")).unwrap();
+    let csv =
+        |d: &str| std::fs::read(common::out_dir("bulk_density", d).join("iterations.csv")).unwrap();
     for (k, c) in ckpts.iter().enumerate() {
         let from = common::out_dir("bulk_density", "ckpt-full").join(c);
         let name = format!("ckpt-resumed-{k}");
         let resumed = bulk(&name, &["--resume", from.to_str().unwrap()]);
         assert_eq!(full.metrics, resumed.metrics, "from {c}");
-        assert_eq!((full.steps, full.simulated_s), (resumed.steps, resumed.simulated_s));
+        assert_eq!(
+            (full.steps, full.simulated_s),
+            (resumed.steps, resumed.simulated_s)
+        );
         assert_eq!(csv("ckpt-full"), csv(&name), "from {c}");
     }
 }
@@ -118,18 +126,28 @@ fn repose_resumes(method: &str, extra: &[&str], every: &str) {
         repose(&tag(t), &a)
     };
     let full = with("full", &["--checkpoint-every", every]);
-    let mut ckpts: Vec<&String> = full.files.iter().filter(|f| f.contains("checkpoint")).collect();
+    let mut ckpts: Vec<&String> = full
+        .files
+        .iter()
+        .filter(|f| f.contains("checkpoint"))
+        .collect();
     ckpts.sort();
     assert!(ckpts.len() >= 2, "{ckpts:?}");
     let csv = |t: &str| {
         std::fs::read(common::out_dir("angle_of_repose", &tag(t)).join("profile.csv")).unwrap()
     };
-    for (k, c) in [ckpts[3 * ckpts.len() / 4], ckpts[ckpts.len() - 1]].into_iter().enumerate() {
+    for (k, c) in [ckpts[3 * ckpts.len() / 4], ckpts[ckpts.len() - 1]]
+        .into_iter()
+        .enumerate()
+    {
         let from = common::out_dir("angle_of_repose", &tag("full")).join(c);
         let t = format!("resumed-{k}");
         let resumed = with(&t, &["--resume", from.to_str().unwrap()]);
         assert_eq!(full.metrics, resumed.metrics, "from {c}");
-        assert_eq!((full.steps, full.simulated_s), (resumed.steps, resumed.simulated_s));
+        assert_eq!(
+            (full.steps, full.simulated_s),
+            (resumed.steps, resumed.simulated_s)
+        );
         assert_eq!(csv("full"), csv(&t), "from {c}");
     }
 }
