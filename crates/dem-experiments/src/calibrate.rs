@@ -39,6 +39,7 @@
 
 use crate::angle_of_repose::{run_angle_of_repose_with, Method, ReposeParams};
 use crate::bulk_density::{run_bulk_density_with, BulkDensityParams};
+use crate::calibration_journal::{DensityRun, Journal, Outcome};
 use crate::cli::CommonArgs;
 use crate::direct_shear::{shear_test, Against, ShearParams};
 use crate::error::{ExperimentError, Result};
@@ -175,7 +176,7 @@ impl Targets {
 }
 
 /// A macro property over seeds.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Stats {
     /// Median over the seeds: the value the calibration matches (module docs).
     pub median: f64,
@@ -228,32 +229,72 @@ pub fn over_seeds<F>(seeds: &[u64], f: F) -> Result<Stats>
 where
     F: Fn(u64) -> Result<f64> + Sync,
 {
+    Ok(over_seeds_sim(seeds, |s| f(s).map(|v| (v, 0.0)))?.0)
+}
+
+/// [`over_seeds`] of an `f` that also gives the simulated time of its test (s): the statistics and
+/// the simulated time summed over the seeds.
+pub fn over_seeds_sim<F>(seeds: &[u64], f: F) -> Result<(Stats, f64)>
+where
+    F: Fn(u64) -> Result<(f64, f64)> + Sync,
+{
     if seeds.is_empty() {
         return Err(ExperimentError::bad_flag("--seeds", 0, "must be >= 1"));
     }
     let t = Instant::now();
-    let v: Vec<f64> = seeds.par_iter().map(|&s| f(s)).collect::<Result<_>>()?;
-    Ok(Stats::of(v, t.elapsed().as_secs_f64()))
+    let v: Vec<(f64, f64)> = seeds.par_iter().map(|&s| f(s)).collect::<Result<_>>()?;
+    let simulated = v.iter().map(|x| x.1).sum();
+    Ok((
+        Stats::of(
+            v.into_iter().map(|x| x.0).collect(),
+            t.elapsed().as_secs_f64(),
+        ),
+        simulated,
+    ))
 }
 
 /// Confined modulus of `m` (Pa) over `seeds`: [`oedometer_test`].
 pub fn confined_modulus(m: &BulkMaterial, s: &Sizes, seeds: &[u64]) -> Result<Stats> {
-    over_seeds(seeds, |seed| {
+    Ok(confined_modulus_sim(m, s, seeds)?.0)
+}
+
+/// [`confined_modulus`] and the tests' simulated time summed over the seeds, s.
+pub fn confined_modulus_sim(m: &BulkMaterial, s: &Sizes, seeds: &[u64]) -> Result<(Stats, f64)> {
+    over_seeds_sim(seeds, |seed| {
         let o = oedometer_test(m, &s.oedometer, seed, None)?;
-        finite_or("confined modulus", o.confined_modulus)
+        Ok((
+            finite_or("confined modulus", o.confined_modulus)?,
+            o.steps as f64 * o.dt,
+        ))
     })
 }
 
 /// Shear-box friction angle of `m` against `against` (deg) over `seeds`: [`shear_test`].
 pub fn shear_angle(m: &BulkMaterial, s: &Sizes, against: Against, seeds: &[u64]) -> Result<Stats> {
-    over_seeds(seeds, |seed| {
-        Ok(shear_test(m, &s.shear(against), seed, None)?.friction_angle_deg)
+    Ok(shear_angle_sim(m, s, against, seeds)?.0)
+}
+
+/// [`shear_angle`] and the tests' simulated time summed over the seeds, s.
+pub fn shear_angle_sim(
+    m: &BulkMaterial,
+    s: &Sizes,
+    against: Against,
+    seeds: &[u64],
+) -> Result<(Stats, f64)> {
+    over_seeds_sim(seeds, |seed| {
+        let o = shear_test(m, &s.shear(against), seed, None)?;
+        Ok((o.friction_angle_deg, o.steps as f64 * o.dt))
     })
 }
 
 /// Angle of repose of `m` (deg, drop method) over `seeds`.
 pub fn repose_angle(m: &BulkMaterial, s: &Sizes, seeds: &[u64]) -> Result<Stats> {
-    over_seeds(seeds, |seed| {
+    Ok(repose_angle_sim(m, s, seeds)?.0)
+}
+
+/// [`repose_angle`] and the heaps' simulated time summed over the seeds, s.
+pub fn repose_angle_sim(m: &BulkMaterial, s: &Sizes, seeds: &[u64]) -> Result<(Stats, f64)> {
+    over_seeds_sim(seeds, |seed| {
         let p = ReposeParams {
             material: LabMaterial::Corn,
             method: Method::Drop,
@@ -262,10 +303,8 @@ pub fn repose_angle(m: &BulkMaterial, s: &Sizes, seeds: &[u64]) -> Result<Stats>
             outlet: 0.0,
             seed,
         };
-        Ok(run_angle_of_repose_with::<D2, _>(m, &p, |_| Ok(()))?
-            .0
-            .fit
-            .angle_deg)
+        let o = run_angle_of_repose_with::<D2, _>(m, &p, |_| Ok(()))?.0;
+        Ok((o.fit.angle_deg, o.simulated))
     })
 }
 
@@ -284,11 +323,21 @@ fn bulk_params(m: &BulkMaterial, s: &Sizes, target: Option<f64>, seed: u64) -> B
 
 /// Bulk density of one settled fill of `m` (kg/m^3, no iteration) over `seeds`.
 pub fn bulk_density(m: &BulkMaterial, s: &Sizes, seeds: &[u64]) -> Result<Stats> {
-    over_seeds(seeds, |seed| {
+    Ok(bulk_density_sim(m, s, seeds)?.0)
+}
+
+/// [`bulk_density`] and the fills' simulated time summed over the seeds, s.
+pub fn bulk_density_sim(m: &BulkMaterial, s: &Sizes, seeds: &[u64]) -> Result<(Stats, f64)> {
+    over_seeds_sim(seeds, |seed| {
         let (o, _) =
             run_bulk_density_with::<D2, _>(m, &bulk_params(m, s, None, seed), |_, _| Ok(()))?;
-        Ok(o.last().bulk_density)
+        Ok((o.last().bulk_density, o.simulated))
     })
+}
+
+/// The journal key of evaluation `kind` of material `m` at sizes `s` over `seeds`.
+fn key(kind: &str, m: &BulkMaterial, s: &Sizes, seeds: &[u64]) -> String {
+    format!("{kind}: {m:?}; {s:?}; seeds {seeds:?}")
 }
 
 fn finite_or(what: &str, v: f64) -> Result<f64> {
@@ -493,11 +542,26 @@ pub fn calibrate_stiffness(
     seeds: &[u64],
     rel_tol: f64,
 ) -> Result<StiffnessFit> {
-    let at_k = |k: f64| -> Result<Stats> {
+    calibrate_stiffness_with(m, s, target, seeds, rel_tol, &mut Journal::default())
+}
+
+/// [`calibrate_stiffness`] with its evaluations through `journal` (replayed from a checkpoint, or run
+/// and recorded: [`crate::calibration_journal`]).
+pub fn calibrate_stiffness_with(
+    m: &BulkMaterial,
+    s: &Sizes,
+    target: f64,
+    seeds: &[u64],
+    rel_tol: f64,
+    journal: &mut Journal,
+) -> Result<StiffnessFit> {
+    let mut at_k = |k: f64| -> Result<Stats> {
         let mut mk = m.clone();
         mk.normal_stiffness = k;
         mk.shear_stiffness = k;
-        confined_modulus(&mk, s, seeds)
+        journal.stats(key("oedometer", &mk, s, seeds), || {
+            confined_modulus_sim(&mk, s, seeds)
+        })
     };
     let mut k0 = m.normal_stiffness;
     let mut first = None;
@@ -672,7 +736,34 @@ pub fn calibrate(
     seeds: &[u64],
     steps: Steps,
     modulus_tol: f64,
+    progress: impl FnMut(&str),
+) -> Result<Calibration> {
+    let mut journal = Journal::default();
+    calibrate_with(
+        start,
+        t,
+        s,
+        seeds,
+        steps,
+        modulus_tol,
+        progress,
+        &mut journal,
+    )
+}
+
+/// [`calibrate`] with every evaluation through `journal`: replayed from a checkpoint, or run and
+/// recorded ([`crate::calibration_journal`]), so that a calibration can be checkpointed and resumed
+/// with the same bits.
+#[allow(clippy::too_many_arguments)]
+pub fn calibrate_with(
+    start: &BulkMaterial,
+    t: &Targets,
+    s: &Sizes,
+    seeds: &[u64],
+    steps: Steps,
+    modulus_tol: f64,
     mut progress: impl FnMut(&str),
+    journal: &mut Journal,
 ) -> Result<Calibration> {
     if start.dim != 2 {
         return Err(ExperimentError::impossible(
@@ -684,20 +775,36 @@ pub fn calibrate(
     if steps.density {
         progress("density: ratio iteration");
         let clock = Instant::now();
-        let runs: Vec<(f64, f64, usize, bool)> = seeds
-            .par_iter()
-            .map(|&seed| {
-                let p = bulk_params(&m, s, Some(t.bulk_density), seed);
-                let (o, _) = run_bulk_density_with::<D2, _>(&m, &p, |_, _| Ok(()))?;
-                let l = o.last();
-                Ok((
-                    l.particle_density,
-                    l.bulk_density,
-                    o.history.len(),
-                    o.converged,
-                ))
-            })
-            .collect::<Result<_>>()?;
+        let k = key(&format!("density to {:?}", t.bulk_density), &m, s, seeds);
+        let out_runs = journal.measure(k, || {
+            let runs: Vec<(DensityRun, f64)> = seeds
+                .par_iter()
+                .map(|&seed| {
+                    let p = bulk_params(&m, s, Some(t.bulk_density), seed);
+                    let (o, _) = run_bulk_density_with::<D2, _>(&m, &p, |_, _| Ok(()))?;
+                    let l = o.last();
+                    Ok((
+                        (
+                            l.particle_density,
+                            l.bulk_density,
+                            o.history.len(),
+                            o.converged,
+                        ),
+                        o.simulated,
+                    ))
+                })
+                .collect::<Result<_>>()?;
+            let simulated = runs.iter().map(|r| r.1).sum();
+            Ok((
+                Outcome::Density(runs.into_iter().map(|r| r.0).collect()),
+                simulated,
+            ))
+        })?;
+        let Outcome::Density(runs) = out_runs else {
+            return Err(ExperimentError::run_failed(
+                "--resume: the density step's saved evaluation holds no density runs",
+            ));
+        };
         let wall = clock.elapsed().as_secs_f64();
         let rho = Stats::of(runs.iter().map(|r| r.0).collect(), wall);
         let bulk = Stats::of(runs.iter().map(|r| r.1).collect(), wall);
@@ -716,7 +823,7 @@ pub fn calibrate(
     if steps.stiffness {
         progress("stiffness: confined modulus, line fit");
         let clock = Instant::now();
-        let f = calibrate_stiffness(&m, s, t.confined_modulus, seeds, modulus_tol)?;
+        let f = calibrate_stiffness_with(&m, s, t.confined_modulus, seeds, modulus_tol, journal)?;
         m.normal_stiffness = f.stiffness;
         m.shear_stiffness = f.stiffness;
         let conv = ((f.at.median - t.confined_modulus) / t.confined_modulus).abs() <= modulus_tol;
@@ -739,7 +846,9 @@ pub fn calibrate(
             |mu| {
                 let mut mm = base.clone();
                 mm.friction = mu;
-                shear_angle(&mm, s, Against::Material, seeds)
+                journal.stats(key("shear material", &mm, s, seeds), || {
+                    shear_angle_sim(&mm, s, Against::Material, seeds)
+                })
             },
             base.friction,
             t.friction_angle_deg,
@@ -793,7 +902,9 @@ pub fn calibrate(
                         Against::Steel => mm.steel_friction = mu,
                         _ => mm.glass_friction = mu,
                     }
-                    shear_angle(&mm, s, against, seeds)
+                    journal.stats(key(name, &mm, s, seeds), || {
+                        shear_angle_sim(&mm, s, against, seeds)
+                    })
                 },
                 x0,
                 target,
@@ -818,9 +929,15 @@ pub fn calibrate(
     if steps.check {
         progress("check: bulk density, confined modulus, angle of repose");
         let clock = Instant::now();
-        let bulk = bulk_density(&m, s, seeds)?;
-        let ec = confined_modulus(&m, s, seeds)?;
-        let rep = repose_angle(&m, s, seeds)?;
+        let bulk = journal.stats(key("check bulk density", &m, s, seeds), || {
+            bulk_density_sim(&m, s, seeds)
+        })?;
+        let ec = journal.stats(key("oedometer", &m, s, seeds), || {
+            confined_modulus_sim(&m, s, seeds)
+        })?;
+        let rep = journal.stats(key("check repose", &m, s, seeds), || {
+            repose_angle_sim(&m, s, seeds)
+        })?;
         out.push(StepRecord {
             name: "check",
             value: f64::NAN,
@@ -1285,11 +1402,33 @@ pub fn run_calibrate(exp: &mut Experiment, cli: &CalibrateCli) -> Result<Report>
             "calibrate --material gravel: the 3D calibration (Table 3) is not implemented yet; corn (2D) is",
         ));
     }
-    if exp.common().resume.is_some() || exp.common().checkpoint_every.is_some() {
-        return Err(ExperimentError::impossible(
-            "calibrate runs many short tests: --checkpoint-every and --resume are not supported (run the single lab programs for checkpoints)",
-        ));
+    if cli.sweep || cli.sweep_only {
+        for (flag, given) in [
+            (
+                "--checkpoint-every",
+                exp.common().checkpoint_every.is_some(),
+            ),
+            ("--resume", exp.common().resume.is_some()),
+        ] {
+            if given {
+                return Err(ExperimentError::bad_flag(
+                    flag,
+                    "given",
+                    "not with --sweep or --sweep-only (checkpoints cover the calibration's evaluations, not the sweep)",
+                ));
+            }
+        }
     }
+    // the checkpoint key: every flag but the common ones that do not change the results
+    let inputs = {
+        let mut key = cli.clone();
+        key.common = CommonArgs::default();
+        crate::experiment::run_inputs(exp.common(), &key)
+    };
+    let saved = match exp.common().resume.clone() {
+        Some(path) => crate::calibration_journal::read_checkpoint(&path, &inputs)?,
+        None => Vec::new(),
+    };
     let fid = exp.fidelity();
     let sizes = cli.sizes(fid)?;
     let steps = cli.steps()?;
@@ -1300,7 +1439,25 @@ pub fn run_calibrate(exp: &mut Experiment, cli: &CalibrateCli) -> Result<Report>
     let quiet = exp.quiet();
     let mut r = exp.report(2);
     if !cli.sweep_only {
-        let c = calibrate(
+        let replay = saved.len();
+        let every = exp.common().checkpoint_every;
+        // the schedule counts the evaluations' simulated seconds, summed
+        let done_s: f64 = saved.iter().map(|e| e.simulated_s).sum();
+        let mut checkpoints = crate::experiment::CheckpointSchedule::new(every, 0.0, done_s);
+        let ex = &mut *exp;
+        let key = inputs.clone();
+        let mut journal = Journal::new(
+            saved,
+            Some(Box::new(
+                move |evals: &[crate::calibration_journal::Evaluation], t: f64| {
+                    if checkpoints.due(t) {
+                        crate::calibration_journal::write_checkpoint(ex, &key, evals)?;
+                    }
+                    Ok(())
+                },
+            )),
+        );
+        let c = calibrate_with(
             &start,
             &targets,
             &sizes,
@@ -1312,7 +1469,16 @@ pub fn run_calibrate(exp: &mut Experiment, cli: &CalibrateCli) -> Result<Report>
                     eprintln!("calibrate: {msg}");
                 }
             },
+            &mut journal,
         )?;
+        let evaluations = journal.evaluations().len();
+        let simulated = journal.simulated_s();
+        drop(journal);
+        r.simulated_s = simulated;
+        r.metric("evaluations", evaluations as f64);
+        if exp.common().resume.is_some() && !quiet {
+            eprintln!("calibrate: {replay} evaluations replayed from the checkpoint");
+        }
         record_calibration(exp, &mut r, &c, &targets)?;
     }
     if cli.sweep || cli.sweep_only {

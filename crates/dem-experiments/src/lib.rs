@@ -91,6 +91,7 @@ pub mod angle_of_repose;
 pub mod bucket_2d;
 pub mod bulk_density;
 pub mod calibrate;
+pub mod calibration_journal;
 pub mod cli;
 pub mod clock;
 pub mod clump_gallery;

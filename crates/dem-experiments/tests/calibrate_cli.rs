@@ -12,6 +12,7 @@ use dem_experiments::cli::{clap_exit_code, try_parse_from};
 use dem_experiments::direct_shear::{shear_test, Against};
 use dem_experiments::materials::BulkMaterial;
 use dem_experiments::{run, Report};
+mod common;
 
 fn corn(k: f64, mu: f64) -> BulkMaterial {
     let mut m = BulkMaterial::corn();
@@ -187,15 +188,12 @@ fn servo_platen_holds_the_normal_stress_within_2_percent() {
     assert!(o.wall_seconds > 0.0);
 }
 
-/// The program at tiny sizes, density step and check only (the steps that do not search), two seeds,
-/// default threads (the other tests of this binary start rayon's global pool with all cores): the contract's report with the calibration metrics under the names, Table 1 as
-/// Markdown and CSV, and a bulk density within the iteration's 0.1 % of the target.
-#[test]
-fn program_writes_table1_and_the_report() {
-    let out = std::env::temp_dir().join(format!("calibrate-cli-{}", std::process::id()));
+/// The program at tiny sizes with `--start-stiffness S` and `extra` flags, into `calibrate-cli-NAME-PID`.
+fn tiny_program(name: &str, stiffness: &str, extra: &[&str]) -> dem_experiments::Result<Report> {
+    let out = tiny_dir(name);
     let _ = std::fs::remove_dir_all(&out);
     let o = out.display().to_string();
-    let cli: CalibrateCli = try_parse_from([
+    let mut args = vec![
         NAME,
         "--quiet",
         "--fidelity",
@@ -215,11 +213,32 @@ fn program_writes_table1_and_the_report() {
         "--repose-grains",
         "40",
         "--start-stiffness",
-        "900e3",
-    ])
-    .unwrap();
-    let path = run(NAME, &cli.common, |exp| run_calibrate(exp, &cli)).unwrap();
-    let r = Report::read(path).unwrap();
+        stiffness,
+    ];
+    args.extend_from_slice(extra);
+    let cli: CalibrateCli = try_parse_from(args).unwrap();
+    run(NAME, &cli.common, |exp| run_calibrate(exp, &cli)).map(|p| Report::read(p).unwrap())
+}
+
+fn tiny_dir(name: &str) -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("calibrate-cli-{name}-{}", std::process::id()))
+}
+
+/// The program at tiny sizes, density step and check only (the steps that do not search), two seeds,
+/// default threads (the other tests of this binary start rayon's global pool with all cores): the contract's report with the calibration metrics under the names, Table 1 as
+/// Markdown and CSV, and a bulk density within the iteration's 0.1 % of the target.
+///
+/// With a checkpoint after every evaluation (`--checkpoint-every 1e-9` s: four evaluations, the density
+/// step's and the check's three), then `--resume` from the middle checkpoint: the evaluations before it are
+/// replayed, the rest run, and the metrics and `table1.csv` are the same bits as the uninterrupted run's,
+/// except the wall times (measured, not simulated: the `_wall_s` metrics and the CSV's last column), and
+/// `calibration_history.csv` is the same bits. A checkpoint of another calibration (another start
+/// stiffness) is refused naming `--resume` (exit 2). (The root finds of the other steps go through the
+/// same journal: `calibration_journal::tests`.)
+#[test]
+fn program_writes_table1_and_the_report_and_resumes() {
+    let r = tiny_program("full", "900e3", &["--checkpoint-every", "1e-9"]).unwrap();
+    let out = tiny_dir("full");
     assert_eq!((r.experiment.as_str(), r.dim), ("calibrate", 2));
     for m in [
         "particle_density_kg_per_m3",
@@ -248,10 +267,41 @@ fn program_writes_table1_and_the_report() {
         let bulk: f64 = line.split(',').nth(2).unwrap().parse().unwrap();
         assert!((bulk / 778.0 - 1.0).abs() <= 1e-3, "{line}");
     }
+    // the resume
+    assert_eq!(r.metric_number("evaluations"), Some(4.0));
+    let middle = out.join(common::middle_checkpoint(&r));
+    let from = middle.to_str().unwrap();
+    let resumed = tiny_program("resumed", "900e3", &["--resume", from]).unwrap();
+    let no_wall = |r: &Report| {
+        r.metrics
+            .iter()
+            .filter(|(k, _)| !k.ends_with("_wall_s"))
+            .map(|(k, v)| (k.to_string(), format!("{v:?}")))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(no_wall(&r), no_wall(&resumed));
+    assert_eq!(r.simulated_s, resumed.simulated_s);
+    let read = |d: &str, f: &str| std::fs::read_to_string(tiny_dir(d).join(f)).unwrap();
+    let cut_wall = |csv: String| -> Vec<String> {
+        csv.lines()
+            .map(|l| l.rsplit_once(',').map_or(l, |x| x.0).to_string())
+            .collect()
+    };
+    assert_eq!(
+        cut_wall(read("full", "table1.csv")),
+        cut_wall(read("resumed", "table1.csv"))
+    );
+    assert_eq!(
+        read("full", "calibration_history.csv"),
+        read("resumed", "calibration_history.csv")
+    );
+    let e = tiny_program("other", "800e3", &["--resume", from]).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(e.to_string().contains("--resume"), "{e}");
 }
 
-/// Values wrong on their own exit with status 2 naming the flag and the value; `--checkpoint-every`, valid
-/// on its own but not supported by this program, exits 1.
+/// Values wrong on their own exit with status 2 naming the flag and the value; so does `--checkpoint-every`
+/// with `--sweep-only` (the sweep is not checkpointed).
 #[test]
 fn bad_flags_exit_2() {
     for (flag, value) in [
@@ -267,13 +317,21 @@ fn bad_flags_exit_2() {
     let e = cli.steps().unwrap_err();
     assert_eq!(e.exit_code(), 2);
     assert!(e.to_string().contains("density,magic"));
-    // valid on their own, refused by the program: exit 1 naming the cause
+    // valid on their own, refused together: checkpoints cover the calibration, not the sweep (exit 2)
     let out = std::env::temp_dir().join(format!("calibrate-cli-ckpt-{}", std::process::id()));
     let o = out.display().to_string();
-    let cli: CalibrateCli =
-        try_parse_from([NAME, "--quiet", "--out", &o, "--checkpoint-every", "0.1"]).unwrap();
+    let cli: CalibrateCli = try_parse_from([
+        NAME,
+        "--quiet",
+        "--out",
+        &o,
+        "--sweep-only",
+        "--checkpoint-every",
+        "0.1",
+    ])
+    .unwrap();
     let e = run(NAME, &cli.common, |exp| run_calibrate(exp, &cli)).unwrap_err();
-    assert_eq!(e.exit_code(), 1);
+    assert_eq!(e.exit_code(), 2);
     assert!(e.to_string().contains("--checkpoint-every"), "{e}");
     let cli: CalibrateCli = try_parse_from([NAME, "--oedometer-size", "0.1,-1"]).unwrap();
     assert_eq!(
