@@ -305,15 +305,24 @@ pub fn oedometer_test(
     let mut checkpoints = CheckpointSchedule::new(every_s, st.t0, w.time());
     let y_start = st.y_start;
     while st.cycle < p.cycles {
-        if st.steps >= max_steps {
-            return Err(ExperimentError::run_failed(format!(
+        let failed = if st.steps >= max_steps {
+            Err(ExperimentError::run_failed(format!(
                 "no 80 kPa after {} steps (cycle {}, {})",
                 st.steps,
                 st.cycle + 1,
                 if st.loading { "loading" } else { "unloading" }
-            )));
+            )))
+        } else {
+            w.step().run_failed("compression")
+        };
+        if let Err(e) = failed {
+            // a failed run keeps the samples recorded so far
+            if let Some(exp) = exp.as_deref_mut() {
+                let (_, travel0, _, strain) = strain_of(&st.rows, y_start);
+                write_stress_strain(exp, &st.rows, travel0, &strain)?;
+            }
+            return Err(e);
         }
-        w.step().run_failed("compression")?;
         st.steps += 1;
         st.acc += w.walls[platen].force.y;
         st.acc_floor -= w.walls[floor].force.y;
@@ -351,14 +360,7 @@ pub fn oedometer_test(
         ..
     } = st;
     progress.finish();
-    // zero strain where the platen first carried UNLOAD_STRESS
-    let first = rows
-        .iter()
-        .position(|r| r.stress >= UNLOAD_STRESS)
-        .unwrap_or(0);
-    let travel0 = rows[first].travel;
-    let h0 = y_start - travel0;
-    let strain: Vec<f64> = rows.iter().map(|r| (r.travel - travel0) / h0).collect();
+    let (first, travel0, h0, strain) = strain_of(&rows, y_start);
     let stress: Vec<f64> = rows.iter().map(|r| r.stress).collect();
     let mut per_cycle = Vec::new();
     for c in 1..=p.cycles {
@@ -395,6 +397,53 @@ pub fn oedometer_test(
     })
 }
 
+/// The strain of each sample of `rows` (platen at `y_start` when loading started, m): zero where the
+/// platen first carried [`UNLOAD_STRESS`] (the first sample if none did). Returns that sample's index,
+/// its travel (m), the specimen height then (m) and the strains.
+fn strain_of(rows: &[OedometerRow], y_start: f64) -> (usize, f64, f64, Vec<f64>) {
+    let first = rows
+        .iter()
+        .position(|r| r.stress >= UNLOAD_STRESS)
+        .unwrap_or(0);
+    let travel0 = rows.get(first).map_or(0.0, |r| r.travel);
+    let h0 = y_start - travel0;
+    let strain = rows.iter().map(|r| (r.travel - travel0) / h0).collect();
+    (first, travel0, h0, strain)
+}
+
+/// `stress_strain.csv`: one row per sample (time, displacement from the zero-strain sample, strain,
+/// stress, cycle, loading), written at the end of a run and, with the samples so far, when it fails.
+fn write_stress_strain(
+    exp: &mut Experiment,
+    rows: &[OedometerRow],
+    travel0: f64,
+    strain: &[f64],
+) -> Result<()> {
+    let cols: [Vec<f64>; 6] = [
+        rows.iter().map(|r| r.time).collect(),
+        rows.iter().map(|r| r.travel - travel0).collect(),
+        strain.to_vec(),
+        rows.iter().map(|r| r.stress).collect(),
+        rows.iter().map(|r| r.cycle as f64).collect(),
+        rows.iter()
+            .map(|r| if r.loading { 1.0 } else { 0.0 })
+            .collect(),
+    ];
+    exp.write_csv_columns(
+        "stress_strain.csv",
+        &[
+            "time_s",
+            "displacement_m",
+            "strain",
+            "stress_pa",
+            "cycle",
+            "loading",
+        ],
+        &[&cols[0], &cols[1], &cols[2], &cols[3], &cols[4], &cols[5]],
+    )?;
+    Ok(())
+}
+
 /// Runs the program: the body of `main`.
 pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report> {
     let fid = exp.fidelity();
@@ -417,28 +466,7 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
     let (rows, strain, first, travel0) = (&o.rows, &o.strain, o.first, o.travel0);
     let stress: Vec<f64> = rows.iter().map(|r| r.stress).collect();
     let (ec, per_cycle, fill, h0) = (o.confined_modulus, &o.per_cycle, o.fill, o.specimen_height);
-    let cols: [Vec<f64>; 6] = [
-        rows.iter().map(|r| r.time).collect(),
-        rows.iter().map(|r| r.travel - travel0).collect(),
-        strain.clone(),
-        stress.clone(),
-        rows.iter().map(|r| r.cycle as f64).collect(),
-        rows.iter()
-            .map(|r| if r.loading { 1.0 } else { 0.0 })
-            .collect(),
-    ];
-    exp.write_csv_columns(
-        "stress_strain.csv",
-        &[
-            "time_s",
-            "displacement_m",
-            "strain",
-            "stress_pa",
-            "cycle",
-            "loading",
-        ],
-        &[&cols[0], &cols[1], &cols[2], &cols[3], &cols[4], &cols[5]],
-    )?;
+    write_stress_strain(exp, rows, travel0, strain)?;
     let mut plot = LinePlot::new(
         format!(
             "Confined compression, {}: E_c = {:.3} MPa (cycles 2-3)",
