@@ -256,7 +256,23 @@ pub fn shear_test(
     material: &BulkMaterial,
     p: &ShearParams,
     seed: u64,
+    exp: Option<&mut Experiment>,
+) -> Result<ShearOutcome> {
+    shear_test_with(material, p, seed, exp, &mut |_, _| {})
+}
+
+/// A function called after every shear step with the world and the shear step's number (from 1): for
+/// tests that inject a fault (a NaN velocity, say) to see what a failed run keeps.
+pub type ShearHook<'a> = &'a mut dyn FnMut(&mut CornWorld, u64);
+
+/// [`shear_test`] with `hook` called after every shear step. A run that fails while shearing writes,
+/// with `exp`, `shear_stress.csv` with the samples so far (listed in the failed run's report).
+pub fn shear_test_with(
+    material: &BulkMaterial,
+    p: &ShearParams,
+    seed: u64,
     mut exp: Option<&mut Experiment>,
+    hook: ShearHook,
 ) -> Result<ShearOutcome> {
     let clock = std::time::Instant::now();
     let sigma = p.normal_stress;
@@ -378,7 +394,22 @@ pub fn shear_test(
     while st.step < n_shear {
         st.step += 1;
         let step = st.step;
-        w.step().run_failed("shearing")?;
+        if let Err(e) = w.step().run_failed("shearing") {
+            // a failed run keeps the samples recorded so far
+            if let Some(exp) = exp.as_deref_mut() {
+                let cols = [
+                    &st.disp,
+                    &st.tau,
+                    &st.normal,
+                    &st.plate_tau,
+                    &st.plate_sigma,
+                    &st.dilation,
+                ];
+                write_shear_csv(exp, l, cols)?;
+            }
+            return Err(e);
+        }
+        hook(&mut w, step);
         st.acc[0] -= walls.upper.iter().map(|&i| w.walls[i].force.x).sum::<f64>();
         st.acc[1] += w.servos()[0].measured;
         if let Some(p) = walls.plate {
@@ -446,30 +477,12 @@ pub fn shear_test(
 /// Consolidation time under the servo before shearing, s.
 pub const CONSOLIDATION_S: f64 = 0.3;
 
-/// Runs the program: the body of `main`.
-pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Report> {
-    let fid = exp.fidelity();
-    let material = BulkMaterial::by_name(&cli.material)
-        .ok_or_else(|| ExperimentError::bad_flag("--material", &cli.material, "corn or gravel"))?;
-    exp.common().dim_among(2, &[2])?;
-    let sigma = cli.normal_stress_pa;
-    let mut p = ShearParams::for_fidelity(fid, cli.against, sigma);
-    p.length = cli.length.unwrap_or(p.length);
-    p.speed = cli.speed.unwrap_or(p.speed);
-    let (l, v) = (p.length, p.speed);
-    let h_total = l * 175.0 / 375.0;
-    let u_max = 0.065 * l;
-    let bulk = fill_bulk_density(&material);
-    let seed = exp.seed();
-    let o = shear_test(&material, &p, seed, Some(exp))?;
-    let angle = o.friction_angle_deg;
-    let (disp, tau, normal) = (&o.displacement, &o.shear_stress, &o.normal_stress);
-    let (plate_tau, plate_sigma, dilation) =
-        (&o.plate_shear_stress, &o.plate_normal_stress, &o.dilation);
-    let fill = o.fill;
+/// `shear_stress.csv` of box length `l` (m) from the samples' displacement, shear stress, normal
+/// stress, plate shear and normal stress (Pa) and platen rise (m): at the end of a run, and with the
+/// samples so far when it fails.
+fn write_shear_csv(exp: &mut Experiment, l: f64, cols: [&Vec<f64>; 6]) -> Result<()> {
+    let [disp, tau, normal, plate_tau, plate_sigma, dilation] = cols;
     let strain: Vec<f64> = disp.iter().map(|u| u / l).collect();
-    let disp_mm: Vec<f64> = disp.iter().map(|u| u * 1e3).collect();
-    let tau_kpa: Vec<f64> = tau.iter().map(|t| t * 1e-3).collect();
     exp.write_csv_columns(
         "shear_stress.csv",
         &[
@@ -483,6 +496,42 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
         ],
         &[disp, &strain, tau, normal, plate_tau, plate_sigma, dilation],
     )?;
+    Ok(())
+}
+
+/// Runs the program: the body of `main`.
+pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Report> {
+    run_direct_shear_with(exp, cli, &mut |_, _| {})
+}
+
+/// [`run_direct_shear`] with `hook` called after every shear step ([`shear_test_with`]).
+pub fn run_direct_shear_with(
+    exp: &mut Experiment,
+    cli: &DirectShearCli,
+    hook: ShearHook,
+) -> Result<Report> {
+    let fid = exp.fidelity();
+    let material = BulkMaterial::by_name(&cli.material)
+        .ok_or_else(|| ExperimentError::bad_flag("--material", &cli.material, "corn or gravel"))?;
+    exp.common().dim_among(2, &[2])?;
+    let sigma = cli.normal_stress_pa;
+    let mut p = ShearParams::for_fidelity(fid, cli.against, sigma);
+    p.length = cli.length.unwrap_or(p.length);
+    p.speed = cli.speed.unwrap_or(p.speed);
+    let (l, v) = (p.length, p.speed);
+    let h_total = l * 175.0 / 375.0;
+    let u_max = 0.065 * l;
+    let bulk = fill_bulk_density(&material);
+    let seed = exp.seed();
+    let o = shear_test_with(&material, &p, seed, Some(exp), hook)?;
+    let angle = o.friction_angle_deg;
+    let (disp, tau, normal) = (&o.displacement, &o.shear_stress, &o.normal_stress);
+    let (plate_tau, plate_sigma, dilation) =
+        (&o.plate_shear_stress, &o.plate_normal_stress, &o.dilation);
+    let fill = o.fill;
+    let disp_mm: Vec<f64> = disp.iter().map(|u| u * 1e3).collect();
+    let tau_kpa: Vec<f64> = tau.iter().map(|t| t * 1e-3).collect();
+    write_shear_csv(exp, l, [disp, tau, normal, plate_tau, plate_sigma, dilation])?;
     let (a, b) = (STRAIN_WINDOW.0 * l * 1e3, STRAIN_WINDOW.1 * l * 1e3);
     let mean_tau = sigma * angle.to_radians().tan() * 1e-3;
     exp.write_plot(
