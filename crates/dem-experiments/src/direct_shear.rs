@@ -531,7 +531,11 @@ pub fn run_direct_shear_with(
     let fill = o.fill;
     let disp_mm: Vec<f64> = disp.iter().map(|u| u * 1e3).collect();
     let tau_kpa: Vec<f64> = tau.iter().map(|t| t * 1e-3).collect();
-    write_shear_csv(exp, l, [disp, tau, normal, plate_tau, plate_sigma, dilation])?;
+    write_shear_csv(
+        exp,
+        l,
+        [disp, tau, normal, plate_tau, plate_sigma, dilation],
+    )?;
     let (a, b) = (STRAIN_WINDOW.0 * l * 1e3, STRAIN_WINDOW.1 * l * 1e3);
     let mean_tau = sigma * angle.to_radians().tan() * 1e-3;
     exp.write_plot(

@@ -532,12 +532,26 @@ fn hertz_setup<D: Dim>(cfg: &ImpactConfig) -> Result<Setup<D, HertzMindlin>> {
 /// Runs the `impact` experiment: validates the flags (exit 2), sets up and runs the collision, writes
 /// `time_series.csv` and `normal_force.png`, and returns the report.
 pub fn run_impact(exp: &mut Experiment, cli: &ImpactCli) -> Result<Report> {
+    run_impact_with(exp, cli, &mut |_| false)
+}
+
+/// A fault injected by a test, to see what a failed run keeps: called before every step with the
+/// world's step count; where it returns true, the first particle's velocity is made NaN.
+pub type ImpactFault<'a> = &'a mut dyn FnMut(u64) -> bool;
+
+/// [`run_impact`] with `fault` asked before every step. A run that fails (non-finite state, no
+/// separation) writes `time_series.csv` with the rows so far (listed in the failed run's report).
+pub fn run_impact_with(
+    exp: &mut Experiment,
+    cli: &ImpactCli,
+    fault: ImpactFault,
+) -> Result<Report> {
     let cfg = cli.config()?;
     match (cfg.dim, cfg.model) {
-        (2, Model::Linear) => simulate::<D2, _>(exp, &cfg, linear_setup(&cfg)?),
-        (2, Model::Hertz) => simulate::<D2, _>(exp, &cfg, hertz_setup(&cfg)?),
-        (_, Model::Linear) => simulate::<D3, _>(exp, &cfg, linear_setup(&cfg)?),
-        (_, Model::Hertz) => simulate::<D3, _>(exp, &cfg, hertz_setup(&cfg)?),
+        (2, Model::Linear) => simulate::<D2, _>(exp, &cfg, linear_setup(&cfg)?, fault),
+        (2, Model::Hertz) => simulate::<D2, _>(exp, &cfg, hertz_setup(&cfg)?, fault),
+        (_, Model::Linear) => simulate::<D3, _>(exp, &cfg, linear_setup(&cfg)?, fault),
+        (_, Model::Hertz) => simulate::<D3, _>(exp, &cfg, hertz_setup(&cfg)?, fault),
     }
 }
 
@@ -576,6 +590,7 @@ fn simulate<D: Dim, L: ContactLaw<D>>(
     exp: &mut Experiment,
     cfg: &ImpactConfig,
     setup: Setup<D, L>,
+    fault: ImpactFault,
 ) -> Result<Report> {
     let pair = cfg.target == Target::Particle;
     let a = analytic(cfg, D::ball_volume(cfg.radius, cfg.depth));
@@ -786,14 +801,24 @@ fn simulate<D: Dim, L: ContactLaw<D>>(
                 break;
             }
         }
-        if world.steps() >= max_steps {
-            return Err(ExperimentError::run_failed(format!(
+        let failed = if world.steps() >= max_steps {
+            Err(ExperimentError::run_failed(format!(
                 "no separation after {max_steps} steps of {dt:e} s ({} s, {} closed-form contact durations)",
                 world.time(),
                 world.time() / a.duration
-            )));
+            )))
+        } else {
+            if fault(world.steps()) {
+                world.particles.velocity[j0] = world.particles.velocity[j0] * f64::NAN;
+            }
+            world.step().run_failed("step")
+        };
+        if let Err(e) = failed {
+            // a failed run keeps the rows recorded so far
+            let refs: Vec<&str> = header.iter().map(String::as_str).collect();
+            exp.write_csv("time_series.csv", &refs, &st.rows)?;
+            return Err(e);
         }
-        world.step().run_failed("step")?;
         progress.set_position(world.steps());
         if checkpoints.due(world.time()) {
             exp.save_checkpoint(&mut world, &inputs, &st)?;

@@ -90,8 +90,7 @@ fn resumed_shear_gives_the_same_bits() {
 /// A failed run keeps its data: a NaN velocity injected into particle 0 after shear step 2000 (through the
 /// library hook [`run_direct_shear_with`]; no flag) stops the run at the next step with exit status 1 naming
 /// the non-finite state; `report.json` says `status: "failed"` and lists `shear_stress.csv`, which holds the
-/// samples up to the failure (the 90 mm box at 10 mm/s records one sample per 5e-5 m: some tens by then, all
-/// finite, the displacement growing).
+/// samples up to the failure (18 with seed 1, at least 5 asserted; all finite, the displacement growing).
 #[test]
 fn a_failed_shear_keeps_the_samples_so_far() {
     use dem_experiments::direct_shear::run_direct_shear_with;
@@ -113,7 +112,11 @@ fn a_failed_shear_keeps_the_samples_so_far() {
     assert!(e.to_string().contains("non-finite"), "{e}");
     let r = Report::read(dir("fail").join("report.json")).unwrap();
     assert_eq!(r.status.as_deref(), Some("failed"));
-    assert!(r.files.iter().any(|f| f == "shear_stress.csv"), "{:?}", r.files);
+    assert!(
+        r.files.iter().any(|f| f == "shear_stress.csv"),
+        "{:?}",
+        r.files
+    );
     let csv = std::fs::read_to_string(dir("fail").join("shear_stress.csv")).unwrap();
     let rows: Vec<Vec<f64>> = csv
         .lines()
@@ -122,5 +125,8 @@ fn a_failed_shear_keeps_the_samples_so_far() {
         .collect();
     assert!(rows.len() >= 5, "{} rows", rows.len());
     assert!(rows.iter().flatten().all(|x| x.is_finite()));
-    assert!(rows.windows(2).all(|w| w[1][0] > w[0][0]), "displacement grows");
+    assert!(
+        rows.windows(2).all(|w| w[1][0] > w[0][0]),
+        "displacement grows"
+    );
 }

@@ -233,3 +233,35 @@ fn bad_flags_exit_2_and_unstable_dt_exits_1() {
     let msg = err.to_string();
     assert!(msg.contains("1e-3") && msg.contains("6.472"), "{msg}");
 }
+
+/// A failed run keeps its data: a NaN velocity injected into the particle at step 50 (through the
+/// library hook `run_impact_with`; no flag), stops the run at that step with exit status 1 naming the
+/// non-finite state; `report.json` says `status: "failed"` and lists `time_series.csv`, which holds the 51
+/// rows (t = 0 to step 50) before the failure, all finite, time growing.
+#[test]
+fn a_failed_impact_keeps_the_rows_so_far() {
+    use dem_experiments::impact::run_impact_with;
+    let cli = parse("fail", &[]);
+    let e = run(NAME, &cli.common, |exp| {
+        run_impact_with(exp, &cli, &mut |step| step == 50)
+    })
+    .unwrap_err();
+    assert_eq!(e.exit_code(), 1);
+    assert!(e.to_string().contains("non-finite"), "{e}");
+    let r = Report::read(dir("fail").join("report.json")).unwrap();
+    assert_eq!(r.status.as_deref(), Some("failed"));
+    assert!(
+        r.files.iter().any(|f| f == "time_series.csv"),
+        "{:?}",
+        r.files
+    );
+    let csv = std::fs::read_to_string(dir("fail").join("time_series.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 51);
+    assert!(rows.iter().flatten().all(|x| x.is_finite()));
+    assert!(rows.windows(2).all(|w| w[1][0] > w[0][0]), "time grows");
+}

@@ -116,7 +116,14 @@ fn a_failed_run_keeps_the_samples_so_far() {
     let cli: OedometerCli = try_parse_from(common::quick_args(
         "oedometer",
         "fail",
-        &["--width", "0.06", "--height", "0.025", "--peak-stress-pa", "1e7"],
+        &[
+            "--width",
+            "0.06",
+            "--height",
+            "0.025",
+            "--peak-stress-pa",
+            "1e7",
+        ],
     ))
     .expect("valid flags");
     let e = run(NAME, &cli.common, |exp| run_oedometer(exp, &cli)).unwrap_err();
@@ -125,7 +132,11 @@ fn a_failed_run_keeps_the_samples_so_far() {
     let dir = common::out_dir("oedometer", "fail");
     let r = Report::read(dir.join("report.json")).unwrap();
     assert_eq!(r.status.as_deref(), Some("failed"));
-    assert!(r.files.iter().any(|f| f == "stress_strain.csv"), "{:?}", r.files);
+    assert!(
+        r.files.iter().any(|f| f == "stress_strain.csv"),
+        "{:?}",
+        r.files
+    );
     let csv = std::fs::read_to_string(dir.join("stress_strain.csv")).unwrap();
     let rows: Vec<Vec<f64>> = csv
         .lines()
@@ -133,7 +144,10 @@ fn a_failed_run_keeps_the_samples_so_far() {
         .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
         .collect();
     assert!(rows.len() > 10, "{} rows", rows.len());
-    assert!(rows.iter().all(|r| r[5] == 1.0 && r[4] == 1.0), "loading, cycle 1");
+    assert!(
+        rows.iter().all(|r| r[5] == 1.0 && r[4] == 1.0),
+        "loading, cycle 1"
+    );
     let peak = rows.iter().map(|r| r[3]).fold(0.0, f64::max);
     assert!(peak > 80e3 && peak < 1e7, "peak stress {peak}");
 }
