@@ -167,6 +167,10 @@ fn write_text(exp: &mut Experiment, file: &str, text: &str) -> Result<()> {
 
 /// Runs the program: the body of `main`.
 pub fn run_error_vs_runtime(exp: &mut Experiment, cli: &ErrorVsRuntimeCli) -> Result<Report> {
+    exp.common().refuse_checkpoints(
+        "error_vs_runtime times whole runs of another program, and a resumed run would time only its rest \
+         (pass the flag in --args to checkpoint that program)",
+    )?;
     let fids = fidelities(&cli.fidelities)?;
     if cli.experiment == NAME {
         return Err(ExperimentError::bad_flag(

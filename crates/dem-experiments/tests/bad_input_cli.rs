@@ -215,3 +215,40 @@ fn clump_gallery_refuses_checkpoint_flags() {
         "invalid value '1' for '--checkpoint-every': clump_gallery generates samples and draws them: no time loop to checkpoint"
     );
 }
+
+/// `error_vs_runtime` times whole runs of another program: its own checkpoint flags are refused with exit
+/// status 2 naming the flag and why (a checkpoint of the timed program goes through `--args`).
+#[test]
+fn error_vs_runtime_refuses_checkpoint_flags() {
+    use dem_experiments::error_vs_runtime::{run_error_vs_runtime, ErrorVsRuntimeCli};
+    let out = std::env::temp_dir().join(format!("evr-ckpt-{}", std::process::id()));
+    let o = out.display().to_string();
+    let resume = std::env::temp_dir().join(format!("evr-ckpt-{}.ckpt", std::process::id()));
+    std::fs::write(&resume, b"x").unwrap();
+    let r = resume.display().to_string();
+    for (flag, value) in [("--checkpoint-every", "1"), ("--resume", r.as_str())] {
+        let cli: ErrorVsRuntimeCli = try_parse_from([
+            "error_vs_runtime",
+            "--quiet",
+            "--experiment",
+            "impact",
+            "--out",
+            &o,
+            flag,
+            value,
+        ])
+        .unwrap();
+        let e = dem_experiments::run("error_vs_runtime", &cli.common, |exp| {
+            run_error_vs_runtime(exp, &cli)
+        })
+        .unwrap_err();
+        assert_eq!(e.exit_code(), 2, "{flag}");
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "invalid value '{value}' for '{flag}': error_vs_runtime times whole runs of another program, and a \
+                 resumed run would time only its rest (pass the flag in --args to checkpoint that program)"
+            )
+        );
+    }
+}
