@@ -142,6 +142,32 @@ fn a_bad_checkpoint_is_refused_with_its_reason() {
     assert!(e.to_string().contains("missing"), "{e}");
 }
 
+/// A kill while the next checkpoint is being written: `save_checkpoint` writes `FILE.tmp` and renames it
+/// onto `FILE`, so a kill before the rename leaves a torn `FILE.tmp` (here: the first half of the next
+/// checkpoint's bytes) and the previous `FILE` whole: it loads, at its step. The next save replaces the
+/// torn temporary file and leaves none.
+#[test]
+fn a_kill_mid_write_leaves_the_previous_checkpoint_whole() {
+    let mut a = scene::<D2>(false);
+    a.run(10).unwrap();
+    let file = dir().join("killed.checkpoint");
+    a.save_checkpoint(&file).unwrap();
+    a.run(10).unwrap();
+    let next = dir().join("next.checkpoint");
+    a.save_checkpoint(&next).unwrap();
+    let torn = std::fs::read(&next).unwrap();
+    let tmp = file.with_extension("checkpoint.tmp");
+    std::fs::write(&tmp, &torn[..torn.len() / 2]).unwrap();
+    let mut b = scene::<D2>(false);
+    b.load_checkpoint(&file).unwrap();
+    assert_eq!(b.steps(), 10);
+    a.save_checkpoint(&file).unwrap();
+    assert!(!tmp.exists());
+    let mut c = scene::<D2>(false);
+    c.load_checkpoint(&file).unwrap();
+    assert_eq!(c.steps(), 20);
+}
+
 /// Corn clumps raining into a box onto a bucket-shaped polyline carried by a dynamic body on a
 /// rope, with a servo holding a stress on a lid: clumps, mesh contacts, body, rope and servo
 /// state all resume with the same bits.

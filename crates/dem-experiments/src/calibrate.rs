@@ -1236,7 +1236,12 @@ pub fn sweep(
 #[command(
     name = "calibrate",
     version,
-    about = "Inverse calibration of the corn's micro parameters (Coetzee & Els 2009, section 3, Table 1)"
+    about = "Inverse calibration of the corn's micro parameters (Coetzee & Els 2009, section 3, Table 1)",
+    after_help = "Checkpoints: the granularity is one evaluation (one macro property over the seeds). \
+        --checkpoint-every S saves the evaluations done (checkpoint_evalNNNNNN.ckpt) after an evaluation once \
+        S s of the sub-tests' simulated time, summed, have passed; --resume FILE replays them and runs the \
+        rest, with the same results (wall times aside). A kill inside an evaluation loses that evaluation. \
+        Neither flag goes with --sweep or --sweep-only."
 )]
 pub struct CalibrateCli {
     /// The flags every program takes.
