@@ -809,7 +809,7 @@ fn simulate<D: Dim, L: ContactLaw<D>>(
             )))
         } else {
             if fault(world.steps()) {
-                world.particles.velocity[j0] = world.particles.velocity[j0] * f64::NAN;
+                world.particles.velocity[j0] *= f64::NAN;
             }
             world.step().run_failed("step")
         };
