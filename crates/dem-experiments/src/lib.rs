@@ -83,7 +83,8 @@
 //! - [`lab`]: shared laboratory primitives (corn 2D / gravel 3D scene, container, rain fill, settle, mass in a
 //!   box); [`heap`]: heap surface and flank fit; [`bulk_density`], [`angle_of_repose`]: those programs;
 //! - [`calibrate`]: the `calibrate` program (the inverse calibration of Table 1, the sweep of Figures 4
-//!   and 7); [`error_vs_runtime`]: relative error against wall time over the fidelities;
+//!   and 7), [`calibration_journal`]: its checkpoints, one evaluation at a time; [`error_vs_runtime`]:
+//!   relative error against wall time over the fidelities;
 //! - [`fidelity`]: [`Fidelity`]; [`clock`]: the program's wall clock; [`error`]: [`ExperimentError`].
 #![warn(missing_docs)]
 
