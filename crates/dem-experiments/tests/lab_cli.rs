@@ -113,10 +113,10 @@ fn repose(name: &str, extra: &[&str]) -> Report {
     Report::read(path).unwrap()
 }
 
-/// A tiny heap of `method` with `--checkpoint-every EVERY`, then `--resume` from the checkpoint three quarters
-/// of the way and from the last (late ones, so the resumed runs are short): the metrics and `profile.csv` are
-/// the same bits as the run that wrote them.
-fn repose_resumes(method: &str, extra: &[&str], every: &str) {
+/// A tiny heap of `method` with `--checkpoint-every EVERY`, then `--resume` from its checkpoints number
+/// `picks` (0 the first; `usize::MAX` the last): the metrics and `profile.csv` are the same bits as the run
+/// that wrote them.
+fn repose_resumes(method: &str, extra: &[&str], every: &str, picks: &[usize]) {
     let mut base = vec!["--method", method];
     base.extend_from_slice(extra);
     let tag = |t: &str| format!("{method}-{t}");
@@ -152,15 +152,23 @@ fn repose_resumes(method: &str, extra: &[&str], every: &str) {
     }
 }
 
-/// Drop method, corn (2D), 40 grains in two batches.
+/// Drop method, corn (2D), 40 grains in two batches (seed 1: 0.25 s each), checkpoints every 0.15 s: the
+/// first is taken while the first batch falls (the resumed run rains the second batch into the restored
+/// world), the last in the final settling.
 #[test]
 fn repose_drop_resumes_to_the_same_bits() {
-    repose_resumes("drop", &["--grains", "40"], "0.15");
+    repose_resumes("drop", &["--grains", "40"], "0.15", &[0, usize::MAX]);
 }
 
-/// Funnel method, gravel (3D), 20 grains in one batch through the mesh funnel (a 120 mm outlet, so they drain
-/// in a few tenths of a second).
+/// Funnel method, gravel (3D), 20 grains in one batch through the mesh funnel (a 120 mm outlet): the last
+/// checkpoint, in the final settling (seed 1: from 0.55 s on; the pour's resume is the drop test's, and a
+/// resume from the pour here would rerun most of the 5 s debug run).
 #[test]
 fn repose_funnel_resumes_to_the_same_bits() {
-    repose_resumes("funnel", &["--grains", "20", "--outlet", "0.12"], "0.15");
+    repose_resumes(
+        "funnel",
+        &["--grains", "20", "--outlet", "0.12"],
+        "0.15",
+        &[usize::MAX],
+    );
 }
