@@ -138,6 +138,15 @@ impl Default for SettleCriteria {
     }
 }
 
+/// Where a settling started: the world's simulated time (s) and step count then.
+#[derive(Copy, Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SettleStart {
+    /// Simulated time at the start, s.
+    pub time: f64,
+    /// Steps at the start.
+    pub steps: u64,
+}
+
 /// What [`Lab::settle`] reached.
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct SettleOutcome {
@@ -304,7 +313,27 @@ impl<D: LabDim> Lab<D> {
     where
         F: FnMut(&mut World<D, LinearSpringDashpot>) -> Result<()>,
     {
-        self.settle_by(c, max_speed, hook)
+        let start = SettleStart {
+            time: self.world.time(),
+            steps: self.world.steps(),
+        };
+        self.settle_from(c, start, false, hook)
+    }
+
+    /// [`Lab::settle`] of a settling that started at `start`; with `resumed`, the world holds the state
+    /// a hook saw (a checkpoint taken in the hook), so the loop continues with that chunk's check, as
+    /// the uninterrupted settle did after its hook, before it steps again.
+    pub fn settle_from<F>(
+        &mut self,
+        c: &SettleCriteria,
+        start: SettleStart,
+        resumed: bool,
+        hook: F,
+    ) -> Result<SettleOutcome>
+    where
+        F: FnMut(&mut World<D, LinearSpringDashpot>) -> Result<()>,
+    {
+        self.settle_by(c, start, resumed, max_speed, hook)
     }
 
     /// [`Lab::settle`] counting only the clumps and free particles whose centre lies within
@@ -320,12 +349,33 @@ impl<D: LabDim> Lab<D> {
     where
         F: FnMut(&mut World<D, LinearSpringDashpot>) -> Result<()>,
     {
-        self.settle_by(c, |w| max_speed_near_axis(w, radius), hook)
+        let start = SettleStart {
+            time: self.world.time(),
+            steps: self.world.steps(),
+        };
+        self.settle_from_near_axis(c, start, false, radius, hook)
+    }
+
+    /// [`Lab::settle_near_axis`] of a settling that started at `start` (see [`Lab::settle_from`]).
+    pub fn settle_from_near_axis<F>(
+        &mut self,
+        c: &SettleCriteria,
+        start: SettleStart,
+        resumed: bool,
+        radius: f64,
+        hook: F,
+    ) -> Result<SettleOutcome>
+    where
+        F: FnMut(&mut World<D, LinearSpringDashpot>) -> Result<()>,
+    {
+        self.settle_by(c, start, resumed, |w| max_speed_near_axis(w, radius), hook)
     }
 
     fn settle_by<F, S>(
         &mut self,
         c: &SettleCriteria,
+        start: SettleStart,
+        resumed: bool,
         speed: S,
         mut hook: F,
     ) -> Result<SettleOutcome>
@@ -333,12 +383,16 @@ impl<D: LabDim> Lab<D> {
         F: FnMut(&mut World<D, LinearSpringDashpot>) -> Result<()>,
         S: Fn(&World<D, LinearSpringDashpot>) -> f64,
     {
-        let (t0, s0) = (self.world.time(), self.world.steps());
+        let (t0, s0) = (start.time, start.steps);
         let mut settled = false;
         let mut vmax;
+        let mut skip_run = resumed;
         loop {
-            self.world.run(c.check_every.max(1)).map_err(sim_err)?;
-            hook(&mut self.world)?;
+            if !skip_run {
+                self.world.run(c.check_every.max(1)).map_err(sim_err)?;
+                hook(&mut self.world)?;
+            }
+            skip_run = false;
             vmax = speed(&self.world);
             let t = self.world.time() - t0;
             if vmax <= c.speed && t >= c.min_time {
@@ -398,6 +452,26 @@ impl<D: LabDim> Lab<D> {
             lab.props.push(p2);
         }
         Ok(lab)
+    }
+
+    /// The mass properties of every clump added, in clump order (what [`Lab::with_density`] scales).
+    pub fn mass_properties(&self) -> &[MassProperties<D>] {
+        &self.props
+    }
+
+    /// Continues a checkpointed scene: restores the world `state` (see [`World::restore`]) into this
+    /// lab, which holds the scene's walls and materials, and takes `props` as the clumps' mass
+    /// properties ([`Lab::mass_properties`] of the lab that was saved).
+    pub fn restore(
+        &mut self,
+        state: dem::WorldState<D, <LinearSpringDashpot as ContactLaw<D>>::History>,
+        props: Vec<MassProperties<D>>,
+    ) -> Result<()> {
+        self.world
+            .restore(state)
+            .map_err(|e| ExperimentError::run_failed(format!("--resume: {e}")))?;
+        self.props = props;
+        Ok(())
     }
 
     /// Total mass of the clumps, kg.

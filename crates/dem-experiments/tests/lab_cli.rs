@@ -63,3 +63,113 @@ fn bad_flags_exit_2() {
         assert!(e.to_string().contains(args[2]), "{e}");
     }
 }
+
+fn bulk(name: &str, extra: &[&str]) -> Report {
+    let mut args = vec!["--container", "0.05,0.05"];
+    args.extend_from_slice(extra);
+    let cli: BulkDensityCli =
+        try_parse_from(common::quick_args("bulk_density", name, &args)).unwrap();
+    Report::read(run(NAME, &cli.common, |exp| run_bulk_density_program(exp, &cli)).unwrap())
+        .unwrap()
+}
+
+/// The tiny calibration with `--checkpoint-every 0.2` (s of settling, summed over the density iterations;
+/// two iterations of 0.54 and 0.30 s with seed 1, so checkpoints fall in both), then `--resume` from each of
+/// its checkpoints: the metrics (density history included) and `iterations.csv` are the same bits as the run
+/// that wrote them. The checkpoint names count the steps summed over the iterations: they sort in time order.
+#[test]
+fn bulk_density_resumes_to_the_same_bits() {
+    let full = bulk("ckpt-full", &["--checkpoint-every", "0.2"]);
+    assert!(full.metric_number("iterations").unwrap() >= 2.0);
+    let mut ckpts: Vec<&String> = full
+        .files
+        .iter()
+        .filter(|f| f.contains("checkpoint"))
+        .collect();
+    ckpts.sort();
+    assert!(ckpts.len() >= 3, "{ckpts:?}");
+    let csv =
+        |d: &str| std::fs::read(common::out_dir("bulk_density", d).join("iterations.csv")).unwrap();
+    for (k, c) in ckpts.iter().enumerate() {
+        let from = common::out_dir("bulk_density", "ckpt-full").join(c);
+        let name = format!("ckpt-resumed-{k}");
+        let resumed = bulk(&name, &["--resume", from.to_str().unwrap()]);
+        assert_eq!(full.metrics, resumed.metrics, "from {c}");
+        assert_eq!(
+            (full.steps, full.simulated_s),
+            (resumed.steps, resumed.simulated_s)
+        );
+        assert_eq!(csv("ckpt-full"), csv(&name), "from {c}");
+    }
+}
+
+fn repose(name: &str, extra: &[&str]) -> Report {
+    let cli: AngleOfReposeCli =
+        try_parse_from(common::quick_args("angle_of_repose", name, extra)).unwrap();
+    let path = run(REPOSE, &cli.common, |exp| {
+        dem_experiments::angle_of_repose::run_angle_of_repose_program(exp, &cli)
+    })
+    .unwrap();
+    Report::read(path).unwrap()
+}
+
+/// A tiny heap of `method` with `--checkpoint-every EVERY`, then `--resume` from its checkpoints number
+/// `picks` (0 the first; `usize::MAX` the last): the metrics and `profile.csv` are the same bits as the run
+/// that wrote them.
+fn repose_resumes(method: &str, extra: &[&str], every: &str, picks: &[usize]) {
+    let mut base = vec!["--method", method];
+    base.extend_from_slice(extra);
+    let tag = |t: &str| format!("{method}-{t}");
+    let with = |t: &str, more: &[&str]| {
+        let mut a: Vec<&str> = base.to_vec();
+        a.extend_from_slice(more);
+        repose(&tag(t), &a)
+    };
+    let full = with("full", &["--checkpoint-every", every]);
+    let mut ckpts: Vec<&String> = full
+        .files
+        .iter()
+        .filter(|f| f.contains("checkpoint"))
+        .collect();
+    ckpts.sort();
+    assert!(ckpts.len() >= 2, "{ckpts:?}");
+    let csv = |t: &str| {
+        std::fs::read(common::out_dir("angle_of_repose", &tag(t)).join("profile.csv")).unwrap()
+    };
+    for (k, c) in picks
+        .iter()
+        .map(|&i| ckpts[i.min(ckpts.len() - 1)])
+        .enumerate()
+    {
+        let from = common::out_dir("angle_of_repose", &tag("full")).join(c);
+        let t = format!("resumed-{k}");
+        let resumed = with(&t, &["--resume", from.to_str().unwrap()]);
+        assert_eq!(full.metrics, resumed.metrics, "from {c}");
+        assert_eq!(
+            (full.steps, full.simulated_s),
+            (resumed.steps, resumed.simulated_s)
+        );
+        assert_eq!(csv("full"), csv(&t), "from {c}");
+    }
+}
+
+/// Drop method, corn (2D), 40 grains in two batches (seed 1: 0.25 s each), checkpoints every 0.15 s: the
+/// first is taken while the first batch falls (the resumed run rains the second batch into the restored
+/// world), the last in the final settling.
+#[test]
+fn repose_drop_resumes_to_the_same_bits() {
+    repose_resumes("drop", &["--grains", "40"], "0.15", &[0, usize::MAX]);
+}
+
+/// Funnel method, gravel (3D), 20 grains in one batch through the mesh funnel (a 120 mm outlet): the last
+/// checkpoint, in the final settling (seed 1: from 0.55 s on; the pour's resume is the drop test's, and a
+/// resume from the pour here would rerun most of the 5 s debug run).
+#[test]
+fn repose_funnel_resumes_to_the_same_bits() {
+    repose_resumes(
+        "funnel",
+        &["--grains", "20", "--outlet", "0.12"],
+        "0.15",
+        &[usize::MAX],
+    );
+}
