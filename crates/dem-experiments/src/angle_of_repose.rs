@@ -21,8 +21,8 @@
 //! After the last batch the heap settles. Drop: speed < 5 mm/s (at most 5 s). Funnel: a 3D gravel
 //! heap creeps at 1-2 cm/s for seconds (local damping does not act on a steady creep), and a
 //! sphere that rolled off across the base rolls on, so only grains within the *reach* count (the
-//! radius of a 20-degree cone of the charge's bulk volume, solid / 0.6: well outside a heap of the
-//! gravel's 41 deg) and the heap is settled at 1 cm/s or stopped after 2 s; grains beyond the
+//! radius of a 20-degree cone of the charge's bulk volume, solid / 0.6, plus two grain sizes: well
+//! outside a heap of the gravel's 41 deg) and the heap is settled at 1 cm/s or stopped after 2 s; grains beyond the
 //! reach are not part of the heap. Surface points: every member's top
 //! (centre height + radius) at signed distance `s` from the heap axis (2D `x`; 3D the radial
 //! distance signed by `x`), binned by one grain size; flanks between 15 % and 85 % of the heap
@@ -380,7 +380,8 @@ where
     st.phase = ReposePhase::Settling(start);
     let (out, pts) = if funnel.is_some() {
         // the heap's reach: the radius of a cone of the charge's bulk volume (solid / 0.6) at
-        // 20 deg, well outside a heap of the gravel's 41 deg; grains beyond it rolled away
+        // 20 deg plus two grain sizes, well outside a heap of the gravel's 41 deg; grains beyond
+        // it rolled away
         let solid: f64 = lab
             .world
             .clumps()
@@ -390,11 +391,12 @@ where
             .sum::<f64>()
             / lab.particle_density();
         let bulk_volume = solid / 0.6;
-        let reach = if D::N == 2 {
+        let cone = if D::N == 2 {
             (bulk_volume / bulk.depth / 20f64.to_radians().tan()).sqrt()
         } else {
             (3.0 * bulk_volume / (std::f64::consts::PI * 20f64.to_radians().tan())).cbrt()
         };
+        let reach = cone + 2.0 * g;
         let out =
             lab.settle_from_near_axis(&crit, start, resumed_settle, reach, |w| hook(w, &st))?;
         let mut pts = surface_points(&lab.world.particles);
