@@ -43,6 +43,7 @@
 //! (particles, bin walls and the bucket polyline).
 
 use crate::cli::CommonArgs;
+use crate::drag::{highest_top, tail_mean};
 use crate::error::{ExperimentError, Result, ResultExt};
 use crate::experiment::Experiment;
 use crate::heap::surface_profile;
@@ -255,14 +256,6 @@ fn surface_height(p: &ParticleSet<D2>, x0: f64, x1: f64) -> f64 {
     t[t.len() / 2]
 }
 
-/// The highest grain top (m) of the particles with centres between `x0` and `x1`.
-fn highest_top(p: &ParticleSet<D2>, x0: f64, x1: f64) -> f64 {
-    (0..p.len())
-        .filter(|&i| (x0..=x1).contains(&p.position[i].x))
-        .map(|i| p.position[i].y + p.radius[i])
-        .fold(0.0, f64::max)
-}
-
 /// The bucket's outline in the world: the wall's vertices (in its own frame, the carrying body's once
 /// attached) through its pose, in path order.
 fn bucket_outline(wall: &MeshWall<D2>) -> Vec<DVec2> {
@@ -379,8 +372,8 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
     // floor 1 mm above the highest grain under the bucket's footprint, so it starts touching nothing
     let under = highest_top(
         &lab.world.particles,
-        spec.start - BUCKET_2D_LENGTH,
-        spec.start,
+        DVec2::new(spec.start - BUCKET_2D_LENGTH, 0.0),
+        DVec2::new(spec.start, 0.0),
     );
     let lip0 = DVec2::new(spec.start, under.max(surface) + 0.001);
     let mesh = MeshWall::<D2>::new(
@@ -605,9 +598,6 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
     .write_png(exp.path("pdr.png"))?;
     exp.record_file("pdr.png");
 
-    let n = series.force.len();
-    let tail = (n / 20).max(1);
-    let tail_mean = |v: &[f64]| v[n - tail..].iter().sum::<f64>() / tail as f64;
     let final_force = tail_mean(&series.force);
     let mut r = exp.report(2);
     r.particles(lab.world.particles.len())

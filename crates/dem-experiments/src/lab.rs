@@ -285,10 +285,22 @@ impl<D: LabDim> Lab<D> {
         target: SampleTarget,
         seed: u64,
     ) -> Result<usize> {
+        self.rain_shapes(&D::shapes()?, region, target, seed)
+    }
+
+    /// As [`Lab::rain`], with the grains of `shapes` instead of the material's own distribution
+    /// (e.g. the same shapes with scaled sizes).
+    pub fn rain_shapes(
+        &mut self,
+        shapes: &ShapeDistribution<D>,
+        region: &Container<D>,
+        target: SampleTarget,
+        seed: u64,
+    ) -> Result<usize> {
         let mut set = SampleSettings::new(self.density);
         set.depth = self.material.depth;
         set.seed = seed;
-        let sample = generate(&D::shapes()?, region, target, &set).map_err(clump_err)?;
+        let sample = generate(shapes, region, target, &set).map_err(clump_err)?;
         self.world
             .add_sample(&sample, self.particle)
             .map_err(sim_err)?;
@@ -338,6 +350,22 @@ impl<D: LabDim> Lab<D> {
     /// (the paper's density iteration: adjust, then let the system reach equilibrium again).
     /// Contact history and time start afresh.
     pub fn with_density(&self, density: f64) -> Result<Self> {
+        self.rebuilt(density, |_| true)
+    }
+
+    /// The same scene with only the clumps whose rigid body `keep` accepts (the others removed,
+    /// e.g. to level a bed), every kept clump at its current pose, at rest; the walls, the mesh
+    /// walls (not their bodies) and the density unchanged. Contact history and time start
+    /// afresh.
+    pub fn keep_clumps(&self, keep: impl Fn(&dem::dem_integrator::RigidBody<D>) -> bool) -> Result<Self> {
+        self.rebuilt(self.density, keep)
+    }
+
+    fn rebuilt(
+        &self,
+        density: f64,
+        keep: impl Fn(&dem::dem_integrator::RigidBody<D>) -> bool,
+    ) -> Result<Self> {
         let f = density / self.density;
         let mut lab = Self::new(&self.material, density)?;
         for w in &self.world.walls {
@@ -347,6 +375,9 @@ impl<D: LabDim> Lab<D> {
             lab.world.add_mesh_wall(m.clone()).map_err(sim_err)?;
         }
         for (b, p) in self.world.clumps().bodies().iter().zip(&self.props) {
+            if !keep(b) {
+                continue;
+            }
             let mut q = p.clone();
             q.density = density;
             q.mass *= f;

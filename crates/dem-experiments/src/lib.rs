@@ -77,6 +77,8 @@
 //! - [`clump_gallery`]: the `clump_gallery` program (built-in clump templates and a sampled gravel batch);
 //! - [`bucket_2d`]: the `bucket_2d` program (section 5: a bucket dragged through a corn bed, drag force, payload,
 //!   free surface and particle displacement ratio pictures);
+//! - [`dragline_3d`]: the `dragline_3d` program (section 6: the 1:18 dragline bucket as a dynamic body pulled
+//!   by two ropes through a gravel bed; pitch, drag force, payload); [`drag`]: what it shares with `bucket_2d`;
 //! - [`silo_2d`], [`silo_2d_program`], [`silo_flow`]: the `silo_2d` program (section 4: silo discharge, flow rate,
 //!   Beverloo fit);
 //! - [`free_rotation`]: the `free_rotation` program (a torque-free rigid body against Euler's analytic solution);
@@ -95,6 +97,8 @@ pub mod cli;
 pub mod clock;
 pub mod clump_gallery;
 pub mod direct_shear;
+pub mod drag;
+pub mod dragline_3d;
 pub mod error;
 pub mod error_vs_runtime;
 pub mod experiment;

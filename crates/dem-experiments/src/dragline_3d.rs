@@ -1,0 +1,896 @@
+//! The `dragline_3d` program (Coetzee & Els 2009, section 6, Figures 22-25): the simplified 1:18
+//! dragline bucket as a dynamic rigid body, pulled by two drag ropes at constant rope speed through a
+//! shaped bed of gravel, from a flat start.
+//!
+//! **Frame.** x along the drag (the bucket's mouth faces +x and is pulled towards +x), y across the bed,
+//! z up; the bed's floor is `z = 0`, its back wall `x = 0`.
+//!
+//! **Gravel** (section 6.1, Table 3): the four clump shapes and the sieve-size distribution of
+//! [`builtin::gravel_distribution`], [`BulkMaterial::gravel`] (particle density 1518 kg/m^3, friction
+//! 0.53, particle stiffness 1.75e5 N/m, the exponent chosen in `materials.rs`). The lower fidelities
+//! scale every sieve size by `--grain-scale` (fewer, larger grains: a shortcut, in the parameters).
+//!
+//! **Drag bed** (Figure 22(c); its dimensions are unreadable in our copy, so these are ours): a steel
+//! box `--bed-width-mm` wide (default 450 mm: the 300 mm bucket plus 75 mm each side) and
+//! `--bed-length-mm` long (default: 50 mm behind the bucket's heel, the 300 mm bucket, the drag, and
+//! 200 mm ahead of the lip at the end), filled to the level `--bed-depth-mm`. The paper shaped its bed to
+//! the bucket's parabolic trajectory to save 25 % of the particles; ours is shaped the same way with a
+//! raised floor: under the bucket's starting position the floor is at half the bed depth (the bucket
+//! starts on the surface and digs in gradually), then a ramp one bucket length long goes down to the full
+//! depth (a static steel mesh of two plates). The bed is rained in from a loose sample above the box with
+//! PFC local damping 0.7, settled, levelled (clumps whose centre of mass lies above the level are
+//! removed, 10 % more material than the level needs having been rained) and settled again.
+//!
+//! **Bucket** ([`dragline_bucket_3d`]: 300 mm long and wide, 175 mm high, open mouth and top, 516
+//! triangles) on a dynamic [`Body`]. Its mass and inertia are those of its plates as 4 mm steel
+//! (`--plate-mm`, 7850 kg/m^3: 7.77 kg; a 1:18 model of a bucket of about 45 t, which scales by
+//! 18^3 to 7.7 kg) or the mass `--bucket-mass-kg` with the same distribution. The paper does not give
+//! them. It starts flat (pitch 0), its floor 1 mm above the highest grain under it. Two ropes
+//! (tension only, stiffness `--rope-stiffness-n-per-m` each, damped at 0.7 of critical for the pair on
+//! the bucket's mass) are attached at the front of the two side plates, `--hitch-height-mm` (60 mm)
+//! above the floor, where the drag chains of a real bucket attach, and run 5 m along +x to their
+//! anchors at the same height (along the drag bed); a winch reels both in at the rope speed. All six
+//! degrees of freedom are free: the paper says the motion is predominantly 2D (little roll and yaw);
+//! here the two ropes and the bed hold roll and yaw, and their largest values are reported.
+//!
+//! **Measured** every `--sample-mm` of rope reeled in: the drag distance (the lip's travel along x),
+//! `pitch_deg` (the angle of the bucket's forward axis above the horizontal: positive nose (lip) up,
+//! negative when it digs in), `drag_force_n` (the sum of both rope tensions, averaged over the sample),
+//! `payload_kg` (clumps whose centre of mass is inside the bucket's 300 x 300 x 175 mm box, in its
+//! frame), the lip's height over its start, roll and yaw. The momentum balance of the body over the
+//! drag (rope, contact and weight impulse against its momentum change) is reported as mean forces.
+//!
+//! **Fidelity.** `paper`: grains at their sieve sizes, a 200 mm deep bed, 1 m of drag at 100 mm/s (our
+//! choice: the paper's rope speed is not in our copy). `standard`: grains x1.25, 150 mm bed, 1 m at
+//! 250 mm/s. `quick`: grains x1.6, 120 mm bed, 400 mm wide, 300 mm at 500 mm/s. The drag damping is
+//! 0.2 (section 2.3, bucket modelling) at every fidelity.
+//!
+//! Outputs: `dragline.csv`, `pitch.png` (Figure 23), `drag_force.png` (Figure 24), `payload.png`
+//! (Figure 25), `vtk/dragline.pvd` (particles) and `vtk/dragline_walls.pvd` (bed walls, ramp and
+//! bucket).
+
+use crate::cli::CommonArgs;
+use crate::drag::{highest_top, value_at};
+use crate::error::{ExperimentError, Result, ResultExt};
+use crate::experiment::Experiment;
+use crate::lab::{Lab, SettleCriteria};
+use crate::materials::BulkMaterial;
+use crate::output::vtk::{CellTag, PolyMesh};
+use crate::output::{LinePlot, VtkSeries};
+use crate::report::Report;
+use crate::validate::{parse_finite, parse_positive};
+use dem::dem_clump::builtin;
+use dem::dem_clump::generate::{SampleTarget, ShapeDistribution, SizeDistribution};
+use dem::dem_integrator::LocalDamping;
+use dem::dem_walls::bucket::{
+    dragline_bucket_3d, push_grid, BUCKET_3D_HEIGHT, BUCKET_3D_LENGTH, BUCKET_3D_WIDTH,
+};
+use dem::dem_walls::{MeshGeometry, MeshWall};
+use dem::prelude::*;
+use dem::{Body, Rope};
+use glam::{DQuat, DVec3};
+use std::sync::Arc;
+
+/// Name of the experiment, as in `report.json`.
+pub const NAME: &str = "dragline_3d";
+
+/// Gravity, m/s^2.
+pub const G: f64 = 9.81;
+
+/// Density of the bucket's steel plates, kg/m^3.
+pub const STEEL_DENSITY: f64 = 7850.0;
+
+/// Length of each drag rope from the hitch to its anchor at the start, m.
+pub const ROPE_LENGTH: f64 = 5.0;
+
+/// Damping ratio of the two ropes on the bucket's mass.
+pub const ROPE_DAMPING_RATIO: f64 = 0.7;
+
+/// Gap between the back wall and the bucket's heel at the start, m.
+pub const HEEL_GAP: f64 = 0.05;
+
+/// Room ahead of the lip at the end of the drag, m (the default bed length keeps it).
+pub const ROOM_AHEAD: f64 = 0.2;
+
+/// The raised floor under the start: its depth below the level as a fraction of the bed depth.
+pub const START_DEPTH_FRACTION: f64 = 0.5;
+
+/// The flags of `dragline_3d`.
+#[derive(Debug, Clone, clap::Parser)]
+#[command(
+    name = "dragline_3d",
+    version,
+    about = "3D dragline bucket: a dynamic bucket pulled by two ropes through gravel (Coetzee & Els 2009, section 6)"
+)]
+pub struct Dragline3dCli {
+    /// The flags every program takes.
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// Rope (winch) speed, mm/s [default: 500 quick, 250 standard, 100 paper].
+    #[arg(long, value_name = "MM_PER_S", value_parser = parse_positive)]
+    pub rope_speed_mm_s: Option<f64>,
+    /// Drag length (rope reeled in), mm [default: 300 quick, 1000 standard and paper].
+    #[arg(long, value_name = "MM", value_parser = parse_positive)]
+    pub drag_mm: Option<f64>,
+    /// Bed length, mm [default: 50 + 300 (bucket) + drag + 200].
+    #[arg(long, value_name = "MM", value_parser = parse_positive)]
+    pub bed_length_mm: Option<f64>,
+    /// Bed width, mm [default: 400 quick, 450 standard and paper].
+    #[arg(long, value_name = "MM", value_parser = parse_positive)]
+    pub bed_width_mm: Option<f64>,
+    /// Bed depth (the level of the top), mm [default: 120 quick, 150 standard, 200 paper].
+    #[arg(long, value_name = "MM", value_parser = parse_positive)]
+    pub bed_depth_mm: Option<f64>,
+    /// Factor on every sieve size of the gravel [default: 1.6 quick, 1.25 standard, 1 paper].
+    #[arg(long, value_name = "FACTOR", value_parser = parse_positive)]
+    pub grain_scale: Option<f64>,
+    /// Bucket mass, kg [default: its plates as --plate-mm steel].
+    #[arg(long, value_name = "KG", value_parser = parse_positive)]
+    pub bucket_mass_kg: Option<f64>,
+    /// Thickness of the bucket's steel plates, mm (sets the default mass and the inertia's shape).
+    #[arg(long, value_name = "MM", default_value_t = 4.0, value_parser = parse_positive)]
+    pub plate_mm: f64,
+    /// Height of the rope hitches above the bucket's floor, mm (0 < h <= 175).
+    #[arg(long, value_name = "MM", default_value_t = 60.0, value_parser = parse_positive)]
+    pub hitch_height_mm: f64,
+    /// Axial stiffness of each rope, N/m.
+    #[arg(long, value_name = "N_PER_M", default_value_t = 2e5, value_parser = parse_positive)]
+    pub rope_stiffness_n_per_m: f64,
+    /// Rope reeled in between samples of the series, mm.
+    #[arg(long, value_name = "MM", default_value_t = 5.0, value_parser = parse_positive)]
+    pub sample_mm: f64,
+    /// PFC local damping during the drag, 0 <= alpha < 1 (the paper: 0.2).
+    #[arg(long, value_name = "ALPHA", default_value_t = 0.2, value_parser = parse_finite)]
+    pub drag_damping: f64,
+    /// A flat bed floor instead of the shaped one (raised under the start).
+    #[arg(long)]
+    pub flat_bed: bool,
+}
+
+/// The scene's sizes and protocol, SI units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DraglineSpec {
+    /// Rope speed, m/s.
+    pub speed: f64,
+    /// Drag length (rope reeled in), m.
+    pub drag: f64,
+    /// Bed length, width and depth, m.
+    pub bed: DVec3,
+    /// Factor on the sieve sizes.
+    pub grain_scale: f64,
+    /// Bucket mass, kg.
+    pub bucket_mass: f64,
+    /// Plate thickness, m.
+    pub plate: f64,
+    /// Hitch height above the bucket floor, m.
+    pub hitch: f64,
+    /// Rope stiffness, N/m (each).
+    pub rope_stiffness: f64,
+    /// Rope reeled in between samples, m.
+    pub sample: f64,
+    /// Local damping during the drag.
+    pub drag_damping: f64,
+    /// Shaped (raised start) floor.
+    pub shaped: bool,
+    /// Assumed solid fraction of the settled bed (sizes the sample only).
+    pub packing_fraction: f64,
+    /// Solid fraction of the loose sample in its rain box.
+    pub loose_fraction: f64,
+}
+
+impl DraglineSpec {
+    /// The spec of the flags at the run's fidelity; flags wrong on their own exit 2, sizes that cannot
+    /// hold the drag exit 1.
+    pub fn from_cli(exp: &Experiment, cli: &Dragline3dCli) -> Result<Self> {
+        let f = exp.fidelity();
+        if !(0.0..1.0).contains(&cli.drag_damping) {
+            return Err(ExperimentError::bad_flag(
+                "--drag-damping",
+                cli.drag_damping,
+                "must be in [0, 1)",
+            ));
+        }
+        if cli.hitch_height_mm > BUCKET_3D_HEIGHT * 1e3 {
+            return Err(ExperimentError::bad_flag(
+                "--hitch-height-mm",
+                cli.hitch_height_mm,
+                "must be at most the bucket's 175 mm side height",
+            ));
+        }
+        let mm = |v: Option<f64>, q: f64, s: f64, p: f64| v.map_or(f.choose(q, s, p), |x| x * 1e-3);
+        let drag = mm(cli.drag_mm, 0.3, 1.0, 1.0);
+        let need = HEEL_GAP + BUCKET_3D_LENGTH + drag;
+        let length = cli
+            .bed_length_mm
+            .map_or(need + ROOM_AHEAD, |x| x * 1e-3);
+        let width = mm(cli.bed_width_mm, 0.4, 0.45, 0.45);
+        let depth = mm(cli.bed_depth_mm, 0.12, 0.15, 0.2);
+        let plate = cli.plate_mm * 1e-3;
+        let spec = Self {
+            speed: mm(cli.rope_speed_mm_s, 0.5, 0.25, 0.1),
+            drag,
+            bed: DVec3::new(length, width, depth),
+            grain_scale: cli.grain_scale.unwrap_or(f.choose(1.6, 1.25, 1.0)),
+            bucket_mass: cli
+                .bucket_mass_kg
+                .unwrap_or_else(|| plate_area() * plate * STEEL_DENSITY),
+            plate,
+            hitch: cli.hitch_height_mm * 1e-3,
+            rope_stiffness: cli.rope_stiffness_n_per_m,
+            sample: cli.sample_mm * 1e-3,
+            drag_damping: cli.drag_damping,
+            shaped: !cli.flat_bed,
+            packing_fraction: 0.6,
+            loose_fraction: 0.25,
+        };
+        if length < need + 0.05 {
+            return Err(ExperimentError::impossible(format!(
+                "bed length {} mm leaves {:.0} mm in front of the lip at the end of a {} mm drag: at \
+                 least 50 mm are needed",
+                length * 1e3,
+                (length - need) * 1e3,
+                drag * 1e3
+            )));
+        }
+        if width < BUCKET_3D_WIDTH + 0.04 {
+            return Err(ExperimentError::impossible(format!(
+                "bed width {} mm: the 300 mm bucket needs at least 340 mm (20 mm each side)",
+                width * 1e3
+            )));
+        }
+        Ok(spec)
+    }
+
+    /// The lip's x at the start, m.
+    pub fn lip_start(&self) -> f64 {
+        HEEL_GAP + BUCKET_3D_LENGTH
+    }
+
+    /// Height of the floor at x, m: the raised start (half the depth below the level up to the lip's
+    /// start), a ramp one bucket length long, then 0 (a flat bed: 0 everywhere).
+    pub fn floor_at(&self, x: f64) -> f64 {
+        if !self.shaped {
+            return 0.0;
+        }
+        let top = self.bed.z * (1.0 - START_DEPTH_FRACTION);
+        let (a, b) = (self.lip_start(), self.lip_start() + BUCKET_3D_LENGTH);
+        if x <= a {
+            top
+        } else if x >= b {
+            0.0
+        } else {
+            top * (b - x) / (b - a)
+        }
+    }
+
+    /// Volume of the bed below the level, m^3.
+    pub fn bed_volume(&self) -> f64 {
+        let (l, w, h) = (self.bed.x, self.bed.y, self.bed.z);
+        let raised = if self.shaped {
+            let top = h * (1.0 - START_DEPTH_FRACTION);
+            top * (self.lip_start() + 0.5 * BUCKET_3D_LENGTH)
+        } else {
+            0.0
+        };
+        (l * h - raised) * w
+    }
+
+    /// The gravel shapes with their sieve sizes times the grain scale.
+    pub fn shapes(&self) -> Result<ShapeDistribution<D3>> {
+        let err = |e: dem::dem_clump::ClumpError| ExperimentError::impossible(e.to_string());
+        let sizes: Vec<f64> = builtin::GRAVEL_SIEVES
+            .iter()
+            .map(|s| s * self.grain_scale)
+            .collect();
+        let size = SizeDistribution::sieve(sizes, builtin::GRAVEL_PASSING.to_vec()).map_err(err)?;
+        ShapeDistribution::new(
+            [
+                builtin::gravel_elongated(),
+                builtin::gravel_pyramid(),
+                builtin::gravel_flat(),
+                builtin::gravel_sphere(),
+            ]
+            .into_iter()
+            .zip(builtin::GRAVEL_FRACTIONS)
+            .map(|(t, f)| (t, f, size.clone()))
+            .collect(),
+        )
+        .map_err(err)
+    }
+}
+
+/// The bucket's plates (floor, two sides, back) in its lip frame: `(corner, u, v)`, each the
+/// parallelogram `corner + s u + t v`.
+fn plates() -> [(DVec3, DVec3, DVec3); 4] {
+    let (l, w, h) = (BUCKET_3D_LENGTH, BUCKET_3D_WIDTH, BUCKET_3D_HEIGHT);
+    let rear_left = DVec3::new(-l, -0.5 * w, 0.0);
+    let (x, y, z) = (DVec3::X * l, DVec3::Y * w, DVec3::Z * h);
+    [
+        (rear_left, x, y),
+        (rear_left, x, z),
+        (rear_left + y, x, z),
+        (rear_left, y, z),
+    ]
+}
+
+/// Area of the bucket's plates, m^2 (0.2475: floor 0.09, sides 2 x 0.0525, back 0.0525).
+pub fn plate_area() -> f64 {
+    plates().iter().map(|(_, u, v)| u.cross(*v).length()).sum()
+}
+
+/// Centre of mass (m, lip frame) and inertia tensor about it (kg m^2, lip frame axes) of the
+/// bucket's plates as thin uniform plates of total mass `mass`: the midpoint rule on a 60 x 60 grid
+/// of each plate (relative error of the moments about 1e-4, the grid's `h^2 / 12` per plate; the
+/// plate thickness's own `t^2 / 12` terms, 1e-4 relative for 4 mm, are left out).
+pub fn plate_mass_properties(mass: f64) -> (DVec3, [[f64; 3]; 3]) {
+    let n = 60;
+    let area = plate_area();
+    let mut points = Vec::with_capacity(4 * n * n);
+    for (c, u, v) in plates() {
+        let dm = mass * u.cross(v).length() / area / (n * n) as f64;
+        for i in 0..n {
+            for j in 0..n {
+                let s = (i as f64 + 0.5) / n as f64;
+                let t = (j as f64 + 0.5) / n as f64;
+                points.push((c + u * s + v * t, dm));
+            }
+        }
+    }
+    let com = points.iter().map(|(x, m)| *x * *m).sum::<DVec3>() / mass;
+    let mut t = [[0.0; 3]; 3];
+    for (x, m) in &points {
+        let r = (*x - com).to_array();
+        let r2 = r.iter().map(|a| a * a).sum::<f64>();
+        for a in 0..3 {
+            for b in 0..3 {
+                let d = if a == b { r2 } else { 0.0 };
+                t[a][b] += m * (d - r[a] * r[b]);
+            }
+        }
+    }
+    // exact symmetry (the sums above are symmetric up to rounding)
+    for a in 0..3 {
+        for b in 0..a {
+            let s = 0.5 * (t[a][b] + t[b][a]);
+            t[a][b] = s;
+            t[b][a] = s;
+        }
+    }
+    (com, t)
+}
+
+/// The drag's series (one entry per sample).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DraglineSeries {
+    /// Time since the drag started, s.
+    pub time: Vec<f64>,
+    /// Drag distance (the lip's travel along x), m.
+    pub distance: Vec<f64>,
+    /// Pitch, degrees, positive nose up.
+    pub pitch: Vec<f64>,
+    /// Roll, degrees (the side axis's angle above the horizontal, positive left side up).
+    pub roll: Vec<f64>,
+    /// Yaw, degrees (positive towards +y).
+    pub yaw: Vec<f64>,
+    /// Sum of the two rope tensions averaged over the sample, N.
+    pub force: Vec<f64>,
+    /// Payload, kg.
+    pub payload: Vec<f64>,
+    /// Lip height over its start, m (negative: the bucket has dug in).
+    pub lip_height: Vec<f64>,
+}
+
+/// Pitch, roll and yaw (degrees) of a body whose given frame is world-aligned at the start.
+fn attitude(b: &Body<D3>) -> (f64, f64, f64) {
+    let q = b.state.orientation * b.principal_axes.inverse();
+    let fwd = q * DVec3::X;
+    let side = q * DVec3::Y;
+    (
+        fwd.z.clamp(-1.0, 1.0).asin().to_degrees(),
+        side.z.clamp(-1.0, 1.0).asin().to_degrees(),
+        fwd.y.atan2(fwd.x).to_degrees(),
+    )
+}
+
+/// The ropes' resultant force on the body at its current state, N.
+fn rope_force(b: &Body<D3>) -> DVec3 {
+    b.ropes
+        .iter()
+        .map(|r| {
+            let d = r.anchor - b.world_point(r.body_point);
+            d.normalize_or_zero() * r.tension
+        })
+        .sum()
+}
+
+/// The two static plates of the raised floor (top and ramp), normals up.
+fn ramp_mesh(spec: &DraglineSpec) -> Result<MeshGeometry> {
+    let (a, b) = (spec.lip_start(), spec.lip_start() + BUCKET_3D_LENGTH);
+    let top = spec.floor_at(0.0);
+    let w = spec.bed.y;
+    let (mut vs, mut ts) = (Vec::new(), Vec::new());
+    let y = DVec3::Y * w;
+    push_grid(
+        &mut vs,
+        &mut ts,
+        DVec3::new(0.0, -0.5 * w, top),
+        DVec3::X * a,
+        y,
+        4,
+        4,
+    );
+    push_grid(
+        &mut vs,
+        &mut ts,
+        DVec3::new(a, -0.5 * w, top),
+        DVec3::new(b - a, 0.0, -top),
+        y,
+        4,
+        4,
+    );
+    MeshGeometry::triangles(vs, ts).impossible("raised floor mesh")
+}
+
+/// The triangles of a mesh wall in the world, for VTK.
+fn add_mesh(pm: &mut PolyMesh, index: usize, wall: &MeshWall<D3>) -> Result<()> {
+    let verts: Vec<DVec3> = wall
+        .geometry
+        .vertices()
+        .iter()
+        .map(|&v| wall.point_to_world(v))
+        .collect();
+    pm.add_triangles(
+        CellTag::wall(index, wall.force),
+        &verts,
+        wall.geometry.elements(),
+    )?;
+    Ok(())
+}
+
+/// Runs the program: the body of `main`.
+pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Report> {
+    exp.common().dim_among(3, &[3])?;
+    if exp.common().resume.is_some() {
+        return Err(ExperimentError::impossible(
+            "--resume: dragline_3d does not yet save its protocol state (the series and the momentum \
+             sums) with the world, so a resumed run could not continue bit for bit",
+        ));
+    }
+    let spec = DraglineSpec::from_cli(exp, cli)?;
+    let material = BulkMaterial::gravel();
+    let mut lab = Lab::<D3>::new(&material, material.particle_density)?;
+    let steel = lab.steel;
+    let (l, w, h) = (spec.bed.x, spec.bed.y, spec.bed.z);
+    let walls = |lab: &mut Lab<D3>| -> Result<()> {
+        lab.add_plane(DVec3::ZERO, DVec3::Z, steel)?;
+        lab.add_plane(DVec3::ZERO, DVec3::X, steel)?;
+        lab.add_plane(DVec3::new(l, 0.0, 0.0), -DVec3::X, steel)?;
+        lab.add_plane(DVec3::new(0.0, -0.5 * w, 0.0), DVec3::Y, steel)?;
+        lab.add_plane(DVec3::new(0.0, 0.5 * w, 0.0), -DVec3::Y, steel)?;
+        Ok(())
+    };
+    walls(&mut lab)?;
+    if spec.shaped {
+        let ramp = MeshWall::<D3>::new(Arc::new(ramp_mesh(&spec)?), steel)
+            .impossible("raised floor")?
+            .rigid();
+        lab.world.add_mesh_wall(ramp).run_failed("raised floor")?;
+    }
+
+    // the fill: a loose sample above the box (10 % more than the level needs), rained and settled
+    let solid = 1.1 * spec.packing_fraction * spec.bed_volume();
+    let box_height = solid / (spec.loose_fraction * l * w);
+    let above = spec.floor_at(0.0) + 0.005;
+    let region = lab.region_above(
+        DVec3::new(0.0, -0.5 * w, 0.0),
+        DVec3::new(l, 0.5 * w, 0.0),
+        above,
+        above + box_height,
+    );
+    let target = SampleTarget::Mass(solid * material.particle_density);
+    let progress = exp.progress(3, "filling the drag bed");
+    let shapes = spec.shapes()?;
+    let rained = lab.rain_shapes(&shapes, &region, target, exp.seed())?;
+    let fall = (2.0 * (box_height + above) / ((1.0 - material.local_damping) * G)).sqrt();
+    let fill = lab.settle(
+        &SettleCriteria {
+            speed: 0.02,
+            min_time: fall,
+            max_time: fall + 3.0,
+            check_every: 200,
+        },
+        |_| Ok(()),
+    )?;
+    progress.set_position(1);
+    let (fill_steps, fill_time) = (lab.world.steps(), lab.world.time());
+    // level: remove the clumps whose centre of mass is above the level, settle again
+    let mut lab = lab.keep_clumps(|b| b.position.z <= h)?;
+    let level = lab.settle(
+        &SettleCriteria {
+            speed: 0.02,
+            min_time: 0.05,
+            max_time: 1.0,
+            check_every: 200,
+        },
+        |_| Ok(()),
+    )?;
+    progress.set_position(2);
+    let bed_mass = lab.clump_mass();
+    let clumps = lab.world.clumps().len();
+    let far = spec.lip_start() + BUCKET_3D_LENGTH;
+    let bulk_density = lab.mass_in_box(
+        DVec3::new(far, -0.5 * w, 0.0),
+        DVec3::new(l, 0.5 * w, h),
+    ) / ((l - far) * w * h);
+
+    // the bucket on the surface, carried by a free body pulled by two ropes
+    let (bl, bw, bh) = (BUCKET_3D_LENGTH, BUCKET_3D_WIDTH, BUCKET_3D_HEIGHT);
+    let x_lip = spec.lip_start();
+    let under = highest_top(
+        &lab.world.particles,
+        DVec3::new(x_lip - bl, -0.5 * bw, 0.0),
+        DVec3::new(x_lip, 0.5 * bw, 0.0),
+    );
+    let lip0 = DVec3::new(x_lip, 0.0, under + 0.001);
+    let geometry = Arc::new(dragline_bucket_3d().impossible("bucket mesh")?);
+    let mesh = MeshWall::<D3>::new(geometry, steel)
+        .impossible("bucket wall")?
+        .rigid()
+        .with_pose(lip0, DQuat::IDENTITY)
+        .impossible("bucket pose")?;
+    let mesh = lab.world.add_mesh_wall(mesh).run_failed("bucket wall")?;
+    let (com, tensor) = plate_mass_properties(spec.bucket_mass);
+    let mut body = Body::<D3>::from_inertia_tensor(spec.bucket_mass, tensor, lip0 + com, DQuat::IDENTITY)
+        .impossible("bucket body")?;
+    let t_now = lab.world.time();
+    // critical damping of the pair of ropes on the bucket's mass: 2 sqrt(2 k m), shared by the two
+    let c = ROPE_DAMPING_RATIO * (2.0 * spec.rope_stiffness * spec.bucket_mass).sqrt();
+    for side in [-0.5, 0.5] {
+        let hitch = DVec3::new(0.0, side * bw, spec.hitch);
+        let rope = Rope::<D3>::new(
+            hitch - com,
+            lip0 + hitch + DVec3::X * ROPE_LENGTH,
+            spec.rope_stiffness,
+            // the rest length is ROPE_LENGTH now (the winch runs from world time 0)
+            ROPE_LENGTH + spec.speed * t_now,
+        )
+        .and_then(|r| r.with_damping(c))
+        .and_then(|r| r.with_winch(-spec.speed))
+        .impossible("drag rope")?;
+        body.ropes.push(rope);
+    }
+    let b = lab.world.add_body(body, &[mesh]).run_failed("bucket body")?;
+    let (inside_lo, inside_hi) = (
+        DVec3::new(-bl, -0.5 * bw, 0.0) - com,
+        DVec3::new(0.0, 0.5 * bw, bh) - com,
+    );
+    let lip_point = -com;
+    let damping = LocalDamping::new(spec.drag_damping).impossible("--drag-damping")?;
+    lab.world.set_local_damping(Some(damping));
+    progress.finish();
+
+    // the drag
+    let dt = lab.world.dt().run_failed("drag time step")?;
+    let per = ((spec.sample / spec.speed / dt).round() as u64).max(1);
+    let samples = (spec.drag / (per as f64 * dt * spec.speed)).ceil() as u64;
+    let weight = DVec3::new(0.0, 0.0, -spec.bucket_mass * G);
+    let total_force = |bd: &Body<D3>| bd.contact_force + rope_force(bd) + weight;
+    let (v0, f0) = {
+        let bd = &lab.world.bodies()[b];
+        (bd.state.velocity, total_force(bd))
+    };
+    // Verlet's velocity update over the drag: m dv = dt (F_0 / 2 + F_1 + ... + F_{N-1} + F_N / 2)
+    let (mut imp_rope, mut imp_contact, mut imp_total) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+    let (mut last_rope, mut last_contact, mut last_total) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+    {
+        let bd = &lab.world.bodies()[b];
+        let (r, c) = (rope_force(bd), bd.contact_force);
+        imp_rope += 0.5 * r;
+        imp_contact += 0.5 * c;
+        imp_total += 0.5 * f0;
+    }
+    let mut series = DraglineSeries::default();
+    let mut vtk = VtkSeries::new(exp.path("vtk"), "dragline")?;
+    let vtk_every = (spec.drag / 40.0).max(spec.sample);
+    let mut next_frame = 0.0;
+    let every = exp.common().checkpoint_every;
+    let mut next_checkpoint = every.unwrap_or(f64::INFINITY);
+    let drag_t0 = lab.world.time();
+    let drag_s0 = lab.world.steps();
+    let lip_start = lab.world.bodies()[b].world_point(lip_point);
+    let (mut max_roll, mut max_yaw) = (0.0f64, 0.0f64);
+    let mut min_clearance = f64::INFINITY;
+    let floor_clearance = |lab: &Lab<D3>| -> f64 {
+        let wall = &lab.world.mesh_walls()[mesh];
+        wall.geometry
+            .vertices()
+            .iter()
+            .map(|&v| {
+                let x = wall.point_to_world(v);
+                x.z - spec.floor_at(x.x)
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let progress = exp.progress(samples, "dragging the bucket");
+    for k in 0..=samples {
+        let mut tension = 0.0;
+        if k > 0 {
+            for _ in 0..per {
+                lab.world.step().run_failed("drag step")?;
+                let bd = &lab.world.bodies()[b];
+                tension += bd.ropes.iter().map(|r| r.tension).sum::<f64>();
+                let r = rope_force(bd);
+                (last_rope, last_contact, last_total) = (r, bd.contact_force, total_force(bd));
+                imp_rope += r;
+                imp_contact += bd.contact_force;
+                imp_total += last_total;
+            }
+            progress.set_position(k);
+        } else {
+            tension = lab.world.bodies()[b].ropes.iter().map(|r| r.tension).sum::<f64>();
+        }
+        let bd = &lab.world.bodies()[b];
+        let (pitch, roll, yaw) = attitude(bd);
+        if !pitch.is_finite() || !bd.state.position.is_finite() {
+            return Err(ExperimentError::run_failed(format!(
+                "the bucket's state became non-finite at {:.3} s of drag",
+                lab.world.time() - drag_t0
+            )));
+        }
+        max_roll = max_roll.max(roll.abs());
+        max_yaw = max_yaw.max(yaw.abs());
+        let lip = bd.world_point(lip_point);
+        series.time.push(lab.world.time() - drag_t0);
+        series.distance.push(lip.x - lip_start.x);
+        series.pitch.push(pitch);
+        series.roll.push(roll);
+        series.yaw.push(yaw);
+        series
+            .force
+            .push(tension / if k > 0 { per as f64 } else { 1.0 });
+        series
+            .payload
+            .push(lab.world.mass_in_body_box(b, inside_lo, inside_hi));
+        series.lip_height.push(lip.z - lip_start.z);
+        min_clearance = min_clearance.min(floor_clearance(&lab));
+        let d = lip.x - lip_start.x;
+        let last = k == samples;
+        if d >= next_frame || last {
+            let mut pm = PolyMesh::new();
+            let n_plain = lab.world.walls.len();
+            for (j, m) in lab.world.mesh_walls().iter().enumerate() {
+                add_mesh(&mut pm, n_plain + j, m)?;
+            }
+            vtk.write_frame_with_mesh(
+                lab.world.time(),
+                &lab.world.particles,
+                &lab.world.walls,
+                &pm,
+            )?;
+            next_frame += vtk_every;
+        }
+        let t = lab.world.time() - drag_t0;
+        if let Some(e) = every {
+            if t >= next_checkpoint {
+                let path = exp.checkpoint_path(lab.world.steps(), "bin");
+                lab.world.save_checkpoint(&path).run_failed("checkpoint")?;
+                exp.record_file(
+                    &path
+                        .file_name()
+                        .map(|n| n.to_string_lossy().into_owned())
+                        .unwrap_or_default(),
+                );
+                next_checkpoint = t + e;
+            }
+        }
+    }
+    progress.finish();
+    // close the trapezoid: the last step's force counts half
+    imp_rope -= 0.5 * last_rope;
+    imp_contact -= 0.5 * last_contact;
+    imp_total -= 0.5 * last_total;
+    let drag_steps = lab.world.steps() - drag_s0;
+    let duration = drag_steps as f64 * dt;
+    let v1 = lab.world.bodies()[b].state.velocity;
+    let m = spec.bucket_mass;
+    // mean forces over the drag, N: the impulses over its duration
+    let per_t = dt / duration.max(f64::MIN_POSITIVE);
+    let (rope_mean, contact_mean, total_mean) = (imp_rope * per_t, imp_contact * per_t, imp_total * per_t);
+    let momentum_rate = m * (v1 - v0) / duration.max(f64::MIN_POSITIVE);
+    exp.record_file("vtk/dragline.pvd");
+    exp.record_file("vtk/dragline_walls.pvd");
+
+    // outputs
+    exp.write_csv_columns(
+        "dragline.csv",
+        &[
+            "time_s",
+            "drag_distance_m",
+            "pitch_deg",
+            "roll_deg",
+            "yaw_deg",
+            "drag_force_n",
+            "payload_kg",
+            "lip_height_m",
+        ],
+        &[
+            &series.time,
+            &series.distance,
+            &series.pitch,
+            &series.roll,
+            &series.yaw,
+            &series.force,
+            &series.payload,
+            &series.lip_height,
+        ],
+    )?;
+    let dist = &series.distance;
+    let speed_note = format!("{:.0} mm/s", spec.speed * 1e3);
+    exp.write_plot(
+        "pitch.png",
+        &LinePlot::new(
+            format!("Figure 23: bucket pitch (positive nose up), rope {speed_note}"),
+            "drag distance (m)",
+            "pitch (deg)",
+        )
+        .series_xy("DEM (this)", dist, &series.pitch)
+        .series_xy("experiment at 0.3 m (text)", &[0.3], &[-6.5])
+        .series_xy("paper DEM at 0.3 m (text)", &[0.3], &[-10.0]),
+    )?;
+    exp.write_plot(
+        "drag_force.png",
+        &LinePlot::new(
+            format!("Figure 24: total drag force (two ropes), rope {speed_note}"),
+            "drag distance (m)",
+            "drag force (N)",
+        )
+        .series_xy("DEM (this)", dist, &series.force)
+        .series_xy("experiment: about linear to 500 N at 1 m (text)", &[0.0, 1.0], &[0.0, 500.0])
+        .series_xy("paper DEM at 1 m: about 3 x 500 N (text)", &[1.0], &[1500.0]),
+    )?;
+    let capacity = bl * bw * bh * bulk_density;
+    exp.write_plot(
+        "payload.png",
+        &LinePlot::new(
+            format!("Figure 25: mass inside the bucket, rope {speed_note}"),
+            "drag distance (m)",
+            "payload (kg)",
+        )
+        .series_xy("DEM (this)", dist, &series.payload)
+        .series_xy(
+            "struck capacity x bed bulk density",
+            &[0.0, dist.last().copied().unwrap_or(0.0).max(1.0)],
+            &[capacity, capacity],
+        ),
+    )?;
+
+    let pitch_03 = value_at(dist, &series.pitch, 0.3);
+    let force_1 = value_at(dist, &series.force, 1.0);
+    let payload_1 = value_at(dist, &series.payload, 1.0);
+    let mut r = exp.report(3);
+    r.particles(lab.world.particles.len())
+        .stepping(fill_steps + lab.world.steps(), dt);
+    r.parameter("rope_speed_m_per_s", spec.speed)
+        .parameter(
+            "rope_speed_note",
+            "the paper's rope speed is not in our copy; paper fidelity uses 0.1 m/s (our choice), \
+             quick 0.5 and standard 0.25 m/s are shortcuts",
+        )
+        .parameter("drag_length_m", spec.drag)
+        .parameter("bed_length_m", l)
+        .parameter("bed_width_m", w)
+        .parameter("bed_depth_m", h)
+        .parameter("bed_shaped", spec.shaped)
+        .parameter("bed_start_depth_m", h - spec.floor_at(0.0))
+        .parameter("bed_ramp_m", [spec.lip_start(), spec.lip_start() + bl].to_vec())
+        .parameter("grain_scale", spec.grain_scale)
+        .parameter(
+            "grain_scale_note",
+            "every sieve size of the gravel distribution times this factor (1 at paper fidelity)",
+        )
+        .parameter("bucket_mass_kg", spec.bucket_mass)
+        .parameter("plate_thickness_m", spec.plate)
+        .parameter_serialized("bucket_com_lip_frame_m", &com.to_array())?
+        .parameter_serialized("bucket_inertia_tensor_kg_m2", &tensor)?
+        .parameter("hitch_height_m", spec.hitch)
+        .parameter("rope_length_m", ROPE_LENGTH)
+        .parameter("rope_stiffness_n_per_m", spec.rope_stiffness)
+        .parameter("rope_damping_n_s_per_m", c)
+        .parameter("sample_m", spec.sample)
+        .parameter("fill_damping", material.local_damping)
+        .parameter("drag_damping", spec.drag_damping)
+        .parameter("particle_density_kg_per_m3", material.particle_density)
+        .parameter("normal_stiffness_n_per_m", material.normal_stiffness)
+        .parameter("shear_stiffness_n_per_m", material.shear_stiffness)
+        .parameter("friction", material.friction)
+        .parameter("steel_friction", material.steel_friction)
+        .parameter(
+            "degrees_of_freedom",
+            "all six free (roll and yaw held by the two ropes and the bed, not locked)",
+        )
+        .parameter(
+            "pitch_sign",
+            "angle of the bucket's forward axis above the horizontal: positive nose (lip) up",
+        );
+    r.metric_array("drag_distance_m", dist)
+        .metric_array("pitch_deg", &series.pitch)
+        .metric_array("drag_force_n", &series.force)
+        .metric_array("payload_kg", &series.payload)
+        .metric_array("lip_height_m", &series.lip_height)
+        .metric_opt("pitch_at_0_3m_deg", pitch_03)
+        .metric_opt("drag_force_at_1m_n", force_1)
+        .metric_opt("payload_at_1m_kg", payload_1)
+        .metric("drag_distance_final_m", dist.last().copied().unwrap_or(0.0))
+        .metric("drag_force_final_n", series.force.last().copied().unwrap_or(0.0))
+        .metric("payload_final_kg", series.payload.last().copied().unwrap_or(0.0))
+        .metric("pitch_final_deg", series.pitch.last().copied().unwrap_or(0.0))
+        .metric(
+            "pitch_max_deg",
+            series.pitch.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        )
+        .metric(
+            "pitch_min_deg",
+            series.pitch.iter().copied().fold(f64::INFINITY, f64::min),
+        )
+        .metric("roll_max_abs_deg", max_roll)
+        .metric("yaw_max_abs_deg", max_yaw)
+        .metric("bucket_capacity_kg", capacity)
+        .metric("min_floor_clearance_m", min_clearance)
+        .metric("bucket_weight_n", m * G)
+        .metric("mean_rope_force_x_n", rope_mean.x)
+        .metric("mean_rope_force_z_n", rope_mean.z)
+        .metric("mean_contact_force_x_n", contact_mean.x)
+        .metric("mean_contact_force_z_n", contact_mean.z)
+        .metric("mean_resultant_force_x_n", total_mean.x)
+        .metric("mean_resultant_force_z_n", total_mean.z)
+        .metric("momentum_rate_x_n", momentum_rate.x)
+        .metric("momentum_rate_z_n", momentum_rate.z)
+        .metric("bed_mass_kg", bed_mass)
+        .metric("bed_bulk_density_kg_per_m3", bulk_density)
+        .metric("clumps", clumps as f64)
+        .metric("clumps_rained", rained as f64)
+        .metric("fill_time_s", fill_time + level.time)
+        .metric("fill_settled", if fill.settled && level.settled { 1.0 } else { 0.0 })
+        .metric("drag_time_s", duration);
+    // a reference only where the drag reached its distance (the metric is null otherwise)
+    let refs: [(&str, Option<f64>, f64, &str); 5] = [
+        (
+            "pitch_at_0_3m_deg",
+            pitch_03,
+            -6.5,
+            "Coetzee & Els 2009, section 6.4 (Figure 23), experiment: -6.5 deg at 0.3 m",
+        ),
+        (
+            "pitch_at_0_3m_deg",
+            pitch_03,
+            -10.0,
+            "Coetzee & Els 2009, section 6.4 (Figure 23), paper DEM: -10 deg after one bucket length",
+        ),
+        (
+            "drag_force_at_1m_n",
+            force_1,
+            500.0,
+            "Coetzee & Els 2009, section 6.4 (Figure 24), experiment: about 500 N at 1 m, rising almost \
+             linearly",
+        ),
+        (
+            "drag_force_at_1m_n",
+            force_1,
+            1500.0,
+            "Coetzee & Els 2009, section 6.4 (Figure 24), paper DEM: almost three times the measured 500 N",
+        ),
+        (
+            "payload_at_1m_kg",
+            payload_1,
+            capacity,
+            "Coetzee & Els 2009, section 6.4 (Figure 25): the bucket is full within three bucket lengths \
+             (1 m); full = the 300 x 300 x 175 mm struck volume x this bed's measured bulk density",
+        ),
+    ];
+    for (metric, measured, value, source) in refs {
+        if measured.is_some() {
+            r.add_reference(metric, value, source)?;
+        }
+    }
+    Ok(r)
+}
