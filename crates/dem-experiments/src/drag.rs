@@ -50,7 +50,7 @@ mod tests {
     fn interpolation_and_tail() {
         let x = [0.0, 0.1, 0.3];
         let y = [0.0, 1.0, 5.0];
-        assert_eq!(value_at(&x, &y, 0.2), Some(3.0));
+        assert!((value_at(&x, &y, 0.2).unwrap() - 3.0).abs() < 1e-12);
         assert_eq!(value_at(&x, &y, 0.1), Some(1.0));
         assert_eq!(value_at(&x, &y, 0.0), Some(0.0));
         assert_eq!(value_at(&x, &y, 0.31), None);

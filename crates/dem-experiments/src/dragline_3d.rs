@@ -121,7 +121,7 @@ pub struct Dragline3dCli {
     /// Bed depth (the level of the top), mm [default: 120 quick, 150 standard, 200 paper].
     #[arg(long, value_name = "MM", value_parser = parse_positive)]
     pub bed_depth_mm: Option<f64>,
-    /// Factor on every sieve size of the gravel [default: 1.6 quick, 1.25 standard, 1 paper].
+    /// Factor on every sieve size of the gravel [default: 2 quick, 1.25 standard, 1 paper].
     #[arg(long, value_name = "FACTOR", value_parser = parse_positive)]
     pub grain_scale: Option<f64>,
     /// Bucket mass, kg [default: its plates as --plate-mm steel].
@@ -130,11 +130,12 @@ pub struct Dragline3dCli {
     /// Thickness of the bucket's steel plates, mm (sets the default mass and the inertia's shape).
     #[arg(long, value_name = "MM", default_value_t = 4.0, value_parser = parse_positive)]
     pub plate_mm: f64,
-    /// Height of the rope hitches above the bucket's floor, mm (0 < h <= 175).
-    #[arg(long, value_name = "MM", default_value_t = 60.0, value_parser = parse_positive)]
+    /// Height of the rope hitches above the bucket's floor, mm (0 < h <= 175; default: mid-height of
+    /// the side plates).
+    #[arg(long, value_name = "MM", default_value_t = 87.5, value_parser = parse_positive)]
     pub hitch_height_mm: f64,
     /// Axial stiffness of each rope, N/m.
-    #[arg(long, value_name = "N_PER_M", default_value_t = 2e5, value_parser = parse_positive)]
+    #[arg(long, value_name = "N_PER_M", default_value_t = 2e4, value_parser = parse_positive)]
     pub rope_stiffness_n_per_m: f64,
     /// Rope reeled in between samples of the series, mm.
     #[arg(long, value_name = "MM", default_value_t = 5.0, value_parser = parse_positive)]
@@ -145,6 +146,10 @@ pub struct Dragline3dCli {
     /// A flat bed floor instead of the shaped one (raised under the start).
     #[arg(long)]
     pub flat_bed: bool,
+    /// Depth of the bucket's floor below the bed's level at the start, mm (its seat is carved out of
+    /// the bed: 0 sets it on the levelled surface).
+    #[arg(long, value_name = "MM", default_value_t = 0.0, value_parser = crate::validate::parse_non_negative)]
+    pub seat_depth_mm: f64,
 }
 
 /// The scene's sizes and protocol, SI units.
@@ -172,6 +177,8 @@ pub struct DraglineSpec {
     pub drag_damping: f64,
     /// Shaped (raised start) floor.
     pub shaped: bool,
+    /// Depth of the bucket's floor below the level at the start, m.
+    pub seat: f64,
     /// Assumed solid fraction of the settled bed (sizes the sample only).
     pub packing_fraction: f64,
     /// Solid fraction of the loose sample in its rain box.
@@ -210,7 +217,7 @@ impl DraglineSpec {
             speed: mm(cli.rope_speed_mm_s, 0.5, 0.25, 0.1),
             drag,
             bed: DVec3::new(length, width, depth),
-            grain_scale: cli.grain_scale.unwrap_or(f.choose(1.6, 1.25, 1.0)),
+            grain_scale: cli.grain_scale.unwrap_or(f.choose(2.0, 1.25, 1.0)),
             bucket_mass: cli
                 .bucket_mass_kg
                 .unwrap_or_else(|| plate_area() * plate * STEEL_DENSITY),
@@ -220,8 +227,9 @@ impl DraglineSpec {
             sample: cli.sample_mm * 1e-3,
             drag_damping: cli.drag_damping,
             shaped: !cli.flat_bed,
+            seat: cli.seat_depth_mm * 1e-3,
             packing_fraction: 0.6,
-            loose_fraction: 0.25,
+            loose_fraction: 0.1,
         };
         if length < need + 0.05 {
             return Err(ExperimentError::impossible(format!(
@@ -230,6 +238,13 @@ impl DraglineSpec {
                 length * 1e3,
                 (length - need) * 1e3,
                 drag * 1e3
+            )));
+        }
+        if spec.seat > 0.5 * depth * START_DEPTH_FRACTION {
+            return Err(ExperimentError::impossible(format!(
+                "--seat-depth-mm {} is more than half the {:.0} mm of bed under the bucket's start",
+                cli.seat_depth_mm,
+                depth * START_DEPTH_FRACTION * 1e3
             )));
         }
         if width < BUCKET_3D_WIDTH + 0.04 {
@@ -494,22 +509,38 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
     let fall = (2.0 * (box_height + above) / ((1.0 - material.local_damping) * G)).sqrt();
     let fill = lab.settle(
         &SettleCriteria {
-            speed: 0.02,
+            speed: 0.05,
             min_time: fall,
-            max_time: fall + 3.0,
+            max_time: fall + 0.5,
             check_every: 200,
         },
         |_| Ok(()),
     )?;
     progress.set_position(1);
     let (fill_steps, fill_time) = (lab.world.steps(), lab.world.time());
-    // level: remove the clumps whose centre of mass is above the level, settle again
-    let mut lab = lab.keep_clumps(|b| b.position.z <= h)?;
+    // level and carve the bucket's seat: remove the clumps whose centre of mass is above the level
+    // and those with a member reaching above the level inside the bucket's footprint (the bucket is
+    // set down flat on the levelled bed), then settle again
+    let (bl, bw, bh) = (BUCKET_3D_LENGTH, BUCKET_3D_WIDTH, BUCKET_3D_HEIGHT);
+    let x_lip = spec.lip_start();
+    let mut carve = vec![false; lab.world.clumps().len()];
+    {
+        let p = &lab.world.particles;
+        for i in 0..p.len() {
+            let (x, r) = (p.position[i], p.radius[i]);
+            let under = (x_lip - bl - r..=x_lip + r).contains(&x.x) && x.y.abs() <= 0.5 * bw + r;
+            if under && x.z + r > h - spec.seat && (p.body[i] as usize) < carve.len() {
+                carve[p.body[i] as usize] = true;
+            }
+        }
+    }
+    let carved = carve.iter().filter(|&&c| c).count();
+    let mut lab = lab.keep_clumps(|k, b| b.position.z <= h && !carve[k])?;
     let level = lab.settle(
         &SettleCriteria {
-            speed: 0.02,
+            speed: 0.05,
             min_time: 0.05,
-            max_time: 1.0,
+            max_time: 0.3,
             check_every: 200,
         },
         |_| Ok(()),
@@ -517,15 +548,18 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
     progress.set_position(2);
     let bed_mass = lab.clump_mass();
     let clumps = lab.world.clumps().len();
-    let far = spec.lip_start() + BUCKET_3D_LENGTH;
-    let bulk_density = lab.mass_in_box(
-        DVec3::new(far, -0.5 * w, 0.0),
-        DVec3::new(l, 0.5 * w, h),
-    ) / ((l - far) * w * h);
+    // the bed's bulk density: the mass ahead of the bucket's start over the volume there below the
+    // level (the raised floor's part left out), by slices 1 mm long
+    let x0 = spec.lip_start();
+    let slices = ((l - x0) / 1e-3).ceil().max(1.0) as usize;
+    let dx = (l - x0) / slices as f64;
+    let ahead_volume: f64 = (0..slices)
+        .map(|i| (h - spec.floor_at(x0 + (i as f64 + 0.5) * dx)) * dx * w)
+        .sum();
+    let bulk_density = lab.mass_in_box(DVec3::new(x0, -0.5 * w, 0.0), DVec3::new(l, 0.5 * w, h))
+        / ahead_volume;
 
     // the bucket on the surface, carried by a free body pulled by two ropes
-    let (bl, bw, bh) = (BUCKET_3D_LENGTH, BUCKET_3D_WIDTH, BUCKET_3D_HEIGHT);
-    let x_lip = spec.lip_start();
     let under = highest_top(
         &lab.world.particles,
         DVec3::new(x_lip - bl, -0.5 * bw, 0.0),
@@ -793,6 +827,7 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         .parameter_serialized("bucket_com_lip_frame_m", &com.to_array())?
         .parameter_serialized("bucket_inertia_tensor_kg_m2", &tensor)?
         .parameter("hitch_height_m", spec.hitch)
+        .parameter("seat_depth_m", spec.seat)
         .parameter("rope_length_m", ROPE_LENGTH)
         .parameter("rope_stiffness_n_per_m", spec.rope_stiffness)
         .parameter("rope_damping_n_s_per_m", c)
@@ -849,6 +884,7 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         .metric("bed_bulk_density_kg_per_m3", bulk_density)
         .metric("clumps", clumps as f64)
         .metric("clumps_rained", rained as f64)
+        .metric("clumps_carved", carved as f64)
         .metric("fill_time_s", fill_time + level.time)
         .metric("fill_settled", if fill.settled && level.settled { 1.0 } else { 0.0 })
         .metric("drag_time_s", duration);
@@ -893,4 +929,88 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         }
     }
     Ok(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The plates' mass properties against the closed form of thin uniform rectangles: each plate's
+    /// own moments `m (a^2 + b^2) / 12` about its centre (a, b its extents normal to the axis), moved
+    /// to the common centre of mass by the parallel-axis theorem; the midpoint rule's error is
+    /// `h^2 / 12` relative per plate (h = 1/60): 1e-3 relative is a bound with margin.
+    #[test]
+    fn plate_mass_properties_match_thin_plate_formulas() {
+        let (l, w, h) = (BUCKET_3D_LENGTH, BUCKET_3D_WIDTH, BUCKET_3D_HEIGHT);
+        assert!((plate_area() - (l * w + 2.0 * l * h + w * h)).abs() < 1e-15);
+        // (extents x, y, z; centre) of floor, left, right, back
+        let plates = [
+            ([l, w, 0.0], DVec3::new(-0.5 * l, 0.0, 0.0)),
+            ([l, 0.0, h], DVec3::new(-0.5 * l, -0.5 * w, 0.5 * h)),
+            ([l, 0.0, h], DVec3::new(-0.5 * l, 0.5 * w, 0.5 * h)),
+            ([0.0, w, h], DVec3::new(-l, 0.0, 0.5 * h)),
+        ];
+        let mass = 7.77;
+        let sigma = mass / plate_area();
+        let m: Vec<f64> = plates
+            .iter()
+            .map(|(e, _)| sigma * (e[0] * e[1] + e[0] * e[2] + e[1] * e[2]))
+            .collect();
+        let com = plates
+            .iter()
+            .zip(&m)
+            .map(|((_, c), mi)| *c * *mi)
+            .sum::<DVec3>()
+            / mass;
+        let mut inertia = [0.0; 3];
+        let mut ixz = 0.0;
+        for ((e, c), mi) in plates.iter().zip(&m) {
+            let d = (*c - com).to_array();
+            for k in 0..3 {
+                let own: f64 = (0..3).filter(|&j| j != k).map(|j| e[j] * e[j]).sum();
+                let shift: f64 = (0..3).filter(|&j| j != k).map(|j| d[j] * d[j]).sum();
+                inertia[k] += mi * (own / 12.0 + shift);
+            }
+            ixz -= mi * d[0] * d[2];
+        }
+        let (c, t) = plate_mass_properties(mass);
+        assert!((c - com).length() < 1e-12, "{c} vs {com}");
+        for k in 0..3 {
+            let rel = (t[k][k] - inertia[k]) / inertia[k];
+            assert!(rel.abs() < 1e-3, "I[{k}] {} vs {}", t[k][k], inertia[k]);
+        }
+        assert!((t[0][2] - ixz).abs() < 1e-3 * inertia[1], "{} vs {ixz}", t[0][2]);
+        // the bucket is symmetric across y: no xy, yz products
+        assert!(t[0][1].abs() < 1e-12 && t[1][2].abs() < 1e-12);
+        // the default mass: 4 mm of steel
+        assert!((plate_area() * 0.004 * STEEL_DENSITY - 7.7715).abs() < 1e-4);
+    }
+
+    #[test]
+    fn shaped_floor_and_volume() {
+        let spec = DraglineSpec {
+            speed: 0.1,
+            drag: 1.0,
+            bed: DVec3::new(1.55, 0.45, 0.2),
+            grain_scale: 1.0,
+            bucket_mass: 7.77,
+            plate: 0.004,
+            hitch: 0.0875,
+            rope_stiffness: 2e4,
+            sample: 0.005,
+            drag_damping: 0.2,
+            shaped: true,
+            seat: 0.0,
+            packing_fraction: 0.6,
+            loose_fraction: 0.1,
+        };
+        assert_eq!(spec.floor_at(0.0), 0.1);
+        assert_eq!(spec.floor_at(0.35), 0.1);
+        assert!((spec.floor_at(0.5) - 0.05).abs() < 1e-12);
+        assert_eq!(spec.floor_at(0.65), 0.0);
+        // the raised part: 0.1 m high over 0.35 m, a ramp of 0.3 m (half of it), across 0.45 m
+        let full = 1.55 * 0.45 * 0.2;
+        let raised = 0.1 * (0.35 + 0.15) * 0.45;
+        assert!((spec.bed_volume() - (full - raised)).abs() < 1e-12);
+    }
 }

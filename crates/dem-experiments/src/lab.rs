@@ -350,21 +350,24 @@ impl<D: LabDim> Lab<D> {
     /// (the paper's density iteration: adjust, then let the system reach equilibrium again).
     /// Contact history and time start afresh.
     pub fn with_density(&self, density: f64) -> Result<Self> {
-        self.rebuilt(density, |_| true)
+        self.rebuilt(density, |_, _| true)
     }
 
-    /// The same scene with only the clumps whose rigid body `keep` accepts (the others removed,
-    /// e.g. to level a bed), every kept clump at its current pose, at rest; the walls, the mesh
-    /// walls (not their bodies) and the density unchanged. Contact history and time start
-    /// afresh.
-    pub fn keep_clumps(&self, keep: impl Fn(&dem::dem_integrator::RigidBody<D>) -> bool) -> Result<Self> {
+    /// The same scene with only the clumps that `keep` accepts (called with the clump's index
+    /// and rigid body; the others are removed, e.g. to level a bed), every kept clump at its
+    /// current pose, at rest; the walls, the mesh walls (not their bodies) and the density
+    /// unchanged. Contact history and time start afresh.
+    pub fn keep_clumps(
+        &self,
+        keep: impl Fn(usize, &dem::dem_integrator::RigidBody<D>) -> bool,
+    ) -> Result<Self> {
         self.rebuilt(self.density, keep)
     }
 
     fn rebuilt(
         &self,
         density: f64,
-        keep: impl Fn(&dem::dem_integrator::RigidBody<D>) -> bool,
+        keep: impl Fn(usize, &dem::dem_integrator::RigidBody<D>) -> bool,
     ) -> Result<Self> {
         let f = density / self.density;
         let mut lab = Self::new(&self.material, density)?;
@@ -374,8 +377,8 @@ impl<D: LabDim> Lab<D> {
         for m in self.world.mesh_walls() {
             lab.world.add_mesh_wall(m.clone()).map_err(sim_err)?;
         }
-        for (b, p) in self.world.clumps().bodies().iter().zip(&self.props) {
-            if !keep(b) {
+        for (k, (b, p)) in self.world.clumps().bodies().iter().zip(&self.props).enumerate() {
+            if !keep(k, b) {
                 continue;
             }
             let mut q = p.clone();

@@ -1,0 +1,145 @@
+//! The `dragline_3d` program's body, run through the library as the example's `main` runs it, on a tiny
+//! bed (600 x 340 mm, 60 mm deep, grains at twice their sieve sizes: about a hundred clumps) and a
+//! 40 mm drag at 500 mm/s, so it takes seconds in the dev profile: the contract's metrics and files are
+//! there, the ropes pull, the body's momentum balance closes, the bed carries the bucket, the bucket stays
+//! in the bed; wrong flags exit 2, a drag that does not fit the bed exits 1.
+
+use dem_experiments::cli::{clap_exit_code, try_parse_from};
+use dem_experiments::dragline_3d::{run_dragline_3d, Dragline3dCli, NAME};
+use dem_experiments::{run, ExperimentError, Metric, Report};
+mod common;
+
+const TINY: [&str; 14] = [
+    "--bed-length-mm",
+    "600",
+    "--bed-width-mm",
+    "340",
+    "--bed-depth-mm",
+    "60",
+    "--drag-mm",
+    "40",
+    "--grain-scale",
+    "2",
+    "--sample-mm",
+    "4",
+    "--rope-speed-mm-s",
+    "500",
+];
+
+fn go(name: &str, extra: &[&str]) -> Result<Report, ExperimentError> {
+    let mut args: Vec<&str> = TINY
+        .chunks(2)
+        .filter(|kv| !extra.contains(&kv[0]))
+        .flatten()
+        .copied()
+        .collect();
+    args.extend_from_slice(extra);
+    let cli: Dragline3dCli =
+        try_parse_from(common::quick_args("dragline_3d", name, &args)).expect("valid flags");
+    run(NAME, &cli.common, |exp| run_dragline_3d(exp, &cli)).map(|p| Report::read(p).unwrap())
+}
+
+fn arr(r: &Report, m: &str) -> Vec<f64> {
+    match r.get_metric(m) {
+        Some(Metric::Array(v)) => v.clone(),
+        other => panic!("metric {m}: {other:?}"),
+    }
+}
+
+fn num(r: &Report, m: &str) -> f64 {
+    r.metric_number(m)
+        .unwrap_or_else(|| panic!("metric {m} missing"))
+}
+
+/// The tiny drag. Bounds, each with its source:
+/// - ropes are tension only (machines.rs): every sampled drag force is >= 0, and they pull the bucket
+///   forward on average (mean rope force along x > 0) against the bed, which holds it back (mean contact
+///   force along x < 0);
+/// - velocity Verlet's update of the body, `m dv = dt (F_0/2 + F_1 + ... + F_N/2)` with F = ropes +
+///   contacts + weight: the mean forces over the drag equal the momentum change over its duration to
+///   rounding (1e-9 of the forces);
+/// - the bed carries the bucket: with horizontal ropes the grains' mean vertical force is the weight less
+///   the vertical momentum rate (the identity above), and that rate is small: within 20 % of the weight
+///   (the bucket starts 1 mm above the grains at rest and rides on them);
+/// - the bucket never goes through the bed's floor (the lowest vertex stays above it) and the drag reaches
+///   the rope reeled in less the ropes' stretch, T / (2 k) < 5 mm for T < 200 N at 2e4 N/m, within 10 mm;
+/// - the payload is between 0 and the bucket's volume of solid grains (0.3 x 0.3 x 0.175 m x 1518 kg/m^3).
+#[test]
+fn tiny_drag_writes_the_contract_and_balances_momentum() {
+    let r = go("tiny", &[]).expect("the run succeeds");
+    assert_eq!((r.experiment.as_str(), r.dim), ("dragline_3d", 3));
+    assert!(r.particles > 100 && r.steps > 0 && r.dt_s > 0.0, "{} particles", r.particles);
+    let d = arr(&r, "drag_distance_m");
+    let f = arr(&r, "drag_force_n");
+    let p = arr(&r, "pitch_deg");
+    let m = arr(&r, "payload_kg");
+    assert!(d.len() > 5 && [f.len(), p.len(), m.len()].iter().all(|&n| n == d.len()));
+    assert!(f.iter().all(|&x| x >= 0.0), "tension only: {f:?}");
+    assert!(p.iter().all(|x| x.is_finite()) && p[0] == 0.0, "flat start: {p:?}");
+    let (rope_x, contact_x) = (num(&r, "mean_rope_force_x_n"), num(&r, "mean_contact_force_x_n"));
+    assert!(rope_x > 0.0 && contact_x < 0.0, "{rope_x} {contact_x}");
+    let scale = rope_x.abs() + contact_x.abs();
+    let rate_x = num(&r, "momentum_rate_x_n");
+    assert!(
+        (rope_x + contact_x - rate_x).abs() < 1e-9 * scale,
+        "x: {rope_x} + {contact_x} vs {rate_x}"
+    );
+    let w = num(&r, "bucket_weight_n");
+    let (rope_z, contact_z) = (num(&r, "mean_rope_force_z_n"), num(&r, "mean_contact_force_z_n"));
+    let rate_z = num(&r, "momentum_rate_z_n");
+    assert!(
+        (rope_z + contact_z - w - rate_z).abs() < 1e-9 * (w + contact_z.abs()),
+        "z: {rope_z} + {contact_z} - {w} vs {rate_z}"
+    );
+    assert!((contact_z / w - 1.0).abs() < 0.2, "support {contact_z} vs weight {w}");
+    assert!(num(&r, "min_floor_clearance_m") > 0.0);
+    assert!((d.last().unwrap() - 0.04).abs() < 0.01, "drag {:?}", d.last());
+    let solid = 0.3 * 0.3 * 0.175 * 1518.0;
+    assert!(m.iter().all(|&x| (0.0..=solid).contains(&x)), "payload {m:?}");
+    // the drag is shorter than 0.3 m: the metrics at 0.3 and 1 m are null and have no reference
+    assert!(matches!(r.get_metric("pitch_at_0_3m_deg"), Some(Metric::Null)));
+    assert!(r.references.is_empty());
+    for file in [
+        "dragline.csv",
+        "pitch.png",
+        "drag_force.png",
+        "payload.png",
+        "vtk/dragline.pvd",
+    ] {
+        assert!(r.files.iter().any(|x| x == file), "{file}");
+    }
+}
+
+/// Values wrong on their own exit 2 naming the flag; a drag that does not fit the bed exits 1, and so does
+/// `--resume` (not supported yet).
+#[test]
+fn bad_flags_exit_2_and_impossible_inputs_exit_1() {
+    for (flag, value) in [
+        ("--drag-damping", "1.5"),
+        ("--bucket-mass-kg", "-1"),
+        ("--hitch-height-mm", "200"),
+        ("--dim", "2"),
+    ] {
+        let e = match try_parse_from::<Dragline3dCli, _, _>(["dragline_3d", flag, value]) {
+            Err(e) => {
+                assert_eq!(clap_exit_code(&e), 2, "{flag} {value}");
+                e.to_string()
+            }
+            Ok(cli) => {
+                let e = run(NAME, &cli.common, |exp| run_dragline_3d(exp, &cli)).unwrap_err();
+                assert_eq!(e.exit_code(), 2, "{flag} {value}: {e}");
+                e.to_string()
+            }
+        };
+        assert!(e.contains(flag) && e.contains(value), "{e}");
+    }
+    let e = go("past", &["--drag-mm", "200"]).unwrap_err();
+    assert_eq!(e.exit_code(), 1, "{e}");
+    assert!(e.to_string().contains("bed length"), "{e}");
+    let ckpt = std::env::temp_dir().join(format!("dragline_3d-cli-{}.ckpt", std::process::id()));
+    std::fs::write(&ckpt, b"not a checkpoint").unwrap();
+    let e = go("resume", &["--resume", ckpt.to_str().unwrap()]).unwrap_err();
+    let _ = std::fs::remove_file(&ckpt);
+    assert_eq!(e.exit_code(), 1, "{e}");
+    assert!(e.to_string().contains("--resume"), "{e}");
+}
