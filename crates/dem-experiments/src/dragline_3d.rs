@@ -11,43 +11,60 @@
 //! scale every sieve size by `--grain-scale` (fewer, larger grains: a shortcut, in the parameters).
 //!
 //! **Drag bed** (Figure 22(c); its dimensions are unreadable in our copy, so these are ours): a steel
-//! box `--bed-width-mm` wide (default 450 mm: the 300 mm bucket plus 75 mm each side) and
-//! `--bed-length-mm` long (default: 50 mm behind the bucket's heel, the 300 mm bucket, the drag, and
+//! box `--bed-width-mm` wide (default 450 mm: the 300 mm bucket plus 75 mm each side; 400 mm at quick)
+//! and `--bed-length-mm` long (default: 50 mm behind the bucket's heel, the 300 mm bucket, the drag, and
 //! 200 mm ahead of the lip at the end), filled to the level `--bed-depth-mm`. The paper shaped its bed to
 //! the bucket's parabolic trajectory to save 25 % of the particles; ours is shaped the same way with a
-//! raised floor: under the bucket's starting position the floor is at half the bed depth (the bucket
-//! starts on the surface and digs in gradually), then a ramp one bucket length long goes down to the full
-//! depth (a static steel mesh of two plates). The bed is rained in from a loose sample above the box with
-//! PFC local damping 0.7, settled, levelled (clumps whose centre of mass lies above the level are
-//! removed, 10 % more material than the level needs having been rained) and settled again.
+//! raised floor ([`DraglineSpec::floor_at`]): under the bucket's starting position the floor is at half
+//! the bed depth (the bucket starts on the surface and digs in gradually), then a ramp one bucket length
+//! long goes down to the full depth (a static steel mesh of two plates; `--flat-bed` removes it). The
+//! bed is rained in from a loose sample above the box (solid fraction 0.1, the most the random
+//! generator places for these clumps) with PFC local damping 0.7 and settled (until no grain moves faster
+//! than 50 mm/s, at most the fall time + 0.5 s); then it is levelled (clumps whose centre of mass lies
+//! above the level are removed, 10 % more material than the level needs having been rained) and the
+//! bucket's seat is carved (clumps with a member reaching above the level less `--seat-depth-mm`,
+//! default 0, inside the bucket's footprint), and it settles again (at most 0.3 s). The bed's bulk
+//! density is measured ahead of the bucket's start.
 //!
 //! **Bucket** ([`dragline_bucket_3d`]: 300 mm long and wide, 175 mm high, open mouth and top, 516
-//! triangles) on a dynamic [`Body`]. Its mass and inertia are those of its plates as 4 mm steel
-//! (`--plate-mm`, 7850 kg/m^3: 7.77 kg; a 1:18 model of a bucket of about 45 t, which scales by
-//! 18^3 to 7.7 kg) or the mass `--bucket-mass-kg` with the same distribution. The paper does not give
-//! them. It starts flat (pitch 0), its floor 1 mm above the highest grain under it. Two ropes
-//! (tension only, stiffness `--rope-stiffness-n-per-m` each, damped at 0.7 of critical for the pair on
-//! the bucket's mass) are attached at the front of the two side plates, `--hitch-height-mm` (60 mm)
-//! above the floor, where the drag chains of a real bucket attach, and run 5 m along +x to their
-//! anchors at the same height (along the drag bed); a winch reels both in at the rope speed. All six
+//! triangles, no teeth) on a dynamic [`Body`]. Its mass and inertia are those of its plates as 4 mm
+//! steel (`--plate-mm`, 7850 kg/m^3: 7.77 kg, [`plate_mass_properties`]; a 1:18 model of a bucket of
+//! about 45 t, which scales by 18^3 to 7.7 kg) or the mass `--bucket-mass-kg` with the same
+//! distribution. The paper does not give them. It starts flat (pitch 0), its floor 1 mm above the highest
+//! grain under it. Two ropes (tension only, stiffness `--rope-stiffness-n-per-m`, 2e4 N/m each, damped
+//! at 0.7 of critical for the pair on the bucket's mass) are attached at the front of the two side
+//! plates, `--hitch-height-mm` above the floor (default 87.5 mm, mid-height of the plates; the paper
+//! gives no height), where the drag chains of a real bucket attach, and run 5 m along +x to anchors at
+//! the same height (along the drag bed); a winch reels both in at the rope speed from the start. All six
 //! degrees of freedom are free: the paper says the motion is predominantly 2D (little roll and yaw);
-//! here the two ropes and the bed hold roll and yaw, and their largest values are reported.
+//! here the two ropes and the bed hold roll and yaw, and their largest values are reported. The bucket
+//! touches only the grains (no bucket-wall contact), so `min_floor_clearance_m` reports how close it
+//! came to the bed's floor.
 //!
 //! **Measured** every `--sample-mm` of rope reeled in: the drag distance (the lip's travel along x),
 //! `pitch_deg` (the angle of the bucket's forward axis above the horizontal: positive nose (lip) up,
 //! negative when it digs in), `drag_force_n` (the sum of both rope tensions, averaged over the sample),
 //! `payload_kg` (clumps whose centre of mass is inside the bucket's 300 x 300 x 175 mm box, in its
 //! frame), the lip's height over its start, roll and yaw. The momentum balance of the body over the
-//! drag (rope, contact and weight impulse against its momentum change) is reported as mean forces.
+//! drag (rope, contact and weight impulse against its momentum change, as mean forces) is reported.
 //!
 //! **Fidelity.** `paper`: grains at their sieve sizes, a 200 mm deep bed, 1 m of drag at 100 mm/s (our
 //! choice: the paper's rope speed is not in our copy). `standard`: grains x1.25, 150 mm bed, 1 m at
-//! 250 mm/s. `quick`: grains x1.6, 120 mm bed, 400 mm wide, 300 mm at 500 mm/s. The drag damping is
-//! 0.2 (section 2.3, bucket modelling) at every fidelity.
+//! 250 mm/s. `quick`: grains x2 (19-75 mm), 120 mm bed, 400 mm wide, 300 mm at 500 mm/s. The drag
+//! damping is 0.2 (section 2.3, bucket modelling) at every fidelity. Standard and paper have not been
+//! run yet.
+//!
+//! **What the quick runs gave** (release, 2026-12-16, load 7-8 on the 2 cores; see the README): the
+//! bucket rides up on the coarse bed (pitch about +3 deg at 0.3 m, no payload) instead of digging in as
+//! in the experiment (-6.5 deg); the outcome depends strongly on the hitch height: 60 mm +3.9 deg,
+//! 87.5 mm +3.0 deg, 175 mm a nose-dive to -46 deg by 0.17 m of drag; a 30 mm seat with a 60 mm hitch
+//! +13.8 deg. The shortcut measured: the same quick scene at 100 mm/s instead of 500 mm/s gives a mean
+//! drag force of 20.9 N instead of 32.7 N (the faster drag is 56 % higher) and a pitch at 0.3 m of
+//! 2.8 deg instead of 3.0 deg.
 //!
 //! Outputs: `dragline.csv`, `pitch.png` (Figure 23), `drag_force.png` (Figure 24), `payload.png`
-//! (Figure 25), `vtk/dragline.pvd` (particles) and `vtk/dragline_walls.pvd` (bed walls, ramp and
-//! bucket).
+//! (Figure 25), `vtk/dragline.pvd` (particles) and `vtk/dragline_walls.pvd` (bed walls, raised floor and
+//! bucket). `--checkpoint-every` saves world checkpoints during the drag; `--resume` is refused (exit 1).
 
 use crate::cli::CommonArgs;
 use crate::drag::{highest_top, value_at};
@@ -207,9 +224,7 @@ impl DraglineSpec {
         let mm = |v: Option<f64>, q: f64, s: f64, p: f64| v.map_or(f.choose(q, s, p), |x| x * 1e-3);
         let drag = mm(cli.drag_mm, 0.3, 1.0, 1.0);
         let need = HEEL_GAP + BUCKET_3D_LENGTH + drag;
-        let length = cli
-            .bed_length_mm
-            .map_or(need + ROOM_AHEAD, |x| x * 1e-3);
+        let length = cli.bed_length_mm.map_or(need + ROOM_AHEAD, |x| x * 1e-3);
         let width = mm(cli.bed_width_mm, 0.4, 0.45, 0.45);
         let depth = mm(cli.bed_depth_mm, 0.12, 0.15, 0.2);
         let plate = cli.plate_mm * 1e-3;
@@ -556,8 +571,8 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
     let ahead_volume: f64 = (0..slices)
         .map(|i| (h - spec.floor_at(x0 + (i as f64 + 0.5) * dx)) * dx * w)
         .sum();
-    let bulk_density = lab.mass_in_box(DVec3::new(x0, -0.5 * w, 0.0), DVec3::new(l, 0.5 * w, h))
-        / ahead_volume;
+    let bulk_density =
+        lab.mass_in_box(DVec3::new(x0, -0.5 * w, 0.0), DVec3::new(l, 0.5 * w, h)) / ahead_volume;
 
     // the bucket on the surface, carried by a free body pulled by two ropes
     let under = highest_top(
@@ -574,8 +589,9 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         .impossible("bucket pose")?;
     let mesh = lab.world.add_mesh_wall(mesh).run_failed("bucket wall")?;
     let (com, tensor) = plate_mass_properties(spec.bucket_mass);
-    let mut body = Body::<D3>::from_inertia_tensor(spec.bucket_mass, tensor, lip0 + com, DQuat::IDENTITY)
-        .impossible("bucket body")?;
+    let mut body =
+        Body::<D3>::from_inertia_tensor(spec.bucket_mass, tensor, lip0 + com, DQuat::IDENTITY)
+            .impossible("bucket body")?;
     let t_now = lab.world.time();
     // critical damping of the pair of ropes on the bucket's mass: 2 sqrt(2 k m), shared by the two
     let c = ROPE_DAMPING_RATIO * (2.0 * spec.rope_stiffness * spec.bucket_mass).sqrt();
@@ -593,7 +609,10 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         .impossible("drag rope")?;
         body.ropes.push(rope);
     }
-    let b = lab.world.add_body(body, &[mesh]).run_failed("bucket body")?;
+    let b = lab
+        .world
+        .add_body(body, &[mesh])
+        .run_failed("bucket body")?;
     let (inside_lo, inside_hi) = (
         DVec3::new(-bl, -0.5 * bw, 0.0) - com,
         DVec3::new(0.0, 0.5 * bw, bh) - com,
@@ -661,7 +680,11 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
             }
             progress.set_position(k);
         } else {
-            tension = lab.world.bodies()[b].ropes.iter().map(|r| r.tension).sum::<f64>();
+            tension = lab.world.bodies()[b]
+                .ropes
+                .iter()
+                .map(|r| r.tension)
+                .sum::<f64>();
         }
         let bd = &lab.world.bodies()[b];
         let (pitch, roll, yaw) = attitude(bd);
@@ -729,7 +752,8 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
     let m = spec.bucket_mass;
     // mean forces over the drag, N: the impulses over its duration
     let per_t = dt / duration.max(f64::MIN_POSITIVE);
-    let (rope_mean, contact_mean, total_mean) = (imp_rope * per_t, imp_contact * per_t, imp_total * per_t);
+    let (rope_mean, contact_mean, total_mean) =
+        (imp_rope * per_t, imp_contact * per_t, imp_total * per_t);
     let momentum_rate = m * (v1 - v0) / duration.max(f64::MIN_POSITIVE);
     exp.record_file("vtk/dragline.pvd");
     exp.record_file("vtk/dragline_walls.pvd");
@@ -779,8 +803,16 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
             "drag force (N)",
         )
         .series_xy("DEM (this)", dist, &series.force)
-        .series_xy("experiment: about linear to 500 N at 1 m (text)", &[0.0, 1.0], &[0.0, 500.0])
-        .series_xy("paper DEM at 1 m: about 3 x 500 N (text)", &[1.0], &[1500.0]),
+        .series_xy(
+            "experiment: about linear to 500 N at 1 m (text)",
+            &[0.0, 1.0],
+            &[0.0, 500.0],
+        )
+        .series_xy(
+            "paper DEM at 1 m: about 3 x 500 N (text)",
+            &[1.0],
+            &[1500.0],
+        ),
     )?;
     let capacity = bl * bw * bh * bulk_density;
     exp.write_plot(
@@ -816,7 +848,10 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         .parameter("bed_depth_m", h)
         .parameter("bed_shaped", spec.shaped)
         .parameter("bed_start_depth_m", h - spec.floor_at(0.0))
-        .parameter("bed_ramp_m", [spec.lip_start(), spec.lip_start() + bl].to_vec())
+        .parameter(
+            "bed_ramp_m",
+            [spec.lip_start(), spec.lip_start() + bl].to_vec(),
+        )
         .parameter("grain_scale", spec.grain_scale)
         .parameter(
             "grain_scale_note",
@@ -856,12 +891,25 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         .metric_opt("drag_force_at_1m_n", force_1)
         .metric_opt("payload_at_1m_kg", payload_1)
         .metric("drag_distance_final_m", dist.last().copied().unwrap_or(0.0))
-        .metric("drag_force_final_n", series.force.last().copied().unwrap_or(0.0))
-        .metric("payload_final_kg", series.payload.last().copied().unwrap_or(0.0))
-        .metric("pitch_final_deg", series.pitch.last().copied().unwrap_or(0.0))
+        .metric(
+            "drag_force_final_n",
+            series.force.last().copied().unwrap_or(0.0),
+        )
+        .metric(
+            "payload_final_kg",
+            series.payload.last().copied().unwrap_or(0.0),
+        )
+        .metric(
+            "pitch_final_deg",
+            series.pitch.last().copied().unwrap_or(0.0),
+        )
         .metric(
             "pitch_max_deg",
-            series.pitch.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            series
+                .pitch
+                .iter()
+                .copied()
+                .fold(f64::NEG_INFINITY, f64::max),
         )
         .metric(
             "pitch_min_deg",
@@ -886,7 +934,14 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         .metric("clumps_rained", rained as f64)
         .metric("clumps_carved", carved as f64)
         .metric("fill_time_s", fill_time + level.time)
-        .metric("fill_settled", if fill.settled && level.settled { 1.0 } else { 0.0 })
+        .metric(
+            "fill_settled",
+            if fill.settled && level.settled {
+                1.0
+            } else {
+                0.0
+            },
+        )
         .metric("drag_time_s", duration);
     // a reference only where the drag reached its distance (the metric is null otherwise)
     let refs: [(&str, Option<f64>, f64, &str); 5] = [
@@ -979,7 +1034,11 @@ mod tests {
             let rel = (t[k][k] - inertia[k]) / inertia[k];
             assert!(rel.abs() < 1e-3, "I[{k}] {} vs {}", t[k][k], inertia[k]);
         }
-        assert!((t[0][2] - ixz).abs() < 1e-3 * inertia[1], "{} vs {ixz}", t[0][2]);
+        assert!(
+            (t[0][2] - ixz).abs() < 1e-3 * inertia[1],
+            "{} vs {ixz}",
+            t[0][2]
+        );
         // the bucket is symmetric across y: no xy, yz products
         assert!(t[0][1].abs() < 1e-12 && t[1][2].abs() < 1e-12);
         // the default mass: 4 mm of steel

@@ -377,7 +377,14 @@ impl<D: LabDim> Lab<D> {
         for m in self.world.mesh_walls() {
             lab.world.add_mesh_wall(m.clone()).map_err(sim_err)?;
         }
-        for (k, (b, p)) in self.world.clumps().bodies().iter().zip(&self.props).enumerate() {
+        for (k, (b, p)) in self
+            .world
+            .clumps()
+            .bodies()
+            .iter()
+            .zip(&self.props)
+            .enumerate()
+        {
             if !keep(k, b) {
                 continue;
             }

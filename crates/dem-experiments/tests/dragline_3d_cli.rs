@@ -68,15 +68,25 @@ fn num(r: &Report, m: &str) -> f64 {
 fn tiny_drag_writes_the_contract_and_balances_momentum() {
     let r = go("tiny", &[]).expect("the run succeeds");
     assert_eq!((r.experiment.as_str(), r.dim), ("dragline_3d", 3));
-    assert!(r.particles > 100 && r.steps > 0 && r.dt_s > 0.0, "{} particles", r.particles);
+    assert!(
+        r.particles > 100 && r.steps > 0 && r.dt_s > 0.0,
+        "{} particles",
+        r.particles
+    );
     let d = arr(&r, "drag_distance_m");
     let f = arr(&r, "drag_force_n");
     let p = arr(&r, "pitch_deg");
     let m = arr(&r, "payload_kg");
     assert!(d.len() > 5 && [f.len(), p.len(), m.len()].iter().all(|&n| n == d.len()));
     assert!(f.iter().all(|&x| x >= 0.0), "tension only: {f:?}");
-    assert!(p.iter().all(|x| x.is_finite()) && p[0] == 0.0, "flat start: {p:?}");
-    let (rope_x, contact_x) = (num(&r, "mean_rope_force_x_n"), num(&r, "mean_contact_force_x_n"));
+    assert!(
+        p.iter().all(|x| x.is_finite()) && p[0] == 0.0,
+        "flat start: {p:?}"
+    );
+    let (rope_x, contact_x) = (
+        num(&r, "mean_rope_force_x_n"),
+        num(&r, "mean_contact_force_x_n"),
+    );
     assert!(rope_x > 0.0 && contact_x < 0.0, "{rope_x} {contact_x}");
     let scale = rope_x.abs() + contact_x.abs();
     let rate_x = num(&r, "momentum_rate_x_n");
@@ -85,19 +95,35 @@ fn tiny_drag_writes_the_contract_and_balances_momentum() {
         "x: {rope_x} + {contact_x} vs {rate_x}"
     );
     let w = num(&r, "bucket_weight_n");
-    let (rope_z, contact_z) = (num(&r, "mean_rope_force_z_n"), num(&r, "mean_contact_force_z_n"));
+    let (rope_z, contact_z) = (
+        num(&r, "mean_rope_force_z_n"),
+        num(&r, "mean_contact_force_z_n"),
+    );
     let rate_z = num(&r, "momentum_rate_z_n");
     assert!(
         (rope_z + contact_z - w - rate_z).abs() < 1e-9 * (w + contact_z.abs()),
         "z: {rope_z} + {contact_z} - {w} vs {rate_z}"
     );
-    assert!((contact_z / w - 1.0).abs() < 0.2, "support {contact_z} vs weight {w}");
+    assert!(
+        (contact_z / w - 1.0).abs() < 0.2,
+        "support {contact_z} vs weight {w}"
+    );
     assert!(num(&r, "min_floor_clearance_m") > 0.0);
-    assert!((d.last().unwrap() - 0.04).abs() < 0.01, "drag {:?}", d.last());
+    assert!(
+        (d.last().unwrap() - 0.04).abs() < 0.01,
+        "drag {:?}",
+        d.last()
+    );
     let solid = 0.3 * 0.3 * 0.175 * 1518.0;
-    assert!(m.iter().all(|&x| (0.0..=solid).contains(&x)), "payload {m:?}");
+    assert!(
+        m.iter().all(|&x| (0.0..=solid).contains(&x)),
+        "payload {m:?}"
+    );
     // the drag is shorter than 0.3 m: the metrics at 0.3 and 1 m are null and have no reference
-    assert!(matches!(r.get_metric("pitch_at_0_3m_deg"), Some(Metric::Null)));
+    assert!(matches!(
+        r.get_metric("pitch_at_0_3m_deg"),
+        Some(Metric::Null)
+    ));
     assert!(r.references.is_empty());
     for file in [
         "dragline.csv",
