@@ -379,12 +379,10 @@ pub fn plate_mass_properties(mass: f64) -> (DVec3, [[f64; 3]; 3]) {
         }
     }
     // exact symmetry (the sums above are symmetric up to rounding)
-    for a in 0..3 {
-        for b in 0..a {
-            let s = 0.5 * (t[a][b] + t[b][a]);
-            t[a][b] = s;
-            t[b][a] = s;
-        }
+    for (a, b) in [(0, 1), (0, 2), (1, 2)] {
+        let s = 0.5 * (t[a][b] + t[b][a]);
+        t[a][b] = s;
+        t[b][a] = s;
     }
     (com, t)
 }
@@ -792,8 +790,9 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
             "pitch (deg)",
         )
         .series_xy("DEM (this)", dist, &series.pitch)
-        .series_xy("experiment at 0.3 m (text)", &[0.3], &[-6.5])
-        .series_xy("paper DEM at 0.3 m (text)", &[0.3], &[-10.0]),
+        // the quoted values, drawn as short marks (a line plot draws no single point)
+        .series_xy("experiment at 0.3 m (text)", &[0.28, 0.32], &[-6.5, -6.5])
+        .series_xy("paper DEM at 0.3 m (text)", &[0.28, 0.32], &[-10.0, -10.0]),
     )?;
     exp.write_plot(
         "drag_force.png",
@@ -810,8 +809,8 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         )
         .series_xy(
             "paper DEM at 1 m: about 3 x 500 N (text)",
-            &[1.0],
-            &[1500.0],
+            &[0.96, 1.0],
+            &[1500.0, 1500.0],
         ),
     )?;
     let capacity = bl * bw * bh * bulk_density;
@@ -1021,10 +1020,10 @@ mod tests {
         let mut ixz = 0.0;
         for ((e, c), mi) in plates.iter().zip(&m) {
             let d = (*c - com).to_array();
-            for k in 0..3 {
+            for (k, ik) in inertia.iter_mut().enumerate() {
                 let own: f64 = (0..3).filter(|&j| j != k).map(|j| e[j] * e[j]).sum();
                 let shift: f64 = (0..3).filter(|&j| j != k).map(|j| d[j] * d[j]).sum();
-                inertia[k] += mi * (own / 12.0 + shift);
+                *ik += mi * (own / 12.0 + shift);
             }
             ixz -= mi * d[0] * d[2];
         }
