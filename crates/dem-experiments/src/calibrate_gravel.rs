@@ -70,13 +70,13 @@ pub struct GravelSizes {
 
 impl GravelSizes {
     /// The sizes at fidelity `f`: the container of `bulk_density --material gravel` (150, 250,
-    /// 400 mm cubes) and heaps of 60, 300 and 1000 grains through the funnel of
+    /// 400 mm cubes) and heaps of 100, 300 and 1000 grains through the funnel of
     /// `angle_of_repose --method funnel` (outlet 5 grain sizes, 95 mm, 150 mm above the base).
     pub fn for_fidelity(f: Fidelity) -> Self {
         let c = crate::bulk_density::default_container(LabMaterial::Gravel, f);
         Self {
             container: c,
-            repose_grains: f.choose(60, 300, 1000),
+            repose_grains: f.choose(100, 300, 1000),
             outlet: 5.0 * D3::grain_size(),
             drop_height: 0.15,
         }
