@@ -16,8 +16,9 @@
 //! (`--effective-weight-n`, Figure 15: 138.3 N), which acts vertically, so along the free axis it pulls
 //! with `W cos a`. It starts with its floor on the bed's free surface, lip `--start-mm` from the back wall.
 //! The out-of-plane depth of every disc and of the bucket is the panels' 200 mm, so masses, forces and the
-//! weight are those of the real rig; the particle stiffness is the calibrated one (per contact, as the
-//! silo program keeps it at its 730 mm).
+//! weight are those of the real rig; the particle stiffness is the calibrated one (PFC's
+//! per-particle stiffness, as [`crate::lab::Lab`] sets it: a grain-grain contact has k_n / 2; as the silo
+//! program keeps it at its 730 mm).
 //!
 //! **Measured** every `--sample-mm` of drag: the drag force, the material's resistance along the drag
 //! (minus the x component of the particles' force on the bucket, averaged over the sample; the drive must add

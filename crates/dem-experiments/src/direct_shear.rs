@@ -94,6 +94,10 @@ pub struct DirectShearCli {
     /// Shear speed of the upper half, m/s [default: 0.01 quick, 0.005 standard, 0.0025 paper].
     #[arg(long, value_name = "M_PER_S", value_parser = parse_positive)]
     pub speed: Option<f64>,
+    /// PFC particle stiffness k_n = k_s, N/m [default: the material's, corn 450 kN/m]: a
+    /// grain-grain contact has half of it, a grain-wall contact all of it.
+    #[arg(long, value_name = "N_PER_M", value_parser = parse_positive)]
+    pub stiffness_n_per_m: Option<f64>,
 }
 
 /// Friction angle (deg) from a shear curve: `atan(mean tau over the strain window / sigma)`,
@@ -449,8 +453,11 @@ pub const CONSOLIDATION_S: f64 = 0.3;
 /// Runs the program: the body of `main`.
 pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Report> {
     let fid = exp.fidelity();
-    let material = BulkMaterial::by_name(&cli.material)
+    let mut material = BulkMaterial::by_name(&cli.material)
         .ok_or_else(|| ExperimentError::bad_flag("--material", &cli.material, "corn or gravel"))?;
+    if let Some(k) = cli.stiffness_n_per_m {
+        (material.normal_stiffness, material.shear_stiffness) = (k, k);
+    }
     exp.common().dim_among(2, &[2])?;
     let sigma = cli.normal_stress_pa;
     let mut p = ShearParams::for_fidelity(fid, cli.against, sigma);

@@ -4,11 +4,12 @@
 //! The fill is local to these two programs until the shared laboratory primitives land; it is
 //! kept in one function so that it can be swapped for the shared one.
 //!
-//! Contact parameters (Coetzee & Els 2009, Table 1): the contact stiffness `k_n = k_s` of the
-//! material (PFC's contact stiffness, 450 kN/m for corn) is given directly to every
-//! particle-particle and particle-wall contact ([`LinearParams::direct`]), with the particle
-//! friction between grains and the material's wall friction against walls. No viscous dashpot:
-//! the paper used PFC's local damping (0.7) only.
+//! Contact parameters (Coetzee & Els 2009, Table 1), the convention of [`crate::lab::Lab`]:
+//! the `k_n = k_s` of a [`BulkMaterial`] is PFC's *particle* stiffness (450 kN/m for corn). Two
+//! grains in series make a grain-grain contact of `k_n / 2`; walls are rigid (PFC walls of
+//! infinite stiffness, as [`crate::lab::Lab`]'s and `silo_2d`'s), so a grain-wall contact has the
+//! grain's own `k_n`. Friction: the particle friction between grains, the material's wall
+//! friction against walls. No viscous dashpot: the paper used PFC's local damping (0.7) only.
 
 use crate::error::{ExperimentError, Result, ResultExt};
 use crate::materials::BulkMaterial;
@@ -53,20 +54,16 @@ pub fn corn_world(
         ));
     }
     let mut mats = MaterialTable::new();
-    // particle stiffness 2 k: two in series make the contact's k (used by the stable time step)
+    let (kn, ks) = (material.normal_stiffness, material.shear_stiffness);
     let grain = Material::new(material.name, material.particle_density)
-        .and_then(|m| {
-            m.with_stiffness(
-                2.0 * material.normal_stiffness,
-                2.0 * material.shear_stiffness,
-            )
-        })
+        .and_then(|m| m.with_stiffness(kn, ks))
         .and_then(|m| m.with_friction(material.friction))
         .run_failed("grain material")?;
     let grain = mats.add(grain).run_failed("grain material")?;
+    // wall materials: their stiffness is not used (the contact parameters are set below)
     let wall = |name: &str| -> Result<Material> {
         Material::new(name, 7850.0)
-            .and_then(|m| m.with_stiffness(1e12, 1e12))
+            .and_then(|m| m.with_stiffness(kn, ks))
             .run_failed("wall material")
     };
     let steel = mats.add(wall("steel")?).run_failed("wall material")?;
@@ -83,19 +80,15 @@ pub fn corn_world(
         .with_dashpot(DashpotSpec::None)
         .run_failed("law")?;
     let mut w = World::new(law, mats, cfg).run_failed("world")?;
-    let p = |mu: f64| {
-        LinearParams::direct(
-            material.normal_stiffness,
-            material.shear_stiffness,
-            mu,
-            DashpotSpec::None,
-        )
-        .run_failed("contact parameters")
+    // PFC: particle stiffnesses in series between grains (k / 2), a rigid wall takes the grain's k
+    let p = |share: f64, mu: f64| {
+        LinearParams::direct(share * kn, share * ks, mu, DashpotSpec::None)
+            .run_failed("contact parameters")
     };
-    w.set_pair_params(grain, grain, p(material.friction)?);
-    w.set_wall_params(grain, steel, p(material.steel_friction)?);
-    w.set_wall_params(grain, glass, p(material.glass_friction)?);
-    w.set_wall_params(grain, smooth, p(0.0)?);
+    w.set_pair_params(grain, grain, p(0.5, material.friction)?);
+    w.set_wall_params(grain, steel, p(1.0, material.steel_friction)?);
+    w.set_wall_params(grain, glass, p(1.0, material.glass_friction)?);
+    w.set_wall_params(grain, smooth, p(1.0, 0.0)?);
     Ok((
         w,
         CornMaterials {

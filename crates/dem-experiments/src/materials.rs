@@ -25,9 +25,10 @@ pub struct BulkMaterial {
     pub dim: usize,
     /// Particle (solid) density, kg/m^3.
     pub particle_density: f64,
-    /// Contact normal stiffness k_n, N/m (PFC: the contact's, two particles in series).
+    /// PFC's particle normal stiffness k_n, N/m: two grains in series make a contact of k_n / 2,
+    /// a grain against a rigid wall a contact of k_n (the convention of every lab program).
     pub normal_stiffness: f64,
-    /// Contact shear stiffness k_s, N/m (the paper takes k_s = k_n).
+    /// PFC's particle shear stiffness k_s, N/m, combined as k_n (the paper takes k_s = k_n).
     pub shear_stiffness: f64,
     /// Particle-particle Coulomb friction coefficient.
     pub friction: f64,

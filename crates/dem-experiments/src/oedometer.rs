@@ -39,9 +39,10 @@ pub const NAME: &str = "oedometer";
 pub const MODULUS_STRESSES: (f64, f64) = (10e3, 80e3);
 
 /// Largest overlap allowed, as a fraction of the smaller radius: 0.9. At 80 kPa over a 1 m
-/// depth, the paper's contact stiffness (450 kN/m) gives contact forces of several hundred N and
-/// overlaps of a third to a half of the 2.5 mm tip disc's radius; the world's default stop at
-/// 0.5 would end the test at the first peak.
+/// depth (2D) the contact forces are several hundred N: grain-grain contacts of 450 kN/m (a
+/// particle stiffness of 900 kN/m) overlap by a third to a half of the 2.5 mm tip disc's radius,
+/// so the world's default stop at 0.5 would end the test at the first peak; at corn's 450 kN/m
+/// per particle (225 kN/m contacts) even 0.9 is passed (2.3 mm measured) and the run stops.
 pub const MAX_OVERLAP: f64 = 0.9;
 
 /// Unloading stops at this platen stress, Pa.
@@ -76,6 +77,10 @@ pub struct OedometerCli {
     /// Platen speed, m/s [default: 0.02 quick, 0.01 standard, 0.005 paper].
     #[arg(long, value_name = "M_PER_S", value_parser = parse_positive)]
     pub speed: Option<f64>,
+    /// PFC particle stiffness k_n = k_s, N/m [default: the material's, corn 450 kN/m]: a
+    /// grain-grain contact has half of it, a grain-wall contact all of it.
+    #[arg(long, value_name = "N_PER_M", value_parser = parse_positive)]
+    pub stiffness_n_per_m: Option<f64>,
 }
 
 /// The confined modulus of one loading branch (paper eq. 6), Pa: `(s_hi - s_lo) / (e_hi - e_lo)`
@@ -398,8 +403,11 @@ pub fn oedometer_test(
 /// Runs the program: the body of `main`.
 pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report> {
     let fid = exp.fidelity();
-    let material = BulkMaterial::by_name(&cli.material)
+    let mut material = BulkMaterial::by_name(&cli.material)
         .ok_or_else(|| ExperimentError::bad_flag("--material", &cli.material, "corn or gravel"))?;
+    if let Some(k) = cli.stiffness_n_per_m {
+        (material.normal_stiffness, material.shear_stiffness) = (k, k);
+    }
     exp.common().dim_among(2, &[2])?;
     let p = OedometerParams {
         width: cli.width,

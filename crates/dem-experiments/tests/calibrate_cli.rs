@@ -135,13 +135,17 @@ fn synthetic_truth_recovers_the_particle_friction() {
 
 /// Physical bound (issue 5): frictionless grains shear at a much lower angle than mu = 0.3 (their angle
 /// is the interlocking of the clump shapes alone). Mean over seeds 1..8: "much lower" is taken as at least
-/// 5 deg lower (we measured 10.8 against 23.1 deg; the means' standard errors are about 3.5 deg each).
+/// 5 deg lower (measured 13.7 against 21.4 deg; the means' standard errors are about 3.5 deg each).
+/// Particle stiffness 900 kN/m: grain-grain contacts of 450 kN/m, those the bound was first measured with
+/// (10.8 against 23.1 deg) before the lab scenes took PFC's per-particle convention. At 450 kN/m per
+/// particle (225 kN/m contacts) the means were 13.2 and 17.0 deg, standard deviations 10 and 12 deg:
+/// this tiny box does not resolve the effect at that stiffness with eight fills.
 #[test]
 fn frictionless_grains_shear_at_a_much_lower_angle() {
     let s = Sizes::tiny();
     let seeds: Vec<u64> = (1..=8).collect();
-    let a0 = shear_angle(&corn(450e3, 0.0), &s, Against::Material, &seeds).unwrap();
-    let a3 = shear_angle(&corn(450e3, 0.3), &s, Against::Material, &seeds).unwrap();
+    let a0 = shear_angle(&corn(900e3, 0.0), &s, Against::Material, &seeds).unwrap();
+    let a3 = shear_angle(&corn(900e3, 0.3), &s, Against::Material, &seeds).unwrap();
     assert!(a0.mean < a3.mean - 5.0, "mu 0: {a0:?}; mu 0.3: {a3:?}");
     assert!(a0.mean > -5.0, "{a0:?}");
 }

@@ -1,5 +1,10 @@
 //! The `oedometer` program's body run through the library as the example's `main` runs it, on a small
 //! specimen (60 mm wide, 25 mm high: about 25 corn grains), so that it takes seconds in the dev profile.
+//!
+//! The runs use a particle stiffness of 900 kN/m (`--stiffness-n-per-m 9e5`: grain-grain contacts of
+//! 450 kN/m). At corn's 450 kN/m per particle (contacts of 225 kN/m) the 1 m deep 2D specimen carries
+//! 80 kPa with overlaps beyond 0.9 x the 2.5 mm tip disc's radius and the run stops (measured: 2.3 mm at
+//! the first peak); these tests check the protocol and its bookkeeping, which need a run that finishes.
 
 use dem_experiments::cli::{clap_exit_code, try_parse_from};
 use dem_experiments::oedometer::{run_oedometer, OedometerCli, NAME};
@@ -15,7 +20,16 @@ fn small_specimen_run_writes_the_contract() {
     let cli: OedometerCli = try_parse_from(common::quick_args(
         "oedometer",
         "small",
-        &["--width", "0.06", "--height", "0.025", "--cycles", "2"],
+        &[
+            "--width",
+            "0.06",
+            "--height",
+            "0.025",
+            "--cycles",
+            "2",
+            "--stiffness-n-per-m",
+            "9e5",
+        ],
     ))
     .expect("valid flags");
     let path = run(NAME, &cli.common, |exp| run_oedometer(exp, &cli)).expect("the run succeeds");
@@ -85,6 +99,8 @@ fn resumed_run_gives_the_same_bits() {
             "0.025",
             "--cycles",
             "1",
+            "--stiffness-n-per-m",
+            "9e5",
             "--out",
             &out,
         ];
