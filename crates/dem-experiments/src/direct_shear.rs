@@ -27,18 +27,22 @@
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result, ResultExt};
 use crate::experiment::{start_protocol, CheckpointSchedule, Experiment};
+use crate::lab::unit;
 use crate::lab_scene::{
-    corn_world, fill_bulk_density, fill_corn_local, window_mean, CornWorld, FillOutcome,
-    LOOSE_HEIGHT_FACTOR,
+    fill_bulk_density, fill_local, grain_width, lab_world, window_mean, CornWorld, FillOutcome,
+    LabWorld, SceneDim,
 };
 use crate::materials::BulkMaterial;
 use crate::output::LinePlot;
 use crate::report::Report;
 use crate::validate::parse_positive;
-use dem::dem_clump::builtin::CORN_WIDTH;
+use dem::dem_clump::generate::Container;
+use dem::dem_walls::bucket::rectangle_mesh;
+use dem::dem_walls::MeshWall;
 use dem::prelude::*;
 use dem::{Servo, ServoTarget, WallRef};
-use dem_core::DVec2;
+use dem_core::{DVec2, DVec3};
+use std::sync::Arc;
 
 /// Name of the experiment, as in `report.json`.
 pub const NAME: &str = "direct_shear";
@@ -114,53 +118,174 @@ pub fn friction_angle_deg(
         .map(|t| (t / sigma).atan().to_degrees())
 }
 
-/// The walls of the box (indices into `World::walls`).
-struct BoxWalls {
-    upper: Vec<usize>,
-    plate: Option<usize>,
+/// The walls of the box: the upper frame's (moved together) and the plate (against steel or glass).
+pub struct BoxWalls {
+    /// The walls of the upper half, moved along +x while shearing.
+    pub upper: Vec<WallRef>,
+    /// The plate at the shear plane (with `--against steel|glass`).
+    pub plate: Option<WallRef>,
 }
 
-fn seg(w: &mut CornWorld, a: DVec2, b: DVec2, m: MaterialId) -> Result<usize> {
+fn seg(w: &mut CornWorld, a: DVec2, b: DVec2, m: MaterialId) -> Result<WallRef> {
     let s = WallShape::segment(a, b).run_failed("box wall")?;
-    w.add_wall(Wall::new(s, m)).run_failed("box wall")
+    Ok(WallRef::Plain(
+        w.add_wall(Wall::new(s, m)).run_failed("box wall")?,
+    ))
 }
 
-/// The box's dimensions, m: length `l`, height of the lower half `h`, top of the side walls `top`,
-/// and the extension `ext` of the shear-plane walls beyond each side.
-struct BoxGeometry {
-    l: f64,
-    h: f64,
-    top: f64,
-    ext: f64,
+/// The box's dimensions, m: length `l` (3D: also its width, along y), height of the lower half
+/// `h`, top of the side walls `top`, and the extension `ext` of the shear-plane walls beyond each
+/// side.
+#[derive(Copy, Clone, Debug)]
+pub struct BoxGeometry {
+    /// Length along the shear (x), m; 3D: the width along y too.
+    pub l: f64,
+    /// Height of the lower half, m.
+    pub h: f64,
+    /// Top of the side walls, m.
+    pub top: f64,
+    /// How far the shear-plane walls reach beyond the box, m.
+    pub ext: f64,
 }
 
-fn build_box(
-    w: &mut CornWorld,
-    g: &BoxGeometry,
-    against: Against,
-    steel: MaterialId,
-    plate: MaterialId,
-) -> Result<BoxWalls> {
-    let BoxGeometry { l, h, top, ext } = *g;
-    let mut upper = vec![
-        seg(w, DVec2::new(0.0, h), DVec2::new(0.0, top), steel)?,
-        seg(w, DVec2::new(l, h), DVec2::new(l, top), steel)?,
-    ];
-    let plate_wall = match against {
-        Against::Material => {
-            upper.push(seg(w, DVec2::new(-ext, h), DVec2::new(0.0, h), steel)?);
-            seg(w, DVec2::new(l, h), DVec2::new(l + ext, h), steel)?;
-            seg(w, DVec2::new(0.0, 0.0), DVec2::new(0.0, h), steel)?;
-            seg(w, DVec2::new(l, 0.0), DVec2::new(l, h), steel)?;
-            seg(w, DVec2::new(-ext, 0.0), DVec2::new(l + ext, 0.0), steel)?;
-            None
+/// A dimension of the shear box (x along the shear, "up" the last axis).
+pub trait ShearDim: SceneDim {
+    /// Adds the walls of the box (see the module docs) of `steel`, the plate of `plate` material.
+    fn build_box(
+        w: &mut LabWorld<Self>,
+        g: &BoxGeometry,
+        against: Against,
+        steel: MaterialId,
+        plate: MaterialId,
+    ) -> Result<BoxWalls>;
+    /// The box's cross-section, m^2: 2D `l x depth`, 3D `l x l`.
+    fn area(l: f64, depth: f64) -> f64;
+    /// Where the loose fill is placed: over the box's footprint, heights `y0..y0 + loose`.
+    fn container(l: f64, y0: f64, loose: f64) -> Container<Self>;
+}
+
+impl ShearDim for D2 {
+    fn build_box(
+        w: &mut CornWorld,
+        g: &BoxGeometry,
+        against: Against,
+        steel: MaterialId,
+        plate: MaterialId,
+    ) -> Result<BoxWalls> {
+        let BoxGeometry { l, h, top, ext } = *g;
+        let mut upper = vec![
+            seg(w, DVec2::new(0.0, h), DVec2::new(0.0, top), steel)?,
+            seg(w, DVec2::new(l, h), DVec2::new(l, top), steel)?,
+        ];
+        let plate_wall = match against {
+            Against::Material => {
+                upper.push(seg(w, DVec2::new(-ext, h), DVec2::new(0.0, h), steel)?);
+                seg(w, DVec2::new(l, h), DVec2::new(l + ext, h), steel)?;
+                seg(w, DVec2::new(0.0, 0.0), DVec2::new(0.0, h), steel)?;
+                seg(w, DVec2::new(l, 0.0), DVec2::new(l, h), steel)?;
+                seg(w, DVec2::new(-ext, 0.0), DVec2::new(l + ext, 0.0), steel)?;
+                None
+            }
+            _ => Some(seg(w, DVec2::new(-ext, h), DVec2::new(l + ext, h), plate)?),
+        };
+        Ok(BoxWalls {
+            upper,
+            plate: plate_wall,
+        })
+    }
+    fn area(l: f64, depth: f64) -> f64 {
+        l * depth
+    }
+    fn container(l: f64, y0: f64, loose: f64) -> Container<D2> {
+        Container::Box {
+            min: DVec2::new(0.0, y0),
+            max: DVec2::new(l, y0 + loose),
         }
-        _ => Some(seg(w, DVec2::new(-ext, h), DVec2::new(l + ext, h), plate)?),
-    };
-    Ok(BoxWalls {
-        upper,
-        plate: plate_wall,
-    })
+    }
+}
+
+fn rect(w: &mut LabWorld<D3>, corner: DVec3, u: DVec3, v: DVec3, m: MaterialId) -> Result<WallRef> {
+    let g = rectangle_mesh(corner, u, v, 1, 1).impossible("box wall")?;
+    let mw = MeshWall::<D3>::new(Arc::new(g), m)
+        .impossible("box wall")?
+        .rigid();
+    Ok(WallRef::Mesh(w.add_mesh_wall(mw).run_failed("box wall")?))
+}
+
+impl ShearDim for D3 {
+    /// 3D: every side wall a bounded mesh rectangle (two triangles), so the upper frame's walls
+    /// reach only the upper half: the upper frame's four sides (`x = 0, l`, `y = 0, l`, from `h`
+    /// to `top`) and, against the material, a flange under its trailing side; the lower half's
+    /// four sides (from 0 to `h`), a fixed flange on its leading rim and the floor (a plane).
+    /// Against steel or glass the plate is the plane `z = h`.
+    fn build_box(
+        w: &mut LabWorld<D3>,
+        g: &BoxGeometry,
+        against: Against,
+        steel: MaterialId,
+        plate: MaterialId,
+    ) -> Result<BoxWalls> {
+        let BoxGeometry { l, h, top, ext } = *g;
+        let (x, y, z) = (DVec3::X, DVec3::Y, DVec3::Z);
+        let sides = |w: &mut LabWorld<D3>, z0: f64, z1: f64| -> Result<Vec<WallRef>> {
+            let hz = z * (z1 - z0);
+            Ok(vec![
+                rect(w, DVec3::new(0.0, 0.0, z0), y * l, hz, steel)?,
+                rect(w, DVec3::new(l, 0.0, z0), y * l, hz, steel)?,
+                rect(w, DVec3::new(0.0, 0.0, z0), x * l, hz, steel)?,
+                rect(w, DVec3::new(0.0, l, z0), x * l, hz, steel)?,
+            ])
+        };
+        let mut upper = sides(w, h, top)?;
+        let plate_wall = match against {
+            Against::Material => {
+                upper.push(rect(w, DVec3::new(-ext, 0.0, h), x * ext, y * l, steel)?);
+                rect(w, DVec3::new(l, 0.0, h), x * ext, y * l, steel)?;
+                sides(w, 0.0, h)?;
+                let s = WallShape::plane(DVec3::ZERO, z).run_failed("box floor")?;
+                w.add_wall(Wall::new(s, steel)).run_failed("box floor")?;
+                None
+            }
+            _ => {
+                let s = WallShape::plane(z * h, z).run_failed("plate")?;
+                Some(WallRef::Plain(
+                    w.add_wall(Wall::new(s, plate)).run_failed("plate")?,
+                ))
+            }
+        };
+        Ok(BoxWalls {
+            upper,
+            plate: plate_wall,
+        })
+    }
+    fn area(l: f64, _depth: f64) -> f64 {
+        l * l
+    }
+    fn container(l: f64, y0: f64, loose: f64) -> Container<D3> {
+        Container::Box {
+            min: DVec3::new(0.0, 0.0, y0),
+            max: DVec3::new(l, l, y0 + loose),
+        }
+    }
+}
+
+/// The load of the grains on wall `r` in the last step, N.
+fn wall_force<D: Dim>(w: &LabWorld<D>, r: WallRef) -> D::Vector {
+    match r {
+        WallRef::Plain(i) => w.walls[i].force,
+        WallRef::Mesh(i) => w.mesh_walls()[i].force,
+    }
+}
+
+fn set_velocity<D: Dim>(w: &mut LabWorld<D>, r: WallRef, v: D::Vector) {
+    match r {
+        WallRef::Plain(i) => w.walls[i].velocity = v,
+        WallRef::Mesh(i) => {
+            if let Some(m) = w.mesh_wall_mut(i) {
+                m.velocity = v;
+            }
+        }
+    }
 }
 
 /// The state of the shear loop: what a checkpoint holds beside the world.
@@ -212,6 +337,19 @@ impl ShearParams {
             speed: f.choose(0.01, 0.005, 0.0025),
         }
     }
+
+    /// The defaults for `material`: [`ShearParams::for_fidelity`] for both (the quick 187.5 mm
+    /// box holds about ten 19 mm gravel grains across, two in each half); the place to give a
+    /// material its own sizes.
+    pub fn for_material(
+        f: crate::Fidelity,
+        against: Against,
+        normal_stress: f64,
+        material: &BulkMaterial,
+    ) -> Self {
+        let _ = material;
+        Self::for_fidelity(f, against, normal_stress)
+    }
 }
 
 /// What one shear test measured.
@@ -260,6 +398,18 @@ pub fn shear_test(
     material: &BulkMaterial,
     p: &ShearParams,
     seed: u64,
+    exp: Option<&mut Experiment>,
+) -> Result<ShearOutcome> {
+    match material.dim {
+        3 => shear_test_in::<D3>(material, p, seed, exp),
+        _ => shear_test_in::<D2>(material, p, seed, exp),
+    }
+}
+
+fn shear_test_in<D: ShearDim>(
+    material: &BulkMaterial,
+    p: &ShearParams,
+    seed: u64,
     mut exp: Option<&mut Experiment>,
 ) -> Result<ShearOutcome> {
     let clock = std::time::Instant::now();
@@ -268,8 +418,11 @@ pub fn shear_test(
     let h_total = l * 175.0 / 375.0;
     let h = 0.5 * h_total;
     let u_max = 0.065 * l;
-    let ext = u_max + 2.0 * CORN_WIDTH;
-    let (mut w, mats) = corn_world(material, 0.2, 0.5)?;
+    let ext = u_max + 2.0 * D::GRAIN_WIDTH;
+    let up = D::N - 1;
+    let ux = unit::<D>(0);
+    let down = unit::<D>(up) * -1.0;
+    let (mut w, mats) = lab_world::<D>(material, 0.2, 0.5)?;
     let plate_mat = match p.against {
         Against::Glass => mats.glass,
         _ => mats.steel,
@@ -278,27 +431,26 @@ pub fn shear_test(
         Against::Material => (0.0, h_total),
         _ => (h, h),
     };
-    let loose = LOOSE_HEIGHT_FACTOR * fill_h;
+    let loose = D::LOOSE_FACTOR * fill_h;
     let geometry = BoxGeometry {
         l,
         h,
         top: y0 + loose + 0.1 * fill_h,
         ext,
     };
-    let walls = build_box(&mut w, &geometry, p.against, mats.steel, plate_mat)?;
+    let walls = D::build_box(&mut w, &geometry, p.against, mats.steel, plate_mat)?;
     let bulk = fill_bulk_density(material);
-    let mass = bulk * l * fill_h * material.depth;
+    let area = D::area(l, material.depth);
+    let mass = bulk * area * fill_h;
     let (inputs, resumed, progress) =
-        start_protocol::<dem_core::D2, _, Shearing>(exp.as_deref(), &(material, p), 3, "filling")?;
+        start_protocol::<D, _, Shearing>(exp.as_deref(), &(material, p), 3, "filling")?;
     let fill = match &resumed {
         Some(r) => r.protocol.fill,
-        None => fill_corn_local(
+        None => fill_local(
             &mut w,
             mats.grain,
             material,
-            (0.0, l),
-            y0,
-            loose,
+            &D::container(l, y0, loose),
             mass,
             seed,
             3.0,
@@ -314,16 +466,15 @@ pub fn shear_test(
         None => w.dt().run_failed("time step")?,
     };
     // platen and servo
-    let area = l * material.depth;
     let platen = w
         .add_wall(Wall::new(
-            WallShape::plane(DVec2::new(0.0, fill.top + 1e-3), -DVec2::Y).run_failed("platen")?,
+            WallShape::plane(down * -(fill.top + 1e-3), down).run_failed("platen")?,
             mats.smooth,
         ))
         .run_failed("platen")?;
     let servo = Servo::new(
         vec![WallRef::Plain(platen)],
-        -DVec2::Y,
+        down,
         ServoTarget::Stress {
             stress: sigma,
             area,
@@ -353,8 +504,8 @@ pub fn shear_test(
             }
             let platen_y0 = platen_height(&w, platen);
             // shear
-            for &i in &walls.upper {
-                w.walls[i].velocity = DVec2::new(v, 0.0);
+            for &r in &walls.upper {
+                set_velocity(&mut w, r, ux * v);
             }
             Shearing {
                 fill,
@@ -383,11 +534,15 @@ pub fn shear_test(
         st.step += 1;
         let step = st.step;
         w.step().run_failed("shearing")?;
-        st.acc[0] -= walls.upper.iter().map(|&i| w.walls[i].force.x).sum::<f64>();
+        st.acc[0] -= walls
+            .upper
+            .iter()
+            .map(|&r| wall_force(&w, r).get(0))
+            .sum::<f64>();
         st.acc[1] += w.servos()[0].measured;
         if let Some(p) = walls.plate {
-            st.acc[2] += w.walls[p].force.x;
-            st.acc[3] -= w.walls[p].force.y;
+            st.acc[2] += wall_force(&w, p).get(0);
+            st.acc[3] -= wall_force(&w, p).get(up);
         }
         st.k += 1;
         if st.k == every || step == n_shear {
@@ -458,9 +613,10 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
     if let Some(k) = cli.stiffness_n_per_m {
         (material.normal_stiffness, material.shear_stiffness) = (k, k);
     }
-    exp.common().dim_among(2, &[2])?;
+    let dim = material.dim as u8;
+    exp.common().dim_among(dim, &[dim])?;
     let sigma = cli.normal_stress_pa;
-    let mut p = ShearParams::for_fidelity(fid, cli.against, sigma);
+    let mut p = ShearParams::for_material(fid, cli.against, sigma, &material);
     p.length = cli.length.unwrap_or(p.length);
     p.speed = cli.speed.unwrap_or(p.speed);
     let (l, v) = (p.length, p.speed);
@@ -510,7 +666,7 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
             [(a, mean_tau), (b, mean_tau)],
         ),
     )?;
-    let mut r = exp.report(2);
+    let mut r = exp.report(dim);
     r.particles(o.particles).stepping(o.steps, o.dt);
     r.metric("friction_angle_deg", angle)
         .metric_array("shear_stress_pa", tau)
@@ -522,7 +678,9 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
         )
         .metric(
             "inertial_number",
-            v / (10.0 * CORN_WIDTH) * CORN_WIDTH * (material.particle_density / sigma).sqrt(),
+            v / (10.0 * grain_width(&material))
+                * grain_width(&material)
+                * (material.particle_density / sigma).sqrt(),
         )
         .metric("speed_up_factor", v / (1e-3 / 60.0))
         .metric("fill_clumps", fill.clumps as f64)
@@ -551,7 +709,8 @@ pub fn run_direct_shear(exp: &mut Experiment, cli: &DirectShearCli) -> Result<Re
         .parameter("normal_stress_pa", sigma)
         .parameter("length_m", l)
         .parameter("height_m", h_total)
-        .parameter("depth_m", material.depth)
+        .parameter("width_m", if dim == 3 { l } else { 0.0 })
+        .parameter("depth_m", if dim == 2 { material.depth } else { 0.0 })
         .parameter("shear_speed_m_per_s", v)
         .parameter("max_displacement_m", u_max)
         .parameter("consolidation_s", CONSOLIDATION_S)
@@ -577,10 +736,10 @@ pub fn reference_angles(against: Against) -> (f64, f64, &'static str) {
     }
 }
 
-fn platen_height(w: &CornWorld, platen: usize) -> f64 {
+fn platen_height<D: Dim>(w: &LabWorld<D>, platen: usize) -> f64 {
     match w.walls[platen].shape {
-        WallShape::Plane { point, .. } => point.y,
-        WallShape::Segment { a, .. } => a.y,
+        WallShape::Plane { point, .. } => point.get(D::N - 1),
+        WallShape::Segment { a, .. } => a.get(D::N - 1),
     }
 }
 

@@ -1,5 +1,6 @@
-//! The corn (2D) world of the `direct_shear` and `oedometer` programs: the contact law and the
-//! pair parameters of [`BulkMaterial`], and a self-contained fill ([`fill_corn_local`]).
+//! The world of the `direct_shear` and `oedometer` programs, corn in 2D and gravel in 3D
+//! ([`lab_world`]): the contact law and the pair parameters of [`BulkMaterial`], and a
+//! self-contained fill ([`fill_local`]; [`fill_corn_local`] for the 2D box).
 //!
 //! The fill is local to these two programs until the shared laboratory primitives land; it is
 //! kept in one function so that it can be swapped for the shared one.
@@ -12,21 +13,26 @@
 //! friction against walls. No viscous dashpot: the paper used PFC's local damping (0.7) only.
 
 use crate::error::{ExperimentError, Result, ResultExt};
+use crate::lab::LabDim;
 use crate::materials::BulkMaterial;
 use dem::dem_clump::builtin;
-use dem::dem_clump::generate::{
-    generate, Container, SampleSettings, SampleTarget, ShapeDistribution,
-};
+use dem::dem_clump::generate::{generate, Container, SampleSettings, SampleTarget};
 use dem::dem_contact::{DashpotSpec, LinearParams, LinearSpringDashpot};
 use dem::prelude::*;
 use dem_core::DVec2;
 
-/// The corn world: 2D, linear spring (no dashpot), gravity, local damping.
-pub type CornWorld = World<D2, LinearSpringDashpot>;
+/// The world of the lab scenes: linear spring (no dashpot), gravity, local damping.
+pub type LabWorld<D> = World<D, LinearSpringDashpot>;
 
-/// Materials of a [`CornWorld`].
+/// The corn world: 2D.
+pub type CornWorld = LabWorld<D2>;
+
+/// The materials of a [`CornWorld`] (the name before the 3D scenes).
+pub type CornMaterials = LabMaterials;
+
+/// Materials of a [`LabWorld`].
 #[derive(Copy, Clone, Debug)]
-pub struct CornMaterials {
+pub struct LabMaterials {
     /// The grains.
     pub grain: MaterialId,
     /// Steel walls (friction `steel_friction`).
@@ -37,20 +43,30 @@ pub struct CornMaterials {
     pub smooth: MaterialId,
 }
 
-/// A 2D corn world of depth `material.depth` with gravity -9.81 m/s^2 along y, local damping
-/// `material.local_damping`, time step `safety` x the stable limit, and the four materials of
-/// [`CornMaterials`] with their contact parameters (see the module docs). A contact overlapping
-/// more than `max_overlap` x the smaller radius stops the run.
+/// A 2D corn world: [`lab_world`] in [`D2`].
 pub fn corn_world(
     material: &BulkMaterial,
     safety: f64,
     max_overlap: f64,
 ) -> Result<(CornWorld, CornMaterials)> {
-    if material.dim != 2 {
+    lab_world::<D2>(material, safety, max_overlap)
+}
+
+/// A world of `material` in `D` (corn: 2D of depth `material.depth`; gravel: 3D) with gravity
+/// -9.81 m/s^2 along "up" (y in 2D, z in 3D), local damping `material.local_damping`, time step
+/// `safety` x the stable limit, and the four materials of [`LabMaterials`] with their contact
+/// parameters (see the module docs). A contact overlapping more than `max_overlap` x the smaller
+/// radius stops the run. A material of the other dimension is refused (`--material`).
+pub fn lab_world<D: LabDim>(
+    material: &BulkMaterial,
+    safety: f64,
+    max_overlap: f64,
+) -> Result<(LabWorld<D>, LabMaterials)> {
+    if material.dim != D::N {
         return Err(ExperimentError::bad_flag(
             "--material",
             material.name,
-            "this program has only the 2D corn scene so far (gravel needs the 3D box of mesh walls)",
+            &format!("this scene is {}D; corn runs in 2D, gravel in 3D", D::N),
         ));
     }
     let mut mats = MaterialTable::new();
@@ -69,7 +85,7 @@ pub fn corn_world(
     let steel = mats.add(wall("steel")?).run_failed("wall material")?;
     let glass = mats.add(wall("glass")?).run_failed("wall material")?;
     let smooth = mats.add(wall("smooth")?).run_failed("wall material")?;
-    let cfg = WorldConfig::<D2> {
+    let cfg = WorldConfig::<D> {
         depth: material.depth,
         local_damping: Some(LocalDamping::new(material.local_damping).run_failed("damping")?),
         safety_factor: safety,
@@ -91,7 +107,7 @@ pub fn corn_world(
     w.set_wall_params(grain, smooth, p(1.0, 0.0)?);
     Ok((
         w,
-        CornMaterials {
+        LabMaterials {
             grain,
             steel,
             glass,
@@ -106,14 +122,47 @@ pub fn corn_world(
 pub const LOOSE_HEIGHT_FACTOR: f64 = 3.0;
 
 /// The bulk density the shear box and the oedometer are filled at, kg/m^3: the material's measured
-/// one (778 for corn).
+/// one (778 for corn); without one (gravel: Table 3 gives none), a solid fraction of 0.6 (a random
+/// loose packing of spheres is 0.55-0.60) of the particle density (911 for gravel). Only the mass
+/// of the fill follows from it: the specimen height is measured after settling.
 pub fn fill_bulk_density(material: &BulkMaterial) -> f64 {
     material
         .target("bulk_density_kg_per_m3")
-        .map_or(778.0, |t| t.value)
+        .map_or(0.6 * material.particle_density, |t| t.value)
 }
 
-/// What [`fill_corn_local`] did.
+/// A dimension of the lab scenes, with the grain width of its material.
+pub trait SceneDim: LabDim {
+    /// The width of a grain, m, the `d` of the inertial number: corn 8 mm ([`builtin::CORN_WIDTH`]),
+    /// gravel 19 mm (the middle sieve, [`builtin::GRAVEL_SIEVES`]).
+    const GRAIN_WIDTH: f64;
+    /// Height of the loose sample before it settles, as a multiple of the settled fill height:
+    /// 2D [`LOOSE_HEIGHT_FACTOR`]; 3D 4: the random placement of the gravel grains jams at about
+    /// 19 % solids (the largest grains, up to 82 mm long, find no free place in 100 000 draws:
+    /// measured in the 250 mm cylinder at 3 x, 20 % solids), so the loose sample is kept at 15 %.
+    const LOOSE_FACTOR: f64;
+}
+
+impl SceneDim for D2 {
+    const GRAIN_WIDTH: f64 = builtin::CORN_WIDTH;
+    const LOOSE_FACTOR: f64 = LOOSE_HEIGHT_FACTOR;
+}
+
+impl SceneDim for D3 {
+    const GRAIN_WIDTH: f64 = builtin::GRAVEL_SIEVES[2];
+    const LOOSE_FACTOR: f64 = 4.0;
+}
+
+/// [`SceneDim::GRAIN_WIDTH`] of the material's dimension, m.
+pub fn grain_width(material: &BulkMaterial) -> f64 {
+    if material.dim == 3 {
+        D3::GRAIN_WIDTH
+    } else {
+        D2::GRAIN_WIDTH
+    }
+}
+
+/// What [`fill_local`] did.
 #[derive(Copy, Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FillOutcome {
     /// Clumps added.
@@ -128,11 +177,8 @@ pub struct FillOutcome {
     pub top: f64,
 }
 
-/// The local fill of these programs (to be replaced by the shared laboratory primitive): corn
-/// clumps of `mass` kg (the built-in corn template and size distribution, seeded by `seed`)
-/// placed loose in the box `[x0, x1] x [y0, y0 + loose_height]`, added to `world` and settled
-/// under gravity (until every grain is slower than 5 mm/s, at least 0.3 s, at most `max_time`
-/// s). The container walls must already be in the world.
+/// The local fill of the 2D programs: [`fill_local`] in the box `[x0, x1] x [y0, y0 +
+/// loose_height]`.
 #[allow(clippy::too_many_arguments)]
 pub fn fill_corn_local(
     world: &mut CornWorld,
@@ -145,16 +191,37 @@ pub fn fill_corn_local(
     seed: u64,
     max_time: f64,
 ) -> Result<FillOutcome> {
-    let shapes = ShapeDistribution::single(builtin::corn(), builtin::corn_size());
     let container = Container::<D2>::Box {
         min: DVec2::new(x.0, y0),
         max: DVec2::new(x.1, y0 + loose_height),
     };
+    fill_local(world, grain, material, &container, mass, seed, max_time)
+}
+
+/// The local fill of these programs (to be replaced by the shared laboratory primitive):
+/// grains of the material's dimension ([`LabDim::shapes`]: corn clumps in 2D, the four gravel
+/// shapes in 3D) of `mass` kg, seeded by `seed`, placed loose in `container`, added to `world`
+/// and settled under gravity (until every grain is slower than 5 mm/s, at least 0.3 s, at most
+/// `max_time` s). The container walls must already be in the world.
+pub fn fill_local<D: LabDim>(
+    world: &mut LabWorld<D>,
+    grain: MaterialId,
+    material: &BulkMaterial,
+    container: &Container<D>,
+    mass: f64,
+    seed: u64,
+    max_time: f64,
+) -> Result<FillOutcome> {
+    let shapes = D::shapes()?;
     let mut set = SampleSettings::new(material.particle_density);
     set.depth = material.depth;
     set.seed = seed;
-    let sample = generate(&shapes, &container, SampleTarget::Mass(mass), &set)
-        .impossible("placing the loose corn sample")?;
+    // the largest gravel grains (up to 82 mm long) find no free place in 1000 draws once the loose
+    // sample is at about 15 % solids; more draws change nothing where 1000 were enough (the same
+    // random sequence up to the first success)
+    set.max_attempts = 100_000;
+    let sample = generate(&shapes, container, SampleTarget::Mass(mass), &set)
+        .impossible("placing the loose sample")?;
     world
         .add_sample(&sample, grain)
         .run_failed("adding the sample")?;
@@ -162,17 +229,22 @@ pub fn fill_corn_local(
     let settled = world
         .run_until_settled(5e-3, 0.3, max_time)
         .run_failed("settling")?;
-    let p = &world.particles;
-    let top = (0..p.len())
-        .map(|i| p.position[i].y + p.radius[i])
-        .fold(f64::NEG_INFINITY, f64::max);
     Ok(FillOutcome {
         clumps: sample.clumps.len(),
         mass: sample.report.mass_kg,
         settled,
         time: world.time() - t0,
-        top,
+        top: top_of_grains(world),
     })
+}
+
+/// Height of the highest grain surface, m (the "up" coordinate plus the radius; -inf for none).
+pub fn top_of_grains<D: Dim>(world: &LabWorld<D>) -> f64 {
+    let p = &world.particles;
+    let up = D::N - 1;
+    (0..p.len())
+        .map(|i| p.position[i].get(up) + p.radius[i])
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// Mean of `y` over the samples whose `x` lies in `[lo, hi]` (`None` when none does): the

@@ -21,16 +21,19 @@
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result, ResultExt};
 use crate::experiment::{start_protocol, CheckpointSchedule, Experiment};
+use crate::lab::unit;
 use crate::lab_scene::{
-    corn_world, fill_bulk_density, fill_corn_local, CornWorld, FillOutcome, LOOSE_HEIGHT_FACTOR,
+    fill_bulk_density, fill_local, grain_width, lab_world, FillOutcome, LabWorld, SceneDim,
 };
 use crate::materials::BulkMaterial;
 use crate::output::LinePlot;
 use crate::report::Report;
 use crate::validate::parse_positive;
-use dem::dem_clump::builtin::CORN_WIDTH;
+use dem::dem_clump::generate::Container;
+use dem::dem_walls::{MeshGeometry, MeshWall};
 use dem::prelude::*;
-use dem_core::DVec2;
+use dem_core::{DVec2, DVec3};
+use std::sync::Arc;
 
 /// Name of the experiment, as in `report.json`.
 pub const NAME: &str = "oedometer";
@@ -62,19 +65,19 @@ pub struct OedometerCli {
     /// The bulk material (corn: 2D).
     #[arg(long, default_value = "corn", value_parser = ["corn", "gravel"])]
     pub material: String,
-    /// Cylinder diameter (2D: width), m.
-    #[arg(long, value_name = "M", default_value_t = 0.25, value_parser = parse_positive)]
-    pub width: f64,
-    /// Specimen height, m.
-    #[arg(long, value_name = "M", default_value_t = 0.08, value_parser = parse_positive)]
-    pub height: f64,
+    /// Cylinder diameter (2D: width), m [default: 0.25; gravel at quick 0.15].
+    #[arg(long, value_name = "M", value_parser = parse_positive)]
+    pub width: Option<f64>,
+    /// Specimen height, m [default: 0.08; gravel at quick 0.06].
+    #[arg(long, value_name = "M", value_parser = parse_positive)]
+    pub height: Option<f64>,
     /// Peak stress of each cycle, Pa.
     #[arg(long, value_name = "PA", default_value_t = 80e3, value_parser = parse_positive)]
     pub peak_stress_pa: f64,
     /// Load-unload cycles.
     #[arg(long, value_name = "N", default_value_t = 3, value_parser = crate::validate::parse_count)]
     pub cycles: usize,
-    /// Platen speed, m/s [default: 0.02 quick, 0.01 standard, 0.005 paper].
+    /// Platen speed, m/s [default: 0.02 quick (gravel 0.04), 0.01 standard, 0.005 paper].
     #[arg(long, value_name = "M_PER_S", value_parser = parse_positive)]
     pub speed: Option<f64>,
     /// PFC particle stiffness k_n = k_s, N/m [default: the material's, corn 450 kN/m]: a
@@ -103,10 +106,120 @@ pub fn confined_modulus(strain: &[f64], stress: &[f64], s_lo: f64, s_hi: f64) ->
     (e_hi > e_lo).then(|| (s_hi - s_lo) / (e_hi - e_lo))
 }
 
-fn platen_y(w: &CornWorld, i: usize) -> f64 {
+fn platen_y<D: Dim>(w: &LabWorld<D>, i: usize) -> f64 {
     match w.walls[i].shape {
-        WallShape::Plane { point, .. } => point.y,
-        WallShape::Segment { a, .. } => a.y,
+        WallShape::Plane { point, .. } => point.get(D::N - 1),
+        WallShape::Segment { a, .. } => a.get(D::N - 1),
+    }
+}
+
+/// Facets around the 3D cylinder: 48. The facets are tangent to the 250 mm circle (the
+/// polygon's inscribed radius is the cylinder's), so the radius is exact at each facet's middle
+/// and `1 / cos(pi / 48) - 1` = 0.21 % (0.27 mm at 125 mm) too large at its edges; the polygon's
+/// area, the platen's, is `48 tan(pi / 48) / pi` = 1.0014 x the circle's.
+pub const CYLINDER_FACETS: u32 = 48;
+
+/// The vessel of the test: its floor (an index into `World::walls`), the loaded area (m^2) and
+/// where the loose sample is placed.
+pub struct Vessel<D: Dim> {
+    /// Index of the floor in `World::walls`.
+    pub floor: usize,
+    /// Loaded (platen) area, m^2 (2D: width x depth).
+    pub area: f64,
+    /// Where the loose fill is generated.
+    pub container: Container<D>,
+}
+
+/// A dimension of the confined compression test: its vessel.
+pub trait OedometerDim: SceneDim {
+    /// Adds the floor (the plane through the origin, normal "up") and the side walls of `wall`
+    /// material for a vessel `width` across filled loose to `loose` (m): 2D, two planes `width`
+    /// apart (x in `[0, width]`); 3D, a cylinder of [`CYLINDER_FACETS`] rigid mesh facets
+    /// around the z axis, inscribed radius `width / 2`.
+    fn vessel(
+        w: &mut LabWorld<Self>,
+        width: f64,
+        depth: f64,
+        loose: f64,
+        wall: MaterialId,
+    ) -> Result<Vessel<Self>>;
+}
+
+fn floor_plane<D: Dim>(w: &mut LabWorld<D>, wall: MaterialId) -> Result<usize> {
+    let up = unit::<D>(D::N - 1);
+    let s = WallShape::plane(up * 0.0, up).run_failed("cylinder wall")?;
+    w.add_wall(Wall::new(s, wall)).run_failed("cylinder wall")
+}
+
+impl OedometerDim for D2 {
+    fn vessel(
+        w: &mut LabWorld<D2>,
+        width: f64,
+        depth: f64,
+        loose: f64,
+        wall: MaterialId,
+    ) -> Result<Vessel<D2>> {
+        let floor = floor_plane(w, wall)?;
+        for (p, n) in [(DVec2::ZERO, DVec2::X), (DVec2::new(width, 0.0), -DVec2::X)] {
+            let s = WallShape::plane(p, n).run_failed("cylinder wall")?;
+            w.add_wall(Wall::new(s, wall)).run_failed("cylinder wall")?;
+        }
+        Ok(Vessel {
+            floor,
+            area: width * depth,
+            container: Container::Box {
+                min: DVec2::ZERO,
+                max: DVec2::new(width, loose),
+            },
+        })
+    }
+}
+
+/// The side of a right prism of `n` facets around the z axis with inscribed radius `r`, from
+/// z = 0 to `height` (m): `2 n` triangles.
+pub fn cylinder_mesh(r: f64, height: f64, n: u32) -> Result<MeshGeometry> {
+    let rv = r / (std::f64::consts::PI / n as f64).cos();
+    let mut v = Vec::new();
+    for k in 0..n {
+        let a = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+        v.push(DVec3::new(rv * a.cos(), rv * a.sin(), 0.0));
+        v.push(DVec3::new(rv * a.cos(), rv * a.sin(), height));
+    }
+    let mut t = Vec::new();
+    for k in 0..n {
+        let (a0, a1) = (2 * k, 2 * k + 1);
+        let (b0, b1) = (2 * ((k + 1) % n), 2 * ((k + 1) % n) + 1);
+        t.push([a0, b0, b1]);
+        t.push([a0, b1, a1]);
+    }
+    MeshGeometry::triangles(v, t).impossible("cylinder mesh")
+}
+
+impl OedometerDim for D3 {
+    fn vessel(
+        w: &mut LabWorld<D3>,
+        width: f64,
+        _depth: f64,
+        loose: f64,
+        wall: MaterialId,
+    ) -> Result<Vessel<D3>> {
+        let floor = floor_plane(w, wall)?;
+        let r = 0.5 * width;
+        let n = CYLINDER_FACETS;
+        let mesh = cylinder_mesh(r, loose + 0.1 * width, n)?;
+        let m = MeshWall::<D3>::new(Arc::new(mesh), wall)
+            .impossible("cylinder wall")?
+            .rigid();
+        w.add_mesh_wall(m).run_failed("cylinder wall")?;
+        Ok(Vessel {
+            floor,
+            area: n as f64 * r * r * (std::f64::consts::PI / n as f64).tan(),
+            container: Container::Cylinder {
+                base: DVec3::ZERO,
+                radius: r,
+                height: loose,
+            },
+        })
     }
 }
 
@@ -136,6 +249,19 @@ impl OedometerParams {
             cycles: 3,
             speed: f.choose(0.02, 0.01, 0.005),
         }
+    }
+
+    /// The defaults for `material` at fidelity `f`: [`OedometerParams::for_fidelity`], except
+    /// for gravel (3D) at quick: a 150 mm cylinder, 60 mm specimen (about eight 19 mm grains
+    /// across and three high; a 125 mm cylinder refuses the loose placement of the largest
+    /// grains for some seeds) and a platen speed of 0.04 m/s (inertial number about 3e-3), to
+    /// come near the quick budget (the 250 mm cylinder took 183 s for its fill alone).
+    pub fn for_material(f: crate::Fidelity, material: &BulkMaterial) -> Self {
+        let mut p = Self::for_fidelity(f);
+        if material.dim == 3 && f == crate::Fidelity::Quick {
+            (p.width, p.height, p.speed) = (0.15, 0.06, 0.04);
+        }
+        p
     }
 }
 
@@ -212,7 +338,8 @@ pub struct OedometerOutcome {
 }
 
 /// Runs one confined compression test of `material` with inputs `p` and fill seed `seed`: the
-/// library primitive the program and the calibration share. With `exp`, progress is drawn and
+/// library primitive the program and the calibration share, in the material's dimension (corn
+/// 2D, gravel 3D: [`OedometerDim::vessel`]). With `exp`, progress is drawn and
 /// `--checkpoint-every` / `--resume` honoured (checkpoints while loading hold the world and the
 /// loading loop's state, keyed by the common flags, `material` and `p`); without, the test runs
 /// silently and neither is done.
@@ -220,7 +347,7 @@ pub fn oedometer_test(
     material: &BulkMaterial,
     p: &OedometerParams,
     seed: u64,
-    mut exp: Option<&mut Experiment>,
+    exp: Option<&mut Experiment>,
 ) -> Result<OedometerOutcome> {
     let clock = std::time::Instant::now();
     if p.peak_stress < MODULUS_STRESSES.1 {
@@ -230,32 +357,37 @@ pub fn oedometer_test(
             "must be at least 80 kPa (eq. 6 needs the 80 kPa point)",
         ));
     }
+    match material.dim {
+        3 => oedometer_in::<D3>(material, p, seed, exp, clock),
+        _ => oedometer_in::<D2>(material, p, seed, exp, clock),
+    }
+}
+
+fn oedometer_in<D: OedometerDim>(
+    material: &BulkMaterial,
+    p: &OedometerParams,
+    seed: u64,
+    mut exp: Option<&mut Experiment>,
+    clock: std::time::Instant,
+) -> Result<OedometerOutcome> {
     let v = p.speed;
     let (wd, ht) = (p.width, p.height);
-    let (mut w, mats) = corn_world(material, 0.2, MAX_OVERLAP)?;
-    for (p, n) in [
-        (DVec2::ZERO, DVec2::Y),
-        (DVec2::ZERO, DVec2::X),
-        (DVec2::new(wd, 0.0), -DVec2::X),
-    ] {
-        let s = WallShape::plane(p, n).run_failed("cylinder wall")?;
-        w.add_wall(Wall::new(s, mats.steel))
-            .run_failed("cylinder wall")?;
-    }
-    let floor = 0;
+    let (mut w, mats) = lab_world::<D>(material, 0.2, MAX_OVERLAP)?;
+    let vessel = D::vessel(&mut w, wd, material.depth, D::LOOSE_FACTOR * ht, mats.steel)?;
+    let (floor, area) = (vessel.floor, vessel.area);
+    let up = D::N - 1;
+    let down = unit::<D>(up) * -1.0;
     let bulk = fill_bulk_density(material);
     let (inputs, resumed, progress) =
-        start_protocol::<dem_core::D2, _, Loading>(exp.as_deref(), &(material, p), 1, "filling")?;
+        start_protocol::<D, _, Loading>(exp.as_deref(), &(material, p), 1, "filling")?;
     let fill = match &resumed {
         Some(r) => r.protocol.fill,
-        None => fill_corn_local(
+        None => fill_local(
             &mut w,
             mats.grain,
             material,
-            (0.0, wd),
-            0.0,
-            LOOSE_HEIGHT_FACTOR * ht,
-            bulk * wd * ht * material.depth,
+            &vessel.container,
+            bulk * area * ht,
             seed,
             3.0,
         )?,
@@ -269,10 +401,9 @@ pub fn oedometer_test(
         Some(r) => r.protocol.dt,
         None => w.dt().run_failed("time step")?,
     };
-    let area = wd * material.depth;
     let platen = w
         .add_wall(Wall::new(
-            WallShape::plane(DVec2::new(0.0, fill.top + 0.5e-3), -DVec2::Y).run_failed("platen")?,
+            WallShape::plane(down * -(fill.top + 0.5e-3), down).run_failed("platen")?,
             mats.steel,
         ))
         .run_failed("platen")?;
@@ -288,7 +419,7 @@ pub fn oedometer_test(
             r.protocol
         }
         None => {
-            w.walls[platen].velocity = DVec2::new(0.0, -v);
+            w.walls[platen].velocity = down * v;
             Loading {
                 fill,
                 dt,
@@ -320,8 +451,8 @@ pub fn oedometer_test(
         }
         w.step().run_failed("compression")?;
         st.steps += 1;
-        st.acc += w.walls[platen].force.y;
-        st.acc_floor -= w.walls[floor].force.y;
+        st.acc += w.walls[platen].force.get(up);
+        st.acc_floor -= w.walls[floor].force.get(up);
         st.k += 1;
         if st.k == every {
             let s = st.acc / st.k as f64 / area;
@@ -336,11 +467,11 @@ pub fn oedometer_test(
                 st.loading = false;
                 st.peak_travel.push(y_start - platen_y(&w, platen));
                 st.floor_ratio.push(st.acc_floor / st.acc);
-                w.walls[platen].velocity = DVec2::new(0.0, v);
+                w.walls[platen].velocity = down * -v;
             } else if !st.loading && s <= UNLOAD_STRESS {
                 st.loading = true;
                 st.cycle += 1;
-                w.walls[platen].velocity = DVec2::new(0.0, -v);
+                w.walls[platen].velocity = down * v;
             }
             (st.acc, st.acc_floor, st.k) = (0.0, 0.0, 0);
             progress.set_position(st.steps);
@@ -408,15 +539,15 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
     if let Some(k) = cli.stiffness_n_per_m {
         (material.normal_stiffness, material.shear_stiffness) = (k, k);
     }
-    exp.common().dim_among(2, &[2])?;
+    let dim = material.dim as u8;
+    exp.common().dim_among(dim, &[dim])?;
+    let d = OedometerParams::for_material(fid, &material);
     let p = OedometerParams {
-        width: cli.width,
-        height: cli.height,
+        width: cli.width.unwrap_or(d.width),
+        height: cli.height.unwrap_or(d.height),
         peak_stress: cli.peak_stress_pa,
         cycles: cli.cycles,
-        speed: cli
-            .speed
-            .unwrap_or(OedometerParams::for_fidelity(fid).speed),
+        speed: cli.speed.unwrap_or(d.speed),
     };
     let (v, wd, ht) = (p.speed, p.width, p.height);
     let bulk = fill_bulk_density(&material);
@@ -464,7 +595,7 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
         plot = plot.series(format!("cycle {c}"), pts);
     }
     exp.write_plot("stress_strain.png", &plot)?;
-    let mut r = exp.report(2);
+    let mut r = exp.report(dim);
     r.particles(o.particles).stepping(o.steps, o.dt);
     r.metric("confined_modulus_pa", ec)
         .metric_array("confined_modulus_per_cycle_pa", per_cycle)
@@ -479,7 +610,9 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
         .metric("specimen_height_m", h0)
         .metric(
             "inertial_number",
-            v / h0 * CORN_WIDTH * (material.particle_density / MODULUS_STRESSES.0).sqrt(),
+            v / h0
+                * grain_width(&material)
+                * (material.particle_density / MODULUS_STRESSES.0).sqrt(),
         )
         .metric("speed_up_factor", v / (2e-3 / 60.0))
         .metric("fill_clumps", fill.clumps as f64)
@@ -502,7 +635,15 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
     r.parameter("material", material.name)
         .parameter("width_m", wd)
         .parameter("height_m", ht)
-        .parameter("depth_m", material.depth)
+        .parameter("depth_m", if dim == 2 { material.depth } else { 0.0 })
+        .parameter(
+            "cylinder_facets",
+            if dim == 3 {
+                CYLINDER_FACETS as f64
+            } else {
+                0.0
+            },
+        )
         .parameter("peak_stress_pa", cli.peak_stress_pa)
         .parameter("unload_stress_pa", UNLOAD_STRESS)
         .parameter("cycles", cli.cycles as f64)

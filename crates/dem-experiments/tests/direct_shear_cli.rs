@@ -86,3 +86,37 @@ fn resumed_shear_gives_the_same_bits() {
     let csv = |d: &str| std::fs::read(dir(d).join("shear_stress.csv")).unwrap();
     assert_eq!(csv("ckpt-full"), csv("ckpt-resumed"));
 }
+
+/// Gravel (3D) on a steel plate at 2 kPa, in a 150 x 150 mm box of mesh walls (70 mm high: the upper
+/// half of 35 mm filled, about eight 19 mm grains across, two high). Physics asserted: the servo platen
+/// holds 2 kPa within 2 % (issue 5) after consolidation and on average while shearing; the plate's own
+/// shear-to-normal ratio is positive and cannot exceed the Coulomb bound atan(0.53) = 27.9 deg (1e-9).
+/// Measured (seed 1): plate 3.6 deg, box 4.9 deg: two layers of gravel on the plate roll more than they
+/// slide (as the 2D 60 mm box did), so no lower bound nearer the Coulomb one is asserted at this size.
+#[test]
+fn gravel_on_a_steel_plate() {
+    let cli: DirectShearCli = try_parse_from(common::quick_args(
+        "direct_shear",
+        "gravel-steel",
+        &[
+            "--material",
+            "gravel",
+            "--against",
+            "steel",
+            "--length",
+            "0.15",
+        ],
+    ))
+    .expect("valid flags");
+    let path = run(NAME, &cli.common, |exp| run_direct_shear(exp, &cli)).expect("the run succeeds");
+    let r = Report::read(path).unwrap();
+    assert_eq!((r.experiment.as_str(), r.dim), ("direct_shear", 3));
+    let held = r.metric_number("normal_stress_pa").unwrap();
+    assert!((held / 2000.0 - 1.0).abs() < 0.02, "held {held}");
+    assert!(r.metric_number("normal_stress_error_consolidated").unwrap() < 0.02);
+    let plate = r.metric_number("plate_friction_angle_deg").unwrap();
+    let bound = 0.53f64.atan().to_degrees();
+    assert!(plate > 0.0 && plate <= bound + 1e-9, "plate {plate}");
+    let angle = r.metric_number("friction_angle_deg").unwrap();
+    assert!(angle.is_finite(), "angle {angle}");
+}

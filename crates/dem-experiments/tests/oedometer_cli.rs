@@ -122,3 +122,54 @@ fn resumed_run_gives_the_same_bits() {
     assert_eq!(e.exit_code(), 2);
     assert!(e.to_string().contains("--resume"), "{e}");
 }
+
+/// Gravel (3D) in a 150 mm cylinder of 48 mesh facets, 30 mm specimen (about eight 19 mm grains across),
+/// two cycles to 80 kPa at 0.05 m/s, gravel's particle stiffness (175 kN/m). Physics asserted:
+/// - each loading branch has a positive finite modulus (eq. 6);
+/// - the floor carries at most the platen load plus the grains' weight (the side-wall friction can only
+///   take load off it; the weight is at most 1518 x 0.6 x area x 0.1 m / (80 kPa x area) = 1.1e-3 of it,
+///   1.01 allowed for the averaging) and more than half of it;
+/// - the cycles close (shakedown, Figures 5-6): the second loading's peak travel beyond the first peak is
+///   less than a third of the first loading's travel from 1 kPa to 80 kPa (the first cycle's
+///   irreversible compaction does not recur).
+#[test]
+fn gravel_in_the_cylinder() {
+    let cli: OedometerCli = try_parse_from(common::quick_args(
+        "oedometer",
+        "gravel",
+        &[
+            "--material",
+            "gravel",
+            "--width",
+            "0.15",
+            "--height",
+            "0.03",
+            "--cycles",
+            "2",
+            "--speed",
+            "0.05",
+        ],
+    ))
+    .expect("valid flags");
+    let path = run(NAME, &cli.common, |exp| run_oedometer(exp, &cli)).expect("the run succeeds");
+    let r = Report::read(path).unwrap();
+    assert_eq!((r.experiment.as_str(), r.dim), ("oedometer", 3));
+    match r.get_metric("confined_modulus_per_cycle_pa") {
+        Some(Metric::Array(v)) => {
+            assert_eq!(v.len(), 2);
+            assert!(v.iter().all(|e| e.is_finite() && *e > 0.0), "{v:?}");
+        }
+        other => panic!("{other:?}"),
+    }
+    match r.get_metric("floor_to_platen_load_ratio") {
+        Some(Metric::Array(v)) => assert!(v.iter().all(|q| *q > 0.5 && *q < 1.01), "{v:?}"),
+        other => panic!("{other:?}"),
+    }
+    match r.get_metric("peak_displacement_m") {
+        Some(Metric::Array(p)) => {
+            assert_eq!(p.len(), 2);
+            assert!(p[0] > 0.0 && p[1] - p[0] < p[0] / 3.0, "peaks {p:?}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
