@@ -1,4 +1,11 @@
-//! The `direct_shear` program: the shear box of Coetzee & Els 2009, section 3.3, in 2D (corn).
+//! The `direct_shear` program: the shear box of Coetzee & Els 2009, section 3.3, in 2D (corn)
+//! and 3D (gravel, `--material gravel`), one protocol generic over the dimension ([`ShearDim`]).
+//!
+//! 3D: the box is `L x L` in plan (paper 375 x 375 mm; quick 187.5 mm, about ten 19 mm grains
+//! across), its side walls bounded mesh rectangles so that the upper frame's act only on the
+//! upper half ([`ShearDim::build_box`]); the shear stress is over `L x L`. The paper did not shear
+//! its gravel (its box was too small for the rock; it took the angle of repose as the indication
+//! of the internal friction angle), so there is no gravel reference.
 //!
 //! ## Scene
 //! A box `L` long (paper: 375 mm) and about `H` high (175 mm) in two halves of `H / 2`, of steel
@@ -6,7 +13,7 @@
 //! is fixed; the upper half (two side walls, and a flange under its trailing side that covers
 //! the lower half's material as the box moves) moves along +x at constant speed `v`; a fixed
 //! flange on the lower half's leading rim carries the upper half's grains that pass beyond it.
-//! The grains (corn clumps, [`fill_corn_local`], of mass `778 kg/m^3 x L x H x depth`) settle
+//! The grains (corn clumps, [`crate::lab_scene::fill_corn_local`], of mass `778 kg/m^3 x L x H x depth`) settle
 //! under gravity; then a frictionless top platen, a PFC servo wall ([`ServoTarget::Stress`]),
 //! consolidates them to the normal stress `sigma` and holds it while the upper half moves.
 //! With `--against steel|glass` the lower half is a flat plate of that material at the shear

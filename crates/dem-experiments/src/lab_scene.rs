@@ -66,7 +66,7 @@ pub fn lab_world<D: LabDim>(
         return Err(ExperimentError::bad_flag(
             "--material",
             material.name,
-            &format!("this scene is {}D; corn runs in 2D, gravel in 3D", D::N),
+            format!("this scene is {}D; corn runs in 2D, gravel in 3D", D::N),
         ));
     }
     let mut mats = MaterialTable::new();

@@ -1,10 +1,17 @@
 //! The `oedometer` program: the confined compression test of Coetzee & Els 2009, section 3.4,
-//! in 2D (corn).
+//! in 2D (corn) and 3D (gravel, `--material gravel`), one protocol generic over the dimension
+//! ([`OedometerDim`]).
+//!
+//! 3D: the cylinder is a prism of [`CYLINDER_FACETS`] rigid mesh facets tangent to the circle
+//! (radius exact at the facets' middles, 0.21 % large at their edges), the platen load is over
+//! the polygon's area. Gravel at quick: a 150 mm cylinder, 60 mm specimen, 0.04 m/s
+//! ([`OedometerParams::for_material`]). Table 3 gives no bulk density: the fill's mass is that of
+//! a solid fraction of 0.6 ([`fill_bulk_density`]).
 //!
 //! ## Scene
 //! A cylinder 250 mm in diameter (2D: a channel 250 mm wide) of steel walls (the material's
 //! steel friction), filled with corn clumps of mass `778 kg/m^3 x 250 mm x 80 mm x depth`
-//! ([`fill_corn_local`]) settled under gravity: an 80 mm specimen. A steel top platen is then
+//! ([`crate::lab_scene::fill_corn_local`]) settled under gravity: an 80 mm specimen. A steel top platen is then
 //! driven at constant speed (displacement control, the lab's 2 mm/min sped up): down until the
 //! platen stress reaches 80 kPa, up until it falls to 1 kPa ("back to near 0"), three times.
 //! Displacement control, not a servo following a stress ramp, because it fixes the strain rate
