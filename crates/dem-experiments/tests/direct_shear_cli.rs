@@ -88,10 +88,11 @@ fn resumed_shear_gives_the_same_bits() {
 }
 
 /// Gravel (3D) on a steel plate at 2 kPa, in a 150 x 150 mm box of mesh walls (70 mm high: the upper
-/// half of 35 mm filled, about eight 19 mm grains across, two high). Physics asserted: the servo platen
+/// half of 35 mm filled, about eight 19 mm grains across, two high), sheared at 30 mm/s (inertial
+/// number 2.6e-3, to keep the test near 10 s in the dev profile). Physics asserted: the servo platen
 /// holds 2 kPa within 2 % (issue 5) after consolidation and on average while shearing; the plate's own
 /// shear-to-normal ratio is positive and cannot exceed the Coulomb bound atan(0.53) = 27.9 deg (1e-9).
-/// Measured (seed 1): plate 3.6 deg, box 4.9 deg: two layers of gravel on the plate roll more than they
+/// Measured (seed 1, at 10 mm/s): plate 3.6 deg, box 4.9 deg: two layers of gravel on the plate roll more than they
 /// slide (as the 2D 60 mm box did), so no lower bound nearer the Coulomb one is asserted at this size.
 #[test]
 fn gravel_on_a_steel_plate() {
