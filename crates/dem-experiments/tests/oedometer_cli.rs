@@ -124,9 +124,10 @@ fn resumed_run_gives_the_same_bits() {
 }
 
 /// A failed run keeps its data: loading the small specimen to 10 MPa (`--peak-stress-pa 1e7`, an existing
-/// flag; corn's 450 kN/m contacts reach the 0.9-radius overlap limit long before) stops with exit status 1
-/// naming the overlap; `report.json` says `status: "failed"` and lists `stress_strain.csv`, which holds the
-/// samples up to the failure: loading only, the stress rising past 80 kPa.
+/// flag; corn's 450 kN/m particle stiffness, contacts of 225 kN/m, reaches the 0.9-radius overlap limit
+/// long before: at 47 kPa with seed 1) stops with exit status 1 naming the overlap; `report.json` says
+/// `status: "failed"` and lists `stress_strain.csv`, which holds the samples up to the failure: loading
+/// only, the stress rising past 10 kPa and never reaching the peak asked for.
 #[test]
 fn a_failed_run_keeps_the_samples_so_far() {
     let cli: OedometerCli = try_parse_from(common::quick_args(
@@ -165,7 +166,7 @@ fn a_failed_run_keeps_the_samples_so_far() {
         "loading, cycle 1"
     );
     let peak = rows.iter().map(|r| r[3]).fold(0.0, f64::max);
-    assert!(peak > 80e3 && peak < 1e7, "peak stress {peak}");
+    assert!(peak > 10e3 && peak < 1e7, "peak stress {peak}");
 }
 
 /// Gravel (3D) in a 150 mm cylinder of 48 mesh facets, 30 mm specimen (about eight 19 mm grains across),
