@@ -171,6 +171,49 @@ impl<D: Dim> ClumpSet<D> {
         Ok(b)
     }
 
+    /// Global id of clump `b`'s first member (its members have consecutive ids from it). A
+    /// clump's index changes when clumps before it are removed ([`crate::World::remove_where`]);
+    /// this id does not, so it names a clump across removals.
+    pub fn first_member_id(&self, b: usize) -> dem_core::ParticleId {
+        dem_core::ParticleId(self.first_id[b])
+    }
+
+    /// Drops the clumps with `keep[b] == false`, keeping the order of the others, and returns
+    /// the new index of every old clump ([`NO_BODY`] for a dropped one). The members stay in the
+    /// particle set: the caller removes them, renumbers `body` with the map and calls
+    /// [`ClumpSet::refresh_index`].
+    pub(crate) fn retain(&mut self, keep: &[bool]) -> Vec<u32> {
+        let mut map = vec![NO_BODY; self.len()];
+        let mut start = vec![0u32];
+        let (mut offsets, mut index) = (Vec::new(), Vec::new());
+        let mut k = 0usize;
+        for b in 0..self.len() {
+            if !keep[b] {
+                continue;
+            }
+            map[b] = k as u32;
+            let (lo, hi) = (self.start[b] as usize, self.start[b + 1] as usize);
+            offsets.extend_from_slice(&self.offsets[lo..hi]);
+            index.extend_from_slice(&self.index[lo..hi]);
+            start.push(offsets.len() as u32);
+            self.bodies[k] = self.bodies[b].clone();
+            self.first_id[k] = self.first_id[b];
+            self.contact_mass[k] = self.contact_mass[b];
+            self.damp_force[k] = self.damp_force[b];
+            self.damp_torque[k] = self.damp_torque[b];
+            k += 1;
+        }
+        self.bodies.truncate(k);
+        self.first_id.truncate(k);
+        self.contact_mass.truncate(k);
+        self.damp_force.truncate(k);
+        self.damp_torque.truncate(k);
+        self.start = start;
+        self.offsets = offsets;
+        self.index = index;
+        map
+    }
+
     /// Refreshes the member index map after the particle storage was reordered.
     pub(crate) fn refresh_index(&mut self, p: &ParticleSet<D>) {
         for i in 0..p.len() {

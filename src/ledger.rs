@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 /// energy instead), `work_external` the work of body constraints, external body loads and
 /// winches.
 ///
-/// Closure: `kinetic + potential + elastic + dissipated - work_walls - work_external` (kinetic,
+/// Closure: `kinetic + potential + elastic + dissipated + removed - work_walls - work_external` (kinetic,
 /// elastic and dissipated including the bodies' and ropes' terms) should stay equal to its
 /// initial value. [`EnergyLedger::closure_error`] is the largest deviation seen, relative to the
 /// largest `kinetic + elastic + |potential|` seen (potential measured from its initial value,
@@ -42,6 +42,12 @@ pub struct EnergyLedger {
     pub work_walls: f64,
     /// Cumulative work of body constraints, external body loads and winches, J.
     pub work_external: f64,
+    /// Cumulative mechanical energy (kinetic plus gravitational potential, the potential from
+    /// the same origin as `potential`'s sum) carried out of the scene by removed particles and
+    /// clumps ([`crate::World::remove_where`]), J. Contact springs of a removed particle are not
+    /// counted: remove particles out of contact.
+    #[serde(default)]
+    pub removed: f64,
     /// `kinetic + potential + elastic` at the start, J.
     pub initial_total: f64,
     /// Largest `kinetic + elastic + |potential|` seen, J: the scale of `closure_error`.
@@ -72,10 +78,10 @@ impl EnergyLedger {
             + self.dissipated_ropes
     }
 
-    /// The current closure residual, J: mechanical + dissipated - wall work - external work -
-    /// initial.
+    /// The current closure residual, J: mechanical + dissipated + removed - wall work -
+    /// external work - initial.
     pub fn residual(&self) -> f64 {
-        self.mechanical() + self.dissipated()
+        self.mechanical() + self.dissipated() + self.removed
             - self.work_walls
             - self.work_external
             - self.initial_total

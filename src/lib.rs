@@ -66,7 +66,7 @@ pub use machines::{
 };
 pub use recorder::{LoadSample, LoadSeries};
 pub use world::{
-    write_atomically, MachinesState, MeshWallState, WallContactState, World, WorldState,
+    write_atomically, MachinesState, MeshWallState, Removal, WallContactState, World, WorldState,
     CHECKPOINT_VERSION,
 };
 pub use world_machines::DisplacementRatio;

@@ -15,6 +15,8 @@ use dem_walls::Wall;
 
 mod checkpoint;
 mod clump_hooks;
+mod removal;
+pub use removal::Removal;
 pub use checkpoint::{
     write_atomically, MachinesState, MeshWallState, WallContactState, WorldState,
     CHECKPOINT_VERSION,

@@ -403,3 +403,92 @@ fn payload_in_a_body_box_counts_each_clump_once_by_its_centre_of_mass() {
         .any(|i| frame_x(w.particles.position[i]).x < hi.x);
     assert!(poking, "the second clump should reach into the box");
 }
+
+/// `World::remove_where`: three discs and three corn clumps in free fall (2D, 0.2 m apart, touching
+/// nothing, energy tracked, spatial sort on), of which one disc and two clumps are removed after 200
+/// steps by their centre (free) or centre of mass (clump). What is checked, exactly unless stated:
+/// the removal's counts (5 particles: 1 disc + 2 x 2 members; 2 clumps) and mass (the disc's + the two
+/// bodies', 1e-15 relative); the remaining particles keep their global ids and, 200 steps later, the
+/// same position bits as in a run without removal; the remaining clump is re-indexed (body 0, members
+/// on its pose to 1e-15 m, its first member's id unchanged); the ledger books the removed energy and
+/// still closes to 1e-9 (free fall is exact in velocity Verlet up to round-off); a new disc gets an id
+/// above every id ever used.
+#[test]
+fn removal_keeps_ids_mass_and_the_ledger() {
+    let build = || {
+        let cfg = WorldConfig::<D2> {
+            track_energy: true,
+            spatial_sort: true,
+            depth: 0.05,
+            ..WorldConfig::default()
+        };
+        let (mut w, m) = world::<D2>(material(1e5, 0.3, 1.0), cfg);
+        let corn = dem::dem_clump::builtin::corn();
+        for k in 0..3 {
+            let x = 0.2 * k as f64;
+            w.add_ball(DVec2::new(x, k as f64), DVec2::new(0.1, 0.0), 0.004, m)
+                .unwrap();
+            w.add_clump(
+                &corn,
+                DVec2::new(x + 0.1, k as f64 - 0.5),
+                0.3 * k as f64,
+                DVec2::ZERO,
+                2.0,
+                m,
+            )
+            .unwrap();
+        }
+        w.set_dt(1e-4).unwrap();
+        w
+    };
+    let positions = |w: &World<D2, LinearSpringDashpot>| {
+        let mut v: Vec<_> = (0..w.particles.len())
+            .map(|i| (w.particles.id[i], w.particles.position[i]))
+            .collect();
+        v.sort_by_key(|e| e.0);
+        v
+    };
+    let mut full = build();
+    full.run(400).unwrap();
+    let mut w = build();
+    w.run(200).unwrap();
+    let clump_mass: Vec<f64> = w.clumps().bodies().iter().map(|b| b.mass).collect();
+    let disc0 = (0..w.particles.len())
+        .find(|&i| w.particles.body[i] == dem_core::NO_BODY && w.particles.position[i].y < 0.5)
+        .unwrap();
+    let disc_mass = w.particles.mass[disc0];
+    let kept_clump_first_id = w.clumps().first_member_id(2);
+    // the clumps' centres start at y = -0.5, 0.5, 1.5 and the discs' at 0, 1, 2; after 0.02 s they
+    // have fallen 2 mm
+    let r = w.remove_where(|x| x.y < 0.7);
+    assert_eq!((r.particles, r.clumps), (5, 2), "{r:?}");
+    let expect = disc_mass + clump_mass[0] + clump_mass[1];
+    assert!((r.mass - expect).abs() < 1e-15 * expect, "{r:?} vs {expect}");
+    assert_eq!(w.particles.len(), 4);
+    assert_eq!(w.clumps().len(), 1);
+    assert_eq!(w.clumps().first_member_id(0), kept_clump_first_id);
+    assert_eq!(w.ledger().removed, r.energy);
+    w.run(200).unwrap();
+    let kept = positions(&w);
+    let all = positions(&full);
+    for (id, x) in &kept {
+        let (_, y) = all.iter().find(|e| e.0 == *id).expect("a known id");
+        assert_eq!(x, y, "particle {id:?}");
+    }
+    let ids: Vec<u64> = kept.iter().map(|e| e.0 .0).collect();
+    assert_eq!(ids, vec![3, 6, 7, 8], "the middle and upper discs, the upper clump");
+    let body = &w.clumps().bodies()[0];
+    for (s, &i) in w.clumps().members(0).iter().enumerate() {
+        let expect = body.position + D2::rotate(body.orientation, w.clumps().member_offsets(0)[s]);
+        assert!((w.particles.position[i as usize] - expect).length() < 1e-15);
+        assert_eq!(w.particles.body[i as usize], 0);
+    }
+    assert!(
+        w.ledger().closure_error < 1e-9,
+        "closure {:e}",
+        w.ledger().closure_error
+    );
+    let m = MaterialId(0);
+    let i = w.add_ball(DVec2::new(5.0, 5.0), DVec2::ZERO, 0.004, m).unwrap();
+    assert_eq!(w.particles.id[i].0, 9);
+}

@@ -205,6 +205,35 @@ impl<D: Dim> ParticleSet<D> {
         apply(&mut self.body, order);
     }
 
+    /// Removes every particle `i` with `keep[i] == false`, keeping the order of the others.
+    /// Global ids are not reused: [`ParticleSet::next_id`] is unchanged, so a later particle
+    /// never takes a removed one's id. `body` entries are copied as they are (a caller that
+    /// removes clump members renumbers them). Returns the number removed. `keep` must have
+    /// [`ParticleSet::len`] entries (a programming error otherwise, checked by an assertion).
+    pub fn retain(&mut self, keep: &[bool]) -> usize {
+        assert_eq!(keep.len(), self.len(), "retain mask length");
+        fn apply<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = keep.iter();
+            v.retain(|_| *k.next().unwrap_or(&true));
+        }
+        let before = self.len();
+        apply(&mut self.id, keep);
+        apply(&mut self.position, keep);
+        apply(&mut self.velocity, keep);
+        apply(&mut self.omega, keep);
+        apply(&mut self.orientation, keep);
+        apply(&mut self.force, keep);
+        apply(&mut self.torque, keep);
+        apply(&mut self.radius, keep);
+        apply(&mut self.mass, keep);
+        apply(&mut self.inv_mass, keep);
+        apply(&mut self.inertia, keep);
+        apply(&mut self.inv_inertia, keep);
+        apply(&mut self.material, keep);
+        apply(&mut self.body, keep);
+        before - self.len()
+    }
+
     /// Translational kinetic energy, J.
     pub fn kinetic_energy_translational(&self) -> f64 {
         self.mass
@@ -283,5 +312,33 @@ mod tests {
         // disc inertia 1/2 m r^2
         assert!((s.inertia[0] - 0.5 * s.mass[0] * 0.13 * 0.13).abs() < 1e-18);
         assert_eq!(s.next_id(), ParticleId(4));
+    }
+
+    /// Removing particles 1 and 3 of five keeps the others in order with their ids (0, 2, 4) and
+    /// masses; the next id stays 5, so no id is reused.
+    #[test]
+    fn retain_keeps_ids_and_never_reuses_them() {
+        let m = Material::new("m", 1000.0).unwrap();
+        let mut s = ParticleSet::<D2>::new();
+        for k in 0..5 {
+            s.add_ball(
+                DVec2::new(k as f64, 0.0),
+                DVec2::ZERO,
+                0.1 + k as f64 * 0.01,
+                &m,
+                MaterialId(0),
+            )
+            .unwrap();
+        }
+        let masses = s.mass.clone();
+        assert_eq!(s.retain(&[true, false, true, false, true]), 2);
+        assert_eq!(s.id, vec![ParticleId(0), ParticleId(2), ParticleId(4)]);
+        assert_eq!(s.mass, vec![masses[0], masses[2], masses[4]]);
+        assert_eq!(s.position[2].x, 4.0);
+        assert_eq!(s.next_id(), ParticleId(5));
+        let i = s
+            .add_ball(DVec2::ZERO, DVec2::ZERO, 0.1, &m, MaterialId(0))
+            .unwrap();
+        assert_eq!(s.id[i], ParticleId(5));
     }
 }
