@@ -214,6 +214,21 @@ impl<D: Dim> ClumpSet<D> {
         map
     }
 
+    /// Multiplies every body's mass and principal moments by `factor` (> 0), keeping its
+    /// velocity and angular velocity (the angular momentum scales with it). The members'
+    /// masses are the caller's.
+    pub(crate) fn scale_mass(&mut self, factor: f64) {
+        for (b, body) in self.bodies.iter_mut().enumerate() {
+            let w = body.omega();
+            body.mass *= factor;
+            body.inv_mass /= factor;
+            body.principal_inertia = body.principal_inertia * factor;
+            body.inv_principal_inertia = body.inv_principal_inertia * (1.0 / factor);
+            body.set_omega(w);
+            self.contact_mass[b] *= factor;
+        }
+    }
+
     /// Refreshes the member index map after the particle storage was reordered.
     pub(crate) fn refresh_index(&mut self, p: &ParticleSet<D>) {
         for i in 0..p.len() {

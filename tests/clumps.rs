@@ -492,3 +492,31 @@ fn removal_keeps_ids_mass_and_the_ledger() {
     let i = w.add_ball(DVec2::new(5.0, 5.0), DVec2::ZERO, 0.004, m).unwrap();
     assert_eq!(w.particles.id[i].0, 9);
 }
+
+/// `World::scale_density(1.25)` on a spinning corn clump and a disc: every mass and moment of
+/// inertia is 1.25 x (1e-15 relative), the clump's velocity and spin are unchanged (1e-15), and a
+/// factor of 0 is refused naming the field.
+#[test]
+fn density_scaling_scales_masses_and_keeps_motion() {
+    let (mut w, m) = world::<D2>(material(1e5, 0.3, 1.0), WorldConfig::default());
+    let corn = dem::dem_clump::builtin::corn();
+    w.add_clump(&corn, DVec2::ZERO, 0.2, DVec2::new(0.3, 0.1), 4.0, m)
+        .unwrap();
+    w.add_ball(DVec2::new(1.0, 0.0), DVec2::ZERO, 0.004, m)
+        .unwrap();
+    let (m0, i0) = (w.particles.mass.clone(), w.particles.inertia.clone());
+    let b0 = w.clumps().bodies()[0].clone();
+    w.scale_density(1.25).unwrap();
+    let b1 = &w.clumps().bodies()[0];
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-15 * b.abs().max(1e-300);
+    assert!(close(b1.mass, 1.25 * b0.mass));
+    assert!(close(b1.principal_inertia, 1.25 * b0.principal_inertia));
+    assert!(close(b1.omega(), b0.omega()) && b1.velocity == b0.velocity);
+    for i in 0..w.particles.len() {
+        assert!(close(w.particles.mass[i], 1.25 * m0[i]));
+        assert!(close(w.particles.inertia[i], 1.25 * i0[i]));
+        assert!(close(w.particles.inv_mass[i], 1.0 / (1.25 * m0[i])));
+    }
+    let e = w.scale_density(0.0).unwrap_err();
+    assert!(e.to_string().contains("density factor"), "{e}");
+}

@@ -1,4 +1,6 @@
-//! Removing particles and clumps from a [`World`] between steps (grains that left the scene:
+//! Changing the population of a [`World`] between steps: scaling the particle density
+//! ([`World::scale_density`], the density calibration's ratio step) and removing particles and
+//! clumps (grains that left the scene:
 //! discharged from a silo, fallen out of a domain), so they cost nothing afterwards.
 //!
 //! Global particle ids stay what they were and are never reused (the particle set's next id is
@@ -93,5 +95,30 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         }
         self.ready = false;
         out
+    }
+
+    /// Multiplies the mass and moment of inertia of every particle and clump by `factor`
+    /// (> 0, finite), as if the particle density were `factor` times larger, keeping positions,
+    /// velocities and spins: the ratio step of a density calibration (Coetzee & Els 2009,
+    /// section 3.2: density times measured over numerical bulk density, then settle again).
+    /// Materials keep their density (grains added later get the old one). The next step
+    /// re-estimates the stable time step (a world on the estimate gets `sqrt(factor)` times its
+    /// step when the particles set it).
+    pub fn scale_density(&mut self, factor: f64) -> Result<(), crate::SimulationError> {
+        dem_core::check_positive("density factor", factor)?;
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            p.mass[i] *= factor;
+            p.inertia[i] *= factor;
+            if p.inv_mass[i] > 0.0 {
+                p.inv_mass[i] /= factor;
+            }
+            if p.inv_inertia[i] > 0.0 {
+                p.inv_inertia[i] /= factor;
+            }
+        }
+        self.clumps.scale_mass(factor);
+        self.ready = false;
+        Ok(())
     }
 }
