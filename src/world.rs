@@ -16,11 +16,11 @@ use dem_walls::Wall;
 mod checkpoint;
 mod clump_hooks;
 mod removal;
-pub use removal::Removal;
 pub use checkpoint::{
     write_atomically, MachinesState, MeshWallState, WallContactState, WorldState,
     CHECKPOINT_VERSION,
 };
+pub use removal::Removal;
 
 /// A DEM scene and its time stepping, generic over the dimension `D` and the contact law `L`
 /// (so a scene pays for exactly the law it uses: no rolling resistance unless `L` is a

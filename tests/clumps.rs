@@ -463,7 +463,10 @@ fn removal_keeps_ids_mass_and_the_ledger() {
     let r = w.remove_where(|x| x.y < 0.7);
     assert_eq!((r.particles, r.clumps), (5, 2), "{r:?}");
     let expect = disc_mass + clump_mass[0] + clump_mass[1];
-    assert!((r.mass - expect).abs() < 1e-15 * expect, "{r:?} vs {expect}");
+    assert!(
+        (r.mass - expect).abs() < 1e-15 * expect,
+        "{r:?} vs {expect}"
+    );
     assert_eq!(w.particles.len(), 4);
     assert_eq!(w.clumps().len(), 1);
     assert_eq!(w.clumps().first_member_id(0), kept_clump_first_id);
@@ -476,7 +479,11 @@ fn removal_keeps_ids_mass_and_the_ledger() {
         assert_eq!(x, y, "particle {id:?}");
     }
     let ids: Vec<u64> = kept.iter().map(|e| e.0 .0).collect();
-    assert_eq!(ids, vec![3, 6, 7, 8], "the middle and upper discs, the upper clump");
+    assert_eq!(
+        ids,
+        vec![3, 6, 7, 8],
+        "the middle and upper discs, the upper clump"
+    );
     let body = &w.clumps().bodies()[0];
     for (s, &i) in w.clumps().members(0).iter().enumerate() {
         let expect = body.position + D2::rotate(body.orientation, w.clumps().member_offsets(0)[s]);
@@ -489,7 +496,9 @@ fn removal_keeps_ids_mass_and_the_ledger() {
         w.ledger().closure_error
     );
     let m = MaterialId(0);
-    let i = w.add_ball(DVec2::new(5.0, 5.0), DVec2::ZERO, 0.004, m).unwrap();
+    let i = w
+        .add_ball(DVec2::new(5.0, 5.0), DVec2::ZERO, 0.004, m)
+        .unwrap();
     assert_eq!(w.particles.id[i].0, 9);
 }
 

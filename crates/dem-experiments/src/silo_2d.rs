@@ -7,8 +7,9 @@
 //! Walls, in this order ([`WALL_LEFT`] ... [`WALL_CATCH`]), all rigid, glass (corn-glass friction of Table 1):
 //! the two side walls (segments), the two floor segments either side of the opening, the gate (a segment
 //! across the opening during the fill, removed at t = 0 by moving it far below the scene) and a catch floor
-//! far below the opening that collects the discharged grains (the world has no particle removal; the grains on
-//! the catch floor are no longer counted, but they are still simulated).
+//! far below the opening. Discharged grains are removed from the world ([`World::remove_where`]) once their
+//! centre of mass is [`REMOVE_BELOW`] below the floor, so they cost nothing; the catch floor is a safety net
+//! that no grain reaches (it takes no load in a run that removes).
 //!
 //! The two measurements of the mass in the silo (section 4.2): the *mass method* adds the mass of the clumps
 //! whose centre of mass is above the floor (y > 0); the *load method* adds the vertical load of the grains on
@@ -53,6 +54,14 @@ pub const SILO_WALLS: [usize; 5] = [
 /// Gravity, m/s^2 (the world's default).
 pub const G: f64 = 9.81;
 
+/// Discharged clumps are removed once their centre of mass is this far below the floor, m (50 mm:
+/// four corn lengths, below any contact with the grains still in the opening).
+pub const REMOVE_BELOW: f64 = 0.05;
+
+/// The measured bulk density of corn, kg/m^3 (Coetzee & Els 2009, Table 1), the target of the fill's
+/// density ratio step.
+pub const CORN_BULK_DENSITY: f64 = 778.0;
+
 /// The silo's geometry and the material's settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SiloSpec {
@@ -68,13 +77,18 @@ pub struct SiloSpec {
     pub fill_damping: f64,
     /// PFC local damping during the discharge.
     pub discharge_damping: f64,
-    /// Assumed solid (area) fraction of the settled 2D clump packing, used only to size the sample: clumps
-    /// of total mass `fraction x width x fill_height x depth x particle density` are generated.
+    /// Solid (area) fraction used only to size the sample: clumps of total mass `fraction x width x
+    /// fill_height x depth x particle density` are generated. Above the settled packing's (about 0.80),
+    /// so the silo overfills and the top is levelled at `fill_height` (the grains above it removed).
     pub packing_fraction: f64,
     /// Solid fraction of the loose sample in its rain box (sets the box's height).
     pub loose_fraction: f64,
     /// Number of coloured horizontal layers.
     pub layers: usize,
+    /// Bulk density the fill is brought to, kg/m^3, by the paper's density calibration (section 3.2):
+    /// after the fill settles, the particle density is multiplied by target over measured bulk density
+    /// ([`World::scale_density`]) and the fill settles again. `None` keeps `material.particle_density`.
+    pub bulk_density_target: Option<f64>,
     /// Seed of the sample.
     pub seed: u64,
 }
@@ -83,7 +97,8 @@ impl SiloSpec {
     /// The paper's silo (310 mm wide, fill 500 mm, depth 730 mm) with corn; fill damping 0.7 (PFC's
     /// default, the paper's quasi-static value), discharge damping 0.1 (the silo value of
     /// [`LocalDamping`]'s docs; our copy of the paper does not show it), packing fraction 0.82, loose
-    /// fraction 0.3, six layers.
+    /// fraction 0.3, six layers, the fill brought to Table 1's bulk density 778 kg/m^3 (the particle
+    /// density that gives it in our 2D packing, found as the paper found its 855 kg/m^3).
     pub fn paper(seed: u64) -> Self {
         Self {
             width: 0.31,
@@ -92,9 +107,10 @@ impl SiloSpec {
             material: BulkMaterial::corn(),
             fill_damping: 0.7,
             discharge_damping: 0.1,
-            packing_fraction: 0.82,
+            packing_fraction: 0.86,
             loose_fraction: 0.3,
             layers: 6,
+            bulk_density_target: Some(CORN_BULK_DENSITY),
             seed,
         }
     }
@@ -112,8 +128,13 @@ pub struct FilledSilo {
     pub world: World<D2, LinearSpringDashpot>,
     /// The spec it was built from.
     pub spec: SiloSpec,
-    /// Layer of each clump (by clump index), 0 at the bottom.
-    pub clump_layer: Vec<usize>,
+    /// Layer of each particle by its global id (`layer_by_id[id]`), 0 at the bottom (ids stay as grains
+    /// are removed; clump indices do not).
+    pub layer_by_id: Vec<usize>,
+    /// Particle density of the grains after the fill's density step, kg/m^3.
+    pub particle_density: f64,
+    /// Bulk density of the fill before the density step, kg/m^3 (= `bulk_density` without one).
+    pub bulk_density_first: f64,
     /// Mass in the silo after the fill, kg.
     pub mass: f64,
     /// Measured fill height, m: the mean over ten columns of the highest grain top.
@@ -140,10 +161,13 @@ const GATE_PARKED_Y: f64 = -50.0;
 /// above the silo, added with [`World::add_sample`], rained in under gravity with the fill damping and settled
 /// with [`World::run_until_settled`] (speeds below 10 mm/s, at least the fall time, at most fall time + 4 s).
 ///
-/// Differences from the paper, stated in the report: the paper rained from a 200 mm hopper door and levelled
-/// the top by hand; here the rain covers the whole width (so the top comes out nearly level) and the sample's
-/// size is set from the target height and an assumed packing fraction instead of removing the grains above it
-/// (the world has no particle removal): the measured fill height is reported.
+/// With `spec.bulk_density_target`, the density step of [`SiloSpec::bulk_density_target`] follows.
+///
+/// The sample is sized to overfill (see [`SiloSpec::packing_fraction`]); after it settles, the clumps whose
+/// centre of mass is above `fill_height` are removed (the paper levelled the top by hand). Difference from
+/// the paper, stated in the report: the paper rained from a 200 mm hopper door; here the rain covers the
+/// whole width (the layers are horizontal, coloured by height after the fill, as the paper's levelled
+/// layers). The measured fill height is reported.
 pub fn fill_silo_by_rain(spec: &SiloSpec) -> Result<FilledSilo> {
     let (mut world, (corn, glass)) = empty_silo(spec)?;
     let m = &spec.material;
@@ -167,21 +191,43 @@ pub fn fill_silo_by_rain(spec: &SiloSpec) -> Result<FilledSilo> {
     let settled = world
         .run_until_settled(0.01, fall, fall + 4.0)
         .run_failed("silo fill")?;
-    let fill_time = world.time();
 
-    let (mass, height) = silo_mass_and_height(&world, spec.width);
+    // levelled, as the paper's top surface was by hand: the clumps whose centre of mass is above the
+    // fill height go
+    let levelled = world.remove_where(|x| x.y > spec.fill_height);
+    let (mut mass, mut height) = silo_mass_and_height(&world, spec.width);
+    let bulk_density_first = mass / (spec.width * height * spec.depth);
+    let mut particle_density = m.particle_density;
+    let mut settled = settled;
+    if let Some(target) = spec.bulk_density_target {
+        // the paper's density step: scale by target / measured
+        let factor = target / bulk_density_first;
+        world.scale_density(factor).run_failed("density step")?;
+        particle_density *= factor;
+    }
+    if levelled.clumps > 0 || spec.bulk_density_target.is_some() {
+        // settle again (the heavier grains press the pack a little further), measure
+        settled &= world
+            .run_until_settled(0.01, 0.1, 2.0)
+            .run_failed("silo fill, levelled")?;
+        (mass, height) = silo_mass_and_height(&world, spec.width);
+    }
+    let fill_time = world.time();
     let bulk_density = mass / (spec.width * height * spec.depth);
     let dy = height / spec.layers as f64;
-    let clump_layer = world
-        .clumps()
-        .bodies()
-        .iter()
-        .map(|b| ((b.position.y / dy).floor().max(0.0) as usize).min(spec.layers - 1))
-        .collect();
+    let p = &world.particles;
+    let mut layer_by_id = vec![0; p.next_id().0 as usize];
+    for i in 0..p.len() {
+        let b = &world.clumps().bodies()[p.body[i] as usize];
+        layer_by_id[p.id[i].0 as usize] =
+            ((b.position.y / dy).floor().max(0.0) as usize).min(spec.layers - 1);
+    }
     Ok(FilledSilo {
         world,
         spec: spec.clone(),
-        clump_layer,
+        layer_by_id,
+        particle_density,
+        bulk_density_first,
         mass,
         height,
         bulk_density,

@@ -27,8 +27,9 @@ use crate::output::{CirclePanel, CirclePlot, LinePlot, VtkSeries};
 use crate::report::Report;
 use crate::silo_2d::{
     empty_silo, fill_silo_by_rain, open_gate, silo_load_mass, silo_mass, FilledSilo, SiloSpec,
+    REMOVE_BELOW,
 };
-use crate::silo_flow::{beverloo_2d, fit_beverloo_2d, window_flow_rate};
+use crate::silo_flow::{beverloo_2d, centred_moving_average, fit_beverloo_2d, window_flow_rate};
 use crate::validate::{parse_positive, positive};
 use dem::dem_clump::builtin::CORN_WIDTH;
 
@@ -70,6 +71,13 @@ pub struct Silo2dCli {
     /// Sampling interval of the mass series, s (the load is averaged over it).
     #[arg(long, value_name = "S", default_value_t = 0.01, value_parser = parse_positive)]
     pub sample_interval_s: f64,
+    /// Width of the centred moving average of the load method, s (the load cell's smoothing).
+    #[arg(long, value_name = "S", default_value_t = 0.1, value_parser = parse_positive)]
+    pub load_window_s: f64,
+    /// Keep Table 1's particle density (855 kg/m^3) instead of the fill's density step to its bulk
+    /// density (778 kg/m^3).
+    #[arg(long)]
+    pub no_density_step: bool,
     /// PFC local damping during the discharge, 0 <= alpha < 1.
     #[arg(long, value_name = "ALPHA", default_value_t = 0.1)]
     pub discharge_damping: f64,
@@ -86,10 +94,17 @@ pub struct Discharge {
     pub mass: Vec<f64>,
     /// Load method (averaged over each sampling interval), kg.
     pub load: Vec<f64>,
+    /// Load method smoothed by the centred moving average of `Protocol::load_window`, kg (filled at the
+    /// end).
+    pub load_smoothed: Vec<f64>,
+    /// Mass removed from the world below the opening so far, kg, per sample.
+    pub removed: Vec<f64>,
     /// Flow rate by the mass method in the window, kg/s.
     pub flow_rate: Option<f64>,
-    /// Flow rate by the load method in the window, kg/s.
+    /// Flow rate by the smoothed load method in the window, kg/s.
     pub flow_rate_load: Option<f64>,
+    /// Flow rate by the raw load method (sampling-interval means) in the window, kg/s.
+    pub flow_rate_load_raw: Option<f64>,
     /// Steps of the discharge.
     pub steps: u64,
     /// Time step, s.
@@ -107,13 +122,15 @@ pub struct Protocol {
     pub pictures: Vec<f64>,
     /// Sampling interval, s.
     pub interval: f64,
+    /// Width of the centred moving average of the load method, s.
+    pub load_window: f64,
     /// Longest discharge, s.
     pub max_time: f64,
 }
 
 impl Protocol {
     /// The paper's protocol scaled by the fill area `area` (m^2) over the paper's 0.31 x 0.5 m^2.
-    pub fn scaled(area: f64, interval: f64, max_time: Option<f64>) -> Self {
+    pub fn scaled(area: f64, interval: f64, load_window: f64, max_time: Option<f64>) -> Self {
         let s = area / PAPER_AREA;
         let pictures: Vec<f64> = [1.0, 3.0, 5.0, 7.0].iter().map(|t| t * s).collect();
         Self {
@@ -121,6 +138,7 @@ impl Protocol {
             max_time: max_time.unwrap_or(12.0 * s),
             pictures,
             interval,
+            load_window,
         }
     }
 }
@@ -151,14 +169,19 @@ pub fn discharge_from(
         Some(d) => d,
         None => {
             open_gate(silo, opening)?;
+            // fixed for the discharge: removing grains must not change it
             let dt = silo.world.dt().run_failed("discharge time step")?;
+            silo.world.set_dt(dt).run_failed("discharge time step")?;
             let d = Discharge {
                 opening,
                 time: vec![0.0],
                 mass: vec![silo_mass(&silo.world)],
                 load: vec![silo_load_mass(&silo.world)],
+                load_smoothed: Vec::new(),
+                removed: vec![0.0],
                 flow_rate: None,
                 flow_rate_load: None,
+                flow_rate_load_raw: None,
                 steps: 0,
                 dt,
                 start_time: silo.world.time(),
@@ -190,9 +213,13 @@ pub fn discharge_from(
         d.steps += per;
         let t = silo.world.time() - t0;
         let m = silo_mass(&silo.world);
+        // the discharged grains leave the world
+        let out = silo.world.remove_where(|x| x.y < -REMOVE_BELOW);
+        let removed = d.removed.last().copied().unwrap_or(0.0) + out.mass;
         d.time.push(t);
         d.mass.push(m);
         d.load.push(load / per as f64);
+        d.removed.push(removed);
         each_sample(silo, t, &d)?;
         if done(t, m) {
             break;
@@ -204,8 +231,11 @@ pub fn discharge_from(
 /// The flow rates of a finished series.
 fn finish_discharge(mut d: Discharge, protocol: &Protocol) -> Discharge {
     let (hi, lo) = protocol.window;
+    let half = (0.5 * protocol.load_window / protocol.interval).round() as usize;
+    d.load_smoothed = centred_moving_average(&d.load, half);
     d.flow_rate = window_flow_rate(&d.time, &d.mass, hi, lo);
-    d.flow_rate_load = window_flow_rate(&d.time, &d.load, hi, lo);
+    d.flow_rate_load = window_flow_rate(&d.time, &d.load_smoothed, hi, lo);
+    d.flow_rate_load_raw = window_flow_rate(&d.time, &d.load, hi, lo);
     d
 }
 
@@ -216,8 +246,8 @@ fn layer_panel(silo: &FilledSilo, t: f64) -> CirclePanel {
         .filter(|&i| p.position[i].y > -0.05 && p.position[i].x.abs() < half + 0.02)
         .map(|i| {
             let layer = silo
-                .clump_layer
-                .get(p.body[i] as usize)
+                .layer_by_id
+                .get(p.id[i].0 as usize)
                 .copied()
                 .unwrap_or(0);
             (p.position[i].x, p.position[i].y, p.radius[i], layer % 2)
@@ -247,6 +277,9 @@ fn spec_for(exp: &Experiment, cli: &Silo2dCli) -> Result<SiloSpec> {
         ));
     }
     spec.discharge_damping = cli.discharge_damping;
+    if cli.no_density_step {
+        spec.bulk_density_target = None;
+    }
     Ok(spec)
 }
 
@@ -271,10 +304,22 @@ fn parse_openings(s: &str) -> Result<Vec<f64>> {
 }
 
 fn write_series(exp: &mut Experiment, file: &str, d: &Discharge) -> Result<()> {
+    // the smoothed series exists once the discharge is finished (not in a failed run's CSV)
+    let smoothed = if d.load_smoothed.len() == d.time.len() {
+        d.load_smoothed.clone()
+    } else {
+        vec![f64::NAN; d.time.len()]
+    };
     exp.write_csv_columns(
         file,
-        &["time_s", "mass_kg", "load_mass_kg"],
-        &[&d.time, &d.mass, &d.load],
+        &[
+            "time_s",
+            "mass_kg",
+            "load_mass_kg",
+            "load_mass_smoothed_kg",
+            "removed_kg",
+        ],
+        &[&d.time, &d.mass, &d.load, &smoothed, &d.removed],
     )?;
     Ok(())
 }
@@ -282,7 +327,9 @@ fn write_series(exp: &mut Experiment, file: &str, d: &Discharge) -> Result<()> {
 /// The fill as measured, for a resumed run (see [`FilledSilo`]).
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 struct FillSummary {
-    clump_layer: Vec<usize>,
+    layer_by_id: Vec<usize>,
+    particle_density: f64,
+    bulk_density_first: f64,
     mass: f64,
     height: f64,
     bulk_density: f64,
@@ -353,10 +400,12 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
     let protocol = Protocol::scaled(
         spec.width * spec.fill_height,
         cli.sample_interval_s,
+        cli.load_window_s,
         cli.max_discharge_s,
     );
     let mut runs = Vec::new();
     let mut first_fill = None;
+    let mut in_flight = 0.0;
     for (k, &w) in openings.iter().enumerate() {
         let progress = exp.progress(1, &format!("filling (opening {:.0} mm)", w * 1e3));
         let main_run = k == 0;
@@ -368,7 +417,9 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
                 let mut silo = FilledSilo {
                     world,
                     spec: spec.clone(),
-                    clump_layer: f.clump_layer.clone(),
+                    layer_by_id: f.layer_by_id.clone(),
+                    particle_density: f.particle_density,
+                    bulk_density_first: f.bulk_density_first,
                     mass: f.mass,
                     height: f.height,
                     bulk_density: f.bulk_density,
@@ -402,7 +453,7 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
                 let layers: Vec<Vec<f64>> = if main_run {
                     (0..p.len())
                         .map(|i| {
-                            let layer = silo.clump_layer[p.body[i] as usize];
+                            let layer = silo.layer_by_id[p.id[i].0 as usize];
                             vec![
                                 p.id[i].0 as f64,
                                 p.body[i] as f64,
@@ -417,7 +468,9 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
                 };
                 let st = SiloState {
                     fill: FillSummary {
-                        clump_layer: silo.clump_layer.clone(),
+                        layer_by_id: silo.layer_by_id.clone(),
+                        particle_density: silo.particle_density,
+                        bulk_density_first: silo.bulk_density_first,
                         mass: silo.mass,
                         height: silo.height,
                         bulk_density: silo.bulk_density,
@@ -534,6 +587,8 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         }
         if first_fill.is_none() {
             first_fill = Some((
+                silo.particle_density,
+                silo.bulk_density_first,
                 silo.mass,
                 silo.height,
                 silo.bulk_density,
@@ -542,11 +597,29 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
                 silo.world.clumps().len(),
                 silo.world.particles.len(),
             ));
+            // still in the world but below the floor (falling, not yet removed), at the end
+            in_flight = silo
+                .world
+                .clumps()
+                .bodies()
+                .iter()
+                .filter(|b| b.position.y <= 0.0)
+                .map(|b| b.mass)
+                .sum::<f64>();
         }
         runs.push(d);
     }
-    let (fill_mass, fill_height, bulk_density, fill_time, settled, clumps, particles) =
-        first_fill.expect("at least one opening");
+    let (
+        particle_density,
+        bulk_density_first,
+        fill_mass,
+        fill_height,
+        bulk_density,
+        fill_time,
+        settled,
+        clumps,
+        particles,
+    ) = first_fill.expect("at least one opening");
     let main = &runs[0];
 
     // Figures 10 and 11
@@ -559,6 +632,11 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
     )
     .series_xy("mass method", &main.time, &main.mass)
     .series_xy("load method", &main.time, &main.load)
+    .series_xy(
+        format!("load method, {:.2} s average", protocol.load_window),
+        &main.time,
+        &main.load_smoothed,
+    )
     .series_xy("window", &[0.0, t_end], &[hi, hi])
     .series_xy(" ", &[0.0, t_end], &[lo, lo]);
     if let Some(q) = main.flow_rate {
@@ -579,7 +657,11 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         .parameter("width_m", spec.width)
         .parameter("fill_height_target_m", spec.fill_height)
         .parameter("depth_m", spec.depth)
-        .parameter("particle_density_kg_per_m3", spec.material.particle_density)
+        .parameter(
+            "particle_density_table1_kg_per_m3",
+            spec.material.particle_density,
+        )
+
         .parameter("normal_stiffness_n_per_m", spec.material.normal_stiffness)
         .parameter("shear_stiffness_n_per_m", spec.material.shear_stiffness)
         .parameter("friction", spec.material.friction)
@@ -588,13 +670,16 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         .parameter("dashpot", "none (local damping only, as the paper)")
         .parameter("fill_damping", spec.fill_damping)
         .parameter("discharge_damping", spec.discharge_damping)
-        .parameter("packing_fraction_assumed", spec.packing_fraction)
+        .parameter("sizing_solid_fraction", spec.packing_fraction)
         .parameter("loose_fraction", spec.loose_fraction)
         .parameter("layers", spec.layers as u64)
         .parameter(
             "fill",
-            "rained over the whole width from a loose sample above the silo, not levelled",
+            "rained over the whole width from a loose sample above the silo, levelled at the fill height \
+             (clumps above it removed), then the density step to the target bulk density",
         )
+        .parameter("remove_below_floor_m", REMOVE_BELOW)
+        .parameter("load_window_s", protocol.load_window)
         .parameter("window_high_kg", hi)
         .parameter("window_low_kg", lo)
         .parameter("window_scale", spec.width * spec.fill_height / PAPER_AREA)
@@ -603,10 +688,29 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         .parameter("max_discharge_s", protocol.max_time)
         .parameter("catch_floor_depth_m", spec.catch_depth())
         .parameter("sweep_openings", cli.sweep_openings);
+    match spec.bulk_density_target {
+        Some(v) => r.parameter("bulk_density_target_kg_per_m3", v),
+        None => r.parameter(
+            "bulk_density_target_kg_per_m3",
+            "none: Table 1's particle density",
+        ),
+    };
     r.metric_opt("flow_rate_kg_per_s", main.flow_rate)
         .metric_opt("flow_rate_load_method_kg_per_s", main.flow_rate_load)
         .metric_array("mass_vs_time_kg", &main.mass)
+        .metric_opt(
+            "flow_rate_load_method_raw_kg_per_s",
+            main.flow_rate_load_raw,
+        )
         .metric_array("load_mass_vs_time_kg", &main.load)
+        .metric_array("load_mass_smoothed_vs_time_kg", &main.load_smoothed)
+        .metric_array("removed_mass_vs_time_kg", &main.removed)
+        .metric("in_flight_mass_end_kg", in_flight)
+        .metric("particle_density_kg_per_m3", particle_density)
+        .metric(
+            "bulk_density_before_density_step_kg_per_m3",
+            bulk_density_first,
+        )
         .metric_array("time_s", &main.time)
         .metric("fill_mass_kg", fill_mass)
         .metric("fill_height_m", fill_height)

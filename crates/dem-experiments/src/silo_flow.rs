@@ -33,6 +33,18 @@ pub fn window_flow_rate(time: &[f64], mass: &[f64], hi: f64, lo: f64) -> Option<
     Some(-least_squares_slope(&time[i0..=i1], &mass[i0..=i1])?)
 }
 
+/// Centred moving average of `y` over `2 half + 1` samples; near the ends the window is cut to the
+/// samples there are on both sides (symmetric, so a linear series stays exactly linear: no lag).
+pub fn centred_moving_average(y: &[f64], half: usize) -> Vec<f64> {
+    let n = y.len();
+    (0..n)
+        .map(|i| {
+            let h = half.min(i).min(n - 1 - i);
+            y[i - h..=i + h].iter().sum::<f64>() / (2 * h + 1) as f64
+        })
+        .collect()
+}
+
 /// Least-squares slope of `y` against `x`; `None` with fewer than two points or all `x` equal.
 pub fn least_squares_slope(x: &[f64], y: &[f64]) -> Option<f64> {
     let n = x.len().min(y.len());
@@ -180,6 +192,26 @@ mod tests {
         m[2] = 50.0;
         let w = window_flow_rate(&t, &m, 60.0, 40.0).unwrap();
         assert!((w - 10.0).abs() < 1e-9, "{w}");
+    }
+
+    /// The centred average keeps a linear series (to 1e-12) and takes a +-1 alternation on it down to
+    /// 1/(2 half + 1) of its amplitude in the interior (half = 5: 1/11).
+    #[test]
+    fn centred_average_keeps_lines_and_damps_noise() {
+        let y: Vec<f64> = (0..100).map(|i| 80.0 - 0.3 * i as f64).collect();
+        let s = centred_moving_average(&y, 5);
+        for (a, b) in y.iter().zip(&s) {
+            assert!((a - b).abs() < 1e-12, "{a} {b}");
+        }
+        let noisy: Vec<f64> = y
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v + if i % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
+        let s = centred_moving_average(&noisy, 5);
+        for i in 5..95 {
+            assert!(((s[i] - y[i]).abs() - 1.0 / 11.0).abs() < 1e-12, "{i}");
+        }
     }
 
     /// Synthetic rates from the law with C = 0.58, k = 1.4, rho_b = 778 kg/m^3, d = 8 mm at five openings

@@ -1,6 +1,8 @@
 //! The `silo_2d` program's body, run through the library as the example's `main` runs it, on a tiny silo
 //! (100 mm wide, filled to 50 mm, 40 mm opening, 0.25 s of discharge): the contract's metrics and files are
-//! there, the series are consistent and the silo empties; wrong flags exit 2, an impossible opening exits 1.
+//! there, the series are consistent, the silo empties and the removed grains are accounted for; the load
+//! method on a static filled silo weighs what the mass method counts; wrong flags exit 2, an impossible
+//! opening exits 1.
 
 use dem_experiments::cli::{clap_exit_code, try_parse_from};
 use dem_experiments::silo_2d::{run_silo_2d, Silo2dCli, NAME};
@@ -63,6 +65,23 @@ fn tiny_silo_writes_the_contract_and_empties() {
     for w in m.windows(2) {
         assert!(w[1] <= w[0] + 0.04, "{m:?}");
     }
+    // removal: grains leave the world below the opening, and the mass is accounted for: in the silo
+    // + falling below the floor + removed = the fill, to 1e-9 relative, at the end; removed mass
+    // never decreases
+    let removed = arr(&r, "removed_mass_vs_time_kg");
+    assert_eq!(removed.len(), t.len());
+    assert!(removed.windows(2).all(|w| w[1] >= w[0]), "{removed:?}");
+    let fill = m[0];
+    let end = m.last().unwrap()
+        + removed.last().unwrap()
+        + r.metric_number("in_flight_mass_end_kg").unwrap();
+    assert!(*removed.last().unwrap() > 0.0, "nothing removed");
+    assert!((end - fill).abs() < 1e-9 * fill, "{end} vs fill {fill}");
+    assert_eq!(arr(&r, "load_mass_smoothed_vs_time_kg").len(), t.len());
+    // the density step brings the fill to Table 1's bulk density (to 3 %: the second settling
+    // compacts a little further)
+    let rho = r.metric_number("bulk_density_kg_per_m3").unwrap();
+    assert!((rho - 778.0).abs() < 0.03 * 778.0, "{rho}");
     for f in [
         "mass_vs_time.csv",
         "mass_vs_time.png",
@@ -133,4 +152,31 @@ fn resumed_discharge_gives_the_same_bits() {
     let e = run(NAME, &cli.common, |exp| run_silo_2d(exp, &cli)).unwrap_err();
     assert_eq!(e.exit_code(), 2);
     assert!(e.to_string().contains("--checkpoint-every"), "{e}");
+}
+
+/// The load method on a static filled silo (gate closed, 100 mm wide, filled to 50 mm, fill damping
+/// kept): the vertical load on the walls over g, averaged over 0.1 s (the program's default window),
+/// equals the mass method's mass within 1 % (at rest the walls carry the whole weight; the residual is
+/// the fill's last motion).
+#[test]
+fn static_silo_load_weighs_its_mass() {
+    use dem_experiments::silo_2d::{fill_silo_by_rain, silo_load_mass, silo_mass, SiloSpec};
+    let mut spec = SiloSpec::paper(1);
+    spec.width = 0.1;
+    spec.fill_height = 0.05;
+    let mut silo = fill_silo_by_rain(&spec).unwrap();
+    let dt = silo.world.dt().unwrap();
+    let n = (0.1 / dt).round() as usize;
+    let mut load = 0.0;
+    for _ in 0..n {
+        silo.world.step().unwrap();
+        load += silo_load_mass(&silo.world);
+    }
+    let load = load / n as f64;
+    let mass = silo_mass(&silo.world);
+    assert!(mass > 0.5, "{mass}");
+    assert!(
+        (load - mass).abs() < 0.01 * mass,
+        "load {load} kg vs mass {mass} kg"
+    );
 }
