@@ -113,6 +113,7 @@ pub mod report;
 pub mod silo_2d;
 pub mod silo_2d_program;
 pub mod silo_flow;
+pub mod silo_slab;
 pub mod validate;
 
 pub use cli::{init_thread_pool, parse_or_exit, CommonArgs};

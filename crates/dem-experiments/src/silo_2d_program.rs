@@ -27,7 +27,7 @@ use crate::output::{CirclePanel, CirclePlot, LinePlot, VtkSeries};
 use crate::report::Report;
 use crate::silo_2d::{
     empty_silo, fill_silo_by_rain, open_gate, silo_load_mass, silo_mass, FilledSilo, SiloSpec,
-    REMOVE_BELOW,
+    CORN_BULK_DENSITY, REMOVE_BELOW,
 };
 use crate::silo_flow::{beverloo_2d, centred_moving_average, fit_beverloo_2d, window_flow_rate};
 use crate::validate::{parse_positive, positive};
@@ -78,6 +78,10 @@ pub struct Silo2dCli {
     /// density (778 kg/m^3).
     #[arg(long)]
     pub no_density_step: bool,
+    /// `--dim 3`: depth of the slab between its front and back glass, mm [default: 24 quick (two grain
+    /// lengths, to fit the quick budget), 120 standard and paper (ten grain lengths)].
+    #[arg(long, value_name = "MM", value_parser = parse_positive)]
+    pub slab_depth_mm: Option<f64>,
     /// PFC local damping during the discharge, 0 <= alpha < 1.
     #[arg(long, value_name = "ALPHA", default_value_t = 0.1)]
     pub discharge_damping: f64,
@@ -327,6 +331,9 @@ fn write_series(exp: &mut Experiment, file: &str, d: &Discharge) -> Result<()> {
 /// The fill as measured, for a resumed run (see [`FilledSilo`]).
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 struct FillSummary {
+    /// Clumps and particles after the fill.
+    clumps: usize,
+    particles: usize,
     layer_by_id: Vec<usize>,
     particle_density: f64,
     bulk_density_first: f64,
@@ -357,7 +364,9 @@ struct SiloState {
 
 /// Runs the program: the body of `main`.
 pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
-    exp.common().dim_among(2, &[2])?;
+    if exp.common().dim_among(2, &[2, 3])? == 3 {
+        return run_slab(exp, cli);
+    }
     if cli.sweep_openings {
         for (flag, given) in [
             (
@@ -468,6 +477,8 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
                 };
                 let st = SiloState {
                     fill: FillSummary {
+                        clumps: silo.world.clumps().len(),
+                        particles: silo.world.particles.len(),
                         layer_by_id: silo.layer_by_id.clone(),
                         particle_density: silo.particle_density,
                         bulk_density_first: silo.bulk_density_first,
@@ -496,6 +507,7 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
                 &st.layers,
             )?;
         }
+        let fill_counts = (st.fill.clumps, st.fill.particles);
         let total = (protocol.max_time / protocol.interval).ceil() as u64;
         let progress = exp.progress(total, &format!("discharge, opening {:.0} mm", w * 1e3));
         let mut vtk = if main_run {
@@ -594,8 +606,8 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
                 silo.bulk_density,
                 silo.fill_time,
                 silo.settled,
-                silo.world.clumps().len(),
-                silo.world.particles.len(),
+                fill_counts.0,
+                fill_counts.1,
             ));
             // still in the world but below the floor (falling, not yet removed), at the end
             in_flight = silo
@@ -817,4 +829,175 @@ fn sweep_outputs(
         .series_xy("experiment (Table 2)", &[45.0, 80.0], &[7.0, 28.6]),
     )?;
     Ok(())
+}
+
+/// `--dim 3`: the slab of [`crate::silo_slab`], one opening, scaled to the 730 mm depth.
+fn run_slab(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
+    use crate::silo_slab::{discharge_slab, fill_slab, SlabSpec, PAPER_DEPTH};
+    for (flag, given) in [
+        (
+            "--checkpoint-every",
+            exp.common().checkpoint_every.is_some(),
+        ),
+        ("--resume", exp.common().resume.is_some()),
+        ("--sweep-openings", cli.sweep_openings),
+    ] {
+        if given {
+            return Err(ExperimentError::bad_flag(
+                flag,
+                "given",
+                "not with --dim 3 (the slab runs one opening, without checkpoints)",
+            ));
+        }
+    }
+    let s2 = spec_for(exp, cli)?;
+    let depth = cli
+        .slab_depth_mm
+        .map(|d| d * 1e-3)
+        .unwrap_or_else(|| exp.fidelity().choose(0.024, 0.12, 0.12));
+    let mut spec = SlabSpec::new(s2.fill_height, depth, exp.seed());
+    spec.width = s2.width;
+    spec.discharge_damping = s2.discharge_damping;
+    spec.bulk_density_target = s2.bulk_density_target;
+    let opening = cli.opening_mm * 1e-3;
+    if opening >= spec.width {
+        return Err(ExperimentError::impossible(format!(
+            "opening {} mm is not smaller than the silo width {} mm",
+            opening * 1e3,
+            spec.width * 1e3
+        )));
+    }
+    let protocol = Protocol::scaled(
+        spec.width * spec.fill_height,
+        cli.sample_interval_s,
+        cli.load_window_s,
+        cli.max_discharge_s,
+    );
+    let progress = exp.progress(1, "filling the slab");
+    let mut slab = fill_slab(&spec)?;
+    progress.finish();
+    let particles = slab.world.particles.len();
+    let (fill_mass, clumps) = (slab.mass, slab.clumps);
+    let total = (protocol.max_time / protocol.interval).ceil() as u64;
+    let progress = exp.progress(
+        total,
+        &format!("slab discharge, opening {:.0} mm", opening * 1e3),
+    );
+    let mut k = 0;
+    let d = discharge_slab(
+        &mut slab,
+        opening,
+        protocol.window,
+        protocol.interval,
+        protocol.load_window,
+        protocol.max_time,
+        |_| {
+            k += 1;
+            progress.set_position(k);
+        },
+    )?;
+    progress.finish();
+    exp.write_csv_columns(
+        "mass_vs_time.csv",
+        &[
+            "time_s",
+            "mass_kg",
+            "load_mass_kg",
+            "load_mass_smoothed_kg",
+            "removed_kg",
+        ],
+        &[&d.time, &d.mass, &d.load, &d.load_smoothed, &d.removed],
+    )?;
+    let (hi, lo) = protocol.window;
+    let t_end = *d.time.last().unwrap_or(&0.0);
+    let plot = LinePlot::new(
+        format!(
+            "3D slab {:.0} mm deep, opening {:.0} mm (scaled to 730 mm)",
+            depth * 1e3,
+            opening * 1e3
+        ),
+        "time (s)",
+        "mass (kg)",
+    )
+    .series_xy("mass method", &d.time, &d.mass)
+    .series_xy("load method", &d.time, &d.load)
+    .series_xy("load method, averaged", &d.time, &d.load_smoothed)
+    .series_xy("window", &[0.0, t_end], &[hi, hi])
+    .series_xy(" ", &[0.0, t_end], &[lo, lo]);
+    exp.write_plot("mass_vs_time.png", &plot)?;
+    let scale = PAPER_DEPTH / depth;
+    let (kn, ks) = spec.stiffness();
+    let mut r = exp.report(3);
+    r.particles(particles).stepping(d.steps, d.dt);
+    r.parameter("opening_m", opening)
+        .parameter("width_m", spec.width)
+        .parameter("fill_height_target_m", spec.fill_height)
+        .parameter("slab_depth_m", depth)
+        .parameter("depth_scaled_to_m", PAPER_DEPTH)
+        .parameter(
+            "grain",
+            "two overlapping spheres of the 2D corn discs' radii and centre distance",
+        )
+        .parameter("normal_stiffness_n_per_m", kn)
+        .parameter("shear_stiffness_n_per_m", ks)
+        .parameter(
+            "stiffness_rule",
+            "2D particle stiffness x 2 r / 0.73 m (same overlap at the same pressure), r = 4 mm",
+        )
+        .parameter("friction", spec.material.friction)
+        .parameter("glass_friction", spec.material.glass_friction)
+        .parameter(
+            "walls",
+            "glass planes left, right, front, back; floor two mesh rectangles",
+        )
+        .parameter("fill_damping", spec.fill_damping)
+        .parameter("discharge_damping", spec.discharge_damping)
+        .parameter("sizing_solid_fraction", spec.sizing_fraction)
+        .parameter("loose_fraction", spec.loose_fraction)
+        .parameter("window_high_kg", hi)
+        .parameter("window_low_kg", lo)
+        .parameter("sample_interval_s", protocol.interval)
+        .parameter("load_window_s", protocol.load_window)
+        .parameter("max_discharge_s", protocol.max_time)
+        .parameter("remove_below_floor_m", REMOVE_BELOW);
+    match spec.bulk_density_target {
+        Some(v) => r.parameter("bulk_density_target_kg_per_m3", v),
+        None => r.parameter(
+            "bulk_density_target_kg_per_m3",
+            "none: Table 1's particle density",
+        ),
+    };
+    r.metric_opt("flow_rate_kg_per_s", d.flow_rate)
+        .metric_opt("flow_rate_load_method_kg_per_s", d.flow_rate_load)
+        .metric_array("mass_vs_time_kg", &d.mass)
+        .metric_array("load_mass_vs_time_kg", &d.load)
+        .metric_array("load_mass_smoothed_vs_time_kg", &d.load_smoothed)
+        .metric_array("removed_mass_vs_time_kg", &d.removed)
+        .metric_array("time_s", &d.time)
+        .metric("fill_mass_kg", fill_mass * scale)
+        .metric("slab_fill_mass_kg", fill_mass)
+        .metric("fill_height_m", slab.height)
+        .metric("bulk_density_kg_per_m3", slab.bulk_density)
+        .metric(
+            "bulk_density_before_density_step_kg_per_m3",
+            slab.bulk_density_first,
+        )
+        .metric("particle_density_kg_per_m3", slab.particle_density)
+        .metric("fill_settled", if slab.settled { 1.0 } else { 0.0 })
+        .metric("clumps", clumps as f64)
+        .metric("discharge_s", t_end);
+    for (mm, experiment, paper_dem) in [(80.0, 28.6, 30.8), (45.0, 7.0, 9.2)] {
+        if (opening * 1e3 - mm).abs() >= 0.5 || d.flow_rate.is_none() {
+            continue;
+        }
+        let src = |what: &str| format!("Coetzee & Els 2009, Table 2, {what}, w = {mm:.0} mm");
+        r.add_reference("flow_rate_kg_per_s", experiment, &src("experiment"))?;
+        r.add_reference("flow_rate_kg_per_s", paper_dem, &src("DEM (2D)"))?;
+    }
+    r.add_reference(
+        "bulk_density_kg_per_m3",
+        CORN_BULK_DENSITY,
+        "Coetzee & Els 2009, Table 1, measured bulk density",
+    )?;
+    Ok(r)
 }

@@ -180,3 +180,51 @@ fn static_silo_load_weighs_its_mass() {
         "load {load} kg vs mass {mass} kg"
     );
 }
+
+/// `--dim 3`: a tiny slab (60 mm wide, filled to 30 mm, 24 mm deep between its front and back glass,
+/// 30 mm slot, 0.15 s of discharge) runs and reports in 3D; its fill is brought to Table 1's 778 kg/m^3
+/// (measured bulk density = slab mass / (width x fill height x depth) is the reported one to 1e-9, and
+/// within 5 % of 778: one ratio step, and a few grains under a 60 mm wide top make a rough height), the reported fill
+/// mass is the slab's scaled to the 730 mm depth (1e-12 relative), grains leave through the slot and the
+/// mass is accounted for (in the slab + removed <= the fill, both scaled); checkpoints are refused (2).
+#[test]
+fn slab_3d_runs_and_its_mass_is_depth_times_density() {
+    let args = vec![
+        "--width-mm",
+        "60",
+        "--fill-height-mm",
+        "30",
+        "--opening-mm",
+        "30",
+        "--max-discharge-s",
+        "0.15",
+        "--dim",
+        "3",
+        "--slab-depth-mm",
+        "24",
+    ];
+    let cli = parse("slab", &args);
+    let r = Report::read(run(NAME, &cli.common, |exp| run_silo_2d(exp, &cli)).unwrap()).unwrap();
+    assert_eq!(r.dim, 3);
+    let slab = r.metric_number("slab_fill_mass_kg").unwrap();
+    let h = r.metric_number("fill_height_m").unwrap();
+    let rho = slab / (0.06 * h * 0.024);
+    assert!((rho - 778.0).abs() < 0.05 * 778.0, "{rho} kg/m^3");
+    assert!((rho - r.metric_number("bulk_density_kg_per_m3").unwrap()).abs() < 1e-9 * rho);
+    let fill = r.metric_number("fill_mass_kg").unwrap();
+    assert!(
+        (fill - slab * 0.73 / 0.024).abs() < 1e-12 * fill,
+        "{fill} {slab}"
+    );
+    let m = arr(&r, "mass_vs_time_kg");
+    let removed = arr(&r, "removed_mass_vs_time_kg");
+    assert!((m[0] - fill).abs() < 1e-9 * fill);
+    assert!(*m.last().unwrap() < 0.95 * fill, "{m:?}");
+    assert!(*removed.last().unwrap() > 0.0);
+    assert!(m.last().unwrap() + removed.last().unwrap() <= fill * (1.0 + 1e-12));
+    let mut ck = args.clone();
+    ck.extend(["--checkpoint-every", "0.1"]);
+    let cli = parse("slab-ckpt", &ck);
+    let e = run(NAME, &cli.common, |exp| run_silo_2d(exp, &cli)).unwrap_err();
+    assert_eq!(e.exit_code(), 2, "{e}");
+}
