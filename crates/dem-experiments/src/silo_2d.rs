@@ -95,8 +95,8 @@ pub struct SiloSpec {
 
 impl SiloSpec {
     /// The paper's silo (310 mm wide, fill 500 mm, depth 730 mm) with corn; fill damping 0.7 (PFC's
-    /// default, the paper's quasi-static value), discharge damping 0.1 (the silo value of
-    /// [`LocalDamping`]'s docs; our copy of the paper does not show it), packing fraction 0.82, loose
+    /// default, the paper's quasi-static value), discharge damping 0.1 (the paper's silo value, section
+    /// 2.3), sizing fraction 0.86, loose
     /// fraction 0.3, six layers, the fill brought to Table 1's bulk density 778 kg/m^3 (the particle
     /// density that gives it in our 2D packing, found as the paper found its 855 kg/m^3).
     pub fn paper(seed: u64) -> Self {

@@ -15,6 +15,14 @@
 //! layer goes there, joined on `id`); with `--sweep-openings`, `sweep.csv`, `sweep_mass_vs_time.png`,
 //! `beverloo.png` and one `mass_vs_time_wNN.csv` per opening.
 //!
+//! Choices (section 4 and what it leaves open): the fill is levelled at the fill height (the clumps above
+//! it removed) and brought to Table 1's bulk density 778 kg/m^3 by the paper's own density ratio step
+//! (section 3.2; our 2D clump packing is looser than PFC's, so 855 kg/m^3 gives about 680-710 kg/m^3);
+//! discharged clumps are removed 50 mm below the floor; the load method is smoothed by a centred moving
+//! average (`--load-window-s`, default 0.1 s), and both its raw and smoothed flow rates are reported;
+//! the discharge damping is the paper's 0.1 (section 2.3). `--dim 3` runs a 3D slab instead
+//! ([`crate::silo_slab`]).
+//!
 //! Checkpoints: `--checkpoint-every S` saves, every S s of discharge, the world and the program's state (the
 //! fill as measured, the series, pictures and VTK frames so far) through the harness
 //! ([`Experiment::save_checkpoint`]); `--resume FILE` rebuilds the empty silo, opens the gate, restores the
@@ -78,6 +86,9 @@ pub struct Silo2dCli {
     /// density (778 kg/m^3).
     #[arg(long)]
     pub no_density_step: bool,
+    /// Time step of the discharge, s [default: the stable estimate x the safety factor].
+    #[arg(long, value_name = "S", value_parser = parse_positive)]
+    pub dt_s: Option<f64>,
     /// `--dim 3`: depth of the slab between its front and back glass, mm [default: 24 quick (two grain
     /// lengths, to fit the quick budget), 120 standard and paper (ten grain lengths)].
     #[arg(long, value_name = "MM", value_parser = parse_positive)]
@@ -109,6 +120,11 @@ pub struct Discharge {
     pub flow_rate_load: Option<f64>,
     /// Flow rate by the raw load method (sampling-interval means) in the window, kg/s.
     pub flow_rate_load_raw: Option<f64>,
+    /// When the flow stopped (an arch over the opening, the mass method unchanged over the last second)
+    /// above the window's lower mass: (mass it stopped at, kg; mass-method slope from the window's upper
+    /// mass to where it stopped, kg/s, if it got below the upper mass).
+    #[serde(default)]
+    pub jam: Option<(f64, Option<f64>)>,
     /// Steps of the discharge.
     pub steps: u64,
     /// Time step, s.
@@ -128,6 +144,8 @@ pub struct Protocol {
     pub interval: f64,
     /// Width of the centred moving average of the load method, s.
     pub load_window: f64,
+    /// Time step of the discharge, s (`None`: the world's stable estimate x its safety factor).
+    pub dt: Option<f64>,
     /// Longest discharge, s.
     pub max_time: f64,
 }
@@ -143,6 +161,7 @@ impl Protocol {
             pictures,
             interval,
             load_window,
+            dt: None,
         }
     }
 }
@@ -172,20 +191,28 @@ pub fn discharge_from(
     let mut d = match resumed {
         Some(d) => d,
         None => {
+            // the static weight before the gate opens (after it, the next evaluation has no gate)
+            let load0 = silo_load_mass(&silo.world);
             open_gate(silo, opening)?;
             // fixed for the discharge: removing grains must not change it
-            let dt = silo.world.dt().run_failed("discharge time step")?;
+            let dt = match protocol.dt {
+                Some(dt) => dt,
+                None => silo.world.dt().run_failed("discharge time step")?,
+            };
             silo.world.set_dt(dt).run_failed("discharge time step")?;
+            // a --dt-s above the stable limit is refused here (exit 1, naming both)
+            silo.world.prepare().run_failed("discharge time step")?;
             let d = Discharge {
                 opening,
                 time: vec![0.0],
                 mass: vec![silo_mass(&silo.world)],
-                load: vec![silo_load_mass(&silo.world)],
+                load: vec![load0],
                 load_smoothed: Vec::new(),
                 removed: vec![0.0],
                 flow_rate: None,
                 flow_rate_load: None,
                 flow_rate_load_raw: None,
+                jam: None,
                 steps: 0,
                 dt,
                 start_time: silo.world.time(),
@@ -198,14 +225,17 @@ pub fn discharge_from(
     let t0 = d.start_time;
     let last_picture = protocol.pictures.last().copied().unwrap_or(0.0);
     let fill_mass = silo.mass;
-    let done = |t: f64, m: f64| {
+    // stop when past the window and the last picture, nearly empty, out of time, or jammed
+    let done = |d: &Discharge| {
+        let (t, m) = (d.time[d.time.len() - 1], d.mass[d.mass.len() - 1]);
         (m <= protocol.window.1 && t >= last_picture)
             || m < 0.02 * fill_mass
             || t >= protocol.max_time
+            || jam(&d.time, &d.mass, protocol.window.0, protocol.window.1).is_some()
     };
     // a resumed series ends with a sample the stop test has not seen yet (the first one, at t = 0, is not
     // tested)
-    if d.time.len() > 1 && done(d.time[d.time.len() - 1], d.mass[d.mass.len() - 1]) {
+    if d.time.len() > 1 && done(&d) {
         return Ok(finish_discharge(d, protocol));
     }
     loop {
@@ -225,11 +255,29 @@ pub fn discharge_from(
         d.load.push(load / per as f64);
         d.removed.push(removed);
         each_sample(silo, t, &d)?;
-        if done(t, m) {
+        if done(&d) {
             break;
         }
     }
     Ok(finish_discharge(d, protocol))
+}
+
+/// A jam of a finished series (see [`Discharge::jam`]): the mass method has not changed over the last
+/// second and is above `lo`.
+fn jam(time: &[f64], mass: &[f64], hi: f64, lo: f64) -> Option<(f64, Option<f64>)> {
+    let (&t_end, &m_end) = (time.last()?, mass.last()?);
+    if m_end <= lo {
+        return None;
+    }
+    let k = time.iter().position(|&t| t >= t_end - 1.0)?;
+    if t_end - time[k] < 0.99 || mass[k..].iter().any(|&m| m != m_end) {
+        return None;
+    }
+    let stop = mass.iter().position(|&m| m == m_end)?;
+    Some((
+        m_end,
+        window_flow_rate(&time[..=stop], &mass[..=stop], hi, m_end),
+    ))
 }
 
 /// The flow rates of a finished series.
@@ -240,6 +288,7 @@ fn finish_discharge(mut d: Discharge, protocol: &Protocol) -> Discharge {
     d.flow_rate = window_flow_rate(&d.time, &d.mass, hi, lo);
     d.flow_rate_load = window_flow_rate(&d.time, &d.load_smoothed, hi, lo);
     d.flow_rate_load_raw = window_flow_rate(&d.time, &d.load, hi, lo);
+    d.jam = jam(&d.time, &d.mass, hi, lo);
     d
 }
 
@@ -406,12 +455,13 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
             )));
         }
     }
-    let protocol = Protocol::scaled(
+    let mut protocol = Protocol::scaled(
         spec.width * spec.fill_height,
         cli.sample_interval_s,
         cli.load_window_s,
         cli.max_discharge_s,
     );
+    protocol.dt = cli.dt_s;
     let mut runs = Vec::new();
     let mut first_fill = None;
     let mut in_flight = 0.0;
@@ -678,7 +728,11 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         .parameter("shear_stiffness_n_per_m", spec.material.shear_stiffness)
         .parameter("friction", spec.material.friction)
         .parameter("glass_friction", spec.material.glass_friction)
-        .parameter("walls", "rigid glass: contact stiffness = the particle's")
+        .parameter(
+            "walls",
+            "rigid glass of the particle's stiffness: every contact (grain-grain and grain-wall) \
+             has k/2 (PFC: particle stiffnesses in series)",
+        )
         .parameter("dashpot", "none (local damping only, as the paper)")
         .parameter("fill_damping", spec.fill_damping)
         .parameter("discharge_damping", spec.discharge_damping)
@@ -718,6 +772,9 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         .metric_array("load_mass_smoothed_vs_time_kg", &main.load_smoothed)
         .metric_array("removed_mass_vs_time_kg", &main.removed)
         .metric("in_flight_mass_end_kg", in_flight)
+        .metric("jammed", if main.jam.is_some() { 1.0 } else { 0.0 })
+        .metric_opt("jammed_at_kg", main.jam.map(|j| j.0))
+        .metric_opt("flow_rate_before_jam_kg_per_s", main.jam.and_then(|j| j.1))
         .metric("particle_density_kg_per_m3", particle_density)
         .metric(
             "bulk_density_before_density_step_kg_per_m3",
@@ -1000,4 +1057,25 @@ fn run_slab(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         "Coetzee & Els 2009, Table 1, measured bulk density",
     )?;
     Ok(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::jam;
+
+    /// A discharge at 10 kg/s from 80 kg that stops at 45 kg (above the 40 kg end of the window) and
+    /// stays there 1.5 s is a jam at 45 kg with the slope from 60 kg to the stop, 10 kg/s (1e-9); the
+    /// same series still falling at its end, or stopping below 40 kg, is not.
+    #[test]
+    fn a_stopped_flow_above_the_window_is_a_jam() {
+        let t: Vec<f64> = (0..500).map(|i| i as f64 * 0.01).collect();
+        let m: Vec<f64> = t.iter().map(|&t| (80.0 - 10.0 * t).max(45.0)).collect();
+        let (at, q) = jam(&t, &m, 60.0, 40.0).unwrap();
+        assert_eq!(at, 45.0);
+        assert!((q.unwrap() - 10.0).abs() < 1e-9, "{q:?}");
+        let falling: Vec<f64> = t.iter().map(|&t| 80.0 - 5.0 * t).collect();
+        assert_eq!(jam(&t, &falling, 60.0, 40.0), None);
+        let empty: Vec<f64> = t.iter().map(|&t| (80.0 - 10.0 * t).max(30.0)).collect();
+        assert_eq!(jam(&t, &empty, 60.0, 40.0), None);
+    }
 }
