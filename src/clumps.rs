@@ -222,8 +222,8 @@ impl<D: Dim> ClumpSet<D> {
             let w = body.omega();
             body.mass *= factor;
             body.inv_mass /= factor;
-            body.principal_inertia = body.principal_inertia * factor;
-            body.inv_principal_inertia = body.inv_principal_inertia * (1.0 / factor);
+            body.principal_inertia *= factor;
+            body.inv_principal_inertia *= 1.0 / factor;
             body.set_omega(w);
             self.contact_mass[b] *= factor;
         }
