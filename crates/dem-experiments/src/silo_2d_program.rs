@@ -849,9 +849,22 @@ fn sweep_outputs(
         plot = plot.series_xy(format!("w = {:.0} mm", d.opening * 1e3), &d.time, &d.mass);
     }
     exp.write_plot("sweep_mass_vs_time.png", &plot)?;
-    r.metric_array("sweep_openings_m", &w)
-        .metric_array("sweep_flow_rate_kg_per_s", &q);
+    // the openings whose series passed the window (a jammed or too short one has no rate: listed apart,
+    // the report holds finite numbers only)
     let ok: Vec<usize> = (0..w.len()).filter(|&i| q[i].is_finite()).collect();
+    let none: Vec<f64> = (0..w.len())
+        .filter(|&i| !q[i].is_finite())
+        .map(|i| w[i])
+        .collect();
+    r.metric_array(
+        "sweep_openings_m",
+        &ok.iter().map(|&i| w[i]).collect::<Vec<_>>(),
+    )
+    .metric_array(
+        "sweep_flow_rate_kg_per_s",
+        &ok.iter().map(|&i| q[i]).collect::<Vec<_>>(),
+    )
+    .metric_array("sweep_openings_without_rate_m", &none);
     if ok.len() < 2 {
         r.metric_null("beverloo_c").metric_null("beverloo_k");
         return Ok(());
