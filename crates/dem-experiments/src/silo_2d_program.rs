@@ -15,6 +15,14 @@
 //! layer goes there, joined on `id`); with `--sweep-openings`, `sweep.csv`, `sweep_mass_vs_time.png`,
 //! `beverloo.png` and one `mass_vs_time_wNN.csv` per opening.
 //!
+//! Choices (section 4 and what it leaves open): the fill is levelled at the fill height (the clumps above
+//! it removed) and brought to Table 1's bulk density 778 kg/m^3 by the paper's own density ratio step
+//! (section 3.2; our 2D clump packing is looser than PFC's, so 855 kg/m^3 gives about 680-710 kg/m^3);
+//! discharged clumps are removed 50 mm below the floor; the load method is smoothed by a centred moving
+//! average (`--load-window-s`, default 0.1 s), and both its raw and smoothed flow rates are reported;
+//! the discharge damping is the paper's 0.1 (section 2.3). `--dim 3` runs a 3D slab instead
+//! ([`crate::silo_slab`]).
+//!
 //! Checkpoints: `--checkpoint-every S` saves, every S s of discharge, the world and the program's state (the
 //! fill as measured, the series, pictures and VTK frames so far) through the harness
 //! ([`Experiment::save_checkpoint`]); `--resume FILE` rebuilds the empty silo, opens the gate, restores the
@@ -27,8 +35,9 @@ use crate::output::{CirclePanel, CirclePlot, LinePlot, VtkSeries};
 use crate::report::Report;
 use crate::silo_2d::{
     empty_silo, fill_silo_by_rain, open_gate, silo_load_mass, silo_mass, FilledSilo, SiloSpec,
+    CORN_BULK_DENSITY, REMOVE_BELOW,
 };
-use crate::silo_flow::{beverloo_2d, fit_beverloo_2d, window_flow_rate};
+use crate::silo_flow::{beverloo_2d, centred_moving_average, fit_beverloo_2d, window_flow_rate};
 use crate::validate::{parse_positive, positive};
 use dem::dem_clump::builtin::CORN_WIDTH;
 
@@ -70,6 +79,20 @@ pub struct Silo2dCli {
     /// Sampling interval of the mass series, s (the load is averaged over it).
     #[arg(long, value_name = "S", default_value_t = 0.01, value_parser = parse_positive)]
     pub sample_interval_s: f64,
+    /// Width of the centred moving average of the load method, s (the load cell's smoothing).
+    #[arg(long, value_name = "S", default_value_t = 0.1, value_parser = parse_positive)]
+    pub load_window_s: f64,
+    /// Keep Table 1's particle density (855 kg/m^3) instead of the fill's density step to its bulk
+    /// density (778 kg/m^3).
+    #[arg(long)]
+    pub no_density_step: bool,
+    /// Time step of the discharge, s [default: the stable estimate x the safety factor].
+    #[arg(long, value_name = "S", value_parser = parse_positive)]
+    pub dt_s: Option<f64>,
+    /// `--dim 3`: depth of the slab between its front and back glass, mm [default: 24 quick (two grain
+    /// lengths, to fit the quick budget), 120 standard and paper (ten grain lengths)].
+    #[arg(long, value_name = "MM", value_parser = parse_positive)]
+    pub slab_depth_mm: Option<f64>,
     /// PFC local damping during the discharge, 0 <= alpha < 1.
     #[arg(long, value_name = "ALPHA", default_value_t = 0.1)]
     pub discharge_damping: f64,
@@ -86,10 +109,22 @@ pub struct Discharge {
     pub mass: Vec<f64>,
     /// Load method (averaged over each sampling interval), kg.
     pub load: Vec<f64>,
+    /// Load method smoothed by the centred moving average of `Protocol::load_window`, kg (filled at the
+    /// end).
+    pub load_smoothed: Vec<f64>,
+    /// Mass removed from the world below the opening so far, kg, per sample.
+    pub removed: Vec<f64>,
     /// Flow rate by the mass method in the window, kg/s.
     pub flow_rate: Option<f64>,
-    /// Flow rate by the load method in the window, kg/s.
+    /// Flow rate by the smoothed load method in the window, kg/s.
     pub flow_rate_load: Option<f64>,
+    /// Flow rate by the raw load method (sampling-interval means) in the window, kg/s.
+    pub flow_rate_load_raw: Option<f64>,
+    /// When the flow stopped (an arch over the opening, the mass method unchanged over the last second)
+    /// above the window's lower mass: (mass it stopped at, kg; mass-method slope from the window's upper
+    /// mass to where it stopped, kg/s, if it got below the upper mass).
+    #[serde(default)]
+    pub jam: Option<(f64, Option<f64>)>,
     /// Steps of the discharge.
     pub steps: u64,
     /// Time step, s.
@@ -107,13 +142,17 @@ pub struct Protocol {
     pub pictures: Vec<f64>,
     /// Sampling interval, s.
     pub interval: f64,
+    /// Width of the centred moving average of the load method, s.
+    pub load_window: f64,
+    /// Time step of the discharge, s (`None`: the world's stable estimate x its safety factor).
+    pub dt: Option<f64>,
     /// Longest discharge, s.
     pub max_time: f64,
 }
 
 impl Protocol {
     /// The paper's protocol scaled by the fill area `area` (m^2) over the paper's 0.31 x 0.5 m^2.
-    pub fn scaled(area: f64, interval: f64, max_time: Option<f64>) -> Self {
+    pub fn scaled(area: f64, interval: f64, load_window: f64, max_time: Option<f64>) -> Self {
         let s = area / PAPER_AREA;
         let pictures: Vec<f64> = [1.0, 3.0, 5.0, 7.0].iter().map(|t| t * s).collect();
         Self {
@@ -121,6 +160,8 @@ impl Protocol {
             max_time: max_time.unwrap_or(12.0 * s),
             pictures,
             interval,
+            load_window,
+            dt: None,
         }
     }
 }
@@ -150,15 +191,28 @@ pub fn discharge_from(
     let mut d = match resumed {
         Some(d) => d,
         None => {
+            // the static weight before the gate opens (after it, the next evaluation has no gate)
+            let load0 = silo_load_mass(&silo.world);
             open_gate(silo, opening)?;
-            let dt = silo.world.dt().run_failed("discharge time step")?;
+            // fixed for the discharge: removing grains must not change it
+            let dt = match protocol.dt {
+                Some(dt) => dt,
+                None => silo.world.dt().run_failed("discharge time step")?,
+            };
+            silo.world.set_dt(dt).run_failed("discharge time step")?;
+            // a --dt-s above the stable limit is refused here (exit 1, naming both)
+            silo.world.prepare().run_failed("discharge time step")?;
             let d = Discharge {
                 opening,
                 time: vec![0.0],
                 mass: vec![silo_mass(&silo.world)],
-                load: vec![silo_load_mass(&silo.world)],
+                load: vec![load0],
+                load_smoothed: Vec::new(),
+                removed: vec![0.0],
                 flow_rate: None,
                 flow_rate_load: None,
+                flow_rate_load_raw: None,
+                jam: None,
                 steps: 0,
                 dt,
                 start_time: silo.world.time(),
@@ -171,14 +225,17 @@ pub fn discharge_from(
     let t0 = d.start_time;
     let last_picture = protocol.pictures.last().copied().unwrap_or(0.0);
     let fill_mass = silo.mass;
-    let done = |t: f64, m: f64| {
+    // stop when past the window and the last picture, nearly empty, out of time, or jammed
+    let done = |d: &Discharge| {
+        let (t, m) = (d.time[d.time.len() - 1], d.mass[d.mass.len() - 1]);
         (m <= protocol.window.1 && t >= last_picture)
             || m < 0.02 * fill_mass
             || t >= protocol.max_time
+            || jam(&d.time, &d.mass, protocol.window.0, protocol.window.1).is_some()
     };
     // a resumed series ends with a sample the stop test has not seen yet (the first one, at t = 0, is not
     // tested)
-    if d.time.len() > 1 && done(d.time[d.time.len() - 1], d.mass[d.mass.len() - 1]) {
+    if d.time.len() > 1 && done(&d) {
         return Ok(finish_discharge(d, protocol));
     }
     loop {
@@ -190,22 +247,48 @@ pub fn discharge_from(
         d.steps += per;
         let t = silo.world.time() - t0;
         let m = silo_mass(&silo.world);
+        // the discharged grains leave the world
+        let out = silo.world.remove_where(|x| x.y < -REMOVE_BELOW);
+        let removed = d.removed.last().copied().unwrap_or(0.0) + out.mass;
         d.time.push(t);
         d.mass.push(m);
         d.load.push(load / per as f64);
+        d.removed.push(removed);
         each_sample(silo, t, &d)?;
-        if done(t, m) {
+        if done(&d) {
             break;
         }
     }
     Ok(finish_discharge(d, protocol))
 }
 
+/// A jam of a finished series (see [`Discharge::jam`]): the mass method has not changed over the last
+/// second and is above `lo`.
+fn jam(time: &[f64], mass: &[f64], hi: f64, lo: f64) -> Option<(f64, Option<f64>)> {
+    let (&t_end, &m_end) = (time.last()?, mass.last()?);
+    if m_end <= lo {
+        return None;
+    }
+    let k = time.iter().position(|&t| t >= t_end - 1.0)?;
+    if t_end - time[k] < 0.99 || mass[k..].iter().any(|&m| m != m_end) {
+        return None;
+    }
+    let stop = mass.iter().position(|&m| m == m_end)?;
+    Some((
+        m_end,
+        window_flow_rate(&time[..=stop], &mass[..=stop], hi, m_end),
+    ))
+}
+
 /// The flow rates of a finished series.
 fn finish_discharge(mut d: Discharge, protocol: &Protocol) -> Discharge {
     let (hi, lo) = protocol.window;
+    let half = (0.5 * protocol.load_window / protocol.interval).round() as usize;
+    d.load_smoothed = centred_moving_average(&d.load, half);
     d.flow_rate = window_flow_rate(&d.time, &d.mass, hi, lo);
-    d.flow_rate_load = window_flow_rate(&d.time, &d.load, hi, lo);
+    d.flow_rate_load = window_flow_rate(&d.time, &d.load_smoothed, hi, lo);
+    d.flow_rate_load_raw = window_flow_rate(&d.time, &d.load, hi, lo);
+    d.jam = jam(&d.time, &d.mass, hi, lo);
     d
 }
 
@@ -216,8 +299,8 @@ fn layer_panel(silo: &FilledSilo, t: f64) -> CirclePanel {
         .filter(|&i| p.position[i].y > -0.05 && p.position[i].x.abs() < half + 0.02)
         .map(|i| {
             let layer = silo
-                .clump_layer
-                .get(p.body[i] as usize)
+                .layer_by_id
+                .get(p.id[i].0 as usize)
                 .copied()
                 .unwrap_or(0);
             (p.position[i].x, p.position[i].y, p.radius[i], layer % 2)
@@ -247,6 +330,9 @@ fn spec_for(exp: &Experiment, cli: &Silo2dCli) -> Result<SiloSpec> {
         ));
     }
     spec.discharge_damping = cli.discharge_damping;
+    if cli.no_density_step {
+        spec.bulk_density_target = None;
+    }
     Ok(spec)
 }
 
@@ -271,10 +357,22 @@ fn parse_openings(s: &str) -> Result<Vec<f64>> {
 }
 
 fn write_series(exp: &mut Experiment, file: &str, d: &Discharge) -> Result<()> {
+    // the smoothed series exists once the discharge is finished (not in a failed run's CSV)
+    let smoothed = if d.load_smoothed.len() == d.time.len() {
+        d.load_smoothed.clone()
+    } else {
+        vec![f64::NAN; d.time.len()]
+    };
     exp.write_csv_columns(
         file,
-        &["time_s", "mass_kg", "load_mass_kg"],
-        &[&d.time, &d.mass, &d.load],
+        &[
+            "time_s",
+            "mass_kg",
+            "load_mass_kg",
+            "load_mass_smoothed_kg",
+            "removed_kg",
+        ],
+        &[&d.time, &d.mass, &d.load, &smoothed, &d.removed],
     )?;
     Ok(())
 }
@@ -282,7 +380,12 @@ fn write_series(exp: &mut Experiment, file: &str, d: &Discharge) -> Result<()> {
 /// The fill as measured, for a resumed run (see [`FilledSilo`]).
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 struct FillSummary {
-    clump_layer: Vec<usize>,
+    /// Clumps and particles after the fill.
+    clumps: usize,
+    particles: usize,
+    layer_by_id: Vec<usize>,
+    particle_density: f64,
+    bulk_density_first: f64,
     mass: f64,
     height: f64,
     bulk_density: f64,
@@ -310,7 +413,9 @@ struct SiloState {
 
 /// Runs the program: the body of `main`.
 pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
-    exp.common().dim_among(2, &[2])?;
+    if exp.common().dim_among(2, &[2, 3])? == 3 {
+        return run_slab(exp, cli);
+    }
     if cli.sweep_openings {
         for (flag, given) in [
             (
@@ -350,13 +455,16 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
             )));
         }
     }
-    let protocol = Protocol::scaled(
+    let mut protocol = Protocol::scaled(
         spec.width * spec.fill_height,
         cli.sample_interval_s,
+        cli.load_window_s,
         cli.max_discharge_s,
     );
+    protocol.dt = cli.dt_s;
     let mut runs = Vec::new();
     let mut first_fill = None;
+    let mut in_flight = 0.0;
     for (k, &w) in openings.iter().enumerate() {
         let progress = exp.progress(1, &format!("filling (opening {:.0} mm)", w * 1e3));
         let main_run = k == 0;
@@ -368,7 +476,9 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
                 let mut silo = FilledSilo {
                     world,
                     spec: spec.clone(),
-                    clump_layer: f.clump_layer.clone(),
+                    layer_by_id: f.layer_by_id.clone(),
+                    particle_density: f.particle_density,
+                    bulk_density_first: f.bulk_density_first,
                     mass: f.mass,
                     height: f.height,
                     bulk_density: f.bulk_density,
@@ -402,7 +512,7 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
                 let layers: Vec<Vec<f64>> = if main_run {
                     (0..p.len())
                         .map(|i| {
-                            let layer = silo.clump_layer[p.body[i] as usize];
+                            let layer = silo.layer_by_id[p.id[i].0 as usize];
                             vec![
                                 p.id[i].0 as f64,
                                 p.body[i] as f64,
@@ -417,7 +527,11 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
                 };
                 let st = SiloState {
                     fill: FillSummary {
-                        clump_layer: silo.clump_layer.clone(),
+                        clumps: silo.world.clumps().len(),
+                        particles: silo.world.particles.len(),
+                        layer_by_id: silo.layer_by_id.clone(),
+                        particle_density: silo.particle_density,
+                        bulk_density_first: silo.bulk_density_first,
                         mass: silo.mass,
                         height: silo.height,
                         bulk_density: silo.bulk_density,
@@ -443,6 +557,7 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
                 &st.layers,
             )?;
         }
+        let fill_counts = (st.fill.clumps, st.fill.particles);
         let total = (protocol.max_time / protocol.interval).ceil() as u64;
         let progress = exp.progress(total, &format!("discharge, opening {:.0} mm", w * 1e3));
         let mut vtk = if main_run {
@@ -534,19 +649,39 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         }
         if first_fill.is_none() {
             first_fill = Some((
+                silo.particle_density,
+                silo.bulk_density_first,
                 silo.mass,
                 silo.height,
                 silo.bulk_density,
                 silo.fill_time,
                 silo.settled,
-                silo.world.clumps().len(),
-                silo.world.particles.len(),
+                fill_counts.0,
+                fill_counts.1,
             ));
+            // still in the world but below the floor (falling, not yet removed), at the end
+            in_flight = silo
+                .world
+                .clumps()
+                .bodies()
+                .iter()
+                .filter(|b| b.position.y <= 0.0)
+                .map(|b| b.mass)
+                .sum::<f64>();
         }
         runs.push(d);
     }
-    let (fill_mass, fill_height, bulk_density, fill_time, settled, clumps, particles) =
-        first_fill.expect("at least one opening");
+    let (
+        particle_density,
+        bulk_density_first,
+        fill_mass,
+        fill_height,
+        bulk_density,
+        fill_time,
+        settled,
+        clumps,
+        particles,
+    ) = first_fill.expect("at least one opening");
     let main = &runs[0];
 
     // Figures 10 and 11
@@ -559,6 +694,11 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
     )
     .series_xy("mass method", &main.time, &main.mass)
     .series_xy("load method", &main.time, &main.load)
+    .series_xy(
+        format!("load method, {:.2} s average", protocol.load_window),
+        &main.time,
+        &main.load_smoothed,
+    )
     .series_xy("window", &[0.0, t_end], &[hi, hi])
     .series_xy(" ", &[0.0, t_end], &[lo, lo]);
     if let Some(q) = main.flow_rate {
@@ -579,22 +719,33 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         .parameter("width_m", spec.width)
         .parameter("fill_height_target_m", spec.fill_height)
         .parameter("depth_m", spec.depth)
-        .parameter("particle_density_kg_per_m3", spec.material.particle_density)
+        .parameter(
+            "particle_density_table1_kg_per_m3",
+            spec.material.particle_density,
+        )
+
         .parameter("normal_stiffness_n_per_m", spec.material.normal_stiffness)
         .parameter("shear_stiffness_n_per_m", spec.material.shear_stiffness)
         .parameter("friction", spec.material.friction)
         .parameter("glass_friction", spec.material.glass_friction)
-        .parameter("walls", "rigid glass: contact stiffness = the particle's")
+        .parameter(
+            "walls",
+            "rigid glass of the particle's stiffness: every contact (grain-grain and grain-wall) \
+             has k/2 (PFC: particle stiffnesses in series)",
+        )
         .parameter("dashpot", "none (local damping only, as the paper)")
         .parameter("fill_damping", spec.fill_damping)
         .parameter("discharge_damping", spec.discharge_damping)
-        .parameter("packing_fraction_assumed", spec.packing_fraction)
+        .parameter("sizing_solid_fraction", spec.packing_fraction)
         .parameter("loose_fraction", spec.loose_fraction)
         .parameter("layers", spec.layers as u64)
         .parameter(
             "fill",
-            "rained over the whole width from a loose sample above the silo, not levelled",
+            "rained over the whole width from a loose sample above the silo, levelled at the fill height \
+             (clumps above it removed), then the density step to the target bulk density",
         )
+        .parameter("remove_below_floor_m", REMOVE_BELOW)
+        .parameter("load_window_s", protocol.load_window)
         .parameter("window_high_kg", hi)
         .parameter("window_low_kg", lo)
         .parameter("window_scale", spec.width * spec.fill_height / PAPER_AREA)
@@ -603,10 +754,32 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         .parameter("max_discharge_s", protocol.max_time)
         .parameter("catch_floor_depth_m", spec.catch_depth())
         .parameter("sweep_openings", cli.sweep_openings);
+    match spec.bulk_density_target {
+        Some(v) => r.parameter("bulk_density_target_kg_per_m3", v),
+        None => r.parameter(
+            "bulk_density_target_kg_per_m3",
+            "none: Table 1's particle density",
+        ),
+    };
     r.metric_opt("flow_rate_kg_per_s", main.flow_rate)
         .metric_opt("flow_rate_load_method_kg_per_s", main.flow_rate_load)
         .metric_array("mass_vs_time_kg", &main.mass)
+        .metric_opt(
+            "flow_rate_load_method_raw_kg_per_s",
+            main.flow_rate_load_raw,
+        )
         .metric_array("load_mass_vs_time_kg", &main.load)
+        .metric_array("load_mass_smoothed_vs_time_kg", &main.load_smoothed)
+        .metric_array("removed_mass_vs_time_kg", &main.removed)
+        .metric("in_flight_mass_end_kg", in_flight)
+        .metric("jammed", if main.jam.is_some() { 1.0 } else { 0.0 })
+        .metric_opt("jammed_at_kg", main.jam.map(|j| j.0))
+        .metric_opt("flow_rate_before_jam_kg_per_s", main.jam.and_then(|j| j.1))
+        .metric("particle_density_kg_per_m3", particle_density)
+        .metric(
+            "bulk_density_before_density_step_kg_per_m3",
+            bulk_density_first,
+        )
         .metric_array("time_s", &main.time)
         .metric("fill_mass_kg", fill_mass)
         .metric("fill_height_m", fill_height)
@@ -676,9 +849,22 @@ fn sweep_outputs(
         plot = plot.series_xy(format!("w = {:.0} mm", d.opening * 1e3), &d.time, &d.mass);
     }
     exp.write_plot("sweep_mass_vs_time.png", &plot)?;
-    r.metric_array("sweep_openings_m", &w)
-        .metric_array("sweep_flow_rate_kg_per_s", &q);
+    // the openings whose series passed the window (a jammed or too short one has no rate: listed apart,
+    // the report holds finite numbers only)
     let ok: Vec<usize> = (0..w.len()).filter(|&i| q[i].is_finite()).collect();
+    let none: Vec<f64> = (0..w.len())
+        .filter(|&i| !q[i].is_finite())
+        .map(|i| w[i])
+        .collect();
+    r.metric_array(
+        "sweep_openings_m",
+        &ok.iter().map(|&i| w[i]).collect::<Vec<_>>(),
+    )
+    .metric_array(
+        "sweep_flow_rate_kg_per_s",
+        &ok.iter().map(|&i| q[i]).collect::<Vec<_>>(),
+    )
+    .metric_array("sweep_openings_without_rate_m", &none);
     if ok.len() < 2 {
         r.metric_null("beverloo_c").metric_null("beverloo_k");
         return Ok(());
@@ -713,4 +899,196 @@ fn sweep_outputs(
         .series_xy("experiment (Table 2)", &[45.0, 80.0], &[7.0, 28.6]),
     )?;
     Ok(())
+}
+
+/// `--dim 3`: the slab of [`crate::silo_slab`], one opening, scaled to the 730 mm depth.
+fn run_slab(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
+    use crate::silo_slab::{discharge_slab, fill_slab, SlabSpec, PAPER_DEPTH};
+    for (flag, given) in [
+        (
+            "--checkpoint-every",
+            exp.common().checkpoint_every.is_some(),
+        ),
+        ("--resume", exp.common().resume.is_some()),
+        ("--sweep-openings", cli.sweep_openings),
+    ] {
+        if given {
+            return Err(ExperimentError::bad_flag(
+                flag,
+                "given",
+                "not with --dim 3 (the slab runs one opening, without checkpoints)",
+            ));
+        }
+    }
+    let s2 = spec_for(exp, cli)?;
+    let depth = cli
+        .slab_depth_mm
+        .map(|d| d * 1e-3)
+        .unwrap_or_else(|| exp.fidelity().choose(0.024, 0.12, 0.12));
+    let mut spec = SlabSpec::new(s2.fill_height, depth, exp.seed());
+    spec.width = s2.width;
+    spec.discharge_damping = s2.discharge_damping;
+    spec.bulk_density_target = s2.bulk_density_target;
+    let opening = cli.opening_mm * 1e-3;
+    if opening >= spec.width {
+        return Err(ExperimentError::impossible(format!(
+            "opening {} mm is not smaller than the silo width {} mm",
+            opening * 1e3,
+            spec.width * 1e3
+        )));
+    }
+    let protocol = Protocol::scaled(
+        spec.width * spec.fill_height,
+        cli.sample_interval_s,
+        cli.load_window_s,
+        cli.max_discharge_s,
+    );
+    let progress = exp.progress(1, "filling the slab");
+    let mut slab = fill_slab(&spec)?;
+    progress.finish();
+    let particles = slab.world.particles.len();
+    let (fill_mass, clumps) = (slab.mass, slab.clumps);
+    let total = (protocol.max_time / protocol.interval).ceil() as u64;
+    let progress = exp.progress(
+        total,
+        &format!("slab discharge, opening {:.0} mm", opening * 1e3),
+    );
+    let mut k = 0;
+    let d = discharge_slab(
+        &mut slab,
+        opening,
+        protocol.window,
+        protocol.interval,
+        protocol.load_window,
+        protocol.max_time,
+        |_| {
+            k += 1;
+            progress.set_position(k);
+        },
+    )?;
+    progress.finish();
+    exp.write_csv_columns(
+        "mass_vs_time.csv",
+        &[
+            "time_s",
+            "mass_kg",
+            "load_mass_kg",
+            "load_mass_smoothed_kg",
+            "removed_kg",
+        ],
+        &[&d.time, &d.mass, &d.load, &d.load_smoothed, &d.removed],
+    )?;
+    let (hi, lo) = protocol.window;
+    let t_end = *d.time.last().unwrap_or(&0.0);
+    let plot = LinePlot::new(
+        format!(
+            "3D slab {:.0} mm deep, opening {:.0} mm (scaled to 730 mm)",
+            depth * 1e3,
+            opening * 1e3
+        ),
+        "time (s)",
+        "mass (kg)",
+    )
+    .series_xy("mass method", &d.time, &d.mass)
+    .series_xy("load method", &d.time, &d.load)
+    .series_xy("load method, averaged", &d.time, &d.load_smoothed)
+    .series_xy("window", &[0.0, t_end], &[hi, hi])
+    .series_xy(" ", &[0.0, t_end], &[lo, lo]);
+    exp.write_plot("mass_vs_time.png", &plot)?;
+    let scale = PAPER_DEPTH / depth;
+    let (kn, ks) = spec.stiffness();
+    let mut r = exp.report(3);
+    r.particles(particles).stepping(d.steps, d.dt);
+    r.parameter("opening_m", opening)
+        .parameter("width_m", spec.width)
+        .parameter("fill_height_target_m", spec.fill_height)
+        .parameter("slab_depth_m", depth)
+        .parameter("depth_scaled_to_m", PAPER_DEPTH)
+        .parameter(
+            "grain",
+            "two overlapping spheres of the 2D corn discs' radii and centre distance",
+        )
+        .parameter("normal_stiffness_n_per_m", kn)
+        .parameter("shear_stiffness_n_per_m", ks)
+        .parameter(
+            "stiffness_rule",
+            "2D particle stiffness x 2 r / 0.73 m (same overlap at the same pressure), r = 4 mm",
+        )
+        .parameter("friction", spec.material.friction)
+        .parameter("glass_friction", spec.material.glass_friction)
+        .parameter(
+            "walls",
+            "glass planes left, right, front, back; floor two mesh rectangles",
+        )
+        .parameter("fill_damping", spec.fill_damping)
+        .parameter("discharge_damping", spec.discharge_damping)
+        .parameter("sizing_solid_fraction", spec.sizing_fraction)
+        .parameter("loose_fraction", spec.loose_fraction)
+        .parameter("window_high_kg", hi)
+        .parameter("window_low_kg", lo)
+        .parameter("sample_interval_s", protocol.interval)
+        .parameter("load_window_s", protocol.load_window)
+        .parameter("max_discharge_s", protocol.max_time)
+        .parameter("remove_below_floor_m", REMOVE_BELOW);
+    match spec.bulk_density_target {
+        Some(v) => r.parameter("bulk_density_target_kg_per_m3", v),
+        None => r.parameter(
+            "bulk_density_target_kg_per_m3",
+            "none: Table 1's particle density",
+        ),
+    };
+    r.metric_opt("flow_rate_kg_per_s", d.flow_rate)
+        .metric_opt("flow_rate_load_method_kg_per_s", d.flow_rate_load)
+        .metric_array("mass_vs_time_kg", &d.mass)
+        .metric_array("load_mass_vs_time_kg", &d.load)
+        .metric_array("load_mass_smoothed_vs_time_kg", &d.load_smoothed)
+        .metric_array("removed_mass_vs_time_kg", &d.removed)
+        .metric_array("time_s", &d.time)
+        .metric("fill_mass_kg", fill_mass * scale)
+        .metric("slab_fill_mass_kg", fill_mass)
+        .metric("fill_height_m", slab.height)
+        .metric("bulk_density_kg_per_m3", slab.bulk_density)
+        .metric(
+            "bulk_density_before_density_step_kg_per_m3",
+            slab.bulk_density_first,
+        )
+        .metric("particle_density_kg_per_m3", slab.particle_density)
+        .metric("fill_settled", if slab.settled { 1.0 } else { 0.0 })
+        .metric("clumps", clumps as f64)
+        .metric("discharge_s", t_end);
+    for (mm, experiment, paper_dem) in [(80.0, 28.6, 30.8), (45.0, 7.0, 9.2)] {
+        if (opening * 1e3 - mm).abs() >= 0.5 || d.flow_rate.is_none() {
+            continue;
+        }
+        let src = |what: &str| format!("Coetzee & Els 2009, Table 2, {what}, w = {mm:.0} mm");
+        r.add_reference("flow_rate_kg_per_s", experiment, &src("experiment"))?;
+        r.add_reference("flow_rate_kg_per_s", paper_dem, &src("DEM (2D)"))?;
+    }
+    r.add_reference(
+        "bulk_density_kg_per_m3",
+        CORN_BULK_DENSITY,
+        "Coetzee & Els 2009, Table 1, measured bulk density",
+    )?;
+    Ok(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::jam;
+
+    /// A discharge at 10 kg/s from 80 kg that stops at 45 kg (above the 40 kg end of the window) and
+    /// stays there 1.5 s is a jam at 45 kg with the slope from 60 kg to the stop, 10 kg/s (1e-9); the
+    /// same series still falling at its end, or stopping below 40 kg, is not.
+    #[test]
+    fn a_stopped_flow_above_the_window_is_a_jam() {
+        let t: Vec<f64> = (0..500).map(|i| i as f64 * 0.01).collect();
+        let m: Vec<f64> = t.iter().map(|&t| (80.0 - 10.0 * t).max(45.0)).collect();
+        let (at, q) = jam(&t, &m, 60.0, 40.0).unwrap();
+        assert_eq!(at, 45.0);
+        assert!((q.unwrap() - 10.0).abs() < 1e-9, "{q:?}");
+        let falling: Vec<f64> = t.iter().map(|&t| 80.0 - 5.0 * t).collect();
+        assert_eq!(jam(&t, &falling, 60.0, 40.0), None);
+        let empty: Vec<f64> = t.iter().map(|&t| (80.0 - 10.0 * t).max(30.0)).collect();
+        assert_eq!(jam(&t, &empty, 60.0, 40.0), None);
+    }
 }
