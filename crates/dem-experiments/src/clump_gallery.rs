@@ -4,7 +4,9 @@
 //!
 //! Outputs: `templates.png` (each template seen along its principal axis 3: axes 1-2), `templates_side.png`
 //! (along axis 2: axes 1-3), `gravel_sample.png` (top and side views of the sample), `gravel_sample.csv` (one
-//! row per clump), `sample_report.json` (the full [`SampleReport`]) and `report.json`.
+//! row per clump), `figure20_shapes.png` (the shape fractions, requested and sampled: the paper's Figure 20),
+//! `figure21_sizes.png` (each shape's cumulative size distribution over the sieves, requested and sampled:
+//! Figure 21), `sample_report.json` (the full [`SampleReport`]) and `report.json`.
 //!
 //! Densities: corn 855 kg/m^3 (Coetzee & Els 2009, Table 1, calibrated particle density), per metre of depth
 //! in 2D; gravel 2650 kg/m^3 (a typical rock density, assumed: the paper's value is not legible in our copy).
@@ -12,7 +14,7 @@
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result};
 use crate::experiment::Experiment;
-use crate::output::{CirclePanel, CirclePlot};
+use crate::output::{CirclePanel, CirclePlot, LinePlot};
 use crate::report::Report;
 use crate::validate::{parse_count, parse_positive, vector};
 use dem::dem_clump::builtin;
@@ -277,6 +279,35 @@ pub fn run_clump_gallery(exp: &mut Experiment, cli: &ClumpGalleryCli) -> Result<
         ],
         rows,
     )?;
+    // Figure 20: the shape distribution, requested against achieved (by count)
+    let idx: Vec<f64> = (1..=rep.templates.len()).map(|k| k as f64).collect();
+    let req: Vec<f64> = rep.templates.iter().map(|t| t.requested_fraction).collect();
+    let got: Vec<f64> = rep.templates.iter().map(|t| t.achieved_fraction).collect();
+    exp.write_plot(
+        "figure20_shapes.png",
+        &LinePlot::new(
+            "Gravel shape distribution (Figure 20): 1 elongated, 2 pyramid, 3 flat, 4 sphere",
+            "particle shape",
+            "fraction by count",
+        )
+        .series_xy("requested", &idx, &req)
+        .series_xy(format!("sampled ({} clumps)", rep.count), &idx, &got)
+        .y_range(0.0, 1.0),
+    )?;
+    // Figure 21: each shape's size distribution over the sieves, requested against achieved
+    let mut fig21 = LinePlot::new(
+        "Gravel size distributions (Figure 21): cumulative fraction passing",
+        "sieve size (mm)",
+        "fraction passing",
+    )
+    .y_range(0.0, 1.0);
+    for t in &rep.templates {
+        let mm: Vec<f64> = t.size.at_m.iter().map(|x| x * 1e3).collect();
+        fig21 = fig21
+            .series_xy(format!("{} requested", t.name), &mm, &t.size.requested_cdf)
+            .series_xy(format!("{} sampled", t.name), &mm, &t.size.achieved_cdf);
+    }
+    exp.write_plot("figure21_sizes.png", &fig21)?;
     let text = serde_json::to_string_pretty(rep).expect("serialisable");
     crate::output::write_atomic(&exp.path("sample_report.json"), |f| {
         f.write_all(text.as_bytes())

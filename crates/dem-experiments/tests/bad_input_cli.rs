@@ -252,3 +252,39 @@ fn error_vs_runtime_refuses_checkpoint_flags() {
         );
     }
 }
+
+/// `clump_gallery` draws the paper's Figures 20 and 21 from its sample: `figure20_shapes.png` and
+/// `figure21_sizes.png` are written and listed, and the sampled shape fractions (400 clumps) are within
+/// four binomial standard deviations `sqrt(p (1 - p) / n)` of the requested ones (a false alarm about 1 in
+/// 15 000 per shape for a correct sampler).
+#[test]
+fn clump_gallery_draws_figures_20_and_21() {
+    use dem_experiments::clump_gallery::{run_clump_gallery, ClumpGalleryCli};
+    let out = std::env::temp_dir().join(format!("clump-gallery-figs-{}", std::process::id()));
+    let o = out.display().to_string();
+    let cli: ClumpGalleryCli =
+        try_parse_from(["clump_gallery", "--quiet", "--count", "400", "--out", &o]).unwrap();
+    let path = dem_experiments::run("clump_gallery", &cli.common, |exp| {
+        run_clump_gallery(exp, &cli)
+    })
+    .unwrap();
+    let r = dem_experiments::Report::read(path).unwrap();
+    for f in ["figure20_shapes.png", "figure21_sizes.png"] {
+        assert!(r.files.iter().any(|x| x == f), "{f} in {:?}", r.files);
+        assert!(std::fs::metadata(out.join(f)).unwrap().len() > 1000, "{f}");
+    }
+    let text = std::fs::read_to_string(out.join("sample_report.json")).unwrap();
+    let rep: dem::dem_clump::generate::SampleReport = serde_json::from_str(&text).unwrap();
+    assert_eq!(rep.count, 400);
+    for t in &rep.templates {
+        let p = t.requested_fraction;
+        let sd = (p * (1.0 - p) / 400.0).sqrt();
+        assert!(
+            (t.achieved_fraction - p).abs() <= 4.0 * sd,
+            "{}: {} vs {p}",
+            t.name,
+            t.achieved_fraction
+        );
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
