@@ -1568,31 +1568,14 @@ fn record_calibration(
             r.metric(metric, s.median).metric(std, s.std);
         }
     }
-    for s in &c.steps {
-        r.metric(&format!("{}_step_wall_s", s.name), s.wall_seconds)
-            .metric(&format!("{}_evaluations", s.name), s.evaluations as f64)
-            .metric(&format!("{}_converged", s.name), s.converged as u8 as f64);
-    }
+    record_steps(r, c);
     let rows = table1(c, t);
-    for row in &rows {
-        if r.metric_number(row.metric).is_none() {
-            continue;
-        }
-        if let Some(v) = row.measured {
-            r.add_reference(
-                row.metric,
-                v,
-                "Coetzee & Els 2009, Table 1, measured (the target)",
-            )?;
-        }
-        if let Some(v) = row.paper {
-            r.add_reference(
-                row.metric,
-                v,
-                "Coetzee & Els 2009, Table 1, DEM / calibrated",
-            )?;
-        }
-    }
+    add_table_references(
+        r,
+        &rows,
+        "Coetzee & Els 2009, Table 1, measured (the target)",
+        "Coetzee & Els 2009, Table 1, DEM / calibrated",
+    )?;
     let header = format!(
         "Table 1 (corn, 2D): measured, Coetzee & Els 2009 DEM, ours ({} fidelity, {} seeds); ours ± the seeds' standard deviation (macro) or the parameter's uncertainty (micro)",
         exp.fidelity(),
@@ -1600,15 +1583,49 @@ fn record_calibration(
     );
     write_text(exp, "table1.md", &table_markdown(&rows, &header))?;
     write_text(exp, "table1.csv", &table_csv(&rows))?;
-    // every evaluation of every step
+    write_history(exp, c)
+}
+
+/// Each step's wall time, evaluations and convergence as metrics `<step>_step_wall_s`,
+/// `<step>_evaluations`, `<step>_converged`.
+pub(crate) fn record_steps(r: &mut Report, c: &Calibration) {
+    for s in &c.steps {
+        r.metric(&format!("{}_step_wall_s", s.name), s.wall_seconds)
+            .metric(&format!("{}_evaluations", s.name), s.evaluations as f64)
+            .metric(&format!("{}_converged", s.name), s.converged as u8 as f64);
+    }
+}
+
+/// The measured and paper values of the table's rows whose metric the report holds, as references.
+pub(crate) fn add_table_references(
+    r: &mut Report,
+    rows: &[TableRow],
+    measured_source: &str,
+    paper_source: &str,
+) -> Result<()> {
+    for row in rows {
+        if r.metric_number(row.metric).is_none() {
+            continue;
+        }
+        if let Some(v) = row.measured {
+            r.add_reference(row.metric, v, measured_source)?;
+        }
+        if let Some(v) = row.paper {
+            r.add_reference(row.metric, v, paper_source)?;
+        }
+    }
+    Ok(())
+}
+
+/// `calibration_history.csv`: every evaluation of every step (`step,parameter,macro_median,macro_std`).
+pub(crate) fn write_history(exp: &mut Experiment, c: &Calibration) -> Result<()> {
     let mut h = String::from("step,parameter,macro_median,macro_std\n");
     for s in &c.steps {
         for (x, y, z) in &s.history {
             h += &format!("{},{x:.9e},{y:.9e},{z:.9e}\n", s.name);
         }
     }
-    write_text(exp, "calibration_history.csv", &h)?;
-    Ok(())
+    write_text(exp, "calibration_history.csv", &h)
 }
 
 fn write_sweep(exp: &mut Experiment, pts: &[SweepPoint]) -> Result<()> {

@@ -27,8 +27,9 @@
 use crate::angle_of_repose::{run_angle_of_repose_with, Method, ReposeParams};
 use crate::bulk_density::{run_bulk_density_with, BulkDensityParams};
 use crate::calibrate::{
-    find_root, over_seeds, sem_over_slope, table_csv, table_markdown, write_text, CalibrateCli,
-    Calibration, RootOptions, StepRecord, TableRow,
+    add_table_references, find_root, over_seeds, record_steps, sem_over_slope, table_csv,
+    table_markdown, write_history, write_text, CalibrateCli, Calibration, RootOptions, StepRecord,
+    TableRow,
 };
 use crate::error::{ExperimentError, Result};
 use crate::experiment::Experiment;
@@ -424,35 +425,20 @@ pub fn run_calibrate_gravel(exp: &mut Experiment, cli: &CalibrateCli) -> Result<
             r.metric(metric, st.median).metric(std, st.std);
         }
     }
-    for st in &c.steps {
-        r.metric(&format!("{}_step_wall_s", st.name), st.wall_seconds)
-            .metric(&format!("{}_evaluations", st.name), st.evaluations as f64)
-            .metric(&format!("{}_converged", st.name), st.converged as u8 as f64);
-    }
+    record_steps(&mut r, &c);
     let rows = table3(&c, target_repose);
-    for row in &rows {
-        if r.metric_number(row.metric).is_none() {
-            continue;
-        }
-        if let Some(v) = row.measured {
-            r.add_reference(row.metric, v, "Coetzee & Els 2009, Table 3 (the target)")?;
-        }
-        if let Some(v) = row.paper {
-            r.add_reference(row.metric, v, "Coetzee & Els 2009, Table 3, calibrated")?;
-        }
-    }
+    add_table_references(
+        &mut r,
+        &rows,
+        "Coetzee & Els 2009, Table 3 (the target)",
+        "Coetzee & Els 2009, Table 3, calibrated",
+    )?;
     let header = format!(
         "Table 3 (gravel, 3D): Coetzee & Els 2009 and ours ({fid} fidelity, {n} seeds); ours ± the seeds' standard deviation (macro) or the parameter's uncertainty (micro)"
     );
     write_text(exp, "table3.md", &table_markdown(&rows, &header))?;
     write_text(exp, "table3.csv", &table_csv(&rows))?;
-    let mut h = String::from("step,parameter,macro_median,macro_std\n");
-    for st in &c.steps {
-        for (x, y, z) in &st.history {
-            h += &format!("{},{x:.9e},{y:.9e},{z:.9e}\n", st.name);
-        }
-    }
-    write_text(exp, "calibration_history.csv", &h)?;
+    write_history(exp, &c)?;
     r.parameter("material", "gravel")
         .parameter_serialized("seeds", &seeds)?
         .parameter("steps", cli.steps.as_str())
