@@ -80,7 +80,8 @@ use dem::dem_clump::builtin;
 use dem::dem_clump::generate::{SampleTarget, ShapeDistribution, SizeDistribution};
 use dem::dem_integrator::LocalDamping;
 use dem::dem_walls::bucket::{
-    dragline_bucket_3d, push_grid, BUCKET_3D_HEIGHT, BUCKET_3D_LENGTH, BUCKET_3D_WIDTH,
+    dragline_bucket_3d, dragline_bucket_3d_digging, push_grid, DraglineLip, BUCKET_3D_HEIGHT,
+    BUCKET_3D_LENGTH, BUCKET_3D_LIP_LENGTH, BUCKET_3D_WIDTH,
 };
 use dem::dem_walls::{MeshGeometry, MeshWall};
 use dem::prelude::*;
@@ -151,6 +152,19 @@ pub struct Dragline3dCli {
     /// the side plates).
     #[arg(long, value_name = "MM", default_value_t = 87.5, value_parser = parse_positive)]
     pub hitch_height_mm: f64,
+    /// Attack angle of the bucket's lip below its floor, degrees in [0, 60] (the lip is 40 mm long).
+    #[arg(long, value_name = "DEG", default_value_t = 15.0, value_parser = parse_finite)]
+    pub lip_attack_deg: f64,
+    /// No lip and no teeth: the flat-floored bucket `dragline_bucket_3d`.
+    #[arg(long)]
+    pub no_lip: bool,
+    /// A lip without teeth.
+    #[arg(long)]
+    pub no_teeth: bool,
+    /// Height of the fairlead (the ropes' anchors, 5 m ahead) above the bucket's floor at the start,
+    /// mm (0: at the bed's surface, the ropes pull slightly down; the hitch height: horizontal ropes).
+    #[arg(long, value_name = "MM", default_value_t = 0.0, allow_hyphen_values = true, value_parser = parse_finite)]
+    pub fairlead_height_mm: f64,
     /// Axial stiffness of each rope, N/m.
     #[arg(long, value_name = "N_PER_M", default_value_t = 2e4, value_parser = parse_positive)]
     pub rope_stiffness_n_per_m: f64,
@@ -186,6 +200,10 @@ pub struct DraglineSpec {
     pub plate: f64,
     /// Hitch height above the bucket floor, m.
     pub hitch: f64,
+    /// The lip and teeth (`None`: the flat-floored bucket).
+    pub lip: Option<DraglineLip>,
+    /// Height of the ropes' anchors above the bucket's floor at the start, m.
+    pub fairlead: f64,
     /// Rope stiffness, N/m (each).
     pub rope_stiffness: f64,
     /// Rope reeled in between samples, m.
@@ -221,6 +239,18 @@ impl DraglineSpec {
                 "must be at most the bucket's 175 mm side height",
             ));
         }
+        if !(0.0..=60.0).contains(&cli.lip_attack_deg) {
+            return Err(ExperimentError::bad_flag(
+                "--lip-attack-deg",
+                cli.lip_attack_deg,
+                "must be in [0, 60]",
+            ));
+        }
+        let lip = (!cli.no_lip).then_some(DraglineLip {
+            attack_deg: cli.lip_attack_deg,
+            length: BUCKET_3D_LIP_LENGTH,
+            teeth: !cli.no_teeth,
+        });
         let mm = |v: Option<f64>, q: f64, s: f64, p: f64| v.map_or(f.choose(q, s, p), |x| x * 1e-3);
         let drag = mm(cli.drag_mm, 0.3, 1.0, 1.0);
         let need = HEEL_GAP + BUCKET_3D_LENGTH + drag;
@@ -235,9 +265,11 @@ impl DraglineSpec {
             grain_scale: cli.grain_scale.unwrap_or(f.choose(2.0, 1.25, 1.0)),
             bucket_mass: cli
                 .bucket_mass_kg
-                .unwrap_or_else(|| plate_area() * plate * STEEL_DENSITY),
+                .unwrap_or_else(|| plate_area(lip.as_ref()) * plate * STEEL_DENSITY),
             plate,
             hitch: cli.hitch_height_mm * 1e-3,
+            lip,
+            fairlead: cli.fairlead_height_mm * 1e-3,
             rope_stiffness: cli.rope_stiffness_n_per_m,
             sample: cli.sample_mm * 1e-3,
             drag_damping: cli.drag_damping,
@@ -246,12 +278,13 @@ impl DraglineSpec {
             packing_fraction: 0.6,
             loose_fraction: 0.1,
         };
-        if length < need + 0.05 {
+        let reach = spec.lip.map_or(0.0, |l| l.reach());
+        if length < need + reach + 0.05 {
             return Err(ExperimentError::impossible(format!(
-                "bed length {} mm leaves {:.0} mm in front of the lip at the end of a {} mm drag: at \
-                 least 50 mm are needed",
+                "bed length {} mm leaves {:.0} mm in front of the lip's teeth at the end of a {} mm \
+                 drag: at least 50 mm are needed",
                 length * 1e3,
-                (length - need) * 1e3,
+                (length - need - reach) * 1e3,
                 drag * 1e3
             )));
         }
@@ -329,34 +362,44 @@ impl DraglineSpec {
     }
 }
 
-/// The bucket's plates (floor, two sides, back) in its lip frame: `(corner, u, v)`, each the
-/// parallelogram `corner + s u + t v`.
-fn plates() -> [(DVec3, DVec3, DVec3); 4] {
+/// The bucket's plates (floor, two sides, back, and the lip if any) in its lip frame:
+/// `(corner, u, v)`, each the parallelogram `corner + s u + t v`. The teeth are left out of the
+/// mass (4 x 0.45e-3 m^2, 0.7 % of the plates' area).
+fn plates(lip: Option<&DraglineLip>) -> Vec<(DVec3, DVec3, DVec3)> {
     let (l, w, h) = (BUCKET_3D_LENGTH, BUCKET_3D_WIDTH, BUCKET_3D_HEIGHT);
     let rear_left = DVec3::new(-l, -0.5 * w, 0.0);
     let (x, y, z) = (DVec3::X * l, DVec3::Y * w, DVec3::Z * h);
-    [
+    let mut p = vec![
         (rear_left, x, y),
         (rear_left, x, z),
         (rear_left + y, x, z),
         (rear_left, y, z),
-    ]
+    ];
+    if let Some(lip) = lip {
+        p.push((
+            DVec3::new(0.0, -0.5 * w, 0.0),
+            lip.direction() * lip.length,
+            y,
+        ));
+    }
+    p
 }
 
-/// Area of the bucket's plates, m^2 (0.2475: floor 0.09, sides 2 x 0.0525, back 0.0525).
-pub fn plate_area() -> f64 {
-    plates().iter().map(|(_, u, v)| u.cross(*v).length()).sum()
+/// Area of the bucket's plates, m^2 (0.2475: floor 0.09, sides 2 x 0.0525, back 0.0525; a lip
+/// adds its 0.012).
+pub fn plate_area(lip: Option<&DraglineLip>) -> f64 {
+    plates(lip).iter().map(|(_, u, v)| u.cross(*v).length()).sum()
 }
 
 /// Centre of mass (m, lip frame) and inertia tensor about it (kg m^2, lip frame axes) of the
 /// bucket's plates as thin uniform plates of total mass `mass`: the midpoint rule on a 60 x 60 grid
 /// of each plate (relative error of the moments about 1e-4, the grid's `h^2 / 12` per plate; the
 /// plate thickness's own `t^2 / 12` terms, 1e-4 relative for 4 mm, are left out).
-pub fn plate_mass_properties(mass: f64) -> (DVec3, [[f64; 3]; 3]) {
+pub fn plate_mass_properties(mass: f64, lip: Option<&DraglineLip>) -> (DVec3, [[f64; 3]; 3]) {
     let n = 60;
-    let area = plate_area();
-    let mut points = Vec::with_capacity(4 * n * n);
-    for (c, u, v) in plates() {
+    let area = plate_area(lip);
+    let mut points = Vec::with_capacity(5 * n * n);
+    for (c, u, v) in plates(lip) {
         let dm = mass * u.cross(v).length() / area / (n * n) as f64;
         for i in 0..n {
             for j in 0..n {
@@ -536,13 +579,19 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
     // set down flat on the levelled bed), then settle again
     let (bl, bw, bh) = (BUCKET_3D_LENGTH, BUCKET_3D_WIDTH, BUCKET_3D_HEIGHT);
     let x_lip = spec.lip_start();
+    // the lip's notch: ahead of the floor, the lip (and teeth) reach down to `drop` below it
+    let (reach, drop) = spec.lip.map_or((0.0, 0.0), |l| (l.reach(), l.drop()));
     let mut carve = vec![false; lab.world.clumps().len()];
     {
         let p = &lab.world.particles;
         for i in 0..p.len() {
             let (x, r) = (p.position[i], p.radius[i]);
-            let under = (x_lip - bl - r..=x_lip + r).contains(&x.x) && x.y.abs() <= 0.5 * bw + r;
-            if under && x.z + r > h - spec.seat && (p.body[i] as usize) < carve.len() {
+            let across = x.y.abs() <= 0.5 * bw + r;
+            let under = (x_lip - bl - r..=x_lip + r).contains(&x.x) && across;
+            let ahead = reach > 0.0 && (x_lip..=x_lip + reach + r).contains(&x.x) && across;
+            let top = x.z + r;
+            let cut = (under && top > h - spec.seat) || (ahead && top > h - spec.seat - drop);
+            if cut && (p.body[i] as usize) < carve.len() {
                 carve[p.body[i] as usize] = true;
             }
         }
@@ -578,15 +627,31 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         DVec3::new(x_lip - bl, -0.5 * bw, 0.0),
         DVec3::new(x_lip, 0.5 * bw, 0.0),
     );
-    let lip0 = DVec3::new(x_lip, 0.0, under + 0.001);
-    let geometry = Arc::new(dragline_bucket_3d().impossible("bucket mesh")?);
+    // the lip's lowest point 1 mm above the highest grain ahead of the floor
+    let under_lip = if reach > 0.0 {
+        highest_top(
+            &lab.world.particles,
+            DVec3::new(x_lip, -0.5 * bw, 0.0),
+            DVec3::new(x_lip + reach, 0.5 * bw, 0.0),
+        ) + drop
+    } else {
+        0.0
+    };
+    let lip0 = DVec3::new(x_lip, 0.0, under.max(under_lip) + 0.001);
+    let geometry = Arc::new(
+        match spec.lip {
+            Some(lip) => dragline_bucket_3d_digging(lip),
+            None => dragline_bucket_3d(),
+        }
+        .impossible("bucket mesh")?,
+    );
     let mesh = MeshWall::<D3>::new(geometry, steel)
         .impossible("bucket wall")?
         .rigid()
         .with_pose(lip0, DQuat::IDENTITY)
         .impossible("bucket pose")?;
     let mesh = lab.world.add_mesh_wall(mesh).run_failed("bucket wall")?;
-    let (com, tensor) = plate_mass_properties(spec.bucket_mass);
+    let (com, tensor) = plate_mass_properties(spec.bucket_mass, spec.lip.as_ref());
     let mut body =
         Body::<D3>::from_inertia_tensor(spec.bucket_mass, tensor, lip0 + com, DQuat::IDENTITY)
             .impossible("bucket body")?;
@@ -597,7 +662,7 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         let hitch = DVec3::new(0.0, side * bw, spec.hitch);
         let rope = Rope::<D3>::new(
             hitch - com,
-            lip0 + hitch + DVec3::X * ROPE_LENGTH,
+            lip0 + DVec3::new(ROPE_LENGTH, side * bw, spec.fairlead),
             spec.rope_stiffness,
             // the rest length is ROPE_LENGTH now (the winch runs from world time 0)
             ROPE_LENGTH + spec.speed * t_now,
@@ -862,6 +927,15 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         .parameter_serialized("bucket_inertia_tensor_kg_m2", &tensor)?
         .parameter("hitch_height_m", spec.hitch)
         .parameter("seat_depth_m", spec.seat)
+        .parameter("lip", spec.lip.is_some())
+        .parameter("lip_attack_deg", spec.lip.map_or(0.0, |l| l.attack_deg))
+        .parameter("lip_length_m", spec.lip.map_or(0.0, |l| l.length))
+        .parameter("teeth", spec.lip.is_some_and(|l| l.teeth))
+        .parameter("fairlead_height_m", spec.fairlead)
+        .parameter(
+            "rope_angle_below_horizontal_deg",
+            ((spec.hitch - spec.fairlead) / ROPE_LENGTH).atan().to_degrees(),
+        )
         .parameter("rope_length_m", ROPE_LENGTH)
         .parameter("rope_stiffness_n_per_m", spec.rope_stiffness)
         .parameter("rope_damping_n_s_per_m", c)
@@ -996,7 +1070,9 @@ mod tests {
     #[test]
     fn plate_mass_properties_match_thin_plate_formulas() {
         let (l, w, h) = (BUCKET_3D_LENGTH, BUCKET_3D_WIDTH, BUCKET_3D_HEIGHT);
-        assert!((plate_area() - (l * w + 2.0 * l * h + w * h)).abs() < 1e-15);
+        assert!((plate_area(None) - (l * w + 2.0 * l * h + w * h)).abs() < 1e-15);
+        let lip = DraglineLip::default();
+        assert!((plate_area(Some(&lip)) - plate_area(None) - 0.04 * w).abs() < 1e-15);
         // (extents x, y, z; centre) of floor, left, right, back
         let plates = [
             ([l, w, 0.0], DVec3::new(-0.5 * l, 0.0, 0.0)),
@@ -1005,7 +1081,7 @@ mod tests {
             ([0.0, w, h], DVec3::new(-l, 0.0, 0.5 * h)),
         ];
         let mass = 7.77;
-        let sigma = mass / plate_area();
+        let sigma = mass / plate_area(None);
         let m: Vec<f64> = plates
             .iter()
             .map(|(e, _)| sigma * (e[0] * e[1] + e[0] * e[2] + e[1] * e[2]))
@@ -1027,7 +1103,7 @@ mod tests {
             }
             ixz -= mi * d[0] * d[2];
         }
-        let (c, t) = plate_mass_properties(mass);
+        let (c, t) = plate_mass_properties(mass, None);
         assert!((c - com).length() < 1e-12, "{c} vs {com}");
         for k in 0..3 {
             let rel = (t[k][k] - inertia[k]) / inertia[k];
@@ -1041,7 +1117,13 @@ mod tests {
         // the bucket is symmetric across y: no xy, yz products
         assert!(t[0][1].abs() < 1e-12 && t[1][2].abs() < 1e-12);
         // the default mass: 4 mm of steel
-        assert!((plate_area() * 0.004 * STEEL_DENSITY - 7.7715).abs() < 1e-4);
+        assert!((plate_area(None) * 0.004 * STEEL_DENSITY - 7.7715).abs() < 1e-4);
+        // the lip moves the centre of mass forward and down: the mass-weighted mean of the bucket's
+        // and the lip's (centre at 20 mm along the lip) centres
+        let (cl, _) = plate_mass_properties(mass, Some(&lip));
+        let ml = mass * 0.04 * w / plate_area(Some(&lip));
+        let expect = (c * (mass - ml) + lip.direction() * 0.02 * ml) / mass;
+        assert!((cl - expect).length() < 1e-12, "{cl} vs {expect}");
     }
 
     #[test]
@@ -1054,6 +1136,8 @@ mod tests {
             bucket_mass: 7.77,
             plate: 0.004,
             hitch: 0.0875,
+            lip: None,
+            fairlead: 0.0875,
             rope_stiffness: 2e4,
             sample: 0.005,
             drag_damping: 0.2,

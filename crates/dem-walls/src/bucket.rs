@@ -15,6 +15,16 @@
 //!   triangles (the paper's simplified bucket had 520 walls). Local frame: origin at the middle
 //!   of the lip, x forward, y across, z up. The arch, the teeth and the chains are left out (the
 //!   paper removed the arch and the top rail too).
+//! * [`dragline_bucket_3d_digging`] — the same bucket with what makes a real dragline bucket dig: a
+//!   cutting lip ahead of the floor, inclined down into the ground at an attack angle (a
+//!   [`DraglineLip`]: default 15 degrees below the floor, [`BUCKET_3D_LIP_ATTACK_DEG`], in the
+//!   10-20 degrees of real lips; 40 mm long, [`BUCKET_3D_LIP_LENGTH`], our choice), and four
+//!   triangular teeth in the lip's plane on its front edge (30 mm wide at the base, 30 mm long, 90 mm
+//!   apart; our choice, the paper's teeth are not dimensioned in our copy). Same frame: the origin
+//!   stays at the middle of the floor's front edge (the lip's heel); the lip's edge is at
+//!   `x = 40 cos(a) mm, z = -40 sin(a) mm`, the teeth reach 30 mm further along the lip. Soil
+//!   flowing over the lip's inclined upper face pushes it down and back: the wedge that pulls the
+//!   bucket into the bed. The side plates are not extended over the lip.
 
 use crate::{MeshGeometry, WallError};
 use glam::{DVec2, DVec3};
@@ -124,6 +134,102 @@ pub fn dragline_bucket_3d() -> Result<MeshGeometry, WallError> {
     MeshGeometry::triangles(vs, ts)
 }
 
+/// Length of the digging bucket's lip from the floor's front edge to its cutting edge, m (our choice).
+pub const BUCKET_3D_LIP_LENGTH: f64 = 0.04;
+/// Attack angle of the digging bucket's lip below the floor's plane, degrees (real lips: 10-20).
+pub const BUCKET_3D_LIP_ATTACK_DEG: f64 = 15.0;
+/// Number of teeth on the digging bucket's lip.
+pub const BUCKET_3D_TEETH: u32 = 4;
+/// Length of each tooth ahead of the lip's edge (in the lip's plane), m (our choice).
+pub const BUCKET_3D_TOOTH_LENGTH: f64 = 0.03;
+
+/// The lip and teeth of [`dragline_bucket_3d_digging`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DraglineLip {
+    /// Angle of the lip below the floor's plane, degrees, in `[0, 60]` (positive: the edge down).
+    pub attack_deg: f64,
+    /// Length of the lip from the floor's front edge to its cutting edge, m (> 0).
+    pub length: f64,
+    /// With teeth: [`BUCKET_3D_TEETH`] triangles, one lip cell (30 mm) wide at the base and
+    /// [`BUCKET_3D_TOOTH_LENGTH`] long, at the lip cells 0, 3, 6 and 9 of 10 across.
+    pub teeth: bool,
+}
+
+impl Default for DraglineLip {
+    fn default() -> Self {
+        Self {
+            attack_deg: BUCKET_3D_LIP_ATTACK_DEG,
+            length: BUCKET_3D_LIP_LENGTH,
+            teeth: true,
+        }
+    }
+}
+
+impl DraglineLip {
+    /// The unit vector along the lip from the floor's front edge towards its cutting edge, in the
+    /// bucket frame (x forward, z up): `(cos a, 0, -sin a)`.
+    pub fn direction(&self) -> DVec3 {
+        let a = self.attack_deg.to_radians();
+        DVec3::new(a.cos(), 0.0, -a.sin())
+    }
+
+    /// The lowest point's depth below the floor's plane, m (the teeth's tips if any).
+    pub fn drop(&self) -> f64 {
+        let reach = self.length + if self.teeth { BUCKET_3D_TOOTH_LENGTH } else { 0.0 };
+        -self.direction().z * reach
+    }
+
+    /// The forward reach of the lip (and teeth) ahead of the floor's front edge, m.
+    pub fn reach(&self) -> f64 {
+        let reach = self.length + if self.teeth { BUCKET_3D_TOOTH_LENGTH } else { 0.0 };
+        self.direction().x * reach
+    }
+}
+
+/// The digging bucket (see the module docs): [`dragline_bucket_3d`]'s 516 triangles, the lip
+/// (2 x 10 cells, 40 triangles, welded to the floor's front edge) and the teeth (one triangle
+/// each, welded to the lip's edge); normals into the bucket (up on the lip and teeth). An attack
+/// angle outside `[0, 60]` degrees or a lip length that is not positive and finite is an error.
+pub fn dragline_bucket_3d_digging(lip: DraglineLip) -> Result<MeshGeometry, WallError> {
+    if !(0.0..=60.0).contains(&lip.attack_deg) {
+        return Err(WallError::OutOfRange {
+            field: "lip attack angle (deg)",
+            value: lip.attack_deg,
+            expected: "in [0, 60]",
+        });
+    }
+    if !(lip.length.is_finite() && lip.length > 0.0) {
+        return Err(WallError::OutOfRange {
+            field: "lip length (m)",
+            value: lip.length,
+            expected: "positive and finite",
+        });
+    }
+    let base = dragline_bucket_3d()?;
+    let (mut vs, mut ts) = (base.vertices().to_vec(), base.elements().to_vec());
+    let w = BUCKET_3D_WIDTH;
+    let nw = 10;
+    let corner = DVec3::new(0.0, -0.5 * w, 0.0);
+    let u = lip.direction() * lip.length;
+    let v = DVec3::Y * w;
+    push_grid(&mut vs, &mut ts, corner, u, v, 2, nw);
+    if lip.teeth {
+        let tip = lip.direction() * (lip.length + BUCKET_3D_TOOTH_LENGTH);
+        for j in [0u32, 3, 6, 9] {
+            // the base's ends by the grid's own formula (the lip's edge vertices, bit for bit)
+            let t0 = j as f64 / nw as f64;
+            let t1 = (j + 1) as f64 / nw as f64;
+            let k = vs.len() as u32;
+            vs.push(corner + u * 1.0 + v * t0);
+            vs.push(corner + u * 1.0 + v * t1);
+            vs.push(corner + tip + v * (0.5 * (t0 + t1)));
+            // winding as the lip's: normal along u x v (up)
+            ts.push([k, k + 2, k + 1]);
+        }
+    }
+    MeshGeometry::triangles(vs, ts)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -160,6 +266,31 @@ mod tests {
         assert!((hi - lo - DVec3::new(0.3, 0.3, 0.175)).length() < 1e-15);
         // from inside, floor, sides and back are separate (concave corners) regions
         assert!(s.front_regions >= 4);
+        let d = dragline_bucket_3d_digging(DraglineLip::default()).unwrap();
+        let sd = *d.stats();
+        assert_eq!(sd.elements, 516 + 40 + 4);
+        assert_eq!(sd.non_manifold_edges, 0);
+        // welded: the lip shares the floor's 11 front vertices, each tooth two of the lip's edge
+        assert_eq!(sd.vertices, s.vertices + 2 * 11 + 4);
+        // the lowest point: the teeth's tips, 70 mm along the lip at 15 degrees below the floor
+        let low = d.vertices().iter().map(|v| v.z).fold(f64::INFINITY, f64::min);
+        let drop = 0.07 * 15f64.to_radians().sin();
+        assert!((low + drop).abs() < 1e-15, "{low}");
+        assert!((DraglineLip::default().drop() - drop).abs() < 1e-15);
+        let front = d.vertices().iter().map(|v| v.x).fold(f64::NEG_INFINITY, f64::max);
+        assert!((front - 0.07 * 15f64.to_radians().cos()).abs() < 1e-15);
+        // the lip and teeth's normals point up (into the bucket side) and lean forward by the angle
+        for n in &d.normals()[516..] {
+            assert!((n.z - 15f64.to_radians().cos()).abs() < 1e-12, "{n}");
+            assert!((n.x - 15f64.to_radians().sin()).abs() < 1e-12, "{n}");
+        }
+        for bad in [-1.0, 61.0, f64::NAN] {
+            let lip = DraglineLip {
+                attack_deg: bad,
+                ..DraglineLip::default()
+            };
+            assert!(dragline_bucket_3d_digging(lip).is_err());
+        }
         let p = bucket_profile_2d().unwrap();
         assert_eq!(p.stats().elements, 3);
         assert_eq!(p.stats().open_edges, 2);

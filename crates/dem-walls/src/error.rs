@@ -105,6 +105,16 @@ pub enum WallError {
         /// Its coordinates as read.
         value: Vec<f64>,
     },
+    /// A procedural geometry's parameter out of its range.
+    #[error("invalid {field} = {value}: must be {expected}")]
+    OutOfRange {
+        /// The parameter.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// The range it must be in.
+        expected: &'static str,
+    },
     /// A file that could not be read or written.
     #[error("{path}: {message}")]
     Io {
