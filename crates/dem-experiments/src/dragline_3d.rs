@@ -17,25 +17,37 @@
 //! the bucket's parabolic trajectory to save 25 % of the particles; ours is shaped the same way with a
 //! raised floor ([`DraglineSpec::floor_at`]): under the bucket's starting position the floor is at half
 //! the bed depth (the bucket starts on the surface and digs in gradually), then a ramp one bucket length
-//! long goes down to the full depth (a static steel mesh of two plates; `--flat-bed` removes it). The
+//! long goes down to the full depth (a static steel mesh of two plates). This is the default at standard
+//! and paper (`--flat-bed` removes it); quick's bed is flat by default (`--shaped-bed` to shape it):
+//! quick's raised start would leave 60 mm of gravel under the bucket, less than its largest (75 mm)
+//! grains, one layer on steel that the lip cannot cut into (measured below). The
 //! bed is rained in from a loose sample above the box (solid fraction 0.1, the most the random
 //! generator places for these clumps) with PFC local damping 0.7 and settled (until no grain moves faster
 //! than 50 mm/s, at most the fall time + 0.5 s); then it is levelled (clumps whose centre of mass lies
 //! above the level are removed, 10 % more material than the level needs having been rained) and the
 //! bucket's seat is carved (clumps with a member reaching above the level less `--seat-depth-mm`,
-//! default 0, inside the bucket's footprint), and it settles again (at most 0.3 s). The bed's bulk
+//! default 0, inside the bucket's footprint; ahead of it, under the lip and teeth, those reaching above
+//! the level less the seat less the lip's drop), and it settles again (at most 0.3 s). The bed's bulk
 //! density is measured ahead of the bucket's start.
 //!
-//! **Bucket** ([`dragline_bucket_3d`]: 300 mm long and wide, 175 mm high, open mouth and top, 516
-//! triangles, no teeth) on a dynamic [`Body`]. Its mass and inertia are those of its plates as 4 mm
-//! steel (`--plate-mm`, 7850 kg/m^3: 7.77 kg, [`plate_mass_properties`]; a 1:18 model of a bucket of
-//! about 45 t, which scales by 18^3 to 7.7 kg) or the mass `--bucket-mass-kg` with the same
-//! distribution. The paper does not give them. It starts flat (pitch 0), its floor 1 mm above the highest
-//! grain under it. Two ropes (tension only, stiffness `--rope-stiffness-n-per-m`, 2e4 N/m each, damped
+//! **Bucket** ([`dragline_bucket_3d_digging`]: [`dragline_bucket_3d`]'s 300 mm long and wide, 175 mm
+//! high body with an open mouth and top, plus a 40 mm cutting lip ahead of the floor inclined
+//! `--lip-attack-deg` (default 15) below it and four triangular teeth 30 mm long in the lip's plane,
+//! 560 triangles; `--no-teeth` drops the teeth, `--no-lip` gives the flat-floored 516-triangle bucket)
+//! on a dynamic [`Body`]. Its mass and inertia are those of its plates (the lip included, the teeth
+//! left out) as 4 mm steel (`--plate-mm`, 7850 kg/m^3: 8.15 kg with the lip, 7.77 kg without,
+//! [`plate_mass_properties`]; a 1:18 model of a bucket of about 45 t, which scales by 18^3 to 7.7 kg)
+//! or the mass `--bucket-mass-kg` with the same distribution. The paper does not give them. It starts
+//! flat (pitch 0) with its lip just in the surface: its floor 1 mm above the highest grain under it
+//! and the teeth's tips 1 mm above the highest grain under them (their notch carved, see above), so
+//! the floor sits on the level and the teeth 18 mm below it. Two ropes (tension only, stiffness `--rope-stiffness-n-per-m`, 2e4 N/m each, damped
 //! at 0.7 of critical for the pair on the bucket's mass) are attached at the front of the two side
 //! plates, `--hitch-height-mm` above the floor (default 87.5 mm, mid-height of the plates; the paper
-//! gives no height), where the drag chains of a real bucket attach, and run 5 m along +x to anchors at
-//! the same height (along the drag bed); a winch reels both in at the rope speed from the start. All six
+//! gives no height; the hitch is in front of the centre of mass, at x = -173 mm, but above its
+//! 53 mm height), where the drag chains of a real bucket attach, and run 5 m along +x to a fairlead
+//! `--fairlead-height-mm` above the bucket's floor at the start (default 0: at the bed's surface, so the
+//! ropes pull 1 deg down along the bed, as a dragline's drag ropes run down from the bucket to the
+//! fairlead at the machine's base; the hitch height gives the former horizontal ropes); a winch reels both in at the rope speed from the start. All six
 //! degrees of freedom are free: the paper says the motion is predominantly 2D (little roll and yaw);
 //! here the two ropes and the bed hold roll and yaw, and their largest values are reported. The bucket
 //! touches only the grains (no bucket-wall contact), so `min_floor_clearance_m` reports how close it
@@ -50,17 +62,28 @@
 //!
 //! **Fidelity.** `paper`: grains at their sieve sizes, a 200 mm deep bed, 1 m of drag at 100 mm/s (our
 //! choice: the paper's rope speed is not in our copy). `standard`: grains x1.25, 150 mm bed, 1 m at
-//! 250 mm/s. `quick`: grains x2 (19-75 mm), 120 mm bed, 400 mm wide, 300 mm at 500 mm/s. The drag
+//! 250 mm/s. `quick`: grains x2 (19-75 mm), 120 mm flat bed, 400 mm wide, 350 mm at 500 mm/s. The drag
 //! damping is 0.2 (section 2.3, bucket modelling) at every fidelity. Standard and paper have not been
 //! run yet.
 //!
-//! **What the quick runs gave** (release, 2026-12-16, load 7-8 on the 2 cores; see the README): the
-//! bucket rides up on the coarse bed (pitch about +3 deg at 0.3 m, no payload) instead of digging in as
-//! in the experiment (-6.5 deg); the outcome depends strongly on the hitch height: 60 mm +3.9 deg,
-//! 87.5 mm +3.0 deg, 175 mm a nose-dive to -46 deg by 0.17 m of drag; a 30 mm seat with a 60 mm hitch
-//! +13.8 deg. The shortcut measured: the same quick scene at 100 mm/s instead of 500 mm/s gives a mean
-//! drag force of 20.9 N instead of 32.7 N (the faster drag is 56 % higher) and a pitch at 0.3 m of
-//! 2.8 deg instead of 3.0 deg.
+//! **What the quick runs gave** (release, 2026-12-16, 2 cores shared with other jobs: CPU time is the
+//! measure; the README has the table). The flat-floored bucket on the shaped bed rides up (pitch +2.8
+//! deg at 0.3 m, no payload; earlier: 60 mm hitch +3.9, 175 mm a nose-dive). With the 15-degree lip and
+//! teeth on the flat quick bed with 300 mm of rope (seed 1) it digs: pitch -4 deg by 0.02 m, -7.6 at 0.2 m, -10.3 at
+//! 0.28 m (the experiment: -6.5 at 0.3 m), the lip 57 mm down, drag force rising to 320-360 N by
+//! 0.25-0.28 m, payload 0.67 kg at the end of the drag (capacity 8.3 kg): the bucket is filling, not full.
+//! With seed 2 the same bucket rides up (+10.1 deg at 0.3 m). Without teeth it digs to -5.5 deg and comes up again (+1.4 at 0.3 m); without the lip it rides up
+//! (+6.0). On quick's shaped bed (60 mm of gravel under the start) even the toothed lip rides up
+//! (+9.4 deg); with grains x1.25 instead of x2 on that bed it digs (-4.5 deg at 0.2 m, 237 s CPU). The
+//! 500 mm/s shortcut (earlier, flat-floored bucket): 100 mm/s gives a mean drag force of 20.9 N instead
+//! of 32.7 N and a pitch at 0.3 m of 2.8 deg instead of 3.0 deg. The drag reaches 0.28 m, not 0.3 m, of
+//! lip travel for 0.3 m of rope (the ropes' stretch and the pitching), so `pitch_at_0_3m_deg` is null:
+//! quick's default drag is now 350 mm of rope. On that (longer, so differently filled) default bed seeds 1
+//! and 3 dig (-3.7 and -7.6 deg at 0.2 m) and then tip over forward about the teeth once the drag force
+//! reaches 300-400 N (-42 and -69 deg by 0.29 and 0.26 m; payload 0.06 and 1.14 kg): the ropes pull
+//! 105 mm above the teeth's tips. A 40 mm hitch rides up with seeds 1 and 2 (+8, +13 deg at 0.3 m) and
+//! digs with seed 3 (-17 deg). With only drag ropes (no hoist and dump ropes) the coarse quick bed leaves
+//! the bucket between riding up and tipping over; the hitch height decides.
 //!
 //! Outputs: `dragline.csv`, `pitch.png` (Figure 23), `drag_force.png` (Figure 24), `payload.png`
 //! (Figure 25), `vtk/dragline.pvd` (particles) and `vtk/dragline_walls.pvd` (bed walls, raised floor and
@@ -127,7 +150,8 @@ pub struct Dragline3dCli {
     /// Rope (winch) speed, mm/s [default: 500 quick, 250 standard, 100 paper].
     #[arg(long, value_name = "MM_PER_S", value_parser = parse_positive)]
     pub rope_speed_mm_s: Option<f64>,
-    /// Drag length (rope reeled in), mm [default: 300 quick, 1000 standard and paper].
+    /// Drag length (rope reeled in), mm [default: 350 quick (the lip then passes 0.3 m), 1000 standard
+    /// and paper].
     #[arg(long, value_name = "MM", value_parser = parse_positive)]
     pub drag_mm: Option<f64>,
     /// Bed length, mm [default: 50 + 300 (bucket) + drag + 200].
@@ -174,9 +198,13 @@ pub struct Dragline3dCli {
     /// PFC local damping during the drag, 0 <= alpha < 1 (the paper: 0.2).
     #[arg(long, value_name = "ALPHA", default_value_t = 0.2, value_parser = parse_finite)]
     pub drag_damping: f64,
-    /// A flat bed floor instead of the shaped one (raised under the start).
-    #[arg(long)]
+    /// A flat bed floor instead of the shaped one (raised under the start) [default: flat at quick,
+    /// shaped at standard and paper].
+    #[arg(long, conflicts_with = "shaped_bed")]
     pub flat_bed: bool,
+    /// The shaped bed floor (raised under the start) even at quick.
+    #[arg(long)]
+    pub shaped_bed: bool,
     /// Depth of the bucket's floor below the bed's level at the start, mm (its seat is carved out of
     /// the bed: 0 sets it on the levelled surface).
     #[arg(long, value_name = "MM", default_value_t = 0.0, value_parser = crate::validate::parse_non_negative)]
@@ -252,7 +280,7 @@ impl DraglineSpec {
             teeth: !cli.no_teeth,
         });
         let mm = |v: Option<f64>, q: f64, s: f64, p: f64| v.map_or(f.choose(q, s, p), |x| x * 1e-3);
-        let drag = mm(cli.drag_mm, 0.3, 1.0, 1.0);
+        let drag = mm(cli.drag_mm, 0.35, 1.0, 1.0);
         let need = HEEL_GAP + BUCKET_3D_LENGTH + drag;
         let length = cli.bed_length_mm.map_or(need + ROOM_AHEAD, |x| x * 1e-3);
         let width = mm(cli.bed_width_mm, 0.4, 0.45, 0.45);
@@ -273,7 +301,8 @@ impl DraglineSpec {
             rope_stiffness: cli.rope_stiffness_n_per_m,
             sample: cli.sample_mm * 1e-3,
             drag_damping: cli.drag_damping,
-            shaped: !cli.flat_bed,
+            // quick's raised start would leave 60 mm of bed, less than its largest (75 mm) grains
+            shaped: cli.shaped_bed || (!cli.flat_bed && f.choose(false, true, true)),
             seat: cli.seat_depth_mm * 1e-3,
             packing_fraction: 0.6,
             loose_fraction: 0.1,
@@ -388,7 +417,10 @@ fn plates(lip: Option<&DraglineLip>) -> Vec<(DVec3, DVec3, DVec3)> {
 /// Area of the bucket's plates, m^2 (0.2475: floor 0.09, sides 2 x 0.0525, back 0.0525; a lip
 /// adds its 0.012).
 pub fn plate_area(lip: Option<&DraglineLip>) -> f64 {
-    plates(lip).iter().map(|(_, u, v)| u.cross(*v).length()).sum()
+    plates(lip)
+        .iter()
+        .map(|(_, u, v)| u.cross(*v).length())
+        .sum()
 }
 
 /// Centre of mass (m, lip frame) and inertia tensor about it (kg m^2, lip frame axes) of the
@@ -934,7 +966,9 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         .parameter("fairlead_height_m", spec.fairlead)
         .parameter(
             "rope_angle_below_horizontal_deg",
-            ((spec.hitch - spec.fairlead) / ROPE_LENGTH).atan().to_degrees(),
+            ((spec.hitch - spec.fairlead) / ROPE_LENGTH)
+                .atan()
+                .to_degrees(),
         )
         .parameter("rope_length_m", ROPE_LENGTH)
         .parameter("rope_stiffness_n_per_m", spec.rope_stiffness)

@@ -58,9 +58,14 @@ fn num(r: &Report, m: &str) -> f64 {
 /// - velocity Verlet's update of the body, `m dv = dt (F_0/2 + F_1 + ... + F_N/2)` with F = ropes +
 ///   contacts + weight: the mean forces over the drag equal the momentum change over its duration to
 ///   rounding (1e-9 of the forces);
-/// - the bed carries the bucket: with horizontal ropes the grains' mean vertical force is the weight less
-///   the vertical momentum rate (the identity above), and that rate is small: within 20 % of the weight
-///   (the bucket starts 1 mm above the grains at rest and rides on them);
+/// - the bed carries the bucket: the ropes run down to a fairlead at the bed's level, so their vertical
+///   force is downward, and the grains' mean vertical force is the weight less the ropes' vertical force plus
+///   the vertical momentum rate (the identity above); the bucket starts at rest 1 mm above the grains, so it
+///   cannot have a mean downward acceleration of more than 0.2 g without falling through the bed: the
+///   rate is above -0.2 of the weight and the support above 0.8 of it (the rate is upward, +34 N here, as
+///   the digging bucket starts to tip forward over its teeth, which lifts its centre of mass);
+/// - the payload stays 0 in this 40 mm drag (the quick runs gather grains only after 0.2 m), so its
+///   growth is not asserted here;
 /// - the bucket never goes through the bed's floor (the lowest vertex stays above it) and the drag reaches
 ///   the rope reeled in less the ropes' stretch, T / (2 k) < 5 mm for T < 200 N at 2e4 N/m, within 10 mm;
 /// - the payload is between 0 and the bucket's volume of solid grains (0.3 x 0.3 x 0.175 m x 1518 kg/m^3).
@@ -104,9 +109,12 @@ fn tiny_drag_writes_the_contract_and_balances_momentum() {
         (rope_z + contact_z - w - rate_z).abs() < 1e-9 * (w + contact_z.abs()),
         "z: {rope_z} + {contact_z} - {w} vs {rate_z}"
     );
+    // the ropes run down to the fairlead at the bed's level (tension only): they pull the bucket down,
+    // so only the grains hold it up
+    assert!(rope_z < 0.0, "ropes pull down: {rope_z}");
     assert!(
-        (contact_z / w - 1.0).abs() < 0.2,
-        "support {contact_z} vs weight {w}"
+        contact_z > 0.8 * w && rate_z > -0.2 * w,
+        "support {contact_z} vs weight {w}, rate {rate_z}"
     );
     assert!(num(&r, "min_floor_clearance_m") > 0.0);
     assert!(
@@ -144,6 +152,7 @@ fn bad_flags_exit_2_and_impossible_inputs_exit_1() {
         ("--drag-damping", "1.5"),
         ("--bucket-mass-kg", "-1"),
         ("--hitch-height-mm", "200"),
+        ("--lip-attack-deg", "70"),
         ("--dim", "2"),
     ] {
         let e = match try_parse_from::<Dragline3dCli, _, _>(["dragline_3d", flag, value]) {

@@ -116,7 +116,7 @@ pub const BUCKET_3D_WIDTH: f64 = 0.3;
 /// Fill height (side and back plates) of the 3D dragline bucket, m (section 6.2).
 pub const BUCKET_3D_HEIGHT: f64 = 0.175;
 
-/// The simplified 3D dragline bucket (see the module docs): 504 triangles, normals pointing
+/// The simplified 3D dragline bucket (see the module docs): 516 triangles, normals pointing
 /// into the bucket.
 pub fn dragline_bucket_3d() -> Result<MeshGeometry, WallError> {
     let (l, w, h) = (BUCKET_3D_LENGTH, BUCKET_3D_WIDTH, BUCKET_3D_HEIGHT);
@@ -175,13 +175,23 @@ impl DraglineLip {
 
     /// The lowest point's depth below the floor's plane, m (the teeth's tips if any).
     pub fn drop(&self) -> f64 {
-        let reach = self.length + if self.teeth { BUCKET_3D_TOOTH_LENGTH } else { 0.0 };
+        let reach = self.length
+            + if self.teeth {
+                BUCKET_3D_TOOTH_LENGTH
+            } else {
+                0.0
+            };
         -self.direction().z * reach
     }
 
     /// The forward reach of the lip (and teeth) ahead of the floor's front edge, m.
     pub fn reach(&self) -> f64 {
-        let reach = self.length + if self.teeth { BUCKET_3D_TOOTH_LENGTH } else { 0.0 };
+        let reach = self.length
+            + if self.teeth {
+                BUCKET_3D_TOOTH_LENGTH
+            } else {
+                0.0
+            };
         self.direction().x * reach
     }
 }
@@ -273,11 +283,19 @@ mod tests {
         // welded: the lip shares the floor's 11 front vertices, each tooth two of the lip's edge
         assert_eq!(sd.vertices, s.vertices + 2 * 11 + 4);
         // the lowest point: the teeth's tips, 70 mm along the lip at 15 degrees below the floor
-        let low = d.vertices().iter().map(|v| v.z).fold(f64::INFINITY, f64::min);
+        let low = d
+            .vertices()
+            .iter()
+            .map(|v| v.z)
+            .fold(f64::INFINITY, f64::min);
         let drop = 0.07 * 15f64.to_radians().sin();
         assert!((low + drop).abs() < 1e-15, "{low}");
         assert!((DraglineLip::default().drop() - drop).abs() < 1e-15);
-        let front = d.vertices().iter().map(|v| v.x).fold(f64::NEG_INFINITY, f64::max);
+        let front = d
+            .vertices()
+            .iter()
+            .map(|v| v.x)
+            .fold(f64::NEG_INFINITY, f64::max);
         assert!((front - 0.07 * 15f64.to_radians().cos()).abs() < 1e-15);
         // the lip and teeth's normals point up (into the bucket side) and lean forward by the angle
         for n in &d.normals()[516..] {
