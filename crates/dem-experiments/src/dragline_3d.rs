@@ -17,25 +17,37 @@
 //! the bucket's parabolic trajectory to save 25 % of the particles; ours is shaped the same way with a
 //! raised floor ([`DraglineSpec::floor_at`]): under the bucket's starting position the floor is at half
 //! the bed depth (the bucket starts on the surface and digs in gradually), then a ramp one bucket length
-//! long goes down to the full depth (a static steel mesh of two plates; `--flat-bed` removes it). The
+//! long goes down to the full depth (a static steel mesh of two plates). This is the default at standard
+//! and paper (`--flat-bed` removes it); quick's bed is flat by default (`--shaped-bed` to shape it):
+//! quick's raised start would leave 60 mm of gravel under the bucket, less than its largest (75 mm)
+//! grains, one layer on steel that the lip cannot cut into (measured below). The
 //! bed is rained in from a loose sample above the box (solid fraction 0.1, the most the random
 //! generator places for these clumps) with PFC local damping 0.7 and settled (until no grain moves faster
 //! than 50 mm/s, at most the fall time + 0.5 s); then it is levelled (clumps whose centre of mass lies
 //! above the level are removed, 10 % more material than the level needs having been rained) and the
 //! bucket's seat is carved (clumps with a member reaching above the level less `--seat-depth-mm`,
-//! default 0, inside the bucket's footprint), and it settles again (at most 0.3 s). The bed's bulk
+//! default 0, inside the bucket's footprint; ahead of it, under the lip and teeth, those reaching above
+//! the level less the seat less the lip's drop), and it settles again (at most 0.3 s). The bed's bulk
 //! density is measured ahead of the bucket's start.
 //!
-//! **Bucket** ([`dragline_bucket_3d`]: 300 mm long and wide, 175 mm high, open mouth and top, 516
-//! triangles, no teeth) on a dynamic [`Body`]. Its mass and inertia are those of its plates as 4 mm
-//! steel (`--plate-mm`, 7850 kg/m^3: 7.77 kg, [`plate_mass_properties`]; a 1:18 model of a bucket of
-//! about 45 t, which scales by 18^3 to 7.7 kg) or the mass `--bucket-mass-kg` with the same
-//! distribution. The paper does not give them. It starts flat (pitch 0), its floor 1 mm above the highest
-//! grain under it. Two ropes (tension only, stiffness `--rope-stiffness-n-per-m`, 2e4 N/m each, damped
+//! **Bucket** ([`dragline_bucket_3d_digging`]: [`dragline_bucket_3d`]'s 300 mm long and wide, 175 mm
+//! high body with an open mouth and top, plus a 40 mm cutting lip ahead of the floor inclined
+//! `--lip-attack-deg` (default 15) below it and four triangular teeth 30 mm long in the lip's plane,
+//! 560 triangles; `--no-teeth` drops the teeth, `--no-lip` gives the flat-floored 516-triangle bucket)
+//! on a dynamic [`Body`]. Its mass and inertia are those of its plates (the lip included, the teeth
+//! left out) as 4 mm steel (`--plate-mm`, 7850 kg/m^3: 8.15 kg with the lip, 7.77 kg without,
+//! [`plate_mass_properties`]; a 1:18 model of a bucket of about 45 t, which scales by 18^3 to 7.7 kg)
+//! or the mass `--bucket-mass-kg` with the same distribution. The paper does not give them. It starts
+//! flat (pitch 0) with its lip just in the surface: its floor 1 mm above the highest grain under it
+//! and the teeth's tips 1 mm above the highest grain under them (their notch carved, see above), so
+//! the floor sits on the level and the teeth 18 mm below it. Two ropes (tension only, stiffness `--rope-stiffness-n-per-m`, 2e4 N/m each, damped
 //! at 0.7 of critical for the pair on the bucket's mass) are attached at the front of the two side
 //! plates, `--hitch-height-mm` above the floor (default 87.5 mm, mid-height of the plates; the paper
-//! gives no height), where the drag chains of a real bucket attach, and run 5 m along +x to anchors at
-//! the same height (along the drag bed); a winch reels both in at the rope speed from the start. All six
+//! gives no height; the hitch is in front of the centre of mass, at x = -173 mm, but above its
+//! 53 mm height), where the drag chains of a real bucket attach, and run 5 m along +x to a fairlead
+//! `--fairlead-height-mm` above the bucket's floor at the start (default 0: at the bed's surface, so the
+//! ropes pull 1 deg down along the bed, as a dragline's drag ropes run down from the bucket to the
+//! fairlead at the machine's base; the hitch height gives the former horizontal ropes); a winch reels both in at the rope speed from the start. All six
 //! degrees of freedom are free: the paper says the motion is predominantly 2D (little roll and yaw);
 //! here the two ropes and the bed hold roll and yaw, and their largest values are reported. The bucket
 //! touches only the grains (no bucket-wall contact), so `min_floor_clearance_m` reports how close it
@@ -50,17 +62,28 @@
 //!
 //! **Fidelity.** `paper`: grains at their sieve sizes, a 200 mm deep bed, 1 m of drag at 100 mm/s (our
 //! choice: the paper's rope speed is not in our copy). `standard`: grains x1.25, 150 mm bed, 1 m at
-//! 250 mm/s. `quick`: grains x2 (19-75 mm), 120 mm bed, 400 mm wide, 300 mm at 500 mm/s. The drag
+//! 250 mm/s. `quick`: grains x2 (19-75 mm), 120 mm flat bed, 400 mm wide, 350 mm at 500 mm/s. The drag
 //! damping is 0.2 (section 2.3, bucket modelling) at every fidelity. Standard and paper have not been
 //! run yet.
 //!
-//! **What the quick runs gave** (release, 2026-12-16, load 7-8 on the 2 cores; see the README): the
-//! bucket rides up on the coarse bed (pitch about +3 deg at 0.3 m, no payload) instead of digging in as
-//! in the experiment (-6.5 deg); the outcome depends strongly on the hitch height: 60 mm +3.9 deg,
-//! 87.5 mm +3.0 deg, 175 mm a nose-dive to -46 deg by 0.17 m of drag; a 30 mm seat with a 60 mm hitch
-//! +13.8 deg. The shortcut measured: the same quick scene at 100 mm/s instead of 500 mm/s gives a mean
-//! drag force of 20.9 N instead of 32.7 N (the faster drag is 56 % higher) and a pitch at 0.3 m of
-//! 2.8 deg instead of 3.0 deg.
+//! **What the quick runs gave** (release, 2026-12-16, 2 cores shared with other jobs: CPU time is the
+//! measure; the README has the table). The flat-floored bucket on the shaped bed rides up (pitch +2.8
+//! deg at 0.3 m, no payload; earlier: 60 mm hitch +3.9, 175 mm a nose-dive). With the 15-degree lip and
+//! teeth on the flat quick bed with 300 mm of rope (seed 1) it digs: pitch -4 deg by 0.02 m, -7.6 at 0.2 m, -10.3 at
+//! 0.28 m (the experiment: -6.5 at 0.3 m), the lip 57 mm down, drag force rising to 320-360 N by
+//! 0.25-0.28 m, payload 0.67 kg at the end of the drag (capacity 8.3 kg): the bucket is filling, not full.
+//! With seed 2 the same bucket rides up (+10.1 deg at 0.3 m). Without teeth it digs to -5.5 deg and comes up again (+1.4 at 0.3 m); without the lip it rides up
+//! (+6.0). On quick's shaped bed (60 mm of gravel under the start) even the toothed lip rides up
+//! (+9.4 deg); with grains x1.25 instead of x2 on that bed it digs (-4.5 deg at 0.2 m, 237 s CPU). The
+//! 500 mm/s shortcut (earlier, flat-floored bucket): 100 mm/s gives a mean drag force of 20.9 N instead
+//! of 32.7 N and a pitch at 0.3 m of 2.8 deg instead of 3.0 deg. The drag reaches 0.28 m, not 0.3 m, of
+//! lip travel for 0.3 m of rope (the ropes' stretch and the pitching), so `pitch_at_0_3m_deg` is null:
+//! quick's default drag is now 350 mm of rope. On that (longer, so differently filled) default bed seeds 1
+//! and 3 dig (-3.7 and -7.6 deg at 0.2 m) and then tip over forward about the teeth once the drag force
+//! reaches 300-400 N (-42 and -69 deg by 0.29 and 0.26 m; payload 0.06 and 1.14 kg): the ropes pull
+//! 105 mm above the teeth's tips. A 40 mm hitch rides up with seeds 1 and 2 (+8, +13 deg at 0.3 m) and
+//! digs with seed 3 (-17 deg). With only drag ropes (no hoist and dump ropes) the coarse quick bed leaves
+//! the bucket between riding up and tipping over; the hitch height decides.
 //!
 //! Outputs: `dragline.csv`, `pitch.png` (Figure 23), `drag_force.png` (Figure 24), `payload.png`
 //! (Figure 25), `vtk/dragline.pvd` (particles) and `vtk/dragline_walls.pvd` (bed walls, raised floor and
@@ -80,7 +103,8 @@ use dem::dem_clump::builtin;
 use dem::dem_clump::generate::{SampleTarget, ShapeDistribution, SizeDistribution};
 use dem::dem_integrator::LocalDamping;
 use dem::dem_walls::bucket::{
-    dragline_bucket_3d, push_grid, BUCKET_3D_HEIGHT, BUCKET_3D_LENGTH, BUCKET_3D_WIDTH,
+    dragline_bucket_3d, dragline_bucket_3d_digging, push_grid, DraglineLip, BUCKET_3D_HEIGHT,
+    BUCKET_3D_LENGTH, BUCKET_3D_LIP_LENGTH, BUCKET_3D_WIDTH,
 };
 use dem::dem_walls::{MeshGeometry, MeshWall};
 use dem::prelude::*;
@@ -126,7 +150,8 @@ pub struct Dragline3dCli {
     /// Rope (winch) speed, mm/s [default: 500 quick, 250 standard, 100 paper].
     #[arg(long, value_name = "MM_PER_S", value_parser = parse_positive)]
     pub rope_speed_mm_s: Option<f64>,
-    /// Drag length (rope reeled in), mm [default: 300 quick, 1000 standard and paper].
+    /// Drag length (rope reeled in), mm [default: 350 quick (the lip then passes 0.3 m), 1000 standard
+    /// and paper].
     #[arg(long, value_name = "MM", value_parser = parse_positive)]
     pub drag_mm: Option<f64>,
     /// Bed length, mm [default: 50 + 300 (bucket) + drag + 200].
@@ -151,6 +176,19 @@ pub struct Dragline3dCli {
     /// the side plates).
     #[arg(long, value_name = "MM", default_value_t = 87.5, value_parser = parse_positive)]
     pub hitch_height_mm: f64,
+    /// Attack angle of the bucket's lip below its floor, degrees in [0, 60] (the lip is 40 mm long).
+    #[arg(long, value_name = "DEG", default_value_t = 15.0, value_parser = parse_finite)]
+    pub lip_attack_deg: f64,
+    /// No lip and no teeth: the flat-floored bucket `dragline_bucket_3d`.
+    #[arg(long)]
+    pub no_lip: bool,
+    /// A lip without teeth.
+    #[arg(long)]
+    pub no_teeth: bool,
+    /// Height of the fairlead (the ropes' anchors, 5 m ahead) above the bucket's floor at the start,
+    /// mm (0: at the bed's surface, the ropes pull slightly down; the hitch height: horizontal ropes).
+    #[arg(long, value_name = "MM", default_value_t = 0.0, allow_hyphen_values = true, value_parser = parse_finite)]
+    pub fairlead_height_mm: f64,
     /// Axial stiffness of each rope, N/m.
     #[arg(long, value_name = "N_PER_M", default_value_t = 2e4, value_parser = parse_positive)]
     pub rope_stiffness_n_per_m: f64,
@@ -160,9 +198,13 @@ pub struct Dragline3dCli {
     /// PFC local damping during the drag, 0 <= alpha < 1 (the paper: 0.2).
     #[arg(long, value_name = "ALPHA", default_value_t = 0.2, value_parser = parse_finite)]
     pub drag_damping: f64,
-    /// A flat bed floor instead of the shaped one (raised under the start).
-    #[arg(long)]
+    /// A flat bed floor instead of the shaped one (raised under the start) [default: flat at quick,
+    /// shaped at standard and paper].
+    #[arg(long, conflicts_with = "shaped_bed")]
     pub flat_bed: bool,
+    /// The shaped bed floor (raised under the start) even at quick.
+    #[arg(long)]
+    pub shaped_bed: bool,
     /// Depth of the bucket's floor below the bed's level at the start, mm (its seat is carved out of
     /// the bed: 0 sets it on the levelled surface).
     #[arg(long, value_name = "MM", default_value_t = 0.0, value_parser = crate::validate::parse_non_negative)]
@@ -186,6 +228,10 @@ pub struct DraglineSpec {
     pub plate: f64,
     /// Hitch height above the bucket floor, m.
     pub hitch: f64,
+    /// The lip and teeth (`None`: the flat-floored bucket).
+    pub lip: Option<DraglineLip>,
+    /// Height of the ropes' anchors above the bucket's floor at the start, m.
+    pub fairlead: f64,
     /// Rope stiffness, N/m (each).
     pub rope_stiffness: f64,
     /// Rope reeled in between samples, m.
@@ -221,8 +267,20 @@ impl DraglineSpec {
                 "must be at most the bucket's 175 mm side height",
             ));
         }
+        if !(0.0..=60.0).contains(&cli.lip_attack_deg) {
+            return Err(ExperimentError::bad_flag(
+                "--lip-attack-deg",
+                cli.lip_attack_deg,
+                "must be in [0, 60]",
+            ));
+        }
+        let lip = (!cli.no_lip).then_some(DraglineLip {
+            attack_deg: cli.lip_attack_deg,
+            length: BUCKET_3D_LIP_LENGTH,
+            teeth: !cli.no_teeth,
+        });
         let mm = |v: Option<f64>, q: f64, s: f64, p: f64| v.map_or(f.choose(q, s, p), |x| x * 1e-3);
-        let drag = mm(cli.drag_mm, 0.3, 1.0, 1.0);
+        let drag = mm(cli.drag_mm, 0.35, 1.0, 1.0);
         let need = HEEL_GAP + BUCKET_3D_LENGTH + drag;
         let length = cli.bed_length_mm.map_or(need + ROOM_AHEAD, |x| x * 1e-3);
         let width = mm(cli.bed_width_mm, 0.4, 0.45, 0.45);
@@ -235,23 +293,27 @@ impl DraglineSpec {
             grain_scale: cli.grain_scale.unwrap_or(f.choose(2.0, 1.25, 1.0)),
             bucket_mass: cli
                 .bucket_mass_kg
-                .unwrap_or_else(|| plate_area() * plate * STEEL_DENSITY),
+                .unwrap_or_else(|| plate_area(lip.as_ref()) * plate * STEEL_DENSITY),
             plate,
             hitch: cli.hitch_height_mm * 1e-3,
+            lip,
+            fairlead: cli.fairlead_height_mm * 1e-3,
             rope_stiffness: cli.rope_stiffness_n_per_m,
             sample: cli.sample_mm * 1e-3,
             drag_damping: cli.drag_damping,
-            shaped: !cli.flat_bed,
+            // quick's raised start would leave 60 mm of bed, less than its largest (75 mm) grains
+            shaped: cli.shaped_bed || (!cli.flat_bed && f.choose(false, true, true)),
             seat: cli.seat_depth_mm * 1e-3,
             packing_fraction: 0.6,
             loose_fraction: 0.1,
         };
-        if length < need + 0.05 {
+        let reach = spec.lip.map_or(0.0, |l| l.reach());
+        if length < need + reach + 0.05 {
             return Err(ExperimentError::impossible(format!(
-                "bed length {} mm leaves {:.0} mm in front of the lip at the end of a {} mm drag: at \
-                 least 50 mm are needed",
+                "bed length {} mm leaves {:.0} mm in front of the lip's teeth at the end of a {} mm \
+                 drag: at least 50 mm are needed",
                 length * 1e3,
-                (length - need) * 1e3,
+                (length - need - reach) * 1e3,
                 drag * 1e3
             )));
         }
@@ -329,34 +391,47 @@ impl DraglineSpec {
     }
 }
 
-/// The bucket's plates (floor, two sides, back) in its lip frame: `(corner, u, v)`, each the
-/// parallelogram `corner + s u + t v`.
-fn plates() -> [(DVec3, DVec3, DVec3); 4] {
+/// The bucket's plates (floor, two sides, back, and the lip if any) in its lip frame:
+/// `(corner, u, v)`, each the parallelogram `corner + s u + t v`. The teeth are left out of the
+/// mass (4 x 0.45e-3 m^2, 0.7 % of the plates' area).
+fn plates(lip: Option<&DraglineLip>) -> Vec<(DVec3, DVec3, DVec3)> {
     let (l, w, h) = (BUCKET_3D_LENGTH, BUCKET_3D_WIDTH, BUCKET_3D_HEIGHT);
     let rear_left = DVec3::new(-l, -0.5 * w, 0.0);
     let (x, y, z) = (DVec3::X * l, DVec3::Y * w, DVec3::Z * h);
-    [
+    let mut p = vec![
         (rear_left, x, y),
         (rear_left, x, z),
         (rear_left + y, x, z),
         (rear_left, y, z),
-    ]
+    ];
+    if let Some(lip) = lip {
+        p.push((
+            DVec3::new(0.0, -0.5 * w, 0.0),
+            lip.direction() * lip.length,
+            y,
+        ));
+    }
+    p
 }
 
-/// Area of the bucket's plates, m^2 (0.2475: floor 0.09, sides 2 x 0.0525, back 0.0525).
-pub fn plate_area() -> f64 {
-    plates().iter().map(|(_, u, v)| u.cross(*v).length()).sum()
+/// Area of the bucket's plates, m^2 (0.2475: floor 0.09, sides 2 x 0.0525, back 0.0525; a lip
+/// adds its 0.012).
+pub fn plate_area(lip: Option<&DraglineLip>) -> f64 {
+    plates(lip)
+        .iter()
+        .map(|(_, u, v)| u.cross(*v).length())
+        .sum()
 }
 
 /// Centre of mass (m, lip frame) and inertia tensor about it (kg m^2, lip frame axes) of the
 /// bucket's plates as thin uniform plates of total mass `mass`: the midpoint rule on a 60 x 60 grid
 /// of each plate (relative error of the moments about 1e-4, the grid's `h^2 / 12` per plate; the
 /// plate thickness's own `t^2 / 12` terms, 1e-4 relative for 4 mm, are left out).
-pub fn plate_mass_properties(mass: f64) -> (DVec3, [[f64; 3]; 3]) {
+pub fn plate_mass_properties(mass: f64, lip: Option<&DraglineLip>) -> (DVec3, [[f64; 3]; 3]) {
     let n = 60;
-    let area = plate_area();
-    let mut points = Vec::with_capacity(4 * n * n);
-    for (c, u, v) in plates() {
+    let area = plate_area(lip);
+    let mut points = Vec::with_capacity(5 * n * n);
+    for (c, u, v) in plates(lip) {
         let dm = mass * u.cross(v).length() / area / (n * n) as f64;
         for i in 0..n {
             for j in 0..n {
@@ -536,13 +611,19 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
     // set down flat on the levelled bed), then settle again
     let (bl, bw, bh) = (BUCKET_3D_LENGTH, BUCKET_3D_WIDTH, BUCKET_3D_HEIGHT);
     let x_lip = spec.lip_start();
+    // the lip's notch: ahead of the floor, the lip (and teeth) reach down to `drop` below it
+    let (reach, drop) = spec.lip.map_or((0.0, 0.0), |l| (l.reach(), l.drop()));
     let mut carve = vec![false; lab.world.clumps().len()];
     {
         let p = &lab.world.particles;
         for i in 0..p.len() {
             let (x, r) = (p.position[i], p.radius[i]);
-            let under = (x_lip - bl - r..=x_lip + r).contains(&x.x) && x.y.abs() <= 0.5 * bw + r;
-            if under && x.z + r > h - spec.seat && (p.body[i] as usize) < carve.len() {
+            let across = x.y.abs() <= 0.5 * bw + r;
+            let under = (x_lip - bl - r..=x_lip + r).contains(&x.x) && across;
+            let ahead = reach > 0.0 && (x_lip..=x_lip + reach + r).contains(&x.x) && across;
+            let top = x.z + r;
+            let cut = (under && top > h - spec.seat) || (ahead && top > h - spec.seat - drop);
+            if cut && (p.body[i] as usize) < carve.len() {
                 carve[p.body[i] as usize] = true;
             }
         }
@@ -578,15 +659,31 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         DVec3::new(x_lip - bl, -0.5 * bw, 0.0),
         DVec3::new(x_lip, 0.5 * bw, 0.0),
     );
-    let lip0 = DVec3::new(x_lip, 0.0, under + 0.001);
-    let geometry = Arc::new(dragline_bucket_3d().impossible("bucket mesh")?);
+    // the lip's lowest point 1 mm above the highest grain ahead of the floor
+    let under_lip = if reach > 0.0 {
+        highest_top(
+            &lab.world.particles,
+            DVec3::new(x_lip, -0.5 * bw, 0.0),
+            DVec3::new(x_lip + reach, 0.5 * bw, 0.0),
+        ) + drop
+    } else {
+        0.0
+    };
+    let lip0 = DVec3::new(x_lip, 0.0, under.max(under_lip) + 0.001);
+    let geometry = Arc::new(
+        match spec.lip {
+            Some(lip) => dragline_bucket_3d_digging(lip),
+            None => dragline_bucket_3d(),
+        }
+        .impossible("bucket mesh")?,
+    );
     let mesh = MeshWall::<D3>::new(geometry, steel)
         .impossible("bucket wall")?
         .rigid()
         .with_pose(lip0, DQuat::IDENTITY)
         .impossible("bucket pose")?;
     let mesh = lab.world.add_mesh_wall(mesh).run_failed("bucket wall")?;
-    let (com, tensor) = plate_mass_properties(spec.bucket_mass);
+    let (com, tensor) = plate_mass_properties(spec.bucket_mass, spec.lip.as_ref());
     let mut body =
         Body::<D3>::from_inertia_tensor(spec.bucket_mass, tensor, lip0 + com, DQuat::IDENTITY)
             .impossible("bucket body")?;
@@ -597,7 +694,7 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         let hitch = DVec3::new(0.0, side * bw, spec.hitch);
         let rope = Rope::<D3>::new(
             hitch - com,
-            lip0 + hitch + DVec3::X * ROPE_LENGTH,
+            lip0 + DVec3::new(ROPE_LENGTH, side * bw, spec.fairlead),
             spec.rope_stiffness,
             // the rest length is ROPE_LENGTH now (the winch runs from world time 0)
             ROPE_LENGTH + spec.speed * t_now,
@@ -862,6 +959,17 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         .parameter_serialized("bucket_inertia_tensor_kg_m2", &tensor)?
         .parameter("hitch_height_m", spec.hitch)
         .parameter("seat_depth_m", spec.seat)
+        .parameter("lip", spec.lip.is_some())
+        .parameter("lip_attack_deg", spec.lip.map_or(0.0, |l| l.attack_deg))
+        .parameter("lip_length_m", spec.lip.map_or(0.0, |l| l.length))
+        .parameter("teeth", spec.lip.is_some_and(|l| l.teeth))
+        .parameter("fairlead_height_m", spec.fairlead)
+        .parameter(
+            "rope_angle_below_horizontal_deg",
+            ((spec.hitch - spec.fairlead) / ROPE_LENGTH)
+                .atan()
+                .to_degrees(),
+        )
         .parameter("rope_length_m", ROPE_LENGTH)
         .parameter("rope_stiffness_n_per_m", spec.rope_stiffness)
         .parameter("rope_damping_n_s_per_m", c)
@@ -996,7 +1104,9 @@ mod tests {
     #[test]
     fn plate_mass_properties_match_thin_plate_formulas() {
         let (l, w, h) = (BUCKET_3D_LENGTH, BUCKET_3D_WIDTH, BUCKET_3D_HEIGHT);
-        assert!((plate_area() - (l * w + 2.0 * l * h + w * h)).abs() < 1e-15);
+        assert!((plate_area(None) - (l * w + 2.0 * l * h + w * h)).abs() < 1e-15);
+        let lip = DraglineLip::default();
+        assert!((plate_area(Some(&lip)) - plate_area(None) - 0.04 * w).abs() < 1e-15);
         // (extents x, y, z; centre) of floor, left, right, back
         let plates = [
             ([l, w, 0.0], DVec3::new(-0.5 * l, 0.0, 0.0)),
@@ -1005,7 +1115,7 @@ mod tests {
             ([0.0, w, h], DVec3::new(-l, 0.0, 0.5 * h)),
         ];
         let mass = 7.77;
-        let sigma = mass / plate_area();
+        let sigma = mass / plate_area(None);
         let m: Vec<f64> = plates
             .iter()
             .map(|(e, _)| sigma * (e[0] * e[1] + e[0] * e[2] + e[1] * e[2]))
@@ -1027,7 +1137,7 @@ mod tests {
             }
             ixz -= mi * d[0] * d[2];
         }
-        let (c, t) = plate_mass_properties(mass);
+        let (c, t) = plate_mass_properties(mass, None);
         assert!((c - com).length() < 1e-12, "{c} vs {com}");
         for k in 0..3 {
             let rel = (t[k][k] - inertia[k]) / inertia[k];
@@ -1041,7 +1151,13 @@ mod tests {
         // the bucket is symmetric across y: no xy, yz products
         assert!(t[0][1].abs() < 1e-12 && t[1][2].abs() < 1e-12);
         // the default mass: 4 mm of steel
-        assert!((plate_area() * 0.004 * STEEL_DENSITY - 7.7715).abs() < 1e-4);
+        assert!((plate_area(None) * 0.004 * STEEL_DENSITY - 7.7715).abs() < 1e-4);
+        // the lip moves the centre of mass forward and down: the mass-weighted mean of the bucket's
+        // and the lip's (centre at 20 mm along the lip) centres
+        let (cl, _) = plate_mass_properties(mass, Some(&lip));
+        let ml = mass * 0.04 * w / plate_area(Some(&lip));
+        let expect = (c * (mass - ml) + lip.direction() * 0.02 * ml) / mass;
+        assert!((cl - expect).length() < 1e-12, "{cl} vs {expect}");
     }
 
     #[test]
@@ -1054,6 +1170,8 @@ mod tests {
             bucket_mass: 7.77,
             plate: 0.004,
             hitch: 0.0875,
+            lip: None,
+            fairlead: 0.0875,
             rope_stiffness: 2e4,
             sample: 0.005,
             drag_damping: 0.2,
