@@ -23,14 +23,20 @@
 //! The stiffness is not calibrated (no measured modulus): Table 3's value as we read it,
 //! 1.75e5 N/m ([`BulkMaterial::gravel`]), is used throughout and reported. The table written is
 //! Table 3: parameter, paper, ours, with the wall time of each step.
+//!
+//! `--checkpoint-every` / `--resume` work as for the corn: every evaluation (a fill, a heap over the
+//! seeds) goes through a [`Journal`]; a checkpoint is the list of evaluations done, and a resumed
+//! calibration replays them and runs the rest (granularity: one evaluation).
 
 use crate::angle_of_repose::{run_angle_of_repose_with, Method, ReposeParams};
 use crate::bulk_density::{run_bulk_density_with, BulkDensityParams};
 use crate::calibrate::{
-    add_table_references, find_root, over_seeds, record_steps, sem_over_slope, table_csv,
+    add_table_references, find_root, over_seeds_sim, record_steps, sem_over_slope, table_csv,
     table_markdown, write_history, write_text, CalibrateCli, Calibration, RootOptions, StepRecord,
     TableRow,
 };
+use crate::calibration_journal::{DensityRun, Journal, Outcome};
+use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result};
 use crate::experiment::Experiment;
 use crate::fidelity::Fidelity;
@@ -90,7 +96,16 @@ pub fn repose_angle(
     s: &GravelSizes,
     seeds: &[u64],
 ) -> Result<crate::calibrate::Stats> {
-    over_seeds(seeds, |seed| {
+    Ok(repose_angle_sim(m, s, seeds)?.0)
+}
+
+/// [`repose_angle`] and the simulated time of its heaps, summed over the seeds (s).
+pub fn repose_angle_sim(
+    m: &BulkMaterial,
+    s: &GravelSizes,
+    seeds: &[u64],
+) -> Result<(crate::calibrate::Stats, f64)> {
+    over_seeds_sim(seeds, |seed| {
         let p = ReposeParams {
             material: LabMaterial::Gravel,
             method: Method::Funnel,
@@ -99,11 +114,14 @@ pub fn repose_angle(
             outlet: s.outlet,
             seed,
         };
-        Ok(run_angle_of_repose_with::<D3, _>(m, &p, |_| Ok(()))?
-            .0
-            .fit
-            .angle_deg)
+        let o = run_angle_of_repose_with::<D3, _>(m, &p, |_| Ok(()))?.0;
+        Ok((o.fit.angle_deg, o.simulated))
     })
+}
+
+/// The journal key of evaluation `kind` of material `m` at sizes `s` over `seeds`.
+fn key(kind: &str, m: &BulkMaterial, s: &GravelSizes, seeds: &[u64]) -> String {
+    format!("gravel {kind}: {m:?}; {s:?}; seeds {seeds:?}")
 }
 
 fn bulk_params(
@@ -134,7 +152,32 @@ pub fn calibrate_gravel(
     s: &GravelSizes,
     seeds: &[u64],
     steps: (bool, bool, bool),
+    progress: impl FnMut(&str),
+) -> Result<Calibration> {
+    calibrate_gravel_with(
+        start,
+        target_repose_deg,
+        target_bulk,
+        s,
+        seeds,
+        steps,
+        progress,
+        &mut Journal::default(),
+    )
+}
+
+/// [`calibrate_gravel`] with every evaluation through `journal`: replayed from a checkpoint, or run
+/// and recorded ([`crate::calibration_journal`]), as the corn's calibration does.
+#[allow(clippy::too_many_arguments)]
+pub fn calibrate_gravel_with(
+    start: &BulkMaterial,
+    target_repose_deg: f64,
+    target_bulk: Option<f64>,
+    s: &GravelSizes,
+    seeds: &[u64],
+    steps: (bool, bool, bool),
     mut progress: impl FnMut(&str),
+    journal: &mut Journal,
 ) -> Result<Calibration> {
     if start.dim != 3 {
         return Err(ExperimentError::impossible(
@@ -146,20 +189,36 @@ pub fn calibrate_gravel(
     if steps.0 {
         progress("density: settled fills");
         let clock = Instant::now();
-        let runs: Vec<(f64, f64, usize, bool)> = seeds
-            .par_iter()
-            .map(|&seed| {
-                let p = bulk_params(&m, s, target_bulk, seed);
-                let (o, _) = run_bulk_density_with::<D3, _>(&m, &p, |_, _| Ok(()))?;
-                let l = o.last();
-                Ok((
-                    l.particle_density,
-                    l.bulk_density,
-                    o.history.len(),
-                    o.converged,
-                ))
-            })
-            .collect::<Result<_>>()?;
+        let k = key(&format!("density to {target_bulk:?}"), &m, s, seeds);
+        let outcome = journal.measure(k, || {
+            let runs: Vec<(DensityRun, f64)> = seeds
+                .par_iter()
+                .map(|&seed| {
+                    let p = bulk_params(&m, s, target_bulk, seed);
+                    let (o, _) = run_bulk_density_with::<D3, _>(&m, &p, |_, _| Ok(()))?;
+                    let l = o.last();
+                    Ok((
+                        (
+                            l.particle_density,
+                            l.bulk_density,
+                            o.history.len(),
+                            o.converged,
+                        ),
+                        o.simulated,
+                    ))
+                })
+                .collect::<Result<_>>()?;
+            let simulated = runs.iter().map(|r| r.1).sum();
+            Ok((
+                Outcome::Density(runs.into_iter().map(|r| r.0).collect()),
+                simulated,
+            ))
+        })?;
+        let Outcome::Density(runs) = outcome else {
+            return Err(ExperimentError::run_failed(
+                "--resume: the saved density evaluation holds no density runs",
+            ));
+        };
         let wall = clock.elapsed().as_secs_f64();
         let rho = crate::calibrate::Stats::of(runs.iter().map(|r| r.0).collect(), wall);
         let bulk = crate::calibrate::Stats::of(runs.iter().map(|r| r.1).collect(), wall);
@@ -183,7 +242,9 @@ pub fn calibrate_gravel(
             |mu| {
                 let mut mm = base.clone();
                 mm.friction = mu;
-                repose_angle(&mm, s, seeds)
+                journal.stats(key("repose", &mm, s, seeds), || {
+                    repose_angle_sim(&mm, s, seeds)
+                })
             },
             base.friction,
             target_repose_deg,
@@ -204,18 +265,20 @@ pub fn calibrate_gravel(
     if steps.2 {
         progress("check: bulk density and angle of repose");
         let clock = Instant::now();
-        let bulk = over_seeds(seeds, |seed| {
-            let p = bulk_params(&m, s, None, seed);
-            Ok(run_bulk_density_with::<D3, _>(&m, &p, |_, _| Ok(()))?
-                .0
-                .last()
-                .bulk_density)
+        let bulk = journal.stats(key("check bulk density", &m, s, seeds), || {
+            over_seeds_sim(seeds, |seed| {
+                let p = bulk_params(&m, s, None, seed);
+                let o = run_bulk_density_with::<D3, _>(&m, &p, |_, _| Ok(()))?.0;
+                Ok((o.last().bulk_density, o.simulated))
+            })
         })?;
         // the friction step's last measurement is at the calibrated friction: measure again
         // only when that step did not run
         let rep = match out.iter().find(|x| x.name == "friction") {
             Some(f) => f.reached[0].1.clone(),
-            None => repose_angle(&m, s, seeds)?,
+            None => journal.stats(key("repose", &m, s, seeds), || {
+                repose_angle_sim(&m, s, seeds)
+            })?,
         };
         out.push(StepRecord {
             name: "check",
@@ -362,11 +425,16 @@ pub fn run_calibrate_gravel(exp: &mut Experiment, cli: &CalibrateCli) -> Result<
             ));
         }
     }
-    if exp.common().resume.is_some() || exp.common().checkpoint_every.is_some() {
-        return Err(ExperimentError::impossible(
-            "calibrate --material gravel: --checkpoint-every and --resume are not supported yet",
-        ));
-    }
+    // the checkpoint key: every flag but the common ones that do not change the results
+    let inputs = {
+        let mut k = cli.clone();
+        k.common = CommonArgs::default();
+        crate::experiment::run_inputs(exp.common(), &k)
+    };
+    let saved = match exp.common().resume.clone() {
+        Some(path) => crate::calibration_journal::read_checkpoint(&path, &inputs)?,
+        None => Vec::new(),
+    };
     let mut steps = (false, false, false);
     for w in cli
         .steps
@@ -396,7 +464,25 @@ pub fn run_calibrate_gravel(exp: &mut Experiment, cli: &CalibrateCli) -> Result<
     let start = cli.start();
     let target_repose = cli.target_repose_angle.unwrap_or(TABLE3_REPOSE_DEG);
     let quiet = exp.quiet();
-    let c = calibrate_gravel(
+    let replay = saved.len();
+    let every = exp.common().checkpoint_every;
+    // the schedule counts the evaluations' simulated seconds, summed
+    let done_s: f64 = saved.iter().map(|e| e.simulated_s).sum();
+    let mut checkpoints = crate::experiment::CheckpointSchedule::new(every, 0.0, done_s);
+    let ex = &mut *exp;
+    let ckey = inputs.clone();
+    let mut journal = Journal::new(
+        saved,
+        Some(Box::new(
+            move |evals: &[crate::calibration_journal::Evaluation], t: f64| {
+                if checkpoints.due(t) {
+                    crate::calibration_journal::write_checkpoint(ex, &ckey, evals)?;
+                }
+                Ok(())
+            },
+        )),
+    );
+    let c = calibrate_gravel_with(
         &start,
         target_repose,
         cli.target_bulk_density,
@@ -408,8 +494,17 @@ pub fn run_calibrate_gravel(exp: &mut Experiment, cli: &CalibrateCli) -> Result<
                 eprintln!("calibrate: {msg}");
             }
         },
+        &mut journal,
     )?;
+    let evaluations = journal.evaluations().len();
+    let simulated = journal.simulated_s();
+    drop(journal);
+    if exp.common().resume.is_some() && !quiet {
+        eprintln!("calibrate: {replay} evaluations replayed from the checkpoint");
+    }
     let mut r = exp.report(3);
+    r.simulated_s = simulated;
+    r.metric("evaluations", evaluations as f64);
     let m = &c.material;
     r.metric("particle_density_kg_per_m3", m.particle_density)
         .metric("stiffness_n_per_m", m.normal_stiffness)
@@ -457,4 +552,64 @@ pub fn run_calibrate_gravel(exp: &mut Experiment, cli: &CalibrateCli) -> Result<
         .parameter("friction_root_f_tol_deg", GRAVEL_ROOT.f_tol)
         .parameter("friction_root_max_evals", GRAVEL_ROOT.max_evals as f64);
     Ok(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calibrate::Stats;
+    use crate::calibration_journal::Evaluation;
+
+    fn saved(k: String, v: f64) -> Evaluation {
+        Evaluation {
+            key: k,
+            result: Ok(Outcome::Stats(Stats::of(vec![v], 0.0))),
+            simulated_s: 1.0,
+        }
+    }
+
+    /// A resumed gravel calibration replays the journal's saved evaluations in order instead of
+    /// running them (here the check's bulk density and heap, which would take minutes to simulate):
+    /// it returns their values and runs nothing; a checkpoint of another calibration (other seeds)
+    /// is refused naming `--resume` (exit 2) before anything runs.
+    #[test]
+    fn replays_saved_evaluations_and_refuses_another_calibration() {
+        let m = BulkMaterial::gravel();
+        let s = GravelSizes::for_fidelity(Fidelity::Quick);
+        let seeds = [1u64];
+        let evals = vec![
+            saved(key("check bulk density", &m, &s, &seeds), 600.0),
+            saved(key("repose", &m, &s, &seeds), 40.0),
+        ];
+        let mut j = Journal::new(evals.clone(), None);
+        let c = calibrate_gravel_with(
+            &m,
+            41.0,
+            None,
+            &s,
+            &seeds,
+            (false, false, true),
+            |_| {},
+            &mut j,
+        )
+        .unwrap();
+        assert_eq!(j.replayed(), 2);
+        assert_eq!(j.simulated_s(), 2.0);
+        assert_eq!(c.reached("bulk_density_kg_per_m3").unwrap().median, 600.0);
+        assert_eq!(c.reached("angle_of_repose_deg").unwrap().median, 40.0);
+        let mut j = Journal::new(evals, None);
+        let e = calibrate_gravel_with(
+            &m,
+            41.0,
+            None,
+            &s,
+            &[2],
+            (false, false, true),
+            |_| {},
+            &mut j,
+        )
+        .unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("--resume"), "{e}");
+    }
 }
