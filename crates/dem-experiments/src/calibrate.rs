@@ -340,6 +340,49 @@ fn key(kind: &str, m: &BulkMaterial, s: &Sizes, seeds: &[u64]) -> String {
     format!("{kind}: {m:?}; {s:?}; seeds {seeds:?}")
 }
 
+/// The density step's fills of `m`, one per seed (`params` gives each seed's inputs), through
+/// `journal` under `key`: per seed (particle density, bulk density, measurements, converged).
+pub(crate) fn density_runs<D: crate::lab::LabDim, P>(
+    m: &BulkMaterial,
+    seeds: &[u64],
+    journal: &mut Journal,
+    key: String,
+    params: P,
+) -> Result<Vec<DensityRun>>
+where
+    P: Fn(u64) -> BulkDensityParams + Sync,
+{
+    let outcome = journal.measure(key, || {
+        let runs: Vec<(DensityRun, f64)> = seeds
+            .par_iter()
+            .map(|&seed| {
+                let (o, _) = run_bulk_density_with::<D, _>(m, &params(seed), |_, _| Ok(()))?;
+                let l = o.last();
+                Ok((
+                    (
+                        l.particle_density,
+                        l.bulk_density,
+                        o.history.len(),
+                        o.converged,
+                    ),
+                    o.simulated,
+                ))
+            })
+            .collect::<Result<_>>()?;
+        let simulated = runs.iter().map(|r| r.1).sum();
+        Ok((
+            Outcome::Density(runs.into_iter().map(|r| r.0).collect()),
+            simulated,
+        ))
+    })?;
+    match outcome {
+        Outcome::Density(runs) => Ok(runs),
+        _ => Err(ExperimentError::run_failed(
+            "--resume: the density step's saved evaluation holds no density runs",
+        )),
+    }
+}
+
 fn finite_or(what: &str, v: f64) -> Result<f64> {
     if v.is_finite() {
         Ok(v)
@@ -776,35 +819,9 @@ pub fn calibrate_with(
         progress("density: ratio iteration");
         let clock = Instant::now();
         let k = key(&format!("density to {:?}", t.bulk_density), &m, s, seeds);
-        let out_runs = journal.measure(k, || {
-            let runs: Vec<(DensityRun, f64)> = seeds
-                .par_iter()
-                .map(|&seed| {
-                    let p = bulk_params(&m, s, Some(t.bulk_density), seed);
-                    let (o, _) = run_bulk_density_with::<D2, _>(&m, &p, |_, _| Ok(()))?;
-                    let l = o.last();
-                    Ok((
-                        (
-                            l.particle_density,
-                            l.bulk_density,
-                            o.history.len(),
-                            o.converged,
-                        ),
-                        o.simulated,
-                    ))
-                })
-                .collect::<Result<_>>()?;
-            let simulated = runs.iter().map(|r| r.1).sum();
-            Ok((
-                Outcome::Density(runs.into_iter().map(|r| r.0).collect()),
-                simulated,
-            ))
+        let runs = density_runs::<D2, _>(&m, seeds, journal, k, |seed| {
+            bulk_params(&m, s, Some(t.bulk_density), seed)
         })?;
-        let Outcome::Density(runs) = out_runs else {
-            return Err(ExperimentError::run_failed(
-                "--resume: the density step's saved evaluation holds no density runs",
-            ));
-        };
         let wall = clock.elapsed().as_secs_f64();
         let rho = Stats::of(runs.iter().map(|r| r.0).collect(), wall);
         let bulk = Stats::of(runs.iter().map(|r| r.1).collect(), wall);

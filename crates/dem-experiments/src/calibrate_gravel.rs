@@ -31,11 +31,11 @@
 use crate::angle_of_repose::{run_angle_of_repose_with, Method, ReposeParams};
 use crate::bulk_density::{run_bulk_density_with, BulkDensityParams};
 use crate::calibrate::{
-    add_table_references, find_root, over_seeds_sim, record_steps, sem_over_slope, table_csv,
-    table_markdown, write_history, write_text, CalibrateCli, Calibration, RootOptions, StepRecord,
-    TableRow,
+    add_table_references, density_runs, find_root, over_seeds_sim, record_steps, sem_over_slope,
+    table_csv, table_markdown, write_history, write_text, CalibrateCli, Calibration, RootOptions,
+    StepRecord, TableRow,
 };
-use crate::calibration_journal::{DensityRun, Journal, Outcome};
+use crate::calibration_journal::Journal;
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result};
 use crate::experiment::Experiment;
@@ -45,7 +45,6 @@ use crate::materials::BulkMaterial;
 use crate::report::Report;
 use crate::validate::vector;
 use dem_core::D3;
-use rayon::prelude::*;
 use std::time::Instant;
 
 /// Table 3's target angle of repose, deg.
@@ -190,35 +189,9 @@ pub fn calibrate_gravel_with(
         progress("density: settled fills");
         let clock = Instant::now();
         let k = key(&format!("density to {target_bulk:?}"), &m, s, seeds);
-        let outcome = journal.measure(k, || {
-            let runs: Vec<(DensityRun, f64)> = seeds
-                .par_iter()
-                .map(|&seed| {
-                    let p = bulk_params(&m, s, target_bulk, seed);
-                    let (o, _) = run_bulk_density_with::<D3, _>(&m, &p, |_, _| Ok(()))?;
-                    let l = o.last();
-                    Ok((
-                        (
-                            l.particle_density,
-                            l.bulk_density,
-                            o.history.len(),
-                            o.converged,
-                        ),
-                        o.simulated,
-                    ))
-                })
-                .collect::<Result<_>>()?;
-            let simulated = runs.iter().map(|r| r.1).sum();
-            Ok((
-                Outcome::Density(runs.into_iter().map(|r| r.0).collect()),
-                simulated,
-            ))
+        let runs = density_runs::<D3, _>(&m, seeds, journal, k, |seed| {
+            bulk_params(&m, s, target_bulk, seed)
         })?;
-        let Outcome::Density(runs) = outcome else {
-            return Err(ExperimentError::run_failed(
-                "--resume: the saved density evaluation holds no density runs",
-            ));
-        };
         let wall = clock.elapsed().as_secs_f64();
         let rho = crate::calibrate::Stats::of(runs.iter().map(|r| r.0).collect(), wall);
         let bulk = crate::calibrate::Stats::of(runs.iter().map(|r| r.1).collect(), wall);
@@ -558,7 +531,7 @@ pub fn run_calibrate_gravel(exp: &mut Experiment, cli: &CalibrateCli) -> Result<
 mod tests {
     use super::*;
     use crate::calibrate::Stats;
-    use crate::calibration_journal::Evaluation;
+    use crate::calibration_journal::{Evaluation, Outcome};
 
     fn saved(k: String, v: f64) -> Evaluation {
         Evaluation {
