@@ -54,6 +54,12 @@ pub struct ClumpSet<D: Dim> {
     /// Local damping force and torque of each body at the last force evaluation.
     damp_force: Vec<D::Vector>,
     damp_torque: Vec<D::AngVector>,
+    /// World angular velocity of each body, rad/s: `body.omega()` of the current orientation
+    /// and angular momentum, kept so that a step computes it once per change of either (after
+    /// each kick and the drift) instead of in every stage that reads it. Not saved: rebuilt
+    /// whenever its length does not match the bodies' (after a load, a removal, a rescale).
+    #[serde(skip)]
+    omega: Vec<D::AngVector>,
 }
 
 impl<D: Dim> ClumpSet<D> {
@@ -68,6 +74,14 @@ impl<D: Dim> ClumpSet<D> {
             contact_mass: Vec::new(),
             damp_force: Vec::new(),
             damp_torque: Vec::new(),
+            omega: Vec::new(),
+        }
+    }
+
+    /// Rebuilds the angular velocity cache when it does not belong to the current bodies.
+    fn ensure_omega(&mut self) {
+        if self.omega.len() != self.bodies.len() {
+            self.omega = self.bodies.iter().map(RigidBody::omega).collect();
         }
     }
 
@@ -163,6 +177,8 @@ impl<D: Dim> ClumpSet<D> {
         self.start.push(self.offsets.len() as u32);
         self.first_id.push(first);
         self.contact_mass.push(props.min_contact_mass());
+        self.ensure_omega();
+        self.omega.push(body.omega());
         self.bodies.push(body);
         self.damp_force.push(D::Vector::ZERO);
         self.damp_torque.push(D::AngVector::ZERO);
@@ -202,6 +218,7 @@ impl<D: Dim> ClumpSet<D> {
             k += 1;
         }
         self.bodies.truncate(k);
+        self.omega.clear();
         self.first_id.truncate(k);
         self.contact_mass.truncate(k);
         self.damp_force.truncate(k);
@@ -225,6 +242,7 @@ impl<D: Dim> ClumpSet<D> {
             body.set_omega(w);
             self.contact_mass[b] *= factor;
         }
+        self.omega.clear();
     }
 
     /// Refreshes the member index map after the particle storage was reordered.
@@ -247,6 +265,7 @@ impl<D: Dim> ClumpSet<D> {
         gravity: D::Vector,
         damping: Option<LocalDamping>,
     ) {
+        self.ensure_omega();
         for (b, body) in self.bodies.iter_mut().enumerate() {
             let (lo, hi) = (self.start[b] as usize, self.start[b + 1] as usize);
             let mg = gravity * body.mass;
@@ -263,7 +282,7 @@ impl<D: Dim> ClumpSet<D> {
             f -= mg * (hi - lo - 1) as f64;
             if let Some(d) = damping {
                 let df = d.force(f, body.velocity);
-                let dt = d.force(t, body.omega());
+                let dt = d.force(t, self.omega[b]);
                 f += df;
                 t += dt;
                 self.damp_force[b] = df;
@@ -281,12 +300,15 @@ impl<D: Dim> ClumpSet<D> {
     /// J (exact for the discrete kick: `F_d . (v_0 + v_1)/2 h + T_d . (w_0 + w_1)/2 h`, the
     /// orientation being fixed during a kick).
     pub(crate) fn kick(&mut self, h: f64) -> f64 {
+        self.ensure_omega();
         let mut work = 0.0;
         for (b, body) in self.bodies.iter_mut().enumerate() {
-            let (v0, w0) = (body.velocity, body.omega());
+            let (v0, w0) = (body.velocity, self.omega[b]);
             body.kick(h);
+            let w1 = body.omega();
+            self.omega[b] = w1;
             work += self.damp_force[b].dot(v0 + body.velocity) * (0.5 * h)
-                + self.damp_torque[b].dot(w0 + body.omega()) * (0.5 * h);
+                + self.damp_torque[b].dot(w0 + w1) * (0.5 * h);
         }
         work
     }
@@ -294,9 +316,11 @@ impl<D: Dim> ClumpSet<D> {
     /// Drift of every body by `dt` (s). Returns the index of a body whose position went
     /// non-finite.
     pub(crate) fn drift(&mut self, dt: f64) -> Option<usize> {
+        self.ensure_omega();
         let mut bad = None;
         for (b, body) in self.bodies.iter_mut().enumerate() {
             body.drift(dt);
+            self.omega[b] = body.omega();
             if bad.is_none() && !body.position.is_finite_vec() {
                 bad = Some(b);
             }
@@ -306,10 +330,11 @@ impl<D: Dim> ClumpSet<D> {
 
     /// Sets the members' positions (when `pose`), velocities, orientations and spins from the
     /// bodies.
-    pub(crate) fn sync(&self, p: &mut ParticleSet<D>, pose: bool) {
+    pub(crate) fn sync(&mut self, p: &mut ParticleSet<D>, pose: bool) {
+        self.ensure_omega();
         for (b, body) in self.bodies.iter().enumerate() {
             let (lo, hi) = (self.start[b] as usize, self.start[b + 1] as usize);
-            let w = body.omega();
+            let w = self.omega[b];
             for s in lo..hi {
                 let i = self.index[s] as usize;
                 let lever = D::rotate(body.orientation, self.offsets[s]);

@@ -330,6 +330,28 @@ impl D3 {
             DQuat::from_axis_angle(theta / angle, angle)
         }
     }
+    /// `(sin x, cos x)` of an angle `x` (rad): for |x| < 1e-2 (the rotations of one time
+    /// step) the Taylor series to x^7 and x^8, whose truncation error (below x^9/9! and
+    /// x^10/10!, 3e-24 and 3e-27) is far under one unit in the last place, without a call to the
+    /// trigonometric library; above, `f64::sin_cos`.
+    #[inline]
+    pub fn small_sin_cos(x: f64) -> (f64, f64) {
+        if x.abs() < 1e-2 {
+            let x2 = x * x;
+            // Horner with the reciprocal factorials (multiplications, no divisions)
+            const S3: f64 = -1.0 / 6.0;
+            const S5: f64 = 1.0 / 120.0;
+            const S7: f64 = -1.0 / 5040.0;
+            const C4: f64 = 1.0 / 24.0;
+            const C6: f64 = -1.0 / 720.0;
+            const C8: f64 = 1.0 / 40320.0;
+            let s = x + x * x2 * (S3 + x2 * (S5 + x2 * S7));
+            let c = 1.0 + x2 * (-0.5 + x2 * (C4 + x2 * (C6 + x2 * C8)));
+            (s, c)
+        } else {
+            x.sin_cos()
+        }
+    }
 }
 
 impl Dim for D3 {
@@ -370,14 +392,17 @@ impl Dim for D3 {
             if angle == 0.0 {
                 continue;
             }
-            let (s, c) = angle.sin_cos();
+            // one sine and cosine of the half angle serve the quaternion and, by the double
+            // angle formulas, the rotation of L
+            let (sh, ch) = D3::small_sin_cos(0.5 * angle);
+            let (s, c) = (2.0 * sh * ch, (ch - sh) * (ch + sh));
             let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
             let (la, lb) = (l[a], l[b]);
             l[a] = c * la + s * lb;
             l[b] = -s * la + c * lb;
             let mut e = DVec3::ZERO;
-            e[axis] = 1.0;
-            q *= DQuat::from_axis_angle(e, angle);
+            e[axis] = sh;
+            q *= DQuat::from_xyzw(e.x, e.y, e.z, ch);
         }
         q.normalize()
     }
@@ -436,6 +461,23 @@ mod tests {
                 "angle {a}: {q:?} vs {exact:?}"
             );
         }
+    }
+
+    #[test]
+    fn small_sin_cos_matches_the_library_to_rounding() {
+        // relative error within 2 units of the last place across the Taylor branch, and the
+        // library's values above it
+        for k in 0..=2000 {
+            let x = (k as f64 - 1000.0) * 1.0e-5 * 0.9999;
+            let (s, c) = D3::small_sin_cos(x);
+            let (se, ce) = x.sin_cos();
+            assert!(
+                (s - se).abs() <= 2.0 * f64::EPSILON * se.abs(),
+                "sin {x}: {s} vs {se}"
+            );
+            assert!((c - ce).abs() <= 2.0 * f64::EPSILON, "cos {x}: {c} vs {ce}");
+        }
+        assert_eq!(D3::small_sin_cos(0.3), 0.3f64.sin_cos());
     }
 
     #[test]
