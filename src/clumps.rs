@@ -335,9 +335,10 @@ impl<D: Dim> ClumpSet<D> {
         for (b, body) in self.bodies.iter().enumerate() {
             let (lo, hi) = (self.start[b] as usize, self.start[b + 1] as usize);
             let w = self.omega[b];
+            let frame = D::frame(body.orientation);
             for s in lo..hi {
                 let i = self.index[s] as usize;
-                let lever = D::rotate(body.orientation, self.offsets[s]);
+                let lever = D::rotate_in(&frame, self.offsets[s]);
                 if pose {
                     p.position[i] = body.position + lever;
                     p.orientation[i] = body.orientation;

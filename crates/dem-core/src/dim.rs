@@ -197,6 +197,13 @@ pub trait Dim: Copy + Clone + Debug + Default + PartialEq + Send + Sync + 'stati
     fn ang_cross(w: Self::AngVector, r: Self::Vector) -> Self::Vector;
     /// Rotates a body-frame vector into the world frame.
     fn rotate(q: Self::Rotation, v: Self::Vector) -> Self::Vector;
+    /// A rotation prepared for rotating many vectors: 2D its sine and cosine, 3D its matrix.
+    type Frame: Copy + Send + Sync;
+    /// Prepares `q` for [`Dim::rotate_in`].
+    fn frame(q: Self::Rotation) -> Self::Frame;
+    /// Rotates a body-frame vector into the world frame with a prepared rotation (the same
+    /// rotation as [`Dim::rotate`], to rounding; in 2D the same bits).
+    fn rotate_in(f: &Self::Frame, v: Self::Vector) -> Self::Vector;
     /// Rotates a world angular vector into the body frame.
     fn inverse_rotate_ang(q: Self::Rotation, w: Self::AngVector) -> Self::AngVector;
     /// Advances an orientation by a constant spin `w` (rad/s) over `dt` (s) with the exact
@@ -275,6 +282,15 @@ impl Dim for D2 {
     #[inline]
     fn rotate(q: f64, v: DVec2) -> DVec2 {
         let (s, c) = q.sin_cos();
+        DVec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
+    }
+    type Frame = (f64, f64);
+    #[inline]
+    fn frame(q: f64) -> (f64, f64) {
+        q.sin_cos()
+    }
+    #[inline]
+    fn rotate_in(&(s, c): &(f64, f64), v: DVec2) -> DVec2 {
         DVec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
     }
     #[inline]
@@ -373,6 +389,15 @@ impl Dim for D3 {
     fn rotate(q: DQuat, v: DVec3) -> DVec3 {
         q * v
     }
+    type Frame = glam::DMat3;
+    #[inline]
+    fn frame(q: DQuat) -> glam::DMat3 {
+        glam::DMat3::from_quat(q)
+    }
+    #[inline]
+    fn rotate_in(f: &glam::DMat3, v: DVec3) -> DVec3 {
+        *f * v
+    }
     #[inline]
     fn inverse_rotate_ang(q: DQuat, w: DVec3) -> DVec3 {
         q.inverse() * w
@@ -400,9 +425,29 @@ impl Dim for D3 {
             let (la, lb) = (l[a], l[b]);
             l[a] = c * la + s * lb;
             l[b] = -s * la + c * lb;
-            let mut e = DVec3::ZERO;
-            e[axis] = sh;
-            q *= DQuat::from_xyzw(e.x, e.y, e.z, ch);
+            // q (sh e_axis + ch): the Hamilton product with a quaternion about a body axis
+            let (v, w) = (DVec3::new(q.x, q.y, q.z), q.w);
+            let (x, y, z, w) = match axis {
+                0 => (
+                    ch * v.x + sh * w,
+                    ch * v.y + sh * v.z,
+                    ch * v.z - sh * v.y,
+                    ch * w - sh * v.x,
+                ),
+                1 => (
+                    ch * v.x - sh * v.z,
+                    ch * v.y + sh * w,
+                    ch * v.z + sh * v.x,
+                    ch * w - sh * v.y,
+                ),
+                _ => (
+                    ch * v.x + sh * v.y,
+                    ch * v.y - sh * v.x,
+                    ch * v.z + sh * w,
+                    ch * w - sh * v.z,
+                ),
+            };
+            q = DQuat::from_xyzw(x, y, z, w);
         }
         q.normalize()
     }
@@ -478,6 +523,36 @@ mod tests {
             assert!((c - ce).abs() <= 2.0 * f64::EPSILON, "cos {x}: {c} vs {ce}");
         }
         assert_eq!(D3::small_sin_cos(0.3), 0.3f64.sin_cos());
+    }
+
+    #[test]
+    fn prepared_frames_rotate_as_the_rotation() {
+        let q = DQuat::from_axis_angle(DVec3::new(0.2, -1.0, 0.6).normalize(), 2.1);
+        let v = DVec3::new(0.3, 0.01, -0.7);
+        assert!((D3::rotate_in(&D3::frame(q), v) - D3::rotate(q, v)).length() < 1e-15);
+        let u = DVec2::new(0.3, -0.7);
+        assert_eq!(D2::rotate_in(&D2::frame(1.3), u), D2::rotate(1.3, u));
+    }
+
+    #[test]
+    fn free_rotation_sub_steps_compose_as_quaternion_products() {
+        // one sub-rotation about each body axis in turn equals the general Hamilton product
+        let q0 = DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 0.7);
+        for axis in 0..3 {
+            let mut l = DVec3::ZERO;
+            l[axis] = 2.0;
+            let mut inv = DVec3::ZERO;
+            inv[axis] = 0.25;
+            // only `axis` turns (the others have zero rate): total angle 0.5 rad over dt = 1
+            let q = D3::free_rotation(q0, q0 * l, inv, 1.0);
+            let mut e = DVec3::ZERO;
+            e[axis] = 1.0;
+            let exact = (q0 * DQuat::from_axis_angle(e, 0.5)).normalize();
+            assert!(
+                (q - exact).length() < 1e-15,
+                "axis {axis}: {q:?} vs {exact:?}"
+            );
+        }
     }
 
     #[test]
