@@ -20,13 +20,15 @@ use crate::error::{ExperimentError, Result, ResultExt};
 use crate::materials::BulkMaterial;
 use dem::dem_clump::builtin;
 use dem::dem_clump::generate::{
-    generate, Container, SampleSettings, SampleTarget, ShapeDistribution,
+    generate, Container, Sample, SampleSettings, SampleTarget, ShapeDistribution,
 };
+use dem::dem_clump::ClumpDim;
 use dem::dem_contact::{DashpotSpec, LinearSpringDashpot};
 use dem::dem_integrator::LocalDamping;
 use dem::dem_walls::{Wall, WallShape};
 use dem::{World, WorldConfig};
-use dem_core::{DVec2, Material, MaterialId, MaterialTable, PairProperties, D2};
+use dem_core::{DVec2, Dim, Material, MaterialId, MaterialTable, PairProperties, D2};
+use dem_io::vtk::PolyMesh;
 
 pub use crate::silo_2d_program::{run_silo_2d, Silo2dCli, NAME};
 
@@ -122,10 +124,39 @@ impl SiloSpec {
     }
 }
 
+/// The world of a silo: corn clumps and glass under the linear law without a dashpot.
+pub type SiloWorld<D> = World<D, LinearSpringDashpot>;
+
+/// The part of a silo that depends on the dimension: the 2D silo of this module (`D2`) or the 3D slab of
+/// [`crate::silo_slab`] (`D3`). The fill ([`fill_silo`]), the discharge and the program's checkpoints are
+/// written once over it.
+pub trait SiloDim: ClumpDim {
+    /// Particle stiffness of the grains and the glass (normal, shear), N/m.
+    fn stiffness(spec: &SiloSpec) -> (f64, f64);
+    /// The world's configuration (gravity along -y, the 2D depth) with local damping `damping`.
+    fn config(spec: &SiloSpec, damping: LocalDamping) -> WorldConfig<Self>;
+    /// Adds the closed silo's walls (of material `glass`) to a world without walls.
+    fn add_walls(world: &mut SiloWorld<Self>, spec: &SiloSpec, glass: MaterialId) -> Result<()>;
+    /// The loose sample the fill rains from (the grains' own density: Table 1's), and the height its
+    /// grains fall from, m (the settling's minimum time).
+    fn sample(spec: &SiloSpec) -> Result<(Sample<Self>, f64)>;
+    /// Opens the gate of a silo: walls cut back or added for an opening `opening` m wide (checked by
+    /// [`open_gate`]) and the discharge damping set.
+    fn open(silo: &mut FilledSilo<Self>, opening: f64) -> Result<()>;
+    /// Load method, instantaneous (kg of the world's grains): their downward load on the silo's walls in
+    /// the last step over g.
+    fn load_mass(world: &SiloWorld<Self>) -> f64;
+    /// Factor from the world's masses to the reported ones: 1 in 2D (the discs' depth is the silo's),
+    /// 0.73 m / depth for the slab.
+    fn mass_scale(spec: &SiloSpec) -> f64;
+    /// The mesh walls' triangles for a VTK frame (none in 2D).
+    fn frame_meshes(world: &SiloWorld<Self>) -> Result<PolyMesh>;
+}
+
 /// A filled silo, ready to discharge.
-pub struct FilledSilo {
+pub struct FilledSilo<D: Dim = D2> {
     /// The world (corn clumps at rest on the closed floor).
-    pub world: World<D2, LinearSpringDashpot>,
+    pub world: SiloWorld<D>,
     /// The spec it was built from.
     pub spec: SiloSpec,
     /// Layer of each particle by its global id (`layer_by_id[id]`), 0 at the bottom (ids stay as grains
@@ -135,7 +166,7 @@ pub struct FilledSilo {
     pub particle_density: f64,
     /// Bulk density of the fill before the density step, kg/m^3 (= `bulk_density` without one).
     pub bulk_density_first: f64,
-    /// Mass in the silo after the fill, kg.
+    /// Mass in the silo after the fill, kg (the world's: not scaled by [`SiloDim::mass_scale`]).
     pub mass: f64,
     /// Measured fill height, m: the mean over ten columns of the highest grain top.
     pub height: f64,
@@ -154,12 +185,17 @@ fn seg(a: (f64, f64), b: (f64, f64)) -> Result<WallShape<D2>> {
 }
 
 /// Where the gate goes when it is removed: far below the catch floor, out of reach.
-const GATE_PARKED_Y: f64 = -50.0;
+pub(crate) const GATE_PARKED_Y: f64 = -50.0;
 
-/// Builds the silo and fills it, the paper's way as far as the world allows (this is the program's own fill;
-/// a shared fill routine will replace it): a loose corn sample is generated over the whole width in a box
-/// above the silo, added with [`World::add_sample`], rained in under gravity with the fill damping and settled
-/// with [`World::run_until_settled`] (speeds below 10 mm/s, at least the fall time, at most fall time + 4 s).
+/// The 2D silo filled ([`fill_silo`] in 2D).
+pub fn fill_silo_by_rain(spec: &SiloSpec) -> Result<FilledSilo<D2>> {
+    fill_silo(spec)
+}
+
+/// Builds the silo and fills it, the paper's way as far as the world allows: a loose corn sample is
+/// generated over the whole width in a box above the silo ([`SiloDim::sample`]), added with
+/// [`World::add_sample`], rained in under gravity with the fill damping and settled with
+/// [`World::run_until_settled`] (speeds below 10 mm/s, at least the fall time, at most fall time + 4 s).
 ///
 /// With `spec.bulk_density_target`, the density step of [`SiloSpec::bulk_density_target`] follows.
 ///
@@ -168,22 +204,9 @@ const GATE_PARKED_Y: f64 = -50.0;
 /// the paper, stated in the report: the paper rained from a 200 mm hopper door; here the rain covers the
 /// whole width (the layers are horizontal, coloured by height after the fill, as the paper's levelled
 /// layers). The measured fill height is reported.
-pub fn fill_silo_by_rain(spec: &SiloSpec) -> Result<FilledSilo> {
-    let (mut world, (corn, glass)) = empty_silo(spec)?;
-    let m = &spec.material;
-    // the sample, over the whole width, in a box whose area holds it at the loose fraction
-    let shapes = ShapeDistribution::single(builtin::corn(), builtin::corn_size());
-    let mut settings = SampleSettings::new(m.particle_density);
-    settings.depth = spec.depth;
-    settings.seed = spec.seed;
-    let (half, bottom, box_height, top) = fill_box(spec);
-    let container = Container::<D2>::Box {
-        min: DVec2::new(-half, bottom),
-        max: DVec2::new(half, bottom + box_height),
-    };
-    let solid_area = spec.packing_fraction * spec.width * spec.fill_height;
-    let target = SampleTarget::Mass(solid_area * spec.depth * m.particle_density);
-    let sample = generate(&shapes, &container, target, &settings).impossible("silo fill sample")?;
+pub fn fill_silo<D: SiloDim>(spec: &SiloSpec) -> Result<FilledSilo<D>> {
+    let (mut world, (corn, glass)) = empty_silo::<D>(spec)?;
+    let (sample, top) = D::sample(spec)?;
     world.add_sample(&sample, corn).run_failed("add sample")?;
 
     // fall time of the top of the box at the damped acceleration (1 - alpha) g
@@ -194,10 +217,10 @@ pub fn fill_silo_by_rain(spec: &SiloSpec) -> Result<FilledSilo> {
 
     // levelled, as the paper's top surface was by hand: the clumps whose centre of mass is above the
     // fill height go
-    let levelled = world.remove_where(|x| x.y > spec.fill_height);
+    let levelled = world.remove_where(|x| D::to_3d(x).y > spec.fill_height);
     let (mut mass, mut height) = silo_mass_and_height(&world, spec.width);
     let bulk_density_first = mass / (spec.width * height * spec.depth);
-    let mut particle_density = m.particle_density;
+    let mut particle_density = spec.material.particle_density;
     let mut settled = settled;
     if let Some(target) = spec.bulk_density_target {
         // the paper's density step: scale by target / measured
@@ -220,7 +243,7 @@ pub fn fill_silo_by_rain(spec: &SiloSpec) -> Result<FilledSilo> {
     for i in 0..p.len() {
         let b = &world.clumps().bodies()[p.body[i] as usize];
         layer_by_id[p.id[i].0 as usize] =
-            ((b.position.y / dy).floor().max(0.0) as usize).min(spec.layers - 1);
+            ((D::to_3d(b.position).y / dy).floor().max(0.0) as usize).min(spec.layers - 1);
     }
     Ok(FilledSilo {
         world,
@@ -237,7 +260,7 @@ pub fn fill_silo_by_rain(spec: &SiloSpec) -> Result<FilledSilo> {
     })
 }
 
-/// The fill box: half the width, its bottom, its height and the top of the silo walls, m.
+/// The 2D fill box: half the width, its bottom, its height and the top of the silo walls, m.
 fn fill_box(spec: &SiloSpec) -> (f64, f64, f64, f64) {
     let half = 0.5 * spec.width;
     let solid_area = spec.packing_fraction * spec.width * spec.fill_height;
@@ -246,18 +269,17 @@ fn fill_box(spec: &SiloSpec) -> (f64, f64, f64, f64) {
     (half, bottom, box_height, bottom + box_height + 0.05)
 }
 
-/// The silo of `spec` before the fill: materials (corn, glass), contact law, configuration (with the fill
-/// damping) and the closed silo's walls, no grains. [`fill_silo_by_rain`] fills it; a resumed run restores
-/// a checkpoint's state into it.
-pub fn empty_silo(
-    spec: &SiloSpec,
-) -> Result<(World<D2, LinearSpringDashpot>, (MaterialId, MaterialId))> {
+/// The silo of `spec` before the fill: materials (corn, glass; the stiffness of [`SiloDim::stiffness`]),
+/// contact law, configuration (with the fill damping) and the closed silo's walls, no grains.
+/// [`fill_silo`] fills it; a resumed run restores a checkpoint's state into it.
+pub fn empty_silo<D: SiloDim>(spec: &SiloSpec) -> Result<(SiloWorld<D>, (MaterialId, MaterialId))> {
     let m = &spec.material;
+    let (kn, ks) = D::stiffness(spec);
     let mut mats = MaterialTable::new();
     let corn = mats
         .add(
             Material::new("corn", m.particle_density)
-                .and_then(|x| x.with_stiffness(m.normal_stiffness, m.shear_stiffness))
+                .and_then(|x| x.with_stiffness(kn, ks))
                 .and_then(|x| x.with_friction(m.friction))
                 .run_failed("corn material")?,
         )
@@ -265,7 +287,7 @@ pub fn empty_silo(
     let glass = mats
         .add(
             Material::new("glass", 2500.0)
-                .and_then(|x| x.with_stiffness(m.normal_stiffness, m.shear_stiffness))
+                .and_then(|x| x.with_stiffness(kn, ks))
                 .and_then(|x| x.with_friction(m.glass_friction))
                 .run_failed("glass material")?,
         )
@@ -279,71 +301,138 @@ pub fn empty_silo(
     let law = LinearSpringDashpot::new()
         .with_dashpot(DashpotSpec::None)
         .run_failed("contact law")?;
-    let cfg = WorldConfig::<D2> {
-        depth: spec.depth,
-        local_damping: Some(LocalDamping::new(spec.fill_damping).run_failed("fill damping")?),
-        ..WorldConfig::default()
-    };
-    let mut world = World::new(law, mats, cfg).run_failed("world")?;
-
-    let (half, _, _, top) = fill_box(spec);
-    let rigid = |s: WallShape<D2>| Wall::new(s, glass).rigid();
-    let gate_half = 0.25 * spec.width;
-    for shape in [
-        seg((-half, 0.0), (-half, top))?,
-        seg((half, 0.0), (half, top))?,
-        seg((-half, 0.0), (-gate_half, 0.0))?,
-        seg((gate_half, 0.0), (half, 0.0))?,
-        seg((-gate_half, 0.0), (gate_half, 0.0))?,
-        WallShape::plane(DVec2::new(0.0, -spec.catch_depth()), DVec2::Y)
-            .run_failed("catch floor")?,
-    ] {
-        world.add_wall(rigid(shape)).run_failed("silo wall")?;
-    }
+    let damping = LocalDamping::new(spec.fill_damping).run_failed("fill damping")?;
+    let mut world = World::new(law, mats, D::config(spec, damping)).run_failed("world")?;
+    D::add_walls(&mut world, spec, glass)?;
     Ok((world, (corn, glass)))
+}
+
+impl SiloDim for D2 {
+    /// Table 1's particle stiffness (per disc of the silo's depth).
+    fn stiffness(spec: &SiloSpec) -> (f64, f64) {
+        (
+            spec.material.normal_stiffness,
+            spec.material.shear_stiffness,
+        )
+    }
+
+    fn config(spec: &SiloSpec, damping: LocalDamping) -> WorldConfig<D2> {
+        WorldConfig::<D2> {
+            depth: spec.depth,
+            local_damping: Some(damping),
+            ..WorldConfig::default()
+        }
+    }
+
+    /// The walls of the module docs, in the order of [`WALL_LEFT`] ... [`WALL_CATCH`].
+    fn add_walls(world: &mut SiloWorld<D2>, spec: &SiloSpec, glass: MaterialId) -> Result<()> {
+        let (half, _, _, top) = fill_box(spec);
+        let rigid = |s: WallShape<D2>| Wall::new(s, glass).rigid();
+        let gate_half = 0.25 * spec.width;
+        for shape in [
+            seg((-half, 0.0), (-half, top))?,
+            seg((half, 0.0), (half, top))?,
+            seg((-half, 0.0), (-gate_half, 0.0))?,
+            seg((gate_half, 0.0), (half, 0.0))?,
+            seg((-gate_half, 0.0), (gate_half, 0.0))?,
+            WallShape::plane(DVec2::new(0.0, -spec.catch_depth()), DVec2::Y)
+                .run_failed("catch floor")?,
+        ] {
+            world.add_wall(rigid(shape)).run_failed("silo wall")?;
+        }
+        Ok(())
+    }
+
+    /// 2D corn over the whole width, in a box whose area holds it at the loose fraction; it falls from
+    /// the top of the silo walls.
+    fn sample(spec: &SiloSpec) -> Result<(Sample<D2>, f64)> {
+        let m = &spec.material;
+        let shapes = ShapeDistribution::single(builtin::corn(), builtin::corn_size());
+        let mut settings = SampleSettings::new(m.particle_density);
+        settings.depth = spec.depth;
+        settings.seed = spec.seed;
+        let (half, bottom, box_height, top) = fill_box(spec);
+        let container = Container::<D2>::Box {
+            min: DVec2::new(-half, bottom),
+            max: DVec2::new(half, bottom + box_height),
+        };
+        let solid_area = spec.packing_fraction * spec.width * spec.fill_height;
+        let target = SampleTarget::Mass(solid_area * spec.depth * m.particle_density);
+        let sample =
+            generate(&shapes, &container, target, &settings).impossible("silo fill sample")?;
+        Ok((sample, top))
+    }
+
+    /// The floor segments are cut back to leave a central opening, the gate is moved far out of reach
+    /// (removed), and the local damping is set to the discharge value. The neighbour and wall-candidate
+    /// lists are rebuilt before the next step.
+    fn open(silo: &mut FilledSilo<D2>, opening: f64) -> Result<()> {
+        let half = 0.5 * silo.spec.width;
+        let w = &mut silo.world.walls;
+        w[WALL_FLOOR_LEFT].shape = seg((-half, 0.0), (-0.5 * opening, 0.0))?;
+        w[WALL_FLOOR_RIGHT].shape = seg((0.5 * opening, 0.0), (half, 0.0))?;
+        w[WALL_GATE].shape = seg((-half, GATE_PARKED_Y), (half, GATE_PARKED_Y))?;
+        let damping =
+            LocalDamping::new(silo.spec.discharge_damping).run_failed("discharge damping")?;
+        // set_local_damping marks the world unprepared: the next step rebuilds the wall candidate lists
+        silo.world.set_local_damping(Some(damping));
+        Ok(())
+    }
+
+    /// The load on [`SILO_WALLS`] (not the catch floor).
+    fn load_mass(world: &SiloWorld<D2>) -> f64 {
+        -SILO_WALLS
+            .iter()
+            .map(|&k| world.walls[k].force.y)
+            .sum::<f64>()
+            / G
+    }
+
+    fn mass_scale(_: &SiloSpec) -> f64 {
+        1.0
+    }
+
+    fn frame_meshes(_: &SiloWorld<D2>) -> Result<PolyMesh> {
+        Ok(PolyMesh::new())
+    }
 }
 
 /// Mass method: the mass of the clumps whose centre of mass is above the floor (kg), and the fill height
 /// (the mean over ten columns across the width of the highest grain top, m).
-pub fn silo_mass_and_height(world: &World<D2, LinearSpringDashpot>, width: f64) -> (f64, f64) {
+pub fn silo_mass_and_height<D: Dim>(world: &SiloWorld<D>, width: f64) -> (f64, f64) {
     let mass = silo_mass(world);
     let p = &world.particles;
     let mut tops = [0.0f64; 10];
     for i in 0..p.len() {
-        let x = p.position[i].x / width + 0.5;
-        if (0.0..1.0).contains(&x) && p.position[i].y > 0.0 {
-            let c = (x * 10.0) as usize;
-            tops[c] = tops[c].max(p.position[i].y + p.radius[i]);
+        let x = D::to_3d(p.position[i]);
+        let c = x.x / width + 0.5;
+        if (0.0..1.0).contains(&c) && x.y > 0.0 {
+            let c = (c * 10.0) as usize;
+            tops[c] = tops[c].max(x.y + p.radius[i]);
         }
     }
     (mass, tops.iter().sum::<f64>() / 10.0)
 }
 
-/// Mass method (kg): the clumps whose centre of mass is above the floor (y > 0).
-pub fn silo_mass(world: &World<D2, LinearSpringDashpot>) -> f64 {
+/// Mass method (kg of the world's grains): the clumps whose centre of mass is above the floor (y > 0).
+pub fn silo_mass<D: Dim>(world: &SiloWorld<D>) -> f64 {
     world
         .clumps()
         .bodies()
         .iter()
-        .filter(|b| b.position.y > 0.0)
+        .filter(|b| D::to_3d(b.position).y > 0.0)
         .map(|b| b.mass)
         .sum()
 }
 
-/// Load method, instantaneous (kg): the grains' downward load on the silo's walls in the last step over g.
-pub fn silo_load_mass(world: &World<D2, LinearSpringDashpot>) -> f64 {
-    -SILO_WALLS
-        .iter()
-        .map(|&k| world.walls[k].force.y)
-        .sum::<f64>()
-        / G
+/// Load method, instantaneous (kg): [`SiloDim::load_mass`].
+pub fn silo_load_mass<D: SiloDim>(world: &SiloWorld<D>) -> f64 {
+    D::load_mass(world)
 }
 
-/// Opens the silo: the floor segments are cut back to leave a central opening `opening` m wide, the gate is
-/// moved far out of reach (removed), and the local damping is set to the discharge value. The neighbour and
-/// wall-candidate lists are rebuilt before the next step.
-pub fn open_gate(silo: &mut FilledSilo, opening: f64) -> Result<()> {
-    let half = 0.5 * silo.spec.width;
+/// Opens the silo for an opening `opening` m wide, which must be smaller than the silo's width
+/// ([`SiloDim::open`]).
+pub fn open_gate<D: SiloDim>(silo: &mut FilledSilo<D>, opening: f64) -> Result<()> {
     if !(opening > 0.0 && opening < silo.spec.width) {
         return Err(ExperimentError::impossible(format!(
             "--opening-mm {} must be smaller than the silo width {} mm",
@@ -351,12 +440,5 @@ pub fn open_gate(silo: &mut FilledSilo, opening: f64) -> Result<()> {
             silo.spec.width * 1e3
         )));
     }
-    let w = &mut silo.world.walls;
-    w[WALL_FLOOR_LEFT].shape = seg((-half, 0.0), (-0.5 * opening, 0.0))?;
-    w[WALL_FLOOR_RIGHT].shape = seg((0.5 * opening, 0.0), (half, 0.0))?;
-    w[WALL_GATE].shape = seg((-half, GATE_PARKED_Y), (half, GATE_PARKED_Y))?;
-    let damping = LocalDamping::new(silo.spec.discharge_damping).run_failed("discharge damping")?;
-    // set_local_damping marks the world unprepared: the next step rebuilds the wall candidate lists
-    silo.world.set_local_damping(Some(damping));
-    Ok(())
+    D::open(silo, opening)
 }

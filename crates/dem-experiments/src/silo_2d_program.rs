@@ -21,25 +21,29 @@
 //! discharged clumps are removed 50 mm below the floor; the load method is smoothed by a centred moving
 //! average (`--load-window-s`, default 0.1 s), and both its raw and smoothed flow rates are reported;
 //! the discharge damping is the paper's 0.1 (section 2.3). `--dim 3` runs a 3D slab instead
-//! ([`crate::silo_slab`]).
+//! ([`crate::silo_slab`]): the same fill, discharge, outputs and checkpoints over [`SiloDim`] (the layer
+//! pictures show the slab through its front glass), one opening.
 //!
 //! Checkpoints: `--checkpoint-every S` saves, every S s of discharge, the world and the program's state (the
 //! fill as measured, the series, pictures and VTK frames so far) through the harness
 //! ([`Experiment::save_checkpoint`]); `--resume FILE` rebuilds the empty silo, opens the gate, restores the
-//! state and continues: the same bits as the uninterrupted run. Not with `--sweep-openings` (exit 2).
+//! state and continues: the same bits as the uninterrupted run, in 2D and in 3D (the slab reopens its slot,
+//! the floor meshes, before the restore). Not with `--sweep-openings` (exit 2).
 
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result, ResultExt};
-use crate::experiment::Experiment;
+use crate::experiment::{copy_resumed_frames, Experiment, Resumed};
 use crate::output::{CirclePanel, CirclePlot, LinePlot, VtkSeries};
 use crate::report::Report;
 use crate::silo_2d::{
-    empty_silo, fill_silo_by_rain, open_gate, silo_load_mass, silo_mass, FilledSilo, SiloSpec,
+    empty_silo, fill_silo, open_gate, silo_load_mass, silo_mass, FilledSilo, SiloDim, SiloSpec,
     CORN_BULK_DENSITY, REMOVE_BELOW,
 };
 use crate::silo_flow::{beverloo_2d, centred_moving_average, fit_beverloo_2d, window_flow_rate};
 use crate::validate::{parse_positive, positive};
 use dem::dem_clump::builtin::CORN_WIDTH;
+use dem::dem_contact::LinearHistory;
+use dem_core::{D2, D3};
 
 /// Name of the experiment, as in `report.json`.
 pub const NAME: &str = "silo_2d";
@@ -170,29 +174,30 @@ impl Protocol {
 /// window mass and the last picture time has passed, or the silo holds less than 2 % of its fill, or
 /// `protocol.max_time`. `each_sample(world, t)` runs after every sample (pictures, frames, progress,
 /// checkpoints).
-pub fn discharge(
-    silo: &mut FilledSilo,
+pub fn discharge<D: SiloDim>(
+    silo: &mut FilledSilo<D>,
     opening: f64,
     protocol: &Protocol,
-    each_sample: impl FnMut(&mut FilledSilo, f64, &Discharge) -> Result<()>,
+    each_sample: impl FnMut(&mut FilledSilo<D>, f64, &Discharge) -> Result<()>,
 ) -> Result<Discharge> {
     discharge_from(silo, opening, protocol, None, each_sample)
 }
 
 /// [`discharge`], or with `resumed` its continuation: the series so far, in a silo whose world holds the
-/// state (gate open) at their last sample.
-pub fn discharge_from(
-    silo: &mut FilledSilo,
+/// state (gate open) at their last sample. Masses are the world's scaled by [`SiloDim::mass_scale`].
+pub fn discharge_from<D: SiloDim>(
+    silo: &mut FilledSilo<D>,
     opening: f64,
     protocol: &Protocol,
     resumed: Option<Discharge>,
-    mut each_sample: impl FnMut(&mut FilledSilo, f64, &Discharge) -> Result<()>,
+    mut each_sample: impl FnMut(&mut FilledSilo<D>, f64, &Discharge) -> Result<()>,
 ) -> Result<Discharge> {
+    let s = D::mass_scale(&silo.spec);
     let mut d = match resumed {
         Some(d) => d,
         None => {
             // the static weight before the gate opens (after it, the next evaluation has no gate)
-            let load0 = silo_load_mass(&silo.world);
+            let load0 = silo_load_mass(&silo.world) * s;
             open_gate(silo, opening)?;
             // fixed for the discharge: removing grains must not change it
             let dt = match protocol.dt {
@@ -205,7 +210,7 @@ pub fn discharge_from(
             let d = Discharge {
                 opening,
                 time: vec![0.0],
-                mass: vec![silo_mass(&silo.world)],
+                mass: vec![silo_mass(&silo.world) * s],
                 load: vec![load0],
                 load_smoothed: Vec::new(),
                 removed: vec![0.0],
@@ -224,7 +229,7 @@ pub fn discharge_from(
     let per = ((protocol.interval / d.dt).round() as u64).max(1);
     let t0 = d.start_time;
     let last_picture = protocol.pictures.last().copied().unwrap_or(0.0);
-    let fill_mass = silo.mass;
+    let fill_mass = silo.mass * s;
     // stop when past the window and the last picture, nearly empty, out of time, or jammed
     let done = |d: &Discharge| {
         let (t, m) = (d.time[d.time.len() - 1], d.mass[d.mass.len() - 1]);
@@ -246,13 +251,13 @@ pub fn discharge_from(
         }
         d.steps += per;
         let t = silo.world.time() - t0;
-        let m = silo_mass(&silo.world);
+        let m = silo_mass(&silo.world) * s;
         // the discharged grains leave the world
-        let out = silo.world.remove_where(|x| x.y < -REMOVE_BELOW);
-        let removed = d.removed.last().copied().unwrap_or(0.0) + out.mass;
+        let out = silo.world.remove_where(|x| D::to_3d(x).y < -REMOVE_BELOW);
+        let removed = d.removed.last().copied().unwrap_or(0.0) + out.mass * s;
         d.time.push(t);
         d.mass.push(m);
-        d.load.push(load / per as f64);
+        d.load.push(load / per as f64 * s);
         d.removed.push(removed);
         each_sample(silo, t, &d)?;
         if done(&d) {
@@ -292,36 +297,51 @@ fn finish_discharge(mut d: Discharge, protocol: &Protocol) -> Discharge {
     d
 }
 
-fn layer_panel(silo: &FilledSilo, t: f64) -> CirclePanel {
+fn layer_panel<D: SiloDim>(silo: &FilledSilo<D>, t: f64) -> CirclePanel {
     let p = &silo.world.particles;
     let half = 0.5 * silo.spec.width;
     let circles = (0..p.len())
-        .filter(|&i| p.position[i].y > -0.05 && p.position[i].x.abs() < half + 0.02)
-        .map(|i| {
+        .map(|i| (i, D::to_3d(p.position[i])))
+        .filter(|(_, x)| x.y > -0.05 && x.x.abs() < half + 0.02)
+        .map(|(i, x)| {
             let layer = silo
                 .layer_by_id
                 .get(p.id[i].0 as usize)
                 .copied()
                 .unwrap_or(0);
-            (p.position[i].x, p.position[i].y, p.radius[i], layer % 2)
+            (x.x, x.y, p.radius[i], layer % 2)
         })
         .collect();
+    let mass = silo_mass(&silo.world) * D::mass_scale(&silo.spec);
     CirclePanel {
         title: format!("t = {t:.2} s"),
         circles,
-        notes: vec![format!("in silo {:.2} kg", silo_mass(&silo.world))],
+        notes: vec![format!("in silo {mass:.2} kg")],
     }
 }
 
-fn spec_for(exp: &Experiment, cli: &Silo2dCli) -> Result<SiloSpec> {
-    let mut spec = SiloSpec::paper(exp.seed());
-    if let Some(w) = cli.width_mm {
-        spec.width = w * 1e-3;
-    }
-    spec.fill_height = cli
+/// The spec of the run: the paper's silo (`dim` 2) or the slab ([`SiloSpec::slab`], `dim` 3) with the
+/// flags' width, fill height, depth, damping and density step.
+fn spec_for(exp: &Experiment, cli: &Silo2dCli, dim: u8) -> Result<SiloSpec> {
+    let fill_height = cli
         .fill_height_mm
         .map(|h| h * 1e-3)
         .unwrap_or_else(|| exp.fidelity().choose(0.12, 0.3, 0.5));
+    let mut spec = if dim == 3 {
+        let depth = cli
+            .slab_depth_mm
+            .map(|d| d * 1e-3)
+            .unwrap_or_else(|| exp.fidelity().choose(0.024, 0.12, 0.12));
+        SiloSpec::slab(fill_height, depth, exp.seed())
+    } else {
+        SiloSpec {
+            fill_height,
+            ..SiloSpec::paper(exp.seed())
+        }
+    };
+    if let Some(w) = cli.width_mm {
+        spec.width = w * 1e-3;
+    }
     if !(0.0..1.0).contains(&cli.discharge_damping) {
         return Err(ExperimentError::bad_flag(
             "--discharge-damping",
@@ -411,35 +431,64 @@ struct SiloState {
     resumed: bool,
 }
 
+/// A checkpoint of the discharge read back.
+type SiloResumed<D> = Resumed<D, LinearHistory<D>, SiloState>;
+
+/// One opening's run: the silo at the end, the series, the fill as measured.
+struct OpeningRun<D: SiloDim> {
+    silo: FilledSilo<D>,
+    discharge: Discharge,
+    fill: FillSummary,
+}
+
+impl<D: SiloDim> OpeningRun<D> {
+    /// Mass still in the world but below the floor (falling, not yet removed) at the end, kg (scaled).
+    fn in_flight(&self) -> f64 {
+        let s = D::mass_scale(&self.silo.spec);
+        self.silo
+            .world
+            .clumps()
+            .bodies()
+            .iter()
+            .filter(|b| D::to_3d(b.position).y <= 0.0)
+            .map(|b| b.mass)
+            .sum::<f64>()
+            * s
+    }
+}
+
 /// Runs the program: the body of `main`.
 pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
-    if exp.common().dim_among(2, &[2, 3])? == 3 {
-        return run_slab(exp, cli);
-    }
+    let dim = exp.common().dim_among(2, &[2, 3])?;
     if cli.sweep_openings {
-        for (flag, given) in [
+        for (flag, given, why) in [
             (
                 "--checkpoint-every",
                 exp.common().checkpoint_every.is_some(),
+                "not with --sweep-openings (checkpoints cover a single-opening run)",
             ),
-            ("--resume", exp.common().resume.is_some()),
+            (
+                "--resume",
+                exp.common().resume.is_some(),
+                "not with --sweep-openings (checkpoints cover a single-opening run)",
+            ),
+            (
+                "--sweep-openings",
+                dim == 3,
+                "not with --dim 3 (the slab runs one opening)",
+            ),
         ] {
             if given {
-                return Err(ExperimentError::bad_flag(
-                    flag,
-                    "given",
-                    "not with --sweep-openings (checkpoints cover a single-opening run)",
-                ));
+                return Err(ExperimentError::bad_flag(flag, "given", why));
             }
         }
     }
-    let spec = spec_for(exp, cli)?;
+    let spec = spec_for(exp, cli, dim)?;
     let inputs = {
         let mut key = cli.clone();
         key.common = CommonArgs::default();
         crate::experiment::run_inputs(exp.common(), &key)
     };
-    let mut resumed = exp.resume::<dem_core::D2, _, SiloState>(&inputs)?;
     let opening = cli.opening_mm * 1e-3;
     let openings = if cli.sweep_openings {
         parse_openings(&cli.openings_mm)?
@@ -462,258 +511,43 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         cli.max_discharge_s,
     );
     protocol.dt = cli.dt_s;
+    if dim == 3 {
+        let resumed = exp.resume::<D3, _, SiloState>(&inputs)?;
+        let run = run_opening(exp, &spec, &protocol, opening, true, resumed, &inputs)?;
+        return slab_report(exp, &spec, &protocol, &run);
+    }
+    let mut resumed = exp.resume::<D2, _, SiloState>(&inputs)?;
     let mut runs = Vec::new();
     let mut first_fill = None;
     let mut in_flight = 0.0;
     for (k, &w) in openings.iter().enumerate() {
-        let progress = exp.progress(1, &format!("filling (opening {:.0} mm)", w * 1e3));
-        let main_run = k == 0;
-        let (mut silo, mut st) = match resumed.take() {
-            Some(r) => {
-                // the scene as built, gate open (the discharge damping), then the checkpoint's state
-                let (world, materials) = empty_silo(&spec)?;
-                let f = &r.protocol.fill;
-                let mut silo = FilledSilo {
-                    world,
-                    spec: spec.clone(),
-                    layer_by_id: f.layer_by_id.clone(),
-                    particle_density: f.particle_density,
-                    bulk_density_first: f.bulk_density_first,
-                    mass: f.mass,
-                    height: f.height,
-                    bulk_density: f.bulk_density,
-                    fill_time: f.fill_time,
-                    settled: f.settled,
-                    materials,
-                };
-                open_gate(&mut silo, w)?;
-                silo.world.restore(r.world).run_failed("--resume")?;
-                let mut st = r.protocol;
-                // frames written before the checkpoint: into this run's directory, if elsewhere
-                if let Some(from) = exp.common().resume.as_ref().and_then(|p| p.parent()) {
-                    for f in &st.frames {
-                        for name in std::iter::once(&f.1).chain(f.2.iter()) {
-                            let (src, dst) =
-                                (from.join("vtk").join(name), exp.path("vtk").join(name));
-                            if src.is_file() && !dst.exists() {
-                                crate::output::create_dir(&exp.path("vtk"))?;
-                                std::fs::copy(&src, &dst)
-                                    .map_err(|e| ExperimentError::io(&dst, e))?;
-                            }
-                        }
-                    }
-                }
-                st.resumed = true;
-                (silo, st)
-            }
-            None => {
-                let silo = fill_silo_by_rain(&spec)?;
-                let p = &silo.world.particles;
-                let layers: Vec<Vec<f64>> = if main_run {
-                    (0..p.len())
-                        .map(|i| {
-                            let layer = silo.layer_by_id[p.id[i].0 as usize];
-                            vec![
-                                p.id[i].0 as f64,
-                                p.body[i] as f64,
-                                layer as f64,
-                                p.position[i].x,
-                                p.position[i].y,
-                            ]
-                        })
-                        .collect()
-                } else {
-                    Vec::new()
-                };
-                let st = SiloState {
-                    fill: FillSummary {
-                        clumps: silo.world.clumps().len(),
-                        particles: silo.world.particles.len(),
-                        layer_by_id: silo.layer_by_id.clone(),
-                        particle_density: silo.particle_density,
-                        bulk_density_first: silo.bulk_density_first,
-                        mass: silo.mass,
-                        height: silo.height,
-                        bulk_density: silo.bulk_density,
-                        fill_time: silo.fill_time,
-                        settled: silo.settled,
-                    },
-                    layers,
-                    discharge: None,
-                    panels: Vec::new(),
-                    next_picture: 0,
-                    next_frame: 0.0,
-                    frames: Vec::new(),
-                    resumed: false,
-                };
-                (silo, st)
-            }
-        };
-        progress.finish();
-        if main_run {
-            exp.write_csv(
-                "layers.csv",
-                &["id", "body", "layer", "x0_m", "y0_m"],
-                &st.layers,
+        let run = run_opening(exp, &spec, &protocol, w, k == 0, resumed.take(), &inputs)?;
+        if cli.sweep_openings {
+            write_series(
+                exp,
+                &format!("mass_vs_time_w{:.0}.csv", w * 1e3),
+                &run.discharge,
             )?;
         }
-        let fill_counts = (st.fill.clumps, st.fill.particles);
-        let total = (protocol.max_time / protocol.interval).ceil() as u64;
-        let progress = exp.progress(total, &format!("discharge, opening {:.0} mm", w * 1e3));
-        let mut vtk = if main_run {
-            let frames = st
-                .frames
-                .iter()
-                .map(|f| dem_io::Frame {
-                    time_s: f.0,
-                    particles: f.1.clone(),
-                    walls: f.2.clone(),
-                })
-                .collect();
-            Some(VtkSeries::new(exp.path("vtk"), "silo")?.with_frames(frames))
-        } else {
-            None
-        };
-        let vtk_every = 0.25 * protocol.pictures[0];
-        let mut checkpoints = exp.checkpoint_schedule(
-            st.discharge.as_ref().map_or(0.0, |d| d.start_time),
-            silo.world.time(),
-        );
-        let start = st.discharge.take();
-        let resumed_run = st.resumed;
-        // the series so far, kept for the CSV of a run that fails part way
-        let mut so_far: Option<Discharge> = start.clone();
-        let outcome = discharge_from(&mut silo, w, &protocol, start, |silo, t, d| {
-            so_far = Some(d.clone());
-            progress.set_position(d.time.len() as u64 - 1);
-            if main_run {
-                if t == 0.0
-                    || (st.next_picture < protocol.pictures.len()
-                        && t >= protocol.pictures[st.next_picture])
-                {
-                    st.panels.push(layer_panel(silo, t));
-                    if t > 0.0 {
-                        st.next_picture += 1;
-                    }
-                }
-                if let Some(v) = vtk.as_mut() {
-                    if t >= st.next_frame {
-                        v.write_frame(t, &silo.world.particles, &silo.world.walls)?;
-                        st.next_frame += vtk_every;
-                    }
-                }
-            }
-            if t == 0.0 && !resumed_run {
-                // the schedule counts from the gate's opening
-                checkpoints = exp.checkpoint_schedule(d.start_time, d.start_time);
-            }
-            if main_run && checkpoints.due(silo.world.time()) {
-                st.frames = vtk.as_ref().map_or(Vec::new(), |v| {
-                    v.frames()
-                        .iter()
-                        .map(|f| (f.time_s, f.particles.clone(), f.walls.clone()))
-                        .collect()
-                });
-                st.discharge = Some(d.clone());
-                exp.save_checkpoint(&mut silo.world, &inputs, &st)?;
-                st.discharge = None;
-            }
-            Ok(())
-        });
-        let d = match outcome {
-            Ok(d) => d,
-            Err(e) => {
-                // keep the series up to the failure (the VTK frames are on disk already)
-                if let Some(d) = so_far.filter(|_| main_run) {
-                    write_series(exp, "mass_vs_time.csv", &d)?;
-                    exp.record_file("vtk/silo.pvd");
-                }
-                return Err(e);
-            }
-        };
-        let panels = std::mem::take(&mut st.panels);
-        progress.finish();
-        if main_run {
-            CirclePlot {
-                panels,
-                panel_size: (360, 640),
-            }
-            .write_png(exp.path("layers.png"))?;
-            exp.record_file("layers.png");
-            exp.record_file("vtk/silo.pvd");
-            exp.record_file("vtk/silo_walls.pvd");
-            write_series(exp, "mass_vs_time.csv", &d)?;
-        }
-        if cli.sweep_openings {
-            write_series(exp, &format!("mass_vs_time_w{:.0}.csv", w * 1e3), &d)?;
-        }
         if first_fill.is_none() {
-            first_fill = Some((
-                silo.particle_density,
-                silo.bulk_density_first,
-                silo.mass,
-                silo.height,
-                silo.bulk_density,
-                silo.fill_time,
-                silo.settled,
-                fill_counts.0,
-                fill_counts.1,
-            ));
-            // still in the world but below the floor (falling, not yet removed), at the end
-            in_flight = silo
-                .world
-                .clumps()
-                .bodies()
-                .iter()
-                .filter(|b| b.position.y <= 0.0)
-                .map(|b| b.mass)
-                .sum::<f64>();
+            in_flight = run.in_flight();
+            first_fill = Some(run.fill);
         }
-        runs.push(d);
+        runs.push(run.discharge);
     }
-    let (
-        particle_density,
-        bulk_density_first,
-        fill_mass,
-        fill_height,
-        bulk_density,
-        fill_time,
-        settled,
-        clumps,
-        particles,
-    ) = first_fill.expect("at least one opening");
+    let fill = first_fill.expect("at least one opening");
     let main = &runs[0];
 
     // Figures 10 and 11
-    let (hi, lo) = protocol.window;
-    let t_end = *main.time.last().unwrap_or(&0.0);
-    let mut plot = LinePlot::new(
+    write_mass_plot(
+        exp,
         format!("Mass in the silo, opening {:.0} mm", main.opening * 1e3),
-        "time (s)",
-        "mass (kg)",
-    )
-    .series_xy("mass method", &main.time, &main.mass)
-    .series_xy("load method", &main.time, &main.load)
-    .series_xy(
-        format!("load method, {:.2} s average", protocol.load_window),
-        &main.time,
-        &main.load_smoothed,
-    )
-    .series_xy("window", &[0.0, t_end], &[hi, hi])
-    .series_xy(" ", &[0.0, t_end], &[lo, lo]);
-    if let Some(q) = main.flow_rate {
-        let i0 = main.mass.iter().position(|&m| m <= hi).unwrap_or(0);
-        let t0 = main.time[i0];
-        plot = plot.series_xy(
-            format!("slope {q:.2} kg/s"),
-            &[t0, t0 + (hi - lo) / q],
-            &[main.mass[i0], main.mass[i0] - (hi - lo)],
-        );
-    }
-    exp.write_plot("mass_vs_time.png", &plot)?;
-
+        main,
+        &protocol,
+    )?;
+    let (hi, lo) = protocol.window;
     let mut r = exp.report(2);
-    r.particles(particles)
+    r.particles(fill.particles)
         .stepping(runs.iter().map(|d| d.steps).sum(), main.dt);
     r.parameter("opening_m", main.opening)
         .parameter("width_m", spec.width)
@@ -723,7 +557,6 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
             "particle_density_table1_kg_per_m3",
             spec.material.particle_density,
         )
-
         .parameter("normal_stiffness_n_per_m", spec.material.normal_stiffness)
         .parameter("shear_stiffness_n_per_m", spec.material.shear_stiffness)
         .parameter("friction", spec.material.friction)
@@ -754,6 +587,54 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         .parameter("max_discharge_s", protocol.max_time)
         .parameter("catch_floor_depth_m", spec.catch_depth())
         .parameter("sweep_openings", cli.sweep_openings);
+    bulk_density_target_parameter(&mut r, &spec);
+    discharge_metrics(&mut r, main, &fill, 1.0, in_flight);
+    table2_references(&mut r, main, "DEM")?;
+    r.add_reference(
+        "bulk_density_kg_per_m3",
+        spec.material.target("bulk_density_kg_per_m3").map_or(778.0, |t| t.value),
+        "Coetzee & Els 2009, Table 1, measured bulk density (3D grains; a 2D disc packing need not match)",
+    )?;
+
+    if cli.sweep_openings {
+        sweep_outputs(exp, &mut r, &runs, fill.bulk_density, spec.depth)?;
+    }
+    Ok(r)
+}
+
+/// `mass_vs_time.png` (Figures 10 and 11): both methods, the smoothed load, the window and the slope.
+fn write_mass_plot(
+    exp: &mut Experiment,
+    title: String,
+    main: &Discharge,
+    protocol: &Protocol,
+) -> Result<()> {
+    let (hi, lo) = protocol.window;
+    let t_end = *main.time.last().unwrap_or(&0.0);
+    let mut plot = LinePlot::new(title, "time (s)", "mass (kg)")
+        .series_xy("mass method", &main.time, &main.mass)
+        .series_xy("load method", &main.time, &main.load)
+        .series_xy(
+            format!("load method, {:.2} s average", protocol.load_window),
+            &main.time,
+            &main.load_smoothed,
+        )
+        .series_xy("window", &[0.0, t_end], &[hi, hi])
+        .series_xy(" ", &[0.0, t_end], &[lo, lo]);
+    if let Some(q) = main.flow_rate {
+        let i0 = main.mass.iter().position(|&m| m <= hi).unwrap_or(0);
+        let t0 = main.time[i0];
+        plot = plot.series_xy(
+            format!("slope {q:.2} kg/s"),
+            &[t0, t0 + (hi - lo) / q],
+            &[main.mass[i0], main.mass[i0] - (hi - lo)],
+        );
+    }
+    exp.write_plot("mass_vs_time.png", &plot)?;
+    Ok(())
+}
+
+fn bulk_density_target_parameter(r: &mut Report, spec: &SiloSpec) {
     match spec.bulk_density_target {
         Some(v) => r.parameter("bulk_density_target_kg_per_m3", v),
         None => r.parameter(
@@ -761,6 +642,17 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
             "none: Table 1's particle density",
         ),
     };
+}
+
+/// The metrics of a discharge `main` and its `fill` (masses of the fill scaled by `scale`, as the
+/// series are: [`SiloDim::mass_scale`]), `in_flight` kg below the floor at the end.
+fn discharge_metrics(
+    r: &mut Report,
+    main: &Discharge,
+    fill: &FillSummary,
+    scale: f64,
+    in_flight: f64,
+) {
     r.metric_opt("flow_rate_kg_per_s", main.flow_rate)
         .metric_opt("flow_rate_load_method_kg_per_s", main.flow_rate_load)
         .metric_array("mass_vs_time_kg", &main.mass)
@@ -775,19 +667,23 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         .metric("jammed", if main.jam.is_some() { 1.0 } else { 0.0 })
         .metric_opt("jammed_at_kg", main.jam.map(|j| j.0))
         .metric_opt("flow_rate_before_jam_kg_per_s", main.jam.and_then(|j| j.1))
-        .metric("particle_density_kg_per_m3", particle_density)
+        .metric("particle_density_kg_per_m3", fill.particle_density)
         .metric(
             "bulk_density_before_density_step_kg_per_m3",
-            bulk_density_first,
+            fill.bulk_density_first,
         )
         .metric_array("time_s", &main.time)
-        .metric("fill_mass_kg", fill_mass)
-        .metric("fill_height_m", fill_height)
-        .metric("bulk_density_kg_per_m3", bulk_density)
-        .metric("fill_time_s", fill_time)
-        .metric("fill_settled", if settled { 1.0 } else { 0.0 })
-        .metric("clumps", clumps as f64)
-        .metric("discharge_s", t_end);
+        .metric("fill_mass_kg", fill.mass * scale)
+        .metric("fill_height_m", fill.height)
+        .metric("bulk_density_kg_per_m3", fill.bulk_density)
+        .metric("fill_time_s", fill.fill_time)
+        .metric("fill_settled", if fill.settled { 1.0 } else { 0.0 })
+        .metric("clumps", fill.clumps as f64)
+        .metric("discharge_s", *main.time.last().unwrap_or(&0.0));
+}
+
+/// Table 2's flow rates (experiment and the paper's DEM, labelled `dem`) for an opening of 45 or 80 mm.
+fn table2_references(r: &mut Report, main: &Discharge, dem: &str) -> Result<()> {
     let near = |mm: f64| (main.opening * 1e3 - mm).abs() < 0.5;
     let refs: &[(f64, f64, f64)] = &[(80.0, 28.6, 30.8), (45.0, 7.0, 9.2)];
     for &(mm, experiment, paper_dem) in refs {
@@ -797,7 +693,7 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         let src = |what: &str| format!("Coetzee & Els 2009, Table 2, {what}, w = {mm:.0} mm");
         if main.flow_rate.is_some() {
             r.add_reference("flow_rate_kg_per_s", experiment, &src("experiment"))?;
-            r.add_reference("flow_rate_kg_per_s", paper_dem, &src("DEM"))?;
+            r.add_reference("flow_rate_kg_per_s", paper_dem, &src(dem))?;
         }
         if main.flow_rate_load.is_some() {
             r.add_reference(
@@ -807,16 +703,190 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
             )?;
         }
     }
-    r.add_reference(
-        "bulk_density_kg_per_m3",
-        spec.material.target("bulk_density_kg_per_m3").map_or(778.0, |t| t.value),
-        "Coetzee & Els 2009, Table 1, measured bulk density (3D grains; a 2D disc packing need not match)",
-    )?;
+    Ok(())
+}
 
-    if cli.sweep_openings {
-        sweep_outputs(exp, &mut r, &runs, bulk_density, spec.depth)?;
+/// Fills the silo (or restores the checkpoint `resumed` into the empty silo with the gate open) and
+/// discharges it through `opening` (m). The main run (`main_run`; not the other openings of a sweep)
+/// writes `layers.csv`, the pictures (`layers.png`), the VTK series, the checkpoints and
+/// `mass_vs_time.csv` (also the series so far of a run that fails part way).
+fn run_opening<D: SiloDim>(
+    exp: &mut Experiment,
+    spec: &SiloSpec,
+    protocol: &Protocol,
+    opening: f64,
+    main_run: bool,
+    resumed: Option<SiloResumed<D>>,
+    inputs: &str,
+) -> Result<OpeningRun<D>> {
+    let progress = exp.progress(1, &format!("filling (opening {:.0} mm)", opening * 1e3));
+    let (mut silo, mut st) = match resumed {
+        Some(r) => {
+            // the scene as built, gate open (the discharge damping), then the checkpoint's state
+            let (world, materials) = empty_silo::<D>(spec)?;
+            let f = &r.protocol.fill;
+            let mut silo = FilledSilo {
+                world,
+                spec: spec.clone(),
+                layer_by_id: f.layer_by_id.clone(),
+                particle_density: f.particle_density,
+                bulk_density_first: f.bulk_density_first,
+                mass: f.mass,
+                height: f.height,
+                bulk_density: f.bulk_density,
+                fill_time: f.fill_time,
+                settled: f.settled,
+                materials,
+            };
+            open_gate(&mut silo, opening)?;
+            silo.world.restore(r.world).run_failed("--resume")?;
+            let mut st = r.protocol;
+            // frames written before the checkpoint: into this run's directory, if elsewhere
+            copy_resumed_frames(exp, &st.frames)?;
+            st.resumed = true;
+            (silo, st)
+        }
+        None => {
+            let silo = fill_silo::<D>(spec)?;
+            let p = &silo.world.particles;
+            let layers: Vec<Vec<f64>> = if main_run {
+                (0..p.len())
+                    .map(|i| {
+                        let layer = silo.layer_by_id[p.id[i].0 as usize];
+                        let x = D::to_3d(p.position[i]);
+                        vec![p.id[i].0 as f64, p.body[i] as f64, layer as f64, x.x, x.y]
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            let st = SiloState {
+                fill: FillSummary {
+                    clumps: silo.world.clumps().len(),
+                    particles: silo.world.particles.len(),
+                    layer_by_id: silo.layer_by_id.clone(),
+                    particle_density: silo.particle_density,
+                    bulk_density_first: silo.bulk_density_first,
+                    mass: silo.mass,
+                    height: silo.height,
+                    bulk_density: silo.bulk_density,
+                    fill_time: silo.fill_time,
+                    settled: silo.settled,
+                },
+                layers,
+                discharge: None,
+                panels: Vec::new(),
+                next_picture: 0,
+                next_frame: 0.0,
+                frames: Vec::new(),
+                resumed: false,
+            };
+            (silo, st)
+        }
+    };
+    progress.finish();
+    if main_run {
+        exp.write_csv(
+            "layers.csv",
+            &["id", "body", "layer", "x0_m", "y0_m"],
+            &st.layers,
+        )?;
     }
-    Ok(r)
+    let total = (protocol.max_time / protocol.interval).ceil() as u64;
+    let progress = exp.progress(
+        total,
+        &format!("discharge, opening {:.0} mm", opening * 1e3),
+    );
+    let mut vtk = if main_run {
+        let frames = st
+            .frames
+            .iter()
+            .map(|f| dem_io::Frame {
+                time_s: f.0,
+                particles: f.1.clone(),
+                walls: f.2.clone(),
+            })
+            .collect();
+        Some(VtkSeries::new(exp.path("vtk"), "silo")?.with_frames(frames))
+    } else {
+        None
+    };
+    let vtk_every = 0.25 * protocol.pictures[0];
+    let mut checkpoints = exp.checkpoint_schedule(
+        st.discharge.as_ref().map_or(0.0, |d| d.start_time),
+        silo.world.time(),
+    );
+    let start = st.discharge.take();
+    let resumed_run = st.resumed;
+    // the series so far, kept for the CSV of a run that fails part way
+    let mut so_far: Option<Discharge> = start.clone();
+    let outcome = discharge_from(&mut silo, opening, protocol, start, |silo, t, d| {
+        so_far = Some(d.clone());
+        progress.set_position(d.time.len() as u64 - 1);
+        if main_run {
+            if t == 0.0
+                || (st.next_picture < protocol.pictures.len()
+                    && t >= protocol.pictures[st.next_picture])
+            {
+                st.panels.push(layer_panel(silo, t));
+                if t > 0.0 {
+                    st.next_picture += 1;
+                }
+            }
+            if let Some(v) = vtk.as_mut() {
+                if t >= st.next_frame {
+                    let w = &silo.world;
+                    v.write_frame_with_mesh(t, &w.particles, &w.walls, &D::frame_meshes(w)?)?;
+                    st.next_frame += vtk_every;
+                }
+            }
+        }
+        if t == 0.0 && !resumed_run {
+            // the schedule counts from the gate's opening
+            checkpoints = exp.checkpoint_schedule(d.start_time, d.start_time);
+        }
+        if main_run && checkpoints.due(silo.world.time()) {
+            st.frames = vtk.as_ref().map_or(Vec::new(), |v| {
+                v.frames()
+                    .iter()
+                    .map(|f| (f.time_s, f.particles.clone(), f.walls.clone()))
+                    .collect()
+            });
+            st.discharge = Some(d.clone());
+            exp.save_checkpoint(&mut silo.world, inputs, &st)?;
+            st.discharge = None;
+        }
+        Ok(())
+    });
+    let d = match outcome {
+        Ok(d) => d,
+        Err(e) => {
+            // keep the series up to the failure (the VTK frames are on disk already)
+            if let Some(d) = so_far.filter(|_| main_run) {
+                write_series(exp, "mass_vs_time.csv", &d)?;
+                exp.record_file("vtk/silo.pvd");
+            }
+            return Err(e);
+        }
+    };
+    let panels = std::mem::take(&mut st.panels);
+    progress.finish();
+    if main_run {
+        CirclePlot {
+            panels,
+            panel_size: (360, 640),
+        }
+        .write_png(exp.path("layers.png"))?;
+        exp.record_file("layers.png");
+        exp.record_file("vtk/silo.pvd");
+        exp.record_file("vtk/silo_walls.pvd");
+        write_series(exp, "mass_vs_time.csv", &d)?;
+    }
+    Ok(OpeningRun {
+        silo,
+        discharge: d,
+        fill: st.fill,
+    })
 }
 
 fn sweep_outputs(
@@ -901,105 +971,32 @@ fn sweep_outputs(
     Ok(())
 }
 
-/// `--dim 3`: the slab of [`crate::silo_slab`], one opening, scaled to the 730 mm depth.
-fn run_slab(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
-    use crate::silo_slab::{discharge_slab, fill_slab, SlabSpec, PAPER_DEPTH};
-    for (flag, given) in [
-        (
-            "--checkpoint-every",
-            exp.common().checkpoint_every.is_some(),
-        ),
-        ("--resume", exp.common().resume.is_some()),
-        ("--sweep-openings", cli.sweep_openings),
-    ] {
-        if given {
-            return Err(ExperimentError::bad_flag(
-                flag,
-                "given",
-                "not with --dim 3 (the slab runs one opening, without checkpoints)",
-            ));
-        }
-    }
-    let s2 = spec_for(exp, cli)?;
-    let depth = cli
-        .slab_depth_mm
-        .map(|d| d * 1e-3)
-        .unwrap_or_else(|| exp.fidelity().choose(0.024, 0.12, 0.12));
-    let mut spec = SlabSpec::new(s2.fill_height, depth, exp.seed());
-    spec.width = s2.width;
-    spec.discharge_damping = s2.discharge_damping;
-    spec.bulk_density_target = s2.bulk_density_target;
-    let opening = cli.opening_mm * 1e-3;
-    if opening >= spec.width {
-        return Err(ExperimentError::impossible(format!(
-            "opening {} mm is not smaller than the silo width {} mm",
-            opening * 1e3,
-            spec.width * 1e3
-        )));
-    }
-    let protocol = Protocol::scaled(
-        spec.width * spec.fill_height,
-        cli.sample_interval_s,
-        cli.load_window_s,
-        cli.max_discharge_s,
-    );
-    let progress = exp.progress(1, "filling the slab");
-    let mut slab = fill_slab(&spec)?;
-    progress.finish();
-    let particles = slab.world.particles.len();
-    let (fill_mass, clumps) = (slab.mass, slab.clumps);
-    let total = (protocol.max_time / protocol.interval).ceil() as u64;
-    let progress = exp.progress(
-        total,
-        &format!("slab discharge, opening {:.0} mm", opening * 1e3),
-    );
-    let mut k = 0;
-    let d = discharge_slab(
-        &mut slab,
-        opening,
-        protocol.window,
-        protocol.interval,
-        protocol.load_window,
-        protocol.max_time,
-        |_| {
-            k += 1;
-            progress.set_position(k);
-        },
-    )?;
-    progress.finish();
-    exp.write_csv_columns(
-        "mass_vs_time.csv",
-        &[
-            "time_s",
-            "mass_kg",
-            "load_mass_kg",
-            "load_mass_smoothed_kg",
-            "removed_kg",
-        ],
-        &[&d.time, &d.mass, &d.load, &d.load_smoothed, &d.removed],
-    )?;
-    let (hi, lo) = protocol.window;
-    let t_end = *d.time.last().unwrap_or(&0.0);
-    let plot = LinePlot::new(
+/// `--dim 3`: the report of the slab of [`crate::silo_slab`] (one opening), masses scaled to the 730 mm
+/// depth; writes `mass_vs_time.png`.
+fn slab_report(
+    exp: &mut Experiment,
+    spec: &SiloSpec,
+    protocol: &Protocol,
+    run: &OpeningRun<D3>,
+) -> Result<Report> {
+    use crate::silo_slab::PAPER_DEPTH;
+    let (d, fill, depth) = (&run.discharge, &run.fill, spec.depth);
+    write_mass_plot(
+        exp,
         format!(
             "3D slab {:.0} mm deep, opening {:.0} mm (scaled to 730 mm)",
             depth * 1e3,
-            opening * 1e3
+            d.opening * 1e3
         ),
-        "time (s)",
-        "mass (kg)",
-    )
-    .series_xy("mass method", &d.time, &d.mass)
-    .series_xy("load method", &d.time, &d.load)
-    .series_xy("load method, averaged", &d.time, &d.load_smoothed)
-    .series_xy("window", &[0.0, t_end], &[hi, hi])
-    .series_xy(" ", &[0.0, t_end], &[lo, lo]);
-    exp.write_plot("mass_vs_time.png", &plot)?;
-    let scale = PAPER_DEPTH / depth;
-    let (kn, ks) = spec.stiffness();
+        d,
+        protocol,
+    )?;
+    let (hi, lo) = protocol.window;
+    let scale = D3::mass_scale(spec);
+    let (kn, ks) = D3::stiffness(spec);
     let mut r = exp.report(3);
-    r.particles(particles).stepping(d.steps, d.dt);
-    r.parameter("opening_m", opening)
+    r.particles(fill.particles).stepping(d.steps, d.dt);
+    r.parameter("opening_m", d.opening)
         .parameter("width_m", spec.width)
         .parameter("fill_height_target_m", spec.fill_height)
         .parameter("slab_depth_m", depth)
@@ -1022,48 +1019,20 @@ fn run_slab(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         )
         .parameter("fill_damping", spec.fill_damping)
         .parameter("discharge_damping", spec.discharge_damping)
-        .parameter("sizing_solid_fraction", spec.sizing_fraction)
+        .parameter("sizing_solid_fraction", spec.packing_fraction)
         .parameter("loose_fraction", spec.loose_fraction)
+        .parameter("layers", spec.layers as u64)
         .parameter("window_high_kg", hi)
         .parameter("window_low_kg", lo)
+        .parameter_serialized("picture_times_s", &protocol.pictures)?
         .parameter("sample_interval_s", protocol.interval)
         .parameter("load_window_s", protocol.load_window)
         .parameter("max_discharge_s", protocol.max_time)
         .parameter("remove_below_floor_m", REMOVE_BELOW);
-    match spec.bulk_density_target {
-        Some(v) => r.parameter("bulk_density_target_kg_per_m3", v),
-        None => r.parameter(
-            "bulk_density_target_kg_per_m3",
-            "none: Table 1's particle density",
-        ),
-    };
-    r.metric_opt("flow_rate_kg_per_s", d.flow_rate)
-        .metric_opt("flow_rate_load_method_kg_per_s", d.flow_rate_load)
-        .metric_array("mass_vs_time_kg", &d.mass)
-        .metric_array("load_mass_vs_time_kg", &d.load)
-        .metric_array("load_mass_smoothed_vs_time_kg", &d.load_smoothed)
-        .metric_array("removed_mass_vs_time_kg", &d.removed)
-        .metric_array("time_s", &d.time)
-        .metric("fill_mass_kg", fill_mass * scale)
-        .metric("slab_fill_mass_kg", fill_mass)
-        .metric("fill_height_m", slab.height)
-        .metric("bulk_density_kg_per_m3", slab.bulk_density)
-        .metric(
-            "bulk_density_before_density_step_kg_per_m3",
-            slab.bulk_density_first,
-        )
-        .metric("particle_density_kg_per_m3", slab.particle_density)
-        .metric("fill_settled", if slab.settled { 1.0 } else { 0.0 })
-        .metric("clumps", clumps as f64)
-        .metric("discharge_s", t_end);
-    for (mm, experiment, paper_dem) in [(80.0, 28.6, 30.8), (45.0, 7.0, 9.2)] {
-        if (opening * 1e3 - mm).abs() >= 0.5 || d.flow_rate.is_none() {
-            continue;
-        }
-        let src = |what: &str| format!("Coetzee & Els 2009, Table 2, {what}, w = {mm:.0} mm");
-        r.add_reference("flow_rate_kg_per_s", experiment, &src("experiment"))?;
-        r.add_reference("flow_rate_kg_per_s", paper_dem, &src("DEM (2D)"))?;
-    }
+    bulk_density_target_parameter(&mut r, spec);
+    discharge_metrics(&mut r, d, fill, scale, run.in_flight());
+    r.metric("slab_fill_mass_kg", fill.mass);
+    table2_references(&mut r, d, "DEM (2D)")?;
     r.add_reference(
         "bulk_density_kg_per_m3",
         CORN_BULK_DENSITY,

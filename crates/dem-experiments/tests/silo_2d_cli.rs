@@ -188,9 +188,14 @@ fn static_silo_load_weighs_its_mass() {
 /// wide top make a rough height; measured +5.8 % with seed 1 since the 3D clump time step grew with
 /// `min_contact_mass`, within 5 % before), the reported fill
 /// mass is the slab's scaled to the 730 mm depth (1e-12 relative), grains leave through the slot and the
-/// mass is accounted for (in the slab + removed <= the fill, both scaled); checkpoints are refused (2).
+/// mass is accounted for (in the slab + removed + below the floor = the fill, both scaled, to 1e-9).
+///
+/// Checkpoint and restart as in 2D: the run writes a checkpoint every 0.05 s of discharge; `--resume`
+/// from the middle one, into another directory, gives the same bits in every metric, the step count,
+/// `mass_vs_time.csv`, `layers.csv` and the VTK collections (the floor meshes in the wall files), and the
+/// frames written before the checkpoint are copied over. `--sweep-openings` is refused in 3D (2).
 #[test]
-fn slab_3d_runs_and_its_mass_is_depth_times_density() {
+fn slab_3d_runs_and_its_mass_is_depth_times_density_and_resumes() {
     let args = vec![
         "--width-mm",
         "60",
@@ -205,7 +210,9 @@ fn slab_3d_runs_and_its_mass_is_depth_times_density() {
         "--slab-depth-mm",
         "24",
     ];
-    let cli = parse("slab", &args);
+    let mut full_args = args.clone();
+    full_args.extend(["--checkpoint-every", "0.05"]);
+    let cli = parse("slab", &full_args);
     let r = Report::read(run(NAME, &cli.common, |exp| run_silo_2d(exp, &cli)).unwrap()).unwrap();
     assert_eq!(r.dim, 3);
     let slab = r.metric_number("slab_fill_mass_kg").unwrap();
@@ -223,10 +230,48 @@ fn slab_3d_runs_and_its_mass_is_depth_times_density() {
     assert!((m[0] - fill).abs() < 1e-9 * fill);
     assert!(*m.last().unwrap() < 0.95 * fill, "{m:?}");
     assert!(*removed.last().unwrap() > 0.0);
-    assert!(m.last().unwrap() + removed.last().unwrap() <= fill * (1.0 + 1e-12));
-    let mut ck = args.clone();
-    ck.extend(["--checkpoint-every", "0.1"]);
-    let cli = parse("slab-ckpt", &ck);
+    let end = m.last().unwrap()
+        + removed.last().unwrap()
+        + r.metric_number("in_flight_mass_end_kg").unwrap();
+    assert!((end - fill).abs() < 1e-9 * fill, "{end} vs fill {fill}");
+    for f in [
+        "mass_vs_time.csv",
+        "layers.csv",
+        "layers.png",
+        "vtk/silo.pvd",
+    ] {
+        assert!(r.files.iter().any(|x| x == f), "{f} not recorded");
+        assert!(dir("slab").join(f).exists(), "{f} not written");
+    }
+
+    let middle = dir("slab").join(common::middle_checkpoint(&r));
+    let mut res = args.clone();
+    let f = middle.display().to_string();
+    res.extend(["--resume", &f]);
+    let cli = parse("slab-resumed", &res);
+    let resumed =
+        Report::read(run(NAME, &cli.common, |exp| run_silo_2d(exp, &cli)).unwrap()).unwrap();
+    assert_eq!(r.metrics, resumed.metrics);
+    assert_eq!(r.steps, resumed.steps);
+    for file in [
+        "mass_vs_time.csv",
+        "layers.csv",
+        "vtk/silo.pvd",
+        "vtk/silo_walls.pvd",
+    ] {
+        let read = |d: &str| std::fs::read(dir(d).join(file)).unwrap();
+        assert_eq!(read("slab"), read("slab-resumed"), "{file}");
+    }
+    assert!(dir("slab-resumed").join("vtk/silo_000000.vtu").is_file());
+    // the wall file of the opened slab: the five planes as squares and the floor's four triangles
+    let walls =
+        std::fs::read_to_string(dir("slab-resumed").join("vtk/silo_walls_000000.vtp")).unwrap();
+    assert!(walls.contains(r#"NumberOfPolys="9""#), "{walls}");
+
+    let mut sweep = args.clone();
+    sweep.push("--sweep-openings");
+    let cli = parse("slab-sweep", &sweep);
     let e = run(NAME, &cli.common, |exp| run_silo_2d(exp, &cli)).unwrap_err();
     assert_eq!(e.exit_code(), 2, "{e}");
+    assert!(e.to_string().contains("--sweep-openings"), "{e}");
 }
