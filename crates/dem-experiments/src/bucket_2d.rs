@@ -46,12 +46,12 @@
 use crate::cli::CommonArgs;
 use crate::drag::{highest_top, tail_mean};
 use crate::error::{ExperimentError, Result, ResultExt};
-use crate::experiment::{copy_resumed_frames, Experiment};
+use crate::experiment::{copy_resumed_frames, saved_frames, vtk_series_after, Experiment};
 use crate::heap::surface_profile;
 use crate::lab::{Lab, SettleCriteria};
 use crate::materials::BulkMaterial;
 use crate::output::vtk::{CellTag, PolyMesh};
-use crate::output::{CirclePanel, CirclePlot, LinePlot, VtkSeries};
+use crate::output::{CirclePanel, CirclePlot, LinePlot};
 use crate::report::Report;
 use crate::validate::{parse_finite, parse_positive};
 use dem::dem_clump::generate::SampleTarget;
@@ -336,7 +336,7 @@ struct BucketState {
     pdr_pending: Vec<(f64, Option<DisplacementRatio<D2>>)>,
     /// Drag distance of the next VTK frame, m, and the frames written (time, particle file, wall file).
     next_frame: f64,
-    frames: Vec<(f64, String, Option<String>)>,
+    frames: crate::experiment::SavedFrames,
 }
 
 /// The fill rained in and settled with the rig level, then tilted and settled again; the bucket's start
@@ -518,16 +518,7 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
     let marks = spec.pdr_marks();
     let per = ((spec.sample / spec.speed / dt).round() as u64).max(1);
     let samples = (spec.drag / (per as f64 * dt * spec.speed)).ceil() as u64;
-    let frames = st
-        .frames
-        .iter()
-        .map(|f| dem_io::Frame {
-            time_s: f.0,
-            particles: f.1.clone(),
-            walls: f.2.clone(),
-        })
-        .collect();
-    let mut vtk = VtkSeries::new(exp.path("vtk"), "bucket")?.with_frames(frames);
+    let mut vtk = vtk_series_after(exp, "bucket", &st.frames)?;
     let vtk_every = (spec.drag / 40.0).max(spec.sample);
     let mut checkpoints = exp.checkpoint_schedule(drag_t0, lab.world.time());
     let progress = exp.progress(samples, "dragging the bucket");
@@ -634,11 +625,7 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
             st.next_frame += vtk_every;
         }
         if checkpoints.due(lab.world.time()) {
-            st.frames = vtk
-                .frames()
-                .iter()
-                .map(|f| (f.time_s, f.particles.clone(), f.walls.clone()))
-                .collect();
+            st.frames = saved_frames(&vtk);
             exp.save_checkpoint(&mut lab.world, &inputs, &st)?;
         }
     }

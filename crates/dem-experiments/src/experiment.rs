@@ -4,7 +4,7 @@
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result};
 use crate::fidelity::Fidelity;
-use crate::output::{CsvWriter, LinePlot, Progress};
+use crate::output::{CsvWriter, LinePlot, Progress, VtkSeries};
 use crate::report::Report;
 use dem::dem_contact::ContactLaw;
 use dem::{World, WorldState};
@@ -319,6 +319,31 @@ pub fn copy_resumed_frames(
         }
     }
     Ok(())
+}
+
+/// The VTK frames a program checkpoint holds: (time, s; particle file; wall file), under `vtk/`.
+pub type SavedFrames = Vec<(f64, String, Option<String>)>;
+
+/// The series `vtk/NAME.pvd` of this run, continuing after the `frames` of a checkpoint (none in a fresh
+/// run).
+pub fn vtk_series_after(exp: &Experiment, name: &str, frames: &SavedFrames) -> Result<VtkSeries> {
+    let frames = frames
+        .iter()
+        .map(|f| dem_io::Frame {
+            time_s: f.0,
+            particles: f.1.clone(),
+            walls: f.2.clone(),
+        })
+        .collect();
+    Ok(VtkSeries::new(exp.path("vtk"), name)?.with_frames(frames))
+}
+
+/// The frames `vtk` has written, for a checkpoint.
+pub fn saved_frames(vtk: &VtkSeries) -> SavedFrames {
+    vtk.frames()
+        .iter()
+        .map(|f| (f.time_s, f.particles.clone(), f.walls.clone()))
+        .collect()
 }
 
 /// Marks a program checkpoint file (so that another file given to `--resume` is named as such).

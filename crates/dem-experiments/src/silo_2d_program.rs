@@ -32,8 +32,10 @@
 
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result, ResultExt};
-use crate::experiment::{copy_resumed_frames, Experiment, Resumed};
-use crate::output::{CirclePanel, CirclePlot, LinePlot, VtkSeries};
+use crate::experiment::{
+    copy_resumed_frames, saved_frames, vtk_series_after, Experiment, Resumed, SavedFrames,
+};
+use crate::output::{CirclePanel, CirclePlot, LinePlot};
 use crate::report::Report;
 use crate::silo_2d::{
     empty_silo, fill_silo, open_gate, silo_load_mass, silo_mass, FilledSilo, SiloDim, SiloSpec,
@@ -426,7 +428,7 @@ struct SiloState {
     next_picture: usize,
     /// Time of the next VTK frame, s, and the frames written (time, particle file, wall file).
     next_frame: f64,
-    frames: Vec<(f64, String, Option<String>)>,
+    frames: SavedFrames,
     /// Set on resume.
     resumed: bool,
 }
@@ -798,16 +800,7 @@ fn run_opening<D: SiloDim>(
         &format!("discharge, opening {:.0} mm", opening * 1e3),
     );
     let mut vtk = if main_run {
-        let frames = st
-            .frames
-            .iter()
-            .map(|f| dem_io::Frame {
-                time_s: f.0,
-                particles: f.1.clone(),
-                walls: f.2.clone(),
-            })
-            .collect();
-        Some(VtkSeries::new(exp.path("vtk"), "silo")?.with_frames(frames))
+        Some(vtk_series_after(exp, "silo", &st.frames)?)
     } else {
         None
     };
@@ -846,12 +839,7 @@ fn run_opening<D: SiloDim>(
             checkpoints = exp.checkpoint_schedule(d.start_time, d.start_time);
         }
         if main_run && checkpoints.due(silo.world.time()) {
-            st.frames = vtk.as_ref().map_or(Vec::new(), |v| {
-                v.frames()
-                    .iter()
-                    .map(|f| (f.time_s, f.particles.clone(), f.walls.clone()))
-                    .collect()
-            });
+            st.frames = vtk.as_ref().map_or(Vec::new(), saved_frames);
             st.discharge = Some(d.clone());
             exp.save_checkpoint(&mut silo.world, inputs, &st)?;
             st.discharge = None;
