@@ -654,6 +654,68 @@ mod tests {
         assert_eq!(csv.lines().count(), 6, "{csv}");
     }
 
+    /// `--resume` given a file that is no program checkpoint, or a checkpoint of another program, or one
+    /// written with other inputs: each refused with exit status 2 naming `--resume`, the file and why (the
+    /// messages of `docs/bad-input.md`); the right program and inputs read it back (step and time).
+    #[test]
+    fn resume_refuses_other_files_programs_and_inputs() {
+        use dem::prelude::*;
+        let dir = test_dir::fresh("run-resume-refusals");
+        let mut mats = MaterialTable::new();
+        let m = mats
+            .add(
+                Material::new("glass", 2500.0)
+                    .and_then(|x| x.with_stiffness(1e5, 1e5))
+                    .unwrap(),
+            )
+            .unwrap();
+        let mut w =
+            World::<D3, _>::new(LinearSpringDashpot::new(), mats, WorldConfig::default()).unwrap();
+        w.add_ball(DVec3::ZERO, DVec3::ZERO, 0.01, m).unwrap();
+        w.run(3).unwrap();
+        let mut exp = Experiment::new("impact", &common(&dir.join("a"))).unwrap();
+        let ckpt = exp.save_checkpoint(&mut w, "inputs A", &7u32).unwrap();
+        let garbage = dir.join("garbage.ckpt");
+        std::fs::write(&garbage, b"not a checkpoint at all").unwrap();
+        let resume = |name: &str, file: &Path, inputs: &str| {
+            let c = CommonArgs {
+                resume: Some(file.to_path_buf()),
+                ..common(&dir.join("b"))
+            };
+            Experiment::new(name, &c)
+                .unwrap()
+                .resume::<D3, dem::dem_contact::LinearHistory<D3>, u32>(inputs)
+        };
+        let f = ckpt.display();
+        let cases = [
+            (
+                resume("impact", &garbage, "inputs A").unwrap_err(),
+                format!(
+                    "invalid value '{}' for '--resume': not a checkpoint of an experiment program",
+                    garbage.display()
+                ),
+            ),
+            (
+                resume("silo_2d", &ckpt, "inputs A").unwrap_err(),
+                format!("invalid value '{f}' for '--resume': a checkpoint of 'impact', not of 'silo_2d'"),
+            ),
+            (
+                resume("impact", &ckpt, "inputs B").unwrap_err(),
+                format!(
+                    "invalid value '{f}' for '--resume': the checkpoint was written with other inputs: \
+                     it has inputs A, the flags give inputs B"
+                ),
+            ),
+        ];
+        for (e, want) in cases {
+            assert_eq!(e.exit_code(), 2, "{e}");
+            assert_eq!(e.to_string(), want);
+        }
+        let r = resume("impact", &ckpt, "inputs A").unwrap().unwrap();
+        assert_eq!((r.step, r.protocol), (3, 7));
+        assert_eq!(r.time_s, w.time());
+    }
+
     #[test]
     fn checkpoint_names_sort_and_say_checkpoint() {
         let dir = test_dir::fresh("run-ckpt");

@@ -288,3 +288,335 @@ fn clump_gallery_draws_figures_20_and_21() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// Runs `args` (program name first) as the program's `main` does, quiet, one thread, into a fresh
+/// directory: the exit status and the first line of the message (clap's, or the program's own check's).
+/// Every case below is refused before anything is simulated.
+fn program_outcome(args: &[&str]) -> (i32, String) {
+    use dem_experiments::*;
+    fn go<P: clap::Parser + Sync>(
+        args: &[&str],
+        common: impl Fn(&P) -> &CommonArgs,
+        body: impl Fn(&mut Experiment, &P) -> Result<Report> + Send + Sync,
+    ) -> (i32, String) {
+        let out = std::env::temp_dir().join(format!(
+            "bad-input-cli-{}-{}",
+            std::process::id(),
+            args.join("_").replace(['/', ' '], "-")
+        ));
+        let o = out.display().to_string();
+        let mut all = vec![args[0], "--quiet", "--threads", "1", "--out", &o];
+        all.extend_from_slice(&args[1..]);
+        let first = |s: String| s.lines().next().unwrap_or("").to_string();
+        let outcome = match try_parse_from::<P, _, _>(all.iter().copied()) {
+            Err(e) => (clap_exit_code(&e), first(e.to_string())),
+            Ok(cli) => match run(args[0], common(&cli), |exp| body(exp, &cli)) {
+                Err(e) => (e.exit_code(), first(e.to_string())),
+                Ok(_) => (0, "accepted".into()),
+            },
+        };
+        let _ = std::fs::remove_dir_all(&out);
+        outcome
+    }
+    match args[0] {
+        "impact" => go(args, |c: &impact::ImpactCli| &c.common, impact::run_impact),
+        "free_rotation" => go(
+            args,
+            |c: &free_rotation::FreeRotationCli| &c.common,
+            free_rotation::run_free_rotation,
+        ),
+        "oedometer" => go(
+            args,
+            |c: &oedometer::OedometerCli| &c.common,
+            oedometer::run_oedometer,
+        ),
+        "direct_shear" => go(
+            args,
+            |c: &direct_shear::DirectShearCli| &c.common,
+            direct_shear::run_direct_shear,
+        ),
+        "bulk_density" => go(
+            args,
+            |c: &bulk_density::BulkDensityCli| &c.common,
+            bulk_density::run_bulk_density_program,
+        ),
+        "angle_of_repose" => go(
+            args,
+            |c: &angle_of_repose::AngleOfReposeCli| &c.common,
+            angle_of_repose::run_angle_of_repose_program,
+        ),
+        "calibrate" => go(
+            args,
+            |c: &calibrate::CalibrateCli| &c.common,
+            calibrate::run_calibrate,
+        ),
+        "silo_2d" => go(
+            args,
+            |c: &silo_2d::Silo2dCli| &c.common,
+            silo_2d::run_silo_2d,
+        ),
+        "bucket_2d" => go(
+            args,
+            |c: &bucket_2d::Bucket2dCli| &c.common,
+            bucket_2d::run_bucket_2d,
+        ),
+        "dragline_3d" => go(
+            args,
+            |c: &dragline_3d::Dragline3dCli| &c.common,
+            dragline_3d::run_dragline_3d,
+        ),
+        "error_vs_runtime" => go(
+            args,
+            |c: &error_vs_runtime::ErrorVsRuntimeCli| &c.common,
+            error_vs_runtime::run_error_vs_runtime,
+        ),
+        other => panic!("no such program {other}"),
+    }
+}
+
+/// The bad values each program's own CLI test tries (`*_cli::bad_flags_exit_2*`, which check the exit
+/// status and that the message names the flag and the value), with the exact first line of the message,
+/// as listed in `docs/bad-input.md` ("Every program's flags"). Exit status 2 unless the case says 1.
+#[test]
+fn every_programs_tested_bad_flags_give_the_documented_message() {
+    let cases: &[(&[&str], i32, &str)] = &[
+        (
+            &["free_rotation", "--dt", "-1"],
+            2,
+            "error: invalid value '-1' for '--dt <S>': must be > 0",
+        ),
+        (
+            &["free_rotation", "--inertia", "1,2"],
+            2,
+            "invalid value '1,2' for '--inertia': expected 3 comma-separated numbers, got 2",
+        ),
+        (
+            &["free_rotation", "--inertia", "1,-2,3"],
+            2,
+            "invalid value '1,-2,3' for '--inertia': every moment must be > 0",
+        ),
+        (
+            &["free_rotation", "--omega", "1,x,3"],
+            2,
+            "invalid value '1,x,3' for '--omega': component 'x' not a number",
+        ),
+        (
+            &["free_rotation", "--orientation", "1,1,0,0"],
+            2,
+            "invalid value '1,1,0,0' for '--orientation': must be a unit quaternion (norm 1.4142135623730951)",
+        ),
+        (
+            &["free_rotation", "--dim", "2"],
+            2,
+            "invalid value '2' for '--dim': this program runs only in dimension 3",
+        ),
+        (
+            &["bucket_2d", "--rig-angle-deg", "30"],
+            2,
+            "invalid value '30' for '--rig-angle-deg': must be in [0, 25) degrees (below corn's angle of repose, or the bed slides)",
+        ),
+        (
+            &["bucket_2d", "--drag-damping", "1.5"],
+            2,
+            "invalid value '1.5' for '--drag-damping': must be in [0, 1)",
+        ),
+        (
+            &["bucket_2d", "--effective-weight-n", "-1"],
+            2,
+            "error: invalid value '-1' for '--effective-weight-n <N>': must be > 0",
+        ),
+        (
+            &["calibrate", "--seeds", "0"],
+            2,
+            "error: invalid value '0' for '--seeds <N>': must be at least 1",
+        ),
+        (
+            &["calibrate", "--start-stiffness", "-1"],
+            2,
+            "error: invalid value '-1' for '--start-stiffness <N_PER_M>': must be > 0",
+        ),
+        (
+            &["calibrate", "--material", "sand"],
+            2,
+            "error: invalid value 'sand' for '--material <MATERIAL>'",
+        ),
+        (
+            &["calibrate", "--steps", "density,magic"],
+            2,
+            "invalid value 'density,magic' for '--steps': steps are density, stiffness, friction, walls (or steel, glass), check",
+        ),
+        (
+            &["calibrate", "--sweep-only", "--checkpoint-every", "0.1"],
+            2,
+            "invalid value 'given' for '--checkpoint-every': not with --sweep or --sweep-only (checkpoints cover the calibration's evaluations, not the sweep)",
+        ),
+        (
+            &["calibrate", "--oedometer-size", "0.1,-1"],
+            2,
+            "invalid value '0.1,-1' for '--oedometer-size': every size must be > 0",
+        ),
+        (
+            &["calibrate", "--material", "gravel", "--sweep"],
+            2,
+            "invalid value 'given' for '--sweep': not used by the gravel calibration (section 6.1: density and the funnel angle of repose only)",
+        ),
+        (
+            &["calibrate", "--material", "gravel", "--target-friction-angle", "23"],
+            2,
+            "invalid value 'given' for '--target-friction-angle': not used by the gravel calibration (section 6.1: density and the funnel angle of repose only)",
+        ),
+        (
+            &["calibrate", "--material", "gravel", "--shear-length", "0.1"],
+            2,
+            "invalid value 'given' for '--shear-length': not used by the gravel calibration (section 6.1: density and the funnel angle of repose only)",
+        ),
+        (
+            &["calibrate", "--material", "gravel", "--container", "0.1,0.1"],
+            2,
+            "invalid value '0.1,0.1' for '--container': expected 3 comma-separated numbers, got 2",
+        ),
+        (
+            &["direct_shear", "--normal-stress-pa", "-5"],
+            2,
+            "error: invalid value '-5' for '--normal-stress-pa <PA>': must be > 0",
+        ),
+        (
+            &["direct_shear", "--against", "wood"],
+            2,
+            "error: invalid value 'wood' for '--against <AGAINST>'",
+        ),
+        (
+            &["direct_shear", "--material", "sand"],
+            2,
+            "error: invalid value 'sand' for '--material <MATERIAL>'",
+        ),
+        (
+            &["direct_shear", "--speed", "0"],
+            2,
+            "error: invalid value '0' for '--speed <M_PER_S>': must be > 0",
+        ),
+        (
+            &["oedometer", "--width", "-1"],
+            2,
+            "error: invalid value '-1' for '--width <M>': must be > 0",
+        ),
+        (
+            &["oedometer", "--cycles", "0"],
+            2,
+            "error: invalid value '0' for '--cycles <N>': must be at least 1",
+        ),
+        (
+            &["oedometer", "--material", "sand"],
+            2,
+            "error: invalid value 'sand' for '--material <MATERIAL>'",
+        ),
+        (
+            &["oedometer", "--peak-stress-pa", "5e4"],
+            2,
+            "invalid value '50000' for '--peak-stress-pa': must be at least 80 kPa (eq. 6 needs the 80 kPa point)",
+        ),
+        (
+            &["dragline_3d", "--drag-damping", "1.5"],
+            2,
+            "invalid value '1.5' for '--drag-damping': must be in [0, 1)",
+        ),
+        (
+            &["dragline_3d", "--bucket-mass-kg", "-1"],
+            2,
+            "error: invalid value '-1' for '--bucket-mass-kg <KG>': must be > 0",
+        ),
+        (
+            &["dragline_3d", "--hitch-height-mm", "200"],
+            2,
+            "invalid value '200' for '--hitch-height-mm': must be at most the bucket's 175 mm side height",
+        ),
+        (
+            &["dragline_3d", "--lip-attack-deg", "70"],
+            2,
+            "invalid value '70' for '--lip-attack-deg': must be in [0, 60]",
+        ),
+        (
+            &["dragline_3d", "--dim", "2"],
+            2,
+            "invalid value '2' for '--dim': this program runs only in dimension 3",
+        ),
+        (
+            &["bulk_density", "--material", "sand"],
+            2,
+            "error: invalid value 'sand' for '--material <MATERIAL>'",
+        ),
+        (
+            &["bulk_density", "--tolerance", "-1"],
+            2,
+            "error: invalid value '-1' for '--tolerance <TOLERANCE>': must be > 0",
+        ),
+        (
+            &["bulk_density", "--container", "0.1,-0.1"],
+            2,
+            "invalid value '0.1,-0.1' for '--container': every size must be > 0",
+        ),
+        (
+            &["angle_of_repose", "--method", "pour"],
+            2,
+            "error: invalid value 'pour' for '--method <METHOD>'",
+        ),
+        (
+            &["angle_of_repose", "--drop-height", "-0.1"],
+            2,
+            "error: invalid value '-0.1' for '--drop-height <M>': must be > 0",
+        ),
+        (
+            &["angle_of_repose", "--grains", "x"],
+            2,
+            "error: invalid value 'x' for '--grains <N>': not a whole number",
+        ),
+        (
+            &["error_vs_runtime", "--experiment", "teleport"],
+            2,
+            "error: invalid value 'teleport' for '--experiment <EXPERIMENT>'",
+        ),
+        (
+            &["impact", "--restitution", "1.5"],
+            2,
+            "invalid value '1.5' for '--restitution': must be in (0, 1]",
+        ),
+        (
+            &["impact", "--poisson", "0.5"],
+            2,
+            "invalid value '0.5' for '--poisson': must be in (-1, 0.5)",
+        ),
+        (
+            &["impact", "--spin", "1,2"],
+            2,
+            "invalid value '1,2' for '--spin': expected 3 comma-separated numbers, got 2",
+        ),
+        (
+            &["silo_2d", "--no-such-flag"],
+            2,
+            "error: unexpected argument '--no-such-flag' found",
+        ),
+        (
+            &["silo_2d", "--discharge-damping", "1.5"],
+            2,
+            "invalid value '1.5' for '--discharge-damping': must be in [0, 1)",
+        ),
+        (
+            &["silo_2d", "--width-mm", "100", "--opening-mm", "150"],
+            1,
+            "impossible inputs: opening 150 mm is not smaller than the silo width 100 mm",
+        ),
+        (
+            &["silo_2d", "--dim", "3", "--sweep-openings"],
+            2,
+            "invalid value 'given' for '--sweep-openings': not with --dim 3 (the slab runs one opening)",
+        ),
+    ];
+    let mut wrong = Vec::new();
+    for (args, code, want) in cases {
+        let (c, got) = program_outcome(args);
+        if c != *code || got != *want {
+            wrong.push(format!("{args:?}: exit {c}\n   got  {got}\n   want {want}"));
+        }
+    }
+    assert!(wrong.is_empty(), "\n{}", wrong.join("\n"));
+}
