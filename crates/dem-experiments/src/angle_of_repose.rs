@@ -58,7 +58,8 @@ pub enum Method {
 #[command(
     name = "angle_of_repose",
     version,
-    about = "Angle of repose of a poured heap"
+    about = "Angle of repose of a poured heap",
+    after_help = "Checkpoints: --checkpoint-every S saves the pour (the batches, the falling batch) and the final settling, both methods; --resume FILE continues with the same bits."
 )]
 pub struct AngleOfReposeCli {
     /// The flags every program takes.

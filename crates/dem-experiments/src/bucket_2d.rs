@@ -86,7 +86,8 @@ pub const PDR_BANDS: [f64; 4] = [0.10, 0.25, 0.40, 0.65];
 #[command(
     name = "bucket_2d",
     version,
-    about = "2D bucket filling: corn bed, bucket dragged at constant speed (Coetzee & Els 2009, section 5)"
+    about = "2D bucket filling: corn bed, bucket dragged at constant speed (Coetzee & Els 2009, section 5)",
+    after_help = "Checkpoints: --checkpoint-every S saves the drag (the series, pictures, PDR marks, VTK frames) every S s of simulated time; --resume FILE continues it with the same bits. The fill is not checkpointed (a kill there restarts the run)."
 )]
 pub struct Bucket2dCli {
     /// The flags every program takes.

@@ -39,7 +39,8 @@ pub const NAME: &str = "bulk_density";
 #[command(
     name = "bulk_density",
     version,
-    about = "Bulk density of a settled fill and the particle-density iteration"
+    about = "Bulk density of a settled fill and the particle-density iteration",
+    after_help = "Checkpoints: --checkpoint-every S saves every settling of the density iteration (the world and the densities so far); --resume FILE continues with the same bits."
 )]
 pub struct BulkDensityCli {
     /// The flags every program takes.

@@ -34,7 +34,8 @@ pub const CORN_DENSITY: f64 = 855.0;
 #[command(
     name = "clump_gallery",
     version,
-    about = "Built-in clump templates and a sampled gravel batch"
+    about = "Built-in clump templates and a sampled gravel batch",
+    after_help = "Checkpoints: none. The program generates samples and draws them, with no time loop: --checkpoint-every and --resume are refused (exit status 2)."
 )]
 pub struct ClumpGalleryCli {
     /// The flags every program takes.

@@ -84,7 +84,8 @@ impl Against {
 #[command(
     name = "direct_shear",
     version,
-    about = "Direct shear box (Coetzee & Els 2009, section 3.3)"
+    about = "Direct shear box (Coetzee & Els 2009, section 3.3)",
+    after_help = "Checkpoints: --checkpoint-every S saves the shear phase every S s of simulated time; --resume FILE continues it with the same bits. The fill and consolidation are not checkpointed (a kill there restarts the run)."
 )]
 pub struct DirectShearCli {
     /// The flags every program takes.

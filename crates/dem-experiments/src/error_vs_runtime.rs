@@ -39,7 +39,8 @@ pub const EXPERIMENTS: [&str; 9] = [
 #[command(
     name = "error_vs_runtime",
     version,
-    about = "Relative error against wall time of an experiment over the fidelities"
+    about = "Relative error against wall time of an experiment over the fidelities",
+    after_help = "Checkpoints: none of its own. It times whole runs of another program, and a resumed run would time only its rest: --checkpoint-every and --resume are refused (exit status 2); pass them in --args to checkpoint the timed program."
 )]
 pub struct ErrorVsRuntimeCli {
     /// The flags every program takes (`--fidelity` is not used: see `--fidelities`).

@@ -41,7 +41,8 @@ pub const NAME: &str = "free_rotation";
 #[command(
     name = "free_rotation",
     version,
-    about = "A torque-free rigid body (3D) against Euler's analytic solution"
+    about = "A torque-free rigid body (3D) against Euler's analytic solution",
+    after_help = "Checkpoints: --checkpoint-every S saves the run (inputs, step, the state's bits); --resume FILE replays from t = 0, checks the saved bits and continues: the same bits as the uninterrupted run."
 )]
 pub struct FreeRotationCli {
     /// The flags every program takes.

@@ -109,7 +109,8 @@ impl Target {
 #[command(
     name = "impact",
     version,
-    about = "One collision: a particle hits a rigid wall or an identical particle"
+    about = "One collision: a particle hits a rigid wall or an identical particle",
+    after_help = "Checkpoints: --checkpoint-every S saves the collision every S s of simulated time; --resume FILE continues it with the same bits."
 )]
 pub struct ImpactCli {
     /// The flags every program takes.

@@ -63,7 +63,8 @@ pub const UNLOAD_STRESS: f64 = 1e3;
 #[command(
     name = "oedometer",
     version,
-    about = "Confined compression test (Coetzee & Els 2009, section 3.4)"
+    about = "Confined compression test (Coetzee & Els 2009, section 3.4)",
+    after_help = "Checkpoints: --checkpoint-every S saves the loading and unloading cycles every S s of simulated time; --resume FILE continues them with the same bits. The fill is not checkpointed (a kill there restarts the run)."
 )]
 pub struct OedometerCli {
     /// The flags every program takes.

@@ -58,7 +58,8 @@ const PAPER_AREA: f64 = 0.31 * 0.5;
 #[command(
     name = "silo_2d",
     version,
-    about = "2D silo discharge of corn (Coetzee & Els 2009, section 4)"
+    about = "2D silo discharge of corn (Coetzee & Els 2009, section 4)",
+    after_help = "Checkpoints: --checkpoint-every S saves the discharge (the series, pictures, VTK frames) every S s of simulated time, in 2D and with --dim 3; --resume FILE continues it with the same bits. Not with --sweep-openings (exit status 2); the fill is not checkpointed (a kill there restarts the run)."
 )]
 pub struct Silo2dCli {
     /// The flags every program takes.

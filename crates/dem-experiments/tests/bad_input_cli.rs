@@ -620,3 +620,73 @@ fn every_programs_tested_bad_flags_give_the_documented_message() {
     }
     assert!(wrong.is_empty(), "\n{}", wrong.join("\n"));
 }
+
+/// Every program's `--help` (exit status 0) lists the flags of CONTRACT.md and says, in a line starting
+/// `Checkpoints:`, what `--checkpoint-every` and `--resume` cover in that program or why it refuses them.
+/// (`dragline_3d`'s help is checked for the flags only: its checkpoint support is being finished on
+/// another branch.)
+#[test]
+fn every_programs_help_lists_the_contract_flags_and_its_checkpoints() {
+    use dem_experiments::*;
+    fn help<P: clap::Parser + std::fmt::Debug>(name: &str) -> String {
+        let e = try_parse_from::<P, _, _>([name, "--help"]).unwrap_err();
+        assert_eq!(clap_exit_code(&e), 0, "{name}");
+        e.to_string()
+    }
+    let helps = [
+        ("impact", help::<impact::ImpactCli>("impact")),
+        (
+            "free_rotation",
+            help::<free_rotation::FreeRotationCli>("free_rotation"),
+        ),
+        ("oedometer", help::<oedometer::OedometerCli>("oedometer")),
+        (
+            "direct_shear",
+            help::<direct_shear::DirectShearCli>("direct_shear"),
+        ),
+        (
+            "bulk_density",
+            help::<bulk_density::BulkDensityCli>("bulk_density"),
+        ),
+        (
+            "angle_of_repose",
+            help::<angle_of_repose::AngleOfReposeCli>("angle_of_repose"),
+        ),
+        ("calibrate", help::<calibrate::CalibrateCli>("calibrate")),
+        (
+            "clump_gallery",
+            help::<clump_gallery::ClumpGalleryCli>("clump_gallery"),
+        ),
+        ("silo_2d", help::<silo_2d::Silo2dCli>("silo_2d")),
+        ("bucket_2d", help::<bucket_2d::Bucket2dCli>("bucket_2d")),
+        (
+            "error_vs_runtime",
+            help::<error_vs_runtime::ErrorVsRuntimeCli>("error_vs_runtime"),
+        ),
+        (
+            "dragline_3d",
+            help::<dragline_3d::Dragline3dCli>("dragline_3d"),
+        ),
+    ];
+    let mut wrong = Vec::new();
+    for (name, text) in &helps {
+        for flag in [
+            "--fidelity",
+            "--out",
+            "--threads",
+            "--seed",
+            "--dim",
+            "--quiet",
+            "--checkpoint-every",
+            "--resume",
+        ] {
+            if !text.contains(flag) {
+                wrong.push(format!("{name}: no {flag}"));
+            }
+        }
+        if *name != "dragline_3d" && !text.lines().any(|l| l.starts_with("Checkpoints:")) {
+            wrong.push(format!("{name}: no 'Checkpoints:' line"));
+        }
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}
