@@ -17,7 +17,7 @@ use dem_io::VtkSeries;
 use std::sync::Arc;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let depth = 0.01; // out-of-plane thickness of the slice, m
+    let depth = 0.1; // out-of-plane thickness of the slice, m
     let mut mats = MaterialTable::new();
     let corn = mats.add(
         Material::new("corn", 855.0)?
