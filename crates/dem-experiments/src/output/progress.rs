@@ -33,6 +33,11 @@ impl Progress {
         } else {
             ProgressDrawTarget::hidden()
         };
+        Self::with_target(total, message, target, visible)
+    }
+
+    /// A bar drawn on `target` (ticking twice a second by itself if `tick`).
+    fn with_target(total: u64, message: &str, target: ProgressDrawTarget, tick: bool) -> Self {
         // A bar dropped by an early return (an error) clears itself rather than leaving a stale line.
         let bar = ProgressBar::with_draw_target(Some(total), target)
             .with_finish(ProgressFinish::AndClear);
@@ -43,7 +48,7 @@ impl Progress {
         .progress_chars("=> ");
         bar.set_style(style);
         bar.set_message(message.to_string());
-        if visible {
+        if tick {
             bar.enable_steady_tick(Duration::from_millis(500));
         }
         Self { bar }
@@ -97,6 +102,79 @@ impl Progress {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A terminal that keeps what is drawn on it.
+    #[derive(Debug, Clone, Default)]
+    struct Screen(std::sync::Arc<std::sync::Mutex<String>>);
+
+    impl indicatif::TermLike for Screen {
+        fn width(&self) -> u16 {
+            120
+        }
+        fn move_cursor_up(&self, _: usize) -> std::io::Result<()> {
+            Ok(())
+        }
+        fn move_cursor_down(&self, _: usize) -> std::io::Result<()> {
+            Ok(())
+        }
+        fn move_cursor_right(&self, _: usize) -> std::io::Result<()> {
+            Ok(())
+        }
+        fn move_cursor_left(&self, _: usize) -> std::io::Result<()> {
+            Ok(())
+        }
+        fn write_line(&self, s: &str) -> std::io::Result<()> {
+            self.write_str(&format!("{s}\n"))
+        }
+        fn write_str(&self, s: &str) -> std::io::Result<()> {
+            self.0.lock().unwrap().push_str(s);
+            Ok(())
+        }
+        fn clear_line(&self) -> std::io::Result<()> {
+            Ok(())
+        }
+        fn flush(&self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    /// A visible bar, drawn on a terminal that keeps its text: half way through 200 steps done in about
+    /// 1 s it shows the message, the fraction and the count done, the elapsed time and the remaining time
+    /// (`Ns left`, indicatif's estimate from the rate so far: about 1 s here, so 0 to 3 s).
+    #[test]
+    fn visible_bar_shows_the_count_and_the_remaining_time() {
+        let screen = Screen::default();
+        let p = Progress::with_target(
+            200,
+            "discharge",
+            ProgressDrawTarget::term_like(Box::new(screen.clone())),
+            false,
+        );
+        assert!(p.is_visible());
+        for k in 1..=100 {
+            std::thread::sleep(Duration::from_millis(10));
+            p.set_position(k);
+        }
+        p.bar.tick();
+        let text = screen.0.lock().unwrap().clone();
+        let last = text.rsplit("discharge [").next().unwrap_or("").trim_end();
+        assert!(last.contains(" 50% 100/200 | "), "{last:?}");
+        let (elapsed, left) = last
+            .split_once(" | ")
+            .and_then(|(_, t)| t.split_once(" elapsed, "))
+            .unwrap_or_else(|| panic!("{last:?}"));
+        let secs = |d: &str| {
+            d.strip_suffix('s')
+                .and_then(|n| n.parse::<u32>().ok())
+                .unwrap_or_else(|| panic!("{d:?} in {last:?}"))
+        };
+        assert!(secs(elapsed) <= 3, "{last:?}");
+        let left = secs(
+            left.strip_suffix(" left")
+                .unwrap_or_else(|| panic!("{last:?}")),
+        );
+        assert!(left <= 3, "{last:?}");
+    }
 
     #[test]
     fn hidden_bar_counts() {
