@@ -32,7 +32,10 @@ pub use removal::Removal;
 pub struct World<D: Dim, L: ContactLaw<D>> {
     /// The particles. Adding particles between steps is allowed; the neighbour list is rebuilt.
     pub particles: ParticleSet<D>,
-    /// The walls (see [`World::add_wall`]).
+    /// The walls (see [`World::add_wall`]). A wall may also be pushed here directly between
+    /// steps: the world sizes its contact lists to match and prepares again before the next step
+    /// (test `tests/walls_pushed.rs`). Change a wall's shape or motion in place; to take one away,
+    /// move it out of reach (removing one from the middle shifts the later walls' indices).
     pub walls: Vec<Wall<D>>,
     pub(crate) materials: MaterialTable,
     pub(crate) law: L,
@@ -164,6 +167,22 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             .add_ball(position, velocity, radius, m, material)?;
         self.ready = false;
         Ok(i)
+    }
+
+    /// Keeps the per-wall contact lists as long as [`World::walls`], for walls pushed onto (or
+    /// popped off) the public `Vec` directly rather than through [`World::add_wall`]: a new wall
+    /// gets empty lists and the world is prepared again before the next step, as after
+    /// `add_wall`. (Removing a wall from the middle shifts the later walls' indices; their contact
+    /// histories stay with the old index. Move a wall out of reach instead.)
+    fn sync_wall_lists(&mut self) {
+        let n = self.walls.len();
+        if self.wall_contacts.len() == n && self.wall_out.len() == n && self.wall_stats.len() == n {
+            return;
+        }
+        self.wall_contacts.resize_with(n, WallContacts::default);
+        self.wall_out.resize_with(n, Vec::new);
+        self.wall_stats.resize_with(n, ContactStats::default);
+        self.ready = false;
     }
 
     /// Adds a wall; its material must be in the table. Returns its index.
@@ -391,6 +410,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     /// forces of the current state. Called by the first [`World::step`]; call it directly to
     /// see forces before stepping.
     pub fn prepare(&mut self) -> Result<(), SimulationError> {
+        self.sync_wall_lists();
         if self.ready {
             return Ok(());
         }
@@ -866,6 +886,8 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     /// step (only [`World::run`] asks, never for its last step, so the particles seen between
     /// calls are always fully kicked).
     fn step_impl(&mut self, defer: bool) -> Result<(), SimulationError> {
+        // a wall pushed onto `walls` directly makes the world unprepared, before the deferred kick
+        self.sync_wall_lists();
         let mut pre = std::mem::take(&mut self.deferred_kick);
         if pre != 0.0 && (!self.ready || !self.clumps.is_empty()) {
             VelocityVerlet::kick(&mut self.particles, pre);
