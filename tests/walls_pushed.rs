@@ -33,7 +33,7 @@ fn pushed_wall_is_a_wall<D: Dim>() {
                 }
             }
             w.step().unwrap();
-            let floor = w.walls.get(0).map_or(D::Vector::ZERO, |f| f.force);
+            let floor = w.walls.first().map_or(D::Vector::ZERO, |f| f.force);
             trace.push((w.particles.position[0], w.particles.velocity[0], floor));
         }
         (trace, w.touching_wall_contacts())
