@@ -9,6 +9,18 @@ use clap::{Args, Parser};
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 
+/// The flags of `CONTRACT.md` that every program takes, as they appear in `--help`.
+pub const CONTRACT_FLAGS: [&str; 8] = [
+    "--fidelity",
+    "--out",
+    "--threads",
+    "--seed",
+    "--dim",
+    "--quiet",
+    "--checkpoint-every",
+    "--resume",
+];
+
 /// The flags of `CONTRACT.md` that every program takes. Flatten it into the program's own parser:
 ///
 /// ```
@@ -380,16 +392,7 @@ mod tests {
         assert_eq!(e.kind(), ErrorKind::DisplayHelp);
         assert_eq!(clap_exit_code(&e), 0);
         let help = e.to_string();
-        for flag in [
-            "--fidelity",
-            "--out",
-            "--threads",
-            "--seed",
-            "--dim",
-            "--quiet",
-            "--checkpoint-every",
-            "--resume",
-        ] {
+        for flag in CONTRACT_FLAGS {
             assert!(help.contains(flag), "{flag} missing from help:\n{help}");
         }
         let e = parse(&["--version"]).unwrap_err();

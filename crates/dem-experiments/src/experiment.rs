@@ -531,6 +531,24 @@ mod tests {
         }
     }
 
+    /// An empty 3D world with one material, glass (2500 kg/m^3, k = 1e5 N/m).
+    fn glass_world() -> (
+        World<dem_core::D3, dem::dem_contact::LinearSpringDashpot>,
+        dem_core::MaterialId,
+    ) {
+        use dem::prelude::*;
+        let mut mats = MaterialTable::new();
+        let m = mats
+            .add(
+                Material::new("glass", 2500.0)
+                    .and_then(|x| x.with_stiffness(1e5, 1e5))
+                    .unwrap(),
+            )
+            .unwrap();
+        let w = World::new(LinearSpringDashpot::new(), mats, WorldConfig::default()).unwrap();
+        (w, m)
+    }
+
     #[test]
     fn run_writes_report_with_files_and_common_fields() {
         let dir = test_dir::fresh("run").join("out");
@@ -602,17 +620,7 @@ mod tests {
         use dem::prelude::*;
         let dir = test_dir::fresh("run-blowup").join("out");
         let e = run("impact", &common(&dir), |exp| {
-            let mut mats = MaterialTable::new();
-            let m = mats
-                .add(
-                    Material::new("glass", 2500.0)
-                        .and_then(|x| x.with_stiffness(1e5, 1e5))
-                        .unwrap(),
-                )
-                .unwrap();
-            let mut w =
-                World::<D3, _>::new(LinearSpringDashpot::new(), mats, WorldConfig::default())
-                    .unwrap();
+            let (mut w, m) = glass_world();
             for k in 0..3 {
                 w.add_ball(
                     DVec3::new(0.03 * f64::from(k), 0.0, 0.0),
@@ -661,16 +669,7 @@ mod tests {
     fn resume_refuses_other_files_programs_and_inputs() {
         use dem::prelude::*;
         let dir = test_dir::fresh("run-resume-refusals");
-        let mut mats = MaterialTable::new();
-        let m = mats
-            .add(
-                Material::new("glass", 2500.0)
-                    .and_then(|x| x.with_stiffness(1e5, 1e5))
-                    .unwrap(),
-            )
-            .unwrap();
-        let mut w =
-            World::<D3, _>::new(LinearSpringDashpot::new(), mats, WorldConfig::default()).unwrap();
+        let (mut w, m) = glass_world();
         w.add_ball(DVec3::ZERO, DVec3::ZERO, 0.01, m).unwrap();
         w.run(3).unwrap();
         let mut exp = Experiment::new("impact", &common(&dir.join("a"))).unwrap();

@@ -670,16 +670,7 @@ fn every_programs_help_lists_the_contract_flags_and_its_checkpoints() {
     ];
     let mut wrong = Vec::new();
     for (name, text) in &helps {
-        for flag in [
-            "--fidelity",
-            "--out",
-            "--threads",
-            "--seed",
-            "--dim",
-            "--quiet",
-            "--checkpoint-every",
-            "--resume",
-        ] {
+        for flag in dem_experiments::cli::CONTRACT_FLAGS {
             if !text.contains(flag) {
                 wrong.push(format!("{name}: no {flag}"));
             }
