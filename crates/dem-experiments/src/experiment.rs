@@ -4,7 +4,7 @@
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result};
 use crate::fidelity::Fidelity;
-use crate::output::{CsvWriter, LinePlot, Progress};
+use crate::output::{CsvWriter, LinePlot, Progress, VtkSeries};
 use crate::report::Report;
 use dem::dem_contact::ContactLaw;
 use dem::{World, WorldState};
@@ -321,6 +321,31 @@ pub fn copy_resumed_frames(
     Ok(())
 }
 
+/// The VTK frames a program checkpoint holds: (time, s; particle file; wall file), under `vtk/`.
+pub type SavedFrames = Vec<(f64, String, Option<String>)>;
+
+/// The series `vtk/NAME.pvd` of this run, continuing after the `frames` of a checkpoint (none in a fresh
+/// run).
+pub fn vtk_series_after(exp: &Experiment, name: &str, frames: &SavedFrames) -> Result<VtkSeries> {
+    let frames = frames
+        .iter()
+        .map(|f| dem_io::Frame {
+            time_s: f.0,
+            particles: f.1.clone(),
+            walls: f.2.clone(),
+        })
+        .collect();
+    Ok(VtkSeries::new(exp.path("vtk"), name)?.with_frames(frames))
+}
+
+/// The frames `vtk` has written, for a checkpoint.
+pub fn saved_frames(vtk: &VtkSeries) -> SavedFrames {
+    vtk.frames()
+        .iter()
+        .map(|f| (f.time_s, f.particles.clone(), f.walls.clone()))
+        .collect()
+}
+
 /// Marks a program checkpoint file (so that another file given to `--resume` is named as such).
 const CHECKPOINT_MAGIC: &str = "dem-experiments checkpoint";
 
@@ -506,6 +531,24 @@ mod tests {
         }
     }
 
+    /// An empty 3D world with one material, glass (2500 kg/m^3, k = 1e5 N/m).
+    fn glass_world() -> (
+        World<dem_core::D3, dem::dem_contact::LinearSpringDashpot>,
+        dem_core::MaterialId,
+    ) {
+        use dem::prelude::*;
+        let mut mats = MaterialTable::new();
+        let m = mats
+            .add(
+                Material::new("glass", 2500.0)
+                    .and_then(|x| x.with_stiffness(1e5, 1e5))
+                    .unwrap(),
+            )
+            .unwrap();
+        let w = World::new(LinearSpringDashpot::new(), mats, WorldConfig::default()).unwrap();
+        (w, m)
+    }
+
     #[test]
     fn run_writes_report_with_files_and_common_fields() {
         let dir = test_dir::fresh("run").join("out");
@@ -577,17 +620,7 @@ mod tests {
         use dem::prelude::*;
         let dir = test_dir::fresh("run-blowup").join("out");
         let e = run("impact", &common(&dir), |exp| {
-            let mut mats = MaterialTable::new();
-            let m = mats
-                .add(
-                    Material::new("glass", 2500.0)
-                        .and_then(|x| x.with_stiffness(1e5, 1e5))
-                        .unwrap(),
-                )
-                .unwrap();
-            let mut w =
-                World::<D3, _>::new(LinearSpringDashpot::new(), mats, WorldConfig::default())
-                    .unwrap();
+            let (mut w, m) = glass_world();
             for k in 0..3 {
                 w.add_ball(
                     DVec3::new(0.03 * f64::from(k), 0.0, 0.0),
@@ -627,6 +660,59 @@ mod tests {
         }
         let csv = std::fs::read_to_string(dir.join("series.csv")).unwrap();
         assert_eq!(csv.lines().count(), 6, "{csv}");
+    }
+
+    /// `--resume` given a file that is no program checkpoint, or a checkpoint of another program, or one
+    /// written with other inputs: each refused with exit status 2 naming `--resume`, the file and why (the
+    /// messages of `docs/bad-input.md`); the right program and inputs read it back (step and time).
+    #[test]
+    fn resume_refuses_other_files_programs_and_inputs() {
+        use dem::prelude::*;
+        let dir = test_dir::fresh("run-resume-refusals");
+        let (mut w, m) = glass_world();
+        w.add_ball(DVec3::ZERO, DVec3::ZERO, 0.01, m).unwrap();
+        w.run(3).unwrap();
+        let mut exp = Experiment::new("impact", &common(&dir.join("a"))).unwrap();
+        let ckpt = exp.save_checkpoint(&mut w, "inputs A", &7u32).unwrap();
+        let garbage = dir.join("garbage.ckpt");
+        std::fs::write(&garbage, b"not a checkpoint at all").unwrap();
+        let resume = |name: &str, file: &Path, inputs: &str| {
+            let c = CommonArgs {
+                resume: Some(file.to_path_buf()),
+                ..common(&dir.join("b"))
+            };
+            Experiment::new(name, &c)
+                .unwrap()
+                .resume::<D3, dem::dem_contact::LinearHistory<D3>, u32>(inputs)
+        };
+        let f = ckpt.display();
+        let cases = [
+            (
+                resume("impact", &garbage, "inputs A").unwrap_err(),
+                format!(
+                    "invalid value '{}' for '--resume': not a checkpoint of an experiment program",
+                    garbage.display()
+                ),
+            ),
+            (
+                resume("silo_2d", &ckpt, "inputs A").unwrap_err(),
+                format!("invalid value '{f}' for '--resume': a checkpoint of 'impact', not of 'silo_2d'"),
+            ),
+            (
+                resume("impact", &ckpt, "inputs B").unwrap_err(),
+                format!(
+                    "invalid value '{f}' for '--resume': the checkpoint was written with other inputs: \
+                     it has inputs A, the flags give inputs B"
+                ),
+            ),
+        ];
+        for (e, want) in cases {
+            assert_eq!(e.exit_code(), 2, "{e}");
+            assert_eq!(e.to_string(), want);
+        }
+        let r = resume("impact", &ckpt, "inputs A").unwrap().unwrap();
+        assert_eq!((r.step, r.protocol), (3, 7));
+        assert_eq!(r.time_s, w.time());
     }
 
     #[test]
