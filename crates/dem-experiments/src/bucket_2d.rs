@@ -44,14 +44,14 @@
 //! (particles, bin walls and the bucket polyline).
 
 use crate::cli::CommonArgs;
-use crate::drag::{highest_top, tail_mean};
+use crate::drag::{check_drag_damping, highest_top, mm_or, tail_mean};
 use crate::error::{ExperimentError, Result, ResultExt};
-use crate::experiment::{copy_resumed_frames, Experiment};
+use crate::experiment::{continued_vtk_series, saved_frames, Experiment, SavedFrame};
 use crate::heap::surface_profile;
 use crate::lab::{Lab, SettleCriteria};
 use crate::materials::BulkMaterial;
 use crate::output::vtk::{CellTag, PolyMesh};
-use crate::output::{CirclePanel, CirclePlot, LinePlot, VtkSeries};
+use crate::output::{CirclePanel, CirclePlot, LinePlot};
 use crate::report::Report;
 use crate::validate::{parse_finite, parse_positive};
 use dem::dem_clump::generate::SampleTarget;
@@ -167,14 +167,8 @@ impl BucketSpec {
                 "must be in [0, 25) degrees (below corn's angle of repose, or the bed slides)",
             ));
         }
-        if !(0.0..1.0).contains(&cli.drag_damping) {
-            return Err(ExperimentError::bad_flag(
-                "--drag-damping",
-                cli.drag_damping,
-                "must be in [0, 1)",
-            ));
-        }
-        let mm = |v: Option<f64>, q: f64, s: f64, p: f64| v.map_or(f.choose(q, s, p), |x| x * 1e-3);
+        check_drag_damping(cli.drag_damping)?;
+        let mm = |v: Option<f64>, q: f64, s: f64, p: f64| mm_or(f, v, q, s, p);
         let spec = Self {
             rig_angle: cli.rig_angle_deg.to_radians(),
             weight: cli.effective_weight_n,
@@ -336,7 +330,7 @@ struct BucketState {
     pdr_pending: Vec<(f64, Option<DisplacementRatio<D2>>)>,
     /// Drag distance of the next VTK frame, m, and the frames written (time, particle file, wall file).
     next_frame: f64,
-    frames: Vec<(f64, String, Option<String>)>,
+    frames: Vec<SavedFrame>,
 }
 
 /// The fill rained in and settled with the rig level, then tilted and settled again; the bucket's start
@@ -486,9 +480,7 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
     let mut st = match resumed {
         Some(r) => {
             lab.world.restore(r.world).run_failed("--resume")?;
-            let st = r.protocol;
-            copy_resumed_frames(exp, &st.frames)?;
-            st
+            r.protocol
         }
         None => {
             let marks = spec.pdr_marks();
@@ -518,16 +510,7 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
     let marks = spec.pdr_marks();
     let per = ((spec.sample / spec.speed / dt).round() as u64).max(1);
     let samples = (spec.drag / (per as f64 * dt * spec.speed)).ceil() as u64;
-    let frames = st
-        .frames
-        .iter()
-        .map(|f| dem_io::Frame {
-            time_s: f.0,
-            particles: f.1.clone(),
-            walls: f.2.clone(),
-        })
-        .collect();
-    let mut vtk = VtkSeries::new(exp.path("vtk"), "bucket")?.with_frames(frames);
+    let mut vtk = continued_vtk_series(exp, "bucket", &st.frames)?;
     let vtk_every = (spec.drag / 40.0).max(spec.sample);
     let mut checkpoints = exp.checkpoint_schedule(drag_t0, lab.world.time());
     let progress = exp.progress(samples, "dragging the bucket");
@@ -634,11 +617,7 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
             st.next_frame += vtk_every;
         }
         if checkpoints.due(lab.world.time()) {
-            st.frames = vtk
-                .frames()
-                .iter()
-                .map(|f| (f.time_s, f.particles.clone(), f.walls.clone()))
-                .collect();
+            st.frames = saved_frames(&vtk);
             exp.save_checkpoint(&mut lab.world, &inputs, &st)?;
         }
     }

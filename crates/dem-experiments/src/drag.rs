@@ -1,8 +1,31 @@
-//! What the drag programs (`bucket_2d`, `dragline_3d`) share: the highest grain under a
-//! bucket's footprint (where a bucket is set down on a bed), a series' value at a drag distance
-//! and the mean of a series' tail.
+//! What the drag programs (`bucket_2d`, `dragline_3d`) share: the check of `--drag-damping`, the
+//! fidelity defaults of their millimetre flags, the highest grain under a bucket's footprint
+//! (where a bucket is set down on a bed), a series' value at a drag distance and the mean of a
+//! series' tail.
 
+use crate::error::{ExperimentError, Result};
+use crate::fidelity::Fidelity;
 use dem::prelude::*;
+
+/// `--drag-damping`: the PFC local damping of the drag, `0 <= alpha < 1`; otherwise a bad flag
+/// (exit status 2) naming it and its value.
+pub fn check_drag_damping(alpha: f64) -> Result<f64> {
+    if (0.0..1.0).contains(&alpha) {
+        Ok(alpha)
+    } else {
+        Err(ExperimentError::bad_flag(
+            "--drag-damping",
+            alpha,
+            "must be in [0, 1)",
+        ))
+    }
+}
+
+/// A length flag given in mm, in m; without the flag, the default at fidelity `f` (m): `quick`,
+/// `standard` or `paper`.
+pub fn mm_or(f: Fidelity, flag_mm: Option<f64>, quick: f64, standard: f64, paper: f64) -> f64 {
+    flag_mm.map_or(f.choose(quick, standard, paper), |x| x * 1e-3)
+}
 
 /// The highest grain top (m, along the last axis, "up"): the largest `x_up + r` of the particles
 /// whose centres lie, in every horizontal axis, in `[lo, hi]` (the up components of `lo` and `hi`

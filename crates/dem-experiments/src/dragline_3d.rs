@@ -90,13 +90,13 @@
 //! bucket). `--checkpoint-every` saves world checkpoints during the drag; `--resume` is refused (exit 1).
 
 use crate::cli::CommonArgs;
-use crate::drag::{highest_top, value_at};
+use crate::drag::{check_drag_damping, highest_top, mm_or, value_at};
 use crate::error::{ExperimentError, Result, ResultExt};
-use crate::experiment::Experiment;
+use crate::experiment::{continued_vtk_series, saved_frames, Experiment, SavedFrame};
 use crate::lab::{Lab, SettleCriteria};
 use crate::materials::BulkMaterial;
 use crate::output::vtk::{CellTag, PolyMesh};
-use crate::output::{LinePlot, VtkSeries};
+use crate::output::LinePlot;
 use crate::report::Report;
 use crate::validate::{parse_finite, parse_positive};
 use dem::dem_clump::builtin;
@@ -189,6 +189,10 @@ pub struct Dragline3dCli {
     /// mm (0: at the bed's surface, the ropes pull slightly down; the hitch height: horizontal ropes).
     #[arg(long, value_name = "MM", default_value_t = 0.0, allow_hyphen_values = true, value_parser = parse_finite)]
     pub fairlead_height_mm: f64,
+    /// Time over which the winch's rope speed rises linearly from 0 to the rope speed, s (0: full
+    /// speed at once, a jerk through the ropes' dashpots).
+    #[arg(long, value_name = "S", default_value_t = 0.2, value_parser = crate::validate::parse_non_negative)]
+    pub winch_ramp_s: f64,
     /// Axial stiffness of each rope, N/m.
     #[arg(long, value_name = "N_PER_M", default_value_t = 2e4, value_parser = parse_positive)]
     pub rope_stiffness_n_per_m: f64,
@@ -234,6 +238,8 @@ pub struct DraglineSpec {
     pub fairlead: f64,
     /// Rope stiffness, N/m (each).
     pub rope_stiffness: f64,
+    /// Winch ramp time (rope speed rising linearly from 0), s.
+    pub winch_ramp: f64,
     /// Rope reeled in between samples, m.
     pub sample: f64,
     /// Local damping during the drag.
@@ -253,13 +259,7 @@ impl DraglineSpec {
     /// hold the drag exit 1.
     pub fn from_cli(exp: &Experiment, cli: &Dragline3dCli) -> Result<Self> {
         let f = exp.fidelity();
-        if !(0.0..1.0).contains(&cli.drag_damping) {
-            return Err(ExperimentError::bad_flag(
-                "--drag-damping",
-                cli.drag_damping,
-                "must be in [0, 1)",
-            ));
-        }
+        check_drag_damping(cli.drag_damping)?;
         if cli.hitch_height_mm > BUCKET_3D_HEIGHT * 1e3 {
             return Err(ExperimentError::bad_flag(
                 "--hitch-height-mm",
@@ -279,7 +279,7 @@ impl DraglineSpec {
             length: BUCKET_3D_LIP_LENGTH,
             teeth: !cli.no_teeth,
         });
-        let mm = |v: Option<f64>, q: f64, s: f64, p: f64| v.map_or(f.choose(q, s, p), |x| x * 1e-3);
+        let mm = |v: Option<f64>, q: f64, s: f64, p: f64| mm_or(f, v, q, s, p);
         let drag = mm(cli.drag_mm, 0.35, 1.0, 1.0);
         let need = HEEL_GAP + BUCKET_3D_LENGTH + drag;
         let length = cli.bed_length_mm.map_or(need + ROOM_AHEAD, |x| x * 1e-3);
@@ -299,6 +299,7 @@ impl DraglineSpec {
             lip,
             fairlead: cli.fairlead_height_mm * 1e-3,
             rope_stiffness: cli.rope_stiffness_n_per_m,
+            winch_ramp: cli.winch_ramp_s,
             sample: cli.sample_mm * 1e-3,
             drag_damping: cli.drag_damping,
             // quick's raised start would leave 60 mm of bed, less than its largest (75 mm) grains
@@ -463,7 +464,7 @@ pub fn plate_mass_properties(mass: f64, lip: Option<&DraglineLip>) -> (DVec3, [[
 }
 
 /// The drag's series (one entry per sample).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DraglineSeries {
     /// Time since the drag started, s.
     pub time: Vec<f64>,
@@ -550,36 +551,105 @@ fn add_mesh(pm: &mut PolyMesh, index: usize, wall: &MeshWall<D3>) -> Result<()> 
     Ok(())
 }
 
-/// Runs the program: the body of `main`.
-pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Report> {
-    exp.common().dim_among(3, &[3])?;
-    if exp.common().resume.is_some() {
-        return Err(ExperimentError::impossible(
-            "--resume: dragline_3d does not yet save its protocol state (the series and the momentum \
-             sums) with the world, so a resumed run could not continue bit for bit",
-        ));
-    }
-    let spec = DraglineSpec::from_cli(exp, cli)?;
-    let material = BulkMaterial::gravel();
-    let mut lab = Lab::<D3>::new(&material, material.particle_density)?;
-    let steel = lab.steel;
-    let (l, w, h) = (spec.bed.x, spec.bed.y, spec.bed.z);
-    let walls = |lab: &mut Lab<D3>| -> Result<()> {
-        lab.add_plane(DVec3::ZERO, DVec3::Z, steel)?;
-        lab.add_plane(DVec3::ZERO, DVec3::X, steel)?;
-        lab.add_plane(DVec3::new(l, 0.0, 0.0), -DVec3::X, steel)?;
-        lab.add_plane(DVec3::new(0.0, -0.5 * w, 0.0), DVec3::Y, steel)?;
-        lab.add_plane(DVec3::new(0.0, 0.5 * w, 0.0), -DVec3::Y, steel)?;
-        Ok(())
-    };
-    walls(&mut lab)?;
-    if spec.shaped {
-        let ramp = MeshWall::<D3>::new(Arc::new(ramp_mesh(&spec)?), steel)
-            .impossible("raised floor")?
-            .rigid();
-        lab.world.add_mesh_wall(ramp).run_failed("raised floor")?;
-    }
+/// The fill as measured, and where the bucket starts: what a resumed drag needs of the fill.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+struct FillSummary {
+    /// Steps of the rain and first settling (the levelled bed's world starts again at step 0).
+    fill_steps: u64,
+    /// Simulated time of the rain and both settlings, s.
+    fill_time: f64,
+    /// Both settlings met their criterion.
+    settled: bool,
+    /// Mass of the levelled bed, kg, and its clumps.
+    bed_mass: f64,
+    clumps: usize,
+    /// Clumps rained and removed from the bucket's seat.
+    rained: usize,
+    carved: usize,
+    /// Bulk density ahead of the bucket's start, kg/m^3.
+    bulk_density: f64,
+    /// The lip's start, m.
+    lip0: DVec3,
+}
 
+/// What a checkpoint of the drag holds beside the world.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+struct DraglineState {
+    fill: FillSummary,
+    /// Time step, s; simulated time and step count at the start of the drag.
+    dt: f64,
+    drag_t0: f64,
+    drag_s0: u64,
+    /// The lip's position (m) and the body's velocity (m/s) at the start of the drag.
+    lip_start: DVec3,
+    v0: DVec3,
+    /// The next sample's index.
+    next_sample: u64,
+    series: DraglineSeries,
+    /// Sums of the ropes', contacts' and resultant forces over the steps so far (the first with
+    /// weight 1/2), N, and the last step's forces, N (Verlet's momentum balance, closed at the end).
+    impulse: [DVec3; 3],
+    last: [DVec3; 3],
+    /// Largest roll and yaw magnitudes, deg; smallest clearance of the bucket over the bed's floor, m.
+    max_roll: f64,
+    max_yaw: f64,
+    min_clearance: f64,
+    /// Largest step's total rope tension while the lip has travelled less than
+    /// [`START_TRAVEL`], N.
+    start_peak: f64,
+    /// Drag distance of the next VTK frame, m, and the frames written.
+    next_frame: f64,
+    frames: Vec<SavedFrame>,
+}
+
+/// The lip's travel (m) within which the start's peak rope force is taken.
+pub const START_TRAVEL: f64 = 0.02;
+
+/// The winch's rope speed (m/s) at time `t` (s) after the start of the drag: rising linearly from 0
+/// to `speed` over `ramp` seconds, then constant (`ramp = 0`: full speed at once).
+pub fn winch_speed_at(speed: f64, ramp: f64, t: f64) -> f64 {
+    if ramp > 0.0 && t < ramp {
+        speed * (t / ramp).max(0.0)
+    } else {
+        speed
+    }
+}
+
+/// Rope reeled in (m) by time `t` (s) after the start of the drag at [`winch_speed_at`]'s speed.
+pub fn reeled_at(speed: f64, ramp: f64, t: f64) -> f64 {
+    if ramp > 0.0 && t < ramp {
+        0.5 * speed * t.max(0.0).powi(2) / ramp
+    } else {
+        speed * (t - 0.5 * ramp)
+    }
+}
+
+/// Sets the winch of each rope of body `b` to reel in at `speed` (m/s) from world time `t` (s) on,
+/// keeping the rest length `l0(t) = rest_length + winch_speed t` continuous at `t`.
+fn set_winch(lab: &mut Lab<D3>, b: usize, speed: f64, t: f64) -> Result<()> {
+    let body = lab
+        .world
+        .body_mut(b)
+        .ok_or_else(|| ExperimentError::run_failed("the bucket body is missing"))?;
+    for r in &mut body.ropes {
+        let w = -speed;
+        if w != r.winch_speed {
+            r.rest_length += (r.winch_speed - w) * t;
+            r.winch_speed = w;
+        }
+    }
+    Ok(())
+}
+
+/// The drag bed rained, settled, levelled, the bucket's seat carved and settled again; the
+/// levelled bed's lab (a new world) and what was measured.
+fn fill_bed(
+    exp: &Experiment,
+    mut lab: Lab<D3>,
+    spec: &DraglineSpec,
+    material: &BulkMaterial,
+) -> Result<(Lab<D3>, FillSummary)> {
+    let (l, w, h) = (spec.bed.x, spec.bed.y, spec.bed.z);
     // the fill: a loose sample above the box (10 % more than the level needs), rained and settled
     let solid = 1.1 * spec.packing_fraction * spec.bed_volume();
     let box_height = solid / (spec.loose_fraction * l * w);
@@ -609,7 +679,7 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
     // level and carve the bucket's seat: remove the clumps whose centre of mass is above the level
     // and those with a member reaching above the level inside the bucket's footprint (the bucket is
     // set down flat on the levelled bed), then settle again
-    let (bl, bw, bh) = (BUCKET_3D_LENGTH, BUCKET_3D_WIDTH, BUCKET_3D_HEIGHT);
+    let (bl, bw) = (BUCKET_3D_LENGTH, BUCKET_3D_WIDTH);
     let x_lip = spec.lip_start();
     // the lip's notch: ahead of the floor, the lip (and teeth) reach down to `drop` below it
     let (reach, drop) = spec.lip.map_or((0.0, 0.0), |l| (l.reach(), l.drop()));
@@ -640,26 +710,22 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         |_| Ok(()),
     )?;
     progress.set_position(2);
-    let bed_mass = lab.clump_mass();
-    let clumps = lab.world.clumps().len();
     // the bed's bulk density: the mass ahead of the bucket's start over the volume there below the
     // level (the raised floor's part left out), by slices 1 mm long
-    let x0 = spec.lip_start();
-    let slices = ((l - x0) / 1e-3).ceil().max(1.0) as usize;
-    let dx = (l - x0) / slices as f64;
+    let slices = ((l - x_lip) / 1e-3).ceil().max(1.0) as usize;
+    let dx = (l - x_lip) / slices as f64;
     let ahead_volume: f64 = (0..slices)
-        .map(|i| (h - spec.floor_at(x0 + (i as f64 + 0.5) * dx)) * dx * w)
+        .map(|i| (h - spec.floor_at(x_lip + (i as f64 + 0.5) * dx)) * dx * w)
         .sum();
     let bulk_density =
-        lab.mass_in_box(DVec3::new(x0, -0.5 * w, 0.0), DVec3::new(l, 0.5 * w, h)) / ahead_volume;
-
-    // the bucket on the surface, carried by a free body pulled by two ropes
+        lab.mass_in_box(DVec3::new(x_lip, -0.5 * w, 0.0), DVec3::new(l, 0.5 * w, h)) / ahead_volume;
+    // the bucket on the surface: its floor 1 mm above the highest grain under it, the lip's lowest
+    // point 1 mm above the highest grain ahead of the floor
     let under = highest_top(
         &lab.world.particles,
         DVec3::new(x_lip - bl, -0.5 * bw, 0.0),
         DVec3::new(x_lip, 0.5 * bw, 0.0),
     );
-    // the lip's lowest point 1 mm above the highest grain ahead of the floor
     let under_lip = if reach > 0.0 {
         highest_top(
             &lab.world.particles,
@@ -669,7 +735,57 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
     } else {
         0.0
     };
-    let lip0 = DVec3::new(x_lip, 0.0, under.max(under_lip) + 0.001);
+    progress.finish();
+    let summary = FillSummary {
+        fill_steps,
+        fill_time: fill_time + level.time,
+        settled: fill.settled && level.settled,
+        bed_mass: lab.clump_mass(),
+        clumps: lab.world.clumps().len(),
+        rained,
+        carved,
+        bulk_density,
+        lip0: DVec3::new(x_lip, 0.0, under.max(under_lip) + 0.001),
+    };
+    Ok((lab, summary))
+}
+
+/// Runs the program: the body of `main`.
+pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Report> {
+    exp.common().dim_among(3, &[3])?;
+    let spec = DraglineSpec::from_cli(exp, cli)?;
+    let material = BulkMaterial::gravel();
+    let mut lab = Lab::<D3>::new(&material, material.particle_density)?;
+    let steel = lab.steel;
+    let (l, w, h) = (spec.bed.x, spec.bed.y, spec.bed.z);
+    lab.add_plane(DVec3::ZERO, DVec3::Z, steel)?;
+    lab.add_plane(DVec3::ZERO, DVec3::X, steel)?;
+    lab.add_plane(DVec3::new(l, 0.0, 0.0), -DVec3::X, steel)?;
+    lab.add_plane(DVec3::new(0.0, -0.5 * w, 0.0), DVec3::Y, steel)?;
+    lab.add_plane(DVec3::new(0.0, 0.5 * w, 0.0), -DVec3::Y, steel)?;
+    if spec.shaped {
+        let ramp = MeshWall::<D3>::new(Arc::new(ramp_mesh(&spec)?), steel)
+            .impossible("raised floor")?
+            .rigid();
+        lab.world.add_mesh_wall(ramp).run_failed("raised floor")?;
+    }
+
+    let inputs = {
+        let mut key = cli.clone();
+        key.common = CommonArgs::default();
+        crate::experiment::run_inputs(exp.common(), &key)
+    };
+    let resumed = exp.resume::<D3, _, DraglineState>(&inputs)?;
+    // a resumed drag rebuilds the scene (walls, raised floor, bucket, ropes, drag damping) without the
+    // fill; the checkpoint's world state is restored below
+    let (mut lab, fill) = match &resumed {
+        Some(r) => (lab, r.protocol.fill.clone()),
+        None => fill_bed(exp, lab, &spec, &material)?,
+    };
+    let (bl, bw, bh) = (BUCKET_3D_LENGTH, BUCKET_3D_WIDTH, BUCKET_3D_HEIGHT);
+    let lip0 = fill.lip0;
+
+    // the bucket on the surface, carried by a free body pulled by two ropes
     let geometry = Arc::new(
         match spec.lip {
             Some(lip) => dragline_bucket_3d_digging(lip),
@@ -687,20 +803,18 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
     let mut body =
         Body::<D3>::from_inertia_tensor(spec.bucket_mass, tensor, lip0 + com, DQuat::IDENTITY)
             .impossible("bucket body")?;
-    let t_now = lab.world.time();
     // critical damping of the pair of ropes on the bucket's mass: 2 sqrt(2 k m), shared by the two
     let c = ROPE_DAMPING_RATIO * (2.0 * spec.rope_stiffness * spec.bucket_mass).sqrt();
     for side in [-0.5, 0.5] {
         let hitch = DVec3::new(0.0, side * bw, spec.hitch);
+        // at rest length: the winch (set step by step in the drag, `set_winch`) starts it moving
         let rope = Rope::<D3>::new(
             hitch - com,
             lip0 + DVec3::new(ROPE_LENGTH, side * bw, spec.fairlead),
             spec.rope_stiffness,
-            // the rest length is ROPE_LENGTH now (the winch runs from world time 0)
-            ROPE_LENGTH + spec.speed * t_now,
+            ROPE_LENGTH,
         )
         .and_then(|r| r.with_damping(c))
-        .and_then(|r| r.with_winch(-spec.speed))
         .impossible("drag rope")?;
         body.ropes.push(rope);
     }
@@ -715,39 +829,48 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
     let lip_point = -com;
     let damping = LocalDamping::new(spec.drag_damping).impossible("--drag-damping")?;
     lab.world.set_local_damping(Some(damping));
-    progress.finish();
-
-    // the drag
-    let dt = lab.world.dt().run_failed("drag time step")?;
-    let per = ((spec.sample / spec.speed / dt).round() as u64).max(1);
-    let samples = (spec.drag / (per as f64 * dt * spec.speed)).ceil() as u64;
     let weight = DVec3::new(0.0, 0.0, -spec.bucket_mass * G);
     let total_force = |bd: &Body<D3>| bd.contact_force + rope_force(bd) + weight;
-    let (v0, f0) = {
-        let bd = &lab.world.bodies()[b];
-        (bd.state.velocity, total_force(bd))
+
+    // the drag
+    let mut st = match resumed {
+        Some(r) => {
+            lab.world.restore(r.world).run_failed("--resume")?;
+            r.protocol
+        }
+        None => {
+            let dt = lab.world.dt().run_failed("drag time step")?;
+            let bd = &lab.world.bodies()[b];
+            // Verlet's velocity update over the drag: m dv = dt (F_0 / 2 + F_1 + ... + F_N / 2)
+            let first = [rope_force(bd), bd.contact_force, total_force(bd)];
+            DraglineState {
+                fill: fill.clone(),
+                dt,
+                drag_t0: lab.world.time(),
+                drag_s0: lab.world.steps(),
+                lip_start: bd.world_point(lip_point),
+                v0: bd.state.velocity,
+                next_sample: 0,
+                series: DraglineSeries::default(),
+                impulse: first.map(|f| 0.5 * f),
+                last: [DVec3::ZERO; 3],
+                max_roll: 0.0,
+                max_yaw: 0.0,
+                min_clearance: f64::INFINITY,
+                start_peak: 0.0,
+                next_frame: 0.0,
+                frames: Vec::new(),
+            }
+        }
     };
-    // Verlet's velocity update over the drag: m dv = dt (F_0 / 2 + F_1 + ... + F_{N-1} + F_N / 2)
-    let (mut imp_rope, mut imp_contact, mut imp_total) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
-    let (mut last_rope, mut last_contact, mut last_total) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
-    {
-        let bd = &lab.world.bodies()[b];
-        let (r, c) = (rope_force(bd), bd.contact_force);
-        imp_rope += 0.5 * r;
-        imp_contact += 0.5 * c;
-        imp_total += 0.5 * f0;
-    }
-    let mut series = DraglineSeries::default();
-    let mut vtk = VtkSeries::new(exp.path("vtk"), "dragline")?;
+    let (dt, drag_t0, lip_start) = (st.dt, st.drag_t0, st.lip_start);
+    // a sample every `sample` of rope at full speed; the ramp takes half its time longer
+    let per = ((spec.sample / spec.speed / dt).round() as u64).max(1);
+    let duration = spec.drag / spec.speed + 0.5 * spec.winch_ramp;
+    let samples = (duration / (per as f64 * dt)).ceil() as u64;
+    let mut vtk = continued_vtk_series(exp, "dragline", &st.frames)?;
     let vtk_every = (spec.drag / 40.0).max(spec.sample);
-    let mut next_frame = 0.0;
-    let every = exp.common().checkpoint_every;
-    let mut next_checkpoint = every.unwrap_or(f64::INFINITY);
-    let drag_t0 = lab.world.time();
-    let drag_s0 = lab.world.steps();
-    let lip_start = lab.world.bodies()[b].world_point(lip_point);
-    let (mut max_roll, mut max_yaw) = (0.0f64, 0.0f64);
-    let mut min_clearance = f64::INFINITY;
+    let mut checkpoints = exp.checkpoint_schedule(drag_t0, lab.world.time());
     let floor_clearance = |lab: &Lab<D3>| -> f64 {
         let wall = &lab.world.mesh_walls()[mesh];
         wall.geometry
@@ -760,18 +883,25 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
             .fold(f64::INFINITY, f64::min)
     };
     let progress = exp.progress(samples, "dragging the bucket");
-    for k in 0..=samples {
+    for k in st.next_sample..=samples {
+        st.next_sample = k + 1;
         let mut tension = 0.0;
         if k > 0 {
             for _ in 0..per {
+                let t = lab.world.time();
+                let u = winch_speed_at(spec.speed, spec.winch_ramp, t + 0.5 * dt - drag_t0);
+                set_winch(&mut lab, b, u, t)?;
                 lab.world.step().run_failed("drag step")?;
                 let bd = &lab.world.bodies()[b];
-                tension += bd.ropes.iter().map(|r| r.tension).sum::<f64>();
-                let r = rope_force(bd);
-                (last_rope, last_contact, last_total) = (r, bd.contact_force, total_force(bd));
-                imp_rope += r;
-                imp_contact += bd.contact_force;
-                imp_total += last_total;
+                let step_tension = bd.ropes.iter().map(|r| r.tension).sum::<f64>();
+                tension += step_tension;
+                if bd.world_point(lip_point).x - lip_start.x < START_TRAVEL {
+                    st.start_peak = st.start_peak.max(step_tension);
+                }
+                st.last = [rope_force(bd), bd.contact_force, total_force(bd)];
+                for (i, f) in st.impulse.iter_mut().zip(st.last) {
+                    *i += f;
+                }
             }
             progress.set_position(k);
         } else {
@@ -789,9 +919,10 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
                 lab.world.time() - drag_t0
             )));
         }
-        max_roll = max_roll.max(roll.abs());
-        max_yaw = max_yaw.max(yaw.abs());
+        st.max_roll = st.max_roll.max(roll.abs());
+        st.max_yaw = st.max_yaw.max(yaw.abs());
         let lip = bd.world_point(lip_point);
+        let series = &mut st.series;
         series.time.push(lab.world.time() - drag_t0);
         series.distance.push(lip.x - lip_start.x);
         series.pitch.push(pitch);
@@ -804,10 +935,10 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
             .payload
             .push(lab.world.mass_in_body_box(b, inside_lo, inside_hi));
         series.lip_height.push(lip.z - lip_start.z);
-        min_clearance = min_clearance.min(floor_clearance(&lab));
+        st.min_clearance = st.min_clearance.min(floor_clearance(&lab));
         let d = lip.x - lip_start.x;
         let last = k == samples;
-        if d >= next_frame || last {
+        if d >= st.next_frame || last {
             let mut pm = PolyMesh::new();
             let n_plain = lab.world.walls.len();
             for (j, m) in lab.world.mesh_walls().iter().enumerate() {
@@ -819,37 +950,50 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
                 &lab.world.walls,
                 &pm,
             )?;
-            next_frame += vtk_every;
+            st.next_frame += vtk_every;
         }
-        let t = lab.world.time() - drag_t0;
-        if let Some(e) = every {
-            if t >= next_checkpoint {
-                let path = exp.checkpoint_path(lab.world.steps(), "bin");
-                lab.world.save_checkpoint(&path).run_failed("checkpoint")?;
-                exp.record_file(
-                    &path
-                        .file_name()
-                        .map(|n| n.to_string_lossy().into_owned())
-                        .unwrap_or_default(),
-                );
-                next_checkpoint = t + e;
-            }
+        if checkpoints.due(lab.world.time()) {
+            st.frames = saved_frames(&vtk);
+            exp.save_checkpoint(&mut lab.world, &inputs, &st)?;
         }
     }
     progress.finish();
+    let DraglineState {
+        fill,
+        drag_s0,
+        v0,
+        series,
+        mut impulse,
+        last,
+        max_roll,
+        max_yaw,
+        min_clearance,
+        start_peak,
+        ..
+    } = st;
     // close the trapezoid: the last step's force counts half
-    imp_rope -= 0.5 * last_rope;
-    imp_contact -= 0.5 * last_contact;
-    imp_total -= 0.5 * last_total;
+    for (i, f) in impulse.iter_mut().zip(last) {
+        *i -= 0.5 * f;
+    }
     let drag_steps = lab.world.steps() - drag_s0;
     let duration = drag_steps as f64 * dt;
     let v1 = lab.world.bodies()[b].state.velocity;
     let m = spec.bucket_mass;
     // mean forces over the drag, N: the impulses over its duration
     let per_t = dt / duration.max(f64::MIN_POSITIVE);
-    let (rope_mean, contact_mean, total_mean) =
-        (imp_rope * per_t, imp_contact * per_t, imp_total * per_t);
+    let [rope_mean, contact_mean, total_mean] = impulse.map(|i| i * per_t);
     let momentum_rate = m * (v1 - v0) / duration.max(f64::MIN_POSITIVE);
+    let FillSummary {
+        fill_steps,
+        fill_time,
+        settled: fill_settled,
+        bed_mass,
+        clumps,
+        rained,
+        carved,
+        bulk_density,
+        ..
+    } = fill;
     exp.record_file("vtk/dragline.pvd");
     exp.record_file("vtk/dragline_walls.pvd");
 
@@ -970,6 +1114,16 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
                 .atan()
                 .to_degrees(),
         )
+        .parameter("winch_ramp_s", spec.winch_ramp)
+        .parameter(
+            "winch_ramp_rope_m",
+            reeled_at(spec.speed, spec.winch_ramp, spec.winch_ramp),
+        )
+        .parameter(
+            "winch_ramp_note",
+            "the rope speed rises linearly from 0 to the rope speed over winch_ramp_s (0: a step); \
+             start_peak_force_n is the largest step's total tension while the lip has moved < 20 mm",
+        )
         .parameter("rope_length_m", ROPE_LENGTH)
         .parameter("rope_stiffness_n_per_m", spec.rope_stiffness)
         .parameter("rope_damping_n_s_per_m", c)
@@ -1040,15 +1194,9 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         .metric("clumps", clumps as f64)
         .metric("clumps_rained", rained as f64)
         .metric("clumps_carved", carved as f64)
-        .metric("fill_time_s", fill_time + level.time)
-        .metric(
-            "fill_settled",
-            if fill.settled && level.settled {
-                1.0
-            } else {
-                0.0
-            },
-        )
+        .metric("fill_time_s", fill_time)
+        .metric("fill_settled", if fill_settled { 1.0 } else { 0.0 })
+        .metric("start_peak_force_n", start_peak)
         .metric("drag_time_s", duration);
     // a reference only where the drag reached its distance (the metric is null otherwise)
     let refs: [(&str, Option<f64>, f64, &str); 5] = [
@@ -1173,6 +1321,7 @@ mod tests {
             lip: None,
             fairlead: 0.0875,
             rope_stiffness: 2e4,
+            winch_ramp: 0.2,
             sample: 0.005,
             drag_damping: 0.2,
             shaped: true,

@@ -4,7 +4,7 @@
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result};
 use crate::fidelity::Fidelity;
-use crate::output::{CsvWriter, LinePlot, Progress};
+use crate::output::{CsvWriter, LinePlot, Progress, VtkSeries};
 use crate::report::Report;
 use dem::dem_contact::ContactLaw;
 use dem::{World, WorldState};
@@ -319,6 +319,37 @@ pub fn copy_resumed_frames(
         }
     }
     Ok(())
+}
+
+/// A VTK frame as a program checkpoint keeps it: simulated time (s), particle file, wall file
+/// (names under `vtk/`, as [`dem_io::Frame`]).
+pub type SavedFrame = (f64, String, Option<String>);
+
+/// The frames `vtk` has written, for a program checkpoint.
+pub fn saved_frames(vtk: &VtkSeries) -> Vec<SavedFrame> {
+    vtk.frames()
+        .iter()
+        .map(|f| (f.time_s, f.particles.clone(), f.walls.clone()))
+        .collect()
+}
+
+/// The VTK series `name` in `out_dir/vtk`, continued after `frames` (those of the checkpoint of
+/// `--resume`, copied from its directory by [`copy_resumed_frames`]; none for a fresh run).
+pub fn continued_vtk_series(
+    exp: &Experiment,
+    name: &str,
+    frames: &[SavedFrame],
+) -> Result<VtkSeries> {
+    copy_resumed_frames(exp, frames)?;
+    let frames = frames
+        .iter()
+        .map(|f| dem_io::Frame {
+            time_s: f.0,
+            particles: f.1.clone(),
+            walls: f.2.clone(),
+        })
+        .collect();
+    Ok(VtkSeries::new(exp.path("vtk"), name)?.with_frames(frames))
 }
 
 /// Marks a program checkpoint file (so that another file given to `--resume` is named as such).

@@ -8,6 +8,7 @@ use dem_experiments::bucket_2d::{run_bucket_2d, Bucket2dCli, NAME, PANEL_GAP};
 use dem_experiments::cli::{clap_exit_code, try_parse_from};
 use dem_experiments::{run, ExperimentError, Metric, Report};
 mod common;
+use common::array_metric as arr;
 
 const TINY: [&str; 10] = [
     "--bed-length-mm",
@@ -24,23 +25,10 @@ const TINY: [&str; 10] = [
 
 fn go(name: &str, extra: &[&str]) -> Result<Report, ExperimentError> {
     // TINY's flags, less those `extra` sets again
-    let mut args: Vec<&str> = TINY
-        .chunks(2)
-        .filter(|kv| !extra.contains(&kv[0]))
-        .flatten()
-        .copied()
-        .collect();
-    args.extend_from_slice(extra);
+    let args = common::merged_flags(&TINY, extra);
     let cli: Bucket2dCli =
         try_parse_from(common::quick_args("bucket_2d", name, &args)).expect("valid flags");
     run(NAME, &cli.common, |exp| run_bucket_2d(exp, &cli)).map(|p| Report::read(p).unwrap())
-}
-
-fn arr(r: &Report, m: &str) -> Vec<f64> {
-    match r.get_metric(m) {
-        Some(Metric::Array(v)) => v.clone(),
-        other => panic!("metric {m}: {other:?}"),
-    }
 }
 
 /// The tiny drag on a level rig. Bounds, each from the scene's statics:

@@ -8,6 +8,7 @@ use dem_experiments::cli::{clap_exit_code, try_parse_from};
 use dem_experiments::dragline_3d::{run_dragline_3d, Dragline3dCli, NAME};
 use dem_experiments::{run, ExperimentError, Metric, Report};
 mod common;
+use common::array_metric as arr;
 
 const TINY: [&str; 14] = [
     "--bed-length-mm",
@@ -27,23 +28,11 @@ const TINY: [&str; 14] = [
 ];
 
 fn go(name: &str, extra: &[&str]) -> Result<Report, ExperimentError> {
-    let mut args: Vec<&str> = TINY
-        .chunks(2)
-        .filter(|kv| !extra.contains(&kv[0]))
-        .flatten()
-        .copied()
-        .collect();
-    args.extend_from_slice(extra);
+    // TINY's flags, less those `extra` sets again
+    let args = common::merged_flags(&TINY, extra);
     let cli: Dragline3dCli =
         try_parse_from(common::quick_args("dragline_3d", name, &args)).expect("valid flags");
     run(NAME, &cli.common, |exp| run_dragline_3d(exp, &cli)).map(|p| Report::read(p).unwrap())
-}
-
-fn arr(r: &Report, m: &str) -> Vec<f64> {
-    match r.get_metric(m) {
-        Some(Metric::Array(v)) => v.clone(),
-        other => panic!("metric {m}: {other:?}"),
-    }
 }
 
 fn num(r: &Report, m: &str) -> f64 {
@@ -144,8 +133,8 @@ fn tiny_drag_writes_the_contract_and_balances_momentum() {
     }
 }
 
-/// Values wrong on their own exit 2 naming the flag; a drag that does not fit the bed exits 1, and so does
-/// `--resume` (not supported yet).
+/// Values wrong on their own exit 2 naming the flag; a drag that does not fit the bed exits 1; a file given
+/// to `--resume` that is no checkpoint exits 2 naming the flag.
 #[test]
 fn bad_flags_exit_2_and_impossible_inputs_exit_1() {
     for (flag, value) in [
@@ -153,6 +142,7 @@ fn bad_flags_exit_2_and_impossible_inputs_exit_1() {
         ("--bucket-mass-kg", "-1"),
         ("--hitch-height-mm", "200"),
         ("--lip-attack-deg", "70"),
+        ("--winch-ramp-s", "-0.1"),
         ("--dim", "2"),
     ] {
         let e = match try_parse_from::<Dragline3dCli, _, _>(["dragline_3d", flag, value]) {
@@ -175,6 +165,48 @@ fn bad_flags_exit_2_and_impossible_inputs_exit_1() {
     std::fs::write(&ckpt, b"not a checkpoint").unwrap();
     let e = go("resume", &["--resume", ckpt.to_str().unwrap()]).unwrap_err();
     let _ = std::fs::remove_file(&ckpt);
-    assert_eq!(e.exit_code(), 1, "{e}");
+    assert_eq!(e.exit_code(), 2, "{e}");
+    assert!(e.to_string().contains("--resume"), "{e}");
+}
+
+/// The tiny drag (0.18 s: the 0.2 s winch ramp, then 40 mm of rope at 500 mm/s) with `--checkpoint-every
+/// 0.05`, then `--resume` from its middle checkpoint (the scene is rebuilt with its bucket and ropes, not
+/// refilled): the metrics (series, momentum sums, start peak, roll and yaw, clearance), the step count and
+/// `dragline.csv` are the same bits as the run that wrote it, and the resumed `vtk/dragline.pvd` lists the
+/// same frames, each of which is on disk. A resume with another flag is refused (exit 2).
+#[test]
+fn resumed_drag_gives_the_same_bits() {
+    let full = go("ckpt-full", &["--checkpoint-every", "0.05"]).expect("the run succeeds");
+    let middle = common::out_dir("dragline_3d", "ckpt-full").join(common::middle_checkpoint(&full));
+    let resumed =
+        go("ckpt-resumed", &["--resume", middle.to_str().unwrap()]).expect("the resume succeeds");
+    assert_eq!(full.metrics, resumed.metrics);
+    assert_eq!(full.steps, resumed.steps);
+    let dir = |d: &str| common::out_dir("dragline_3d", d);
+    let read = |d: &str, f: &str| std::fs::read(dir(d).join(f)).unwrap();
+    for f in ["dragline.csv", "vtk/dragline.pvd", "vtk/dragline_walls.pvd"] {
+        assert_eq!(read("ckpt-full", f), read("ckpt-resumed", f), "{f}");
+    }
+    let pvd = String::from_utf8(read("ckpt-resumed", "vtk/dragline.pvd")).unwrap();
+    let files: Vec<&str> = pvd
+        .split("file=\"")
+        .skip(1)
+        .filter_map(|s| s.split('"').next())
+        .collect();
+    assert!(files.len() > 2, "{pvd}");
+    for f in files {
+        assert!(dir("ckpt-resumed").join("vtk").join(f).is_file(), "{f}");
+    }
+    let e = go(
+        "ckpt-other",
+        &[
+            "--resume",
+            middle.to_str().unwrap(),
+            "--winch-ramp-s",
+            "0.1",
+        ],
+    )
+    .unwrap_err();
+    assert_eq!(e.exit_code(), 2, "{e}");
     assert!(e.to_string().contains("--resume"), "{e}");
 }

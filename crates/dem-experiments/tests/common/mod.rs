@@ -33,6 +33,27 @@ pub fn quick_args(program: &str, name: &str, extra: &[&str]) -> Vec<String> {
     args
 }
 
+/// The array metric `m` of `report`; the test fails if it is missing or not an array.
+pub fn array_metric(report: &dem_experiments::Report, m: &str) -> Vec<f64> {
+    match report.get_metric(m) {
+        Some(dem_experiments::Metric::Array(v)) => v.clone(),
+        other => panic!("metric {m}: {other:?}"),
+    }
+}
+
+/// The flag-value pairs of `defaults` less those whose flag `extra` sets, then `extra`: a test's
+/// defaults with what it changes.
+pub fn merged_flags<'a>(defaults: &[&'a str], extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args: Vec<&str> = defaults
+        .chunks(2)
+        .filter(|kv| !extra.contains(&kv[0]))
+        .flatten()
+        .copied()
+        .collect();
+    args.extend_from_slice(extra);
+    args
+}
+
 /// The middle one (in name order, which is step order) of the checkpoint files a report lists; the
 /// test fails unless there are at least two, so a resume from it continues a run that went on.
 pub fn middle_checkpoint(report: &dem_experiments::Report) -> String {
