@@ -6,7 +6,7 @@
 
 use dem_experiments::bucket_2d::{run_bucket_2d, Bucket2dCli, NAME, PANEL_GAP};
 use dem_experiments::cli::{clap_exit_code, try_parse_from};
-use dem_experiments::{run, ExperimentError, Metric, Report};
+use dem_experiments::{run, ExperimentError, Report};
 mod common;
 use common::array_metric as arr;
 
