@@ -47,13 +47,20 @@
 //! 53 mm height), where the drag chains of a real bucket attach, and run 5 m along +x to a fairlead
 //! `--fairlead-height-mm` above the bucket's floor at the start (default 0: at the bed's surface, so the
 //! ropes pull 1 deg down along the bed, as a dragline's drag ropes run down from the bucket to the
-//! fairlead at the machine's base; the hitch height gives the former horizontal ropes); a winch reels both in at the rope speed from the start. All six
+//! fairlead at the machine's base; the hitch height gives the former horizontal ropes). The ropes
+//! start at their rest length (no tension; until session 5 the rest length was 5 m, not the
+//! sloping rope's 5.0008 m, a 30 N pull at the start), and a winch reels both in: its rope speed
+//! rises linearly from 0 to the rope speed over `--winch-ramp-s` (default 0.2 s, about two periods
+//! of the bucket's 11 Hz oscillation on the two ropes, `2 pi / sqrt(2 k / m)` = 0.09 s, so the start
+//! is quasi-static: 10 to 50 mm of rope at the fidelities' speeds; 0 gives the former full speed from
+//! the first step, whose dashpots pulled 430 N at once), then constant. All six
 //! degrees of freedom are free: the paper says the motion is predominantly 2D (little roll and yaw);
 //! here the two ropes and the bed hold roll and yaw, and their largest values are reported. The bucket
 //! touches only the grains (no bucket-wall contact), so `min_floor_clearance_m` reports how close it
 //! came to the bed's floor.
 //!
-//! **Measured** every `--sample-mm` of rope reeled in: the drag distance (the lip's travel along x),
+//! **Measured** every `--sample-mm` of rope at full speed (the same time interval through the
+//! ramp; the drag lasts the ramp's half time longer): the drag distance (the lip's travel along x),
 //! `pitch_deg` (the angle of the bucket's forward axis above the horizontal: positive nose (lip) up,
 //! negative when it digs in), `drag_force_n` (the sum of both rope tensions, averaged over the sample),
 //! `payload_kg` (clumps whose centre of mass is inside the bucket's 300 x 300 x 175 mm box, in its
@@ -87,7 +94,17 @@
 //!
 //! Outputs: `dragline.csv`, `pitch.png` (Figure 23), `drag_force.png` (Figure 24), `payload.png`
 //! (Figure 25), `vtk/dragline.pvd` (particles) and `vtk/dragline_walls.pvd` (bed walls, raised floor and
-//! bucket). `--checkpoint-every` saves world checkpoints during the drag; `--resume` is refused (exit 1).
+//! bucket).
+//!
+//! **Checkpoints.** `--checkpoint-every S` writes a program checkpoint
+//! ([`Experiment::save_checkpoint`]) every S seconds of drag: the world (grains, contacts, the bucket's
+//! body with its ropes and their winch state) and the drag's protocol state (the series so far, the
+//! momentum sums, the extremes of roll, yaw and clearance, the start's peak force, the VTK frames
+//! written, and the fill's measurements). `--resume FILE` rebuilds the scene (walls, raised floor,
+//! bucket, ropes, drag damping) without filling, restores the state and continues: the report's
+//! metrics and `dragline.csv` are the same bits as the uninterrupted run's
+//! (`dragline_3d_cli::resumed_drag_gives_the_same_bits`). The fill is not checkpointed (a kill
+//! there starts again).
 
 use crate::cli::CommonArgs;
 use crate::drag::{check_drag_damping, highest_top, mm_or, value_at};
@@ -507,6 +524,18 @@ fn rope_force(b: &Body<D3>) -> DVec3 {
         .sum()
 }
 
+/// The total horizontal rope pull (N) at which the ropes' moment about the lowest point of the
+/// lip (the teeth's tips; the floor's front edge without a lip) equals the empty bucket's weight's,
+/// the bucket flat and resting on that point alone: `W (x_tip - x_com) / (z_hitch - z_tip)`, lip
+/// frame (`com`, m). Above it a bucket held only at its tips tips over forward (nose down) unless
+/// the grains under its floor or inside it hold it back; 182 N for the default bucket (8.15 kg,
+/// hitch 87.5 mm, tips 68 mm ahead of and 18 mm below the lip's root, centre of mass 173 mm behind
+/// it).
+pub fn tipping_rope_force(spec: &DraglineSpec, com: DVec3) -> f64 {
+    let (reach, drop) = spec.lip.map_or((0.0, 0.0), |l| (l.reach(), l.drop()));
+    spec.bucket_mass * G * (reach - com.x) / (spec.hitch + drop)
+}
+
 /// The two static plates of the raised floor (top and ramp), normals up.
 fn ramp_mesh(spec: &DraglineSpec) -> Result<MeshGeometry> {
     let (a, b) = (spec.lip_start(), spec.lip_start() + BUCKET_3D_LENGTH);
@@ -807,12 +836,15 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
     let c = ROPE_DAMPING_RATIO * (2.0 * spec.rope_stiffness * spec.bucket_mass).sqrt();
     for side in [-0.5, 0.5] {
         let hitch = DVec3::new(0.0, side * bw, spec.hitch);
-        // at rest length: the winch (set step by step in the drag, `set_winch`) starts it moving
+        // slack-free at rest length (the fairlead's drop makes it a little longer than
+        // ROPE_LENGTH): no tension until the winch (set step by step in the drag, `set_winch`)
+        // reels in
+        let anchor = lip0 + DVec3::new(ROPE_LENGTH, side * bw, spec.fairlead);
         let rope = Rope::<D3>::new(
             hitch - com,
-            lip0 + DVec3::new(ROPE_LENGTH, side * bw, spec.fairlead),
+            anchor,
             spec.rope_stiffness,
-            ROPE_LENGTH,
+            (anchor - (lip0 + hitch)).length(),
         )
         .and_then(|r| r.with_damping(c))
         .impossible("drag rope")?;
@@ -1181,6 +1213,7 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         .metric("bucket_capacity_kg", capacity)
         .metric("min_floor_clearance_m", min_clearance)
         .metric("bucket_weight_n", m * G)
+        .metric("tipping_rope_force_n", tipping_rope_force(&spec, com))
         .metric("mean_rope_force_x_n", rope_mean.x)
         .metric("mean_rope_force_z_n", rope_mean.z)
         .metric("mean_contact_force_x_n", contact_mean.x)
