@@ -65,13 +65,17 @@
 //! negative when it digs in), `drag_force_n` (the sum of both rope tensions, averaged over the sample),
 //! `payload_kg` (clumps whose centre of mass is inside the bucket's 300 x 300 x 175 mm box, in its
 //! frame), the lip's height over its start, roll and yaw. The momentum balance of the body over the
-//! drag (rope, contact and weight impulse against its momentum change, as mean forces) is reported.
+//! drag (rope, contact and weight impulse against its momentum change, as mean forces) is reported,
+//! and so are `start_peak_force_n` (the largest step's total tension while the lip has moved less
+//! than 20 mm: the start's jerk) and `tipping_rope_force_n` ([`tipping_rope_force`]: the pull above
+//! which the ropes' moment about the teeth's tips exceeds the empty bucket's weight's).
 //!
 //! **Fidelity.** `paper`: grains at their sieve sizes, a 200 mm deep bed, 1 m of drag at 100 mm/s (our
 //! choice: the paper's rope speed is not in our copy). `standard`: grains x1.25, 150 mm bed, 1 m at
 //! 250 mm/s. `quick`: grains x2 (19-75 mm), 120 mm flat bed, 400 mm wide, 350 mm at 500 mm/s. The drag
 //! damping is 0.2 (section 2.3, bucket modelling) at every fidelity. Standard and paper have not been
-//! run yet.
+//! run yet (estimated from the quick runs' cost per step: about 30 min of one idle core for standard,
+//! 3.5 h for paper; the README has the estimate).
 //!
 //! **What the quick runs gave** (release, 2026-12-16, 2 cores shared with other jobs: CPU time is the
 //! measure; the README has the table). The flat-floored bucket on the shaped bed rides up (pitch +2.8
@@ -91,6 +95,12 @@
 //! 105 mm above the teeth's tips. A 40 mm hitch rides up with seeds 1 and 2 (+8, +13 deg at 0.3 m) and
 //! digs with seed 3 (-17 deg). With only drag ropes (no hoist and dump ropes) the coarse quick bed leaves
 //! the bucket between riding up and tipping over; the hitch height decides.
+//!
+//! Session 5 (the ropes at rest length, the 0.2 s winch ramp; the README's table): the ramp takes
+//! the start's peak from 400 N to 40-130 N; seeds 1-3 then all dig (-8 to -18 deg at 0.2 m) and tip
+//! over by 0.27-0.29 m once the drag force passes 300 N, against a tipping force of 182 N. A 20 mm
+//! hitch (506 N) rides up with two seeds, twice the mass (364 N) delays the tip-over or rides up, a
+//! high fairlead changes nothing, and 100 mm/s halves the force at 0.2 m and the digging (seed 1).
 //!
 //! Outputs: `dragline.csv`, `pitch.png` (Figure 23), `drag_force.png` (Figure 24), `payload.png`
 //! (Figure 25), `vtk/dragline.pvd` (particles) and `vtk/dragline_walls.pvd` (bed walls, raised floor and
