@@ -142,20 +142,5 @@ fn resumed_drag_gives_the_same_bits() {
     for f in ["drag.csv", "pdr.csv", "vtk/bucket.pvd"] {
         assert_eq!(read("ckpt-full", f), read("ckpt-resumed", f), "{f}");
     }
-    let pvd = String::from_utf8(read("ckpt-resumed", "vtk/bucket.pvd")).unwrap();
-    let files: Vec<&str> = pvd
-        .split("file=\"")
-        .skip(1)
-        .filter_map(|s| s.split('"').next())
-        .collect();
-    assert!(files.len() > 2, "{pvd}");
-    for f in files {
-        assert!(
-            common::out_dir("bucket_2d", "ckpt-resumed")
-                .join("vtk")
-                .join(f)
-                .is_file(),
-            "{f}"
-        );
-    }
+    common::assert_pvd_frames_on_disk(&common::out_dir("bucket_2d", "ckpt-resumed"), "bucket");
 }

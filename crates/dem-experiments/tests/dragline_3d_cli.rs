@@ -187,16 +187,7 @@ fn resumed_drag_gives_the_same_bits() {
     for f in ["dragline.csv", "vtk/dragline.pvd", "vtk/dragline_walls.pvd"] {
         assert_eq!(read("ckpt-full", f), read("ckpt-resumed", f), "{f}");
     }
-    let pvd = String::from_utf8(read("ckpt-resumed", "vtk/dragline.pvd")).unwrap();
-    let files: Vec<&str> = pvd
-        .split("file=\"")
-        .skip(1)
-        .filter_map(|s| s.split('"').next())
-        .collect();
-    assert!(files.len() > 2, "{pvd}");
-    for f in files {
-        assert!(dir("ckpt-resumed").join("vtk").join(f).is_file(), "{f}");
-    }
+    common::assert_pvd_frames_on_disk(&dir("ckpt-resumed"), "dragline");
     let e = go(
         "ckpt-other",
         &[

@@ -66,3 +66,18 @@ pub fn middle_checkpoint(report: &dem_experiments::Report) -> String {
     assert!(ckpts.len() >= 2, "{:?}", report.files);
     ckpts[ckpts.len() / 2].clone()
 }
+
+/// Checks that the series `vtk/NAME.pvd` in `dir` lists more than two frames and that each file it
+/// lists is in `dir/vtk` (a resumed run copies the frames written before its checkpoint).
+pub fn assert_pvd_frames_on_disk(dir: &std::path::Path, name: &str) {
+    let pvd = std::fs::read_to_string(dir.join("vtk").join(format!("{name}.pvd"))).unwrap();
+    let files: Vec<&str> = pvd
+        .split("file=\"")
+        .skip(1)
+        .filter_map(|s| s.split('"').next())
+        .collect();
+    assert!(files.len() > 2, "{pvd}");
+    for f in files {
+        assert!(dir.join("vtk").join(f).is_file(), "{f}");
+    }
+}
