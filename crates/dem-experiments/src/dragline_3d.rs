@@ -100,7 +100,9 @@
 //! the start's peak from 400 N to 40-130 N; seeds 1-3 then all dig (-8 to -18 deg at 0.2 m) and tip
 //! over by 0.27-0.29 m once the drag force passes 300 N, against a tipping force of 182 N. A 20 mm
 //! hitch (506 N) rides up with two seeds, twice the mass (364 N) delays the tip-over or rides up, a
-//! high fairlead changes nothing, and 100 mm/s halves the force at 0.2 m and the digging (seed 1).
+//! high fairlead changes nothing, and at 100 mm/s the peak force is half and the bucket still tips
+//! over (seeds 1-3, at 175-229 N: the static tipping force). Grains x1.5 (seed 1) neither dig
+//! deep nor tip over.
 //!
 //! Outputs: `dragline.csv`, `pitch.png` (Figure 23), `drag_force.png` (Figure 24), `payload.png`
 //! (Figure 25), `vtk/dragline.pvd` (particles) and `vtk/dragline_walls.pvd` (bed walls, raised floor and
