@@ -44,9 +44,9 @@
 //! (particles, bin walls and the bucket polyline).
 
 use crate::cli::CommonArgs;
-use crate::drag::{highest_top, tail_mean};
+use crate::drag::{check_drag_damping, highest_top, mm_or, tail_mean};
 use crate::error::{ExperimentError, Result, ResultExt};
-use crate::experiment::{copy_resumed_frames, saved_frames, vtk_series_after, Experiment};
+use crate::experiment::{continued_vtk_series, saved_frames, Experiment, SavedFrame};
 use crate::heap::surface_profile;
 use crate::lab::{Lab, SettleCriteria};
 use crate::materials::BulkMaterial;
@@ -168,14 +168,8 @@ impl BucketSpec {
                 "must be in [0, 25) degrees (below corn's angle of repose, or the bed slides)",
             ));
         }
-        if !(0.0..1.0).contains(&cli.drag_damping) {
-            return Err(ExperimentError::bad_flag(
-                "--drag-damping",
-                cli.drag_damping,
-                "must be in [0, 1)",
-            ));
-        }
-        let mm = |v: Option<f64>, q: f64, s: f64, p: f64| v.map_or(f.choose(q, s, p), |x| x * 1e-3);
+        check_drag_damping(cli.drag_damping)?;
+        let mm = |v: Option<f64>, q: f64, s: f64, p: f64| mm_or(f, v, q, s, p);
         let spec = Self {
             rig_angle: cli.rig_angle_deg.to_radians(),
             weight: cli.effective_weight_n,
@@ -337,7 +331,7 @@ struct BucketState {
     pdr_pending: Vec<(f64, Option<DisplacementRatio<D2>>)>,
     /// Drag distance of the next VTK frame, m, and the frames written (time, particle file, wall file).
     next_frame: f64,
-    frames: crate::experiment::SavedFrames,
+    frames: Vec<SavedFrame>,
 }
 
 /// The fill rained in and settled with the rig level, then tilted and settled again; the bucket's start
@@ -487,9 +481,7 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
     let mut st = match resumed {
         Some(r) => {
             lab.world.restore(r.world).run_failed("--resume")?;
-            let st = r.protocol;
-            copy_resumed_frames(exp, &st.frames)?;
-            st
+            r.protocol
         }
         None => {
             let marks = spec.pdr_marks();
@@ -519,7 +511,7 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
     let marks = spec.pdr_marks();
     let per = ((spec.sample / spec.speed / dt).round() as u64).max(1);
     let samples = (spec.drag / (per as f64 * dt * spec.speed)).ceil() as u64;
-    let mut vtk = vtk_series_after(exp, "bucket", &st.frames)?;
+    let mut vtk = continued_vtk_series(exp, "bucket", &st.frames)?;
     let vtk_every = (spec.drag / 40.0).max(spec.sample);
     let mut checkpoints = exp.checkpoint_schedule(drag_t0, lab.world.time());
     let progress = exp.progress(samples, "dragging the bucket");

@@ -321,12 +321,35 @@ pub fn copy_resumed_frames(
     Ok(())
 }
 
-/// The VTK frames a program checkpoint holds: (time, s; particle file; wall file), under `vtk/`.
-pub type SavedFrames = Vec<(f64, String, Option<String>)>;
+/// A VTK frame as a program checkpoint keeps it: simulated time (s), particle file, wall file
+/// (names under `vtk/`, as [`dem_io::Frame`]).
+pub type SavedFrame = (f64, String, Option<String>);
+
+/// The VTK frames a program checkpoint holds.
+pub type SavedFrames = Vec<SavedFrame>;
+
+/// The frames `vtk` has written, for a program checkpoint.
+pub fn saved_frames(vtk: &VtkSeries) -> SavedFrames {
+    vtk.frames()
+        .iter()
+        .map(|f| (f.time_s, f.particles.clone(), f.walls.clone()))
+        .collect()
+}
+
+/// The VTK series `name` in `out_dir/vtk`, continued after `frames` (those of the checkpoint of
+/// `--resume`, copied from its directory by [`copy_resumed_frames`]; none for a fresh run).
+pub fn continued_vtk_series(
+    exp: &Experiment,
+    name: &str,
+    frames: &[SavedFrame],
+) -> Result<VtkSeries> {
+    copy_resumed_frames(exp, frames)?;
+    vtk_series_after(exp, name, frames)
+}
 
 /// The series `vtk/NAME.pvd` of this run, continuing after the `frames` of a checkpoint (none in a fresh
-/// run).
-pub fn vtk_series_after(exp: &Experiment, name: &str, frames: &SavedFrames) -> Result<VtkSeries> {
+/// run); the caller copies the frames' files ([`copy_resumed_frames`]).
+pub fn vtk_series_after(exp: &Experiment, name: &str, frames: &[SavedFrame]) -> Result<VtkSeries> {
     let frames = frames
         .iter()
         .map(|f| dem_io::Frame {
@@ -336,14 +359,6 @@ pub fn vtk_series_after(exp: &Experiment, name: &str, frames: &SavedFrames) -> R
         })
         .collect();
     Ok(VtkSeries::new(exp.path("vtk"), name)?.with_frames(frames))
-}
-
-/// The frames `vtk` has written, for a checkpoint.
-pub fn saved_frames(vtk: &VtkSeries) -> SavedFrames {
-    vtk.frames()
-        .iter()
-        .map(|f| (f.time_s, f.particles.clone(), f.walls.clone()))
-        .collect()
 }
 
 /// Marks a program checkpoint file (so that another file given to `--resume` is named as such).

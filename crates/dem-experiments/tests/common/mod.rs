@@ -33,6 +33,27 @@ pub fn quick_args(program: &str, name: &str, extra: &[&str]) -> Vec<String> {
     args
 }
 
+/// The array metric `m` of `report`; the test fails if it is missing or not an array.
+pub fn array_metric(report: &dem_experiments::Report, m: &str) -> Vec<f64> {
+    match report.get_metric(m) {
+        Some(dem_experiments::Metric::Array(v)) => v.clone(),
+        other => panic!("metric {m}: {other:?}"),
+    }
+}
+
+/// The flag-value pairs of `defaults` less those whose flag `extra` sets, then `extra`: a test's
+/// defaults with what it changes.
+pub fn merged_flags<'a>(defaults: &[&'a str], extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args: Vec<&str> = defaults
+        .chunks(2)
+        .filter(|kv| !extra.contains(&kv[0]))
+        .flatten()
+        .copied()
+        .collect();
+    args.extend_from_slice(extra);
+    args
+}
+
 /// The middle one (in name order, which is step order) of the checkpoint files a report lists; the
 /// test fails unless there are at least two, so a resume from it continues a run that went on.
 pub fn middle_checkpoint(report: &dem_experiments::Report) -> String {
@@ -44,4 +65,19 @@ pub fn middle_checkpoint(report: &dem_experiments::Report) -> String {
     ckpts.sort();
     assert!(ckpts.len() >= 2, "{:?}", report.files);
     ckpts[ckpts.len() / 2].clone()
+}
+
+/// Checks that the series `vtk/NAME.pvd` in `dir` lists more than two frames and that each file it
+/// lists is in `dir/vtk` (a resumed run copies the frames written before its checkpoint).
+pub fn assert_pvd_frames_on_disk(dir: &std::path::Path, name: &str) {
+    let pvd = std::fs::read_to_string(dir.join("vtk").join(format!("{name}.pvd"))).unwrap();
+    let files: Vec<&str> = pvd
+        .split("file=\"")
+        .skip(1)
+        .filter_map(|s| s.split('"').next())
+        .collect();
+    assert!(files.len() > 2, "{pvd}");
+    for f in files {
+        assert!(dir.join("vtk").join(f).is_file(), "{f}");
+    }
 }
