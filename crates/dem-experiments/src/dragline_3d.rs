@@ -170,7 +170,8 @@ pub const START_DEPTH_FRACTION: f64 = 0.5;
 #[command(
     name = "dragline_3d",
     version,
-    about = "3D dragline bucket: a dynamic bucket pulled by two ropes through gravel (Coetzee & Els 2009, section 6)"
+    about = "3D dragline bucket: a dynamic bucket pulled by two ropes through gravel (Coetzee & Els 2009, section 6)",
+    after_help = "Checkpoints: --checkpoint-every S saves the drag (the series, momentum sums, extremes, the bucket with its ropes and winch, VTK frames) every S s of simulated time; --resume FILE continues it with the same bits. The fill is not checkpointed (a kill there restarts the run)."
 )]
 pub struct Dragline3dCli {
     /// The flags every program takes.

@@ -675,7 +675,7 @@ fn every_programs_help_lists_the_contract_flags_and_its_checkpoints() {
                 wrong.push(format!("{name}: no {flag}"));
             }
         }
-        if *name != "dragline_3d" && !text.lines().any(|l| l.starts_with("Checkpoints:")) {
+        if !text.lines().any(|l| l.starts_with("Checkpoints:")) {
             wrong.push(format!("{name}: no 'Checkpoints:' line"));
         }
     }
