@@ -1,6 +1,8 @@
 //! Criterion benches of the hot paths on the peer benchmark scene (`shared/peer-bench`):
-//! one full step of the 5000-sphere settled bed, one neighbour-list build of it, and the
-//! contact-force kernel (the bench law on every touching pair of the bed, with history).
+//! one full step of the 5000-sphere settled bed, a `run` of 20 steps on one and on two threads
+//! (the second with the spinning team of the step loop), the kick-drift pass alone, one
+//! neighbour-list build of the bed, and the contact-force kernel (the bench law on every
+//! touching pair of the bed, with history).
 //! Run: `cargo bench -p dem --bench step`. Without the shared bed file the bench builds a
 //! lattice bed of the same size and law, so it still runs from a bare clone.
 
@@ -11,6 +13,7 @@ use dem::dem_contact::{
     ContactInput, ContactLaw, DashpotSpec, LinearHistory, LinearParams, LinearSpringDashpot,
 };
 use dem::dem_core::{DVec3, D3};
+use dem::dem_integrator::VelocityVerlet;
 use std::hint::black_box;
 use std::path::Path;
 
@@ -44,6 +47,24 @@ fn step(c: &mut Criterion) {
     w.run(200).expect("warm-up");
     c.bench_function("settled_bed_5000_step", |bench| {
         bench.iter(|| w.step().expect("step"))
+    });
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        c.bench_function(
+            &format!("settled_bed_5000_run20_{threads}_threads"),
+            |bench| bench.iter(|| pool.install(|| w.run(20)).expect("run")),
+        );
+    }
+    // the kick-drift pass alone (no orientation, as the bench scene), with the displacement test
+    let reference = w.particles.position.clone();
+    let mut kd = w.particles.clone();
+    c.bench_function("settled_bed_5000_kick_drift", |bench| {
+        bench.iter(|| {
+            VelocityVerlet::kick_drift_moved(&mut kd, 0.0, 0.0, 0.0, Some(&reference), 1.0, false)
+        })
     });
     let pos: Vec<DVec3> = w.particles.position.clone();
     let rad = w.particles.radius.clone();

@@ -33,6 +33,14 @@ pub struct WorldConfig<D: Dim> {
     pub spatial_sort: bool,
     /// Out-of-plane depth of 2D discs, m (sets their mass and inertia). Default 1 m. Unused in 3D.
     pub depth: f64,
+    /// Integrate the orientation (`particles.orientation`) of single spheres and discs, those
+    /// that are not clump members. Default false: nothing in the mechanics of a ball reads its
+    /// orientation (contacts see its spin, never its attitude), so a scene pays for it only
+    /// when asked, e.g. to draw a marker on the balls or to measure how far they have turned.
+    /// Off, a ball's orientation keeps the value it was given (the identity for
+    /// [`crate::World::add_ball`]). Clump members always follow their body's orientation
+    /// exactly, whatever this says.
+    pub sphere_orientation: bool,
 }
 
 impl<D: Dim> Default for WorldConfig<D> {
@@ -47,6 +55,7 @@ impl<D: Dim> Default for WorldConfig<D> {
             safety_factor: TimeStep::DEFAULT_SAFETY,
             spatial_sort: false,
             depth: 1.0,
+            sphere_orientation: false,
         }
     }
 }

@@ -23,8 +23,11 @@
 //! the gather) agree bit for bit.
 
 use crate::kernels::{eval_pair, ContactStats, PairCtx, PairForce, PairView};
+use crate::team::{for_parts, Shared};
 use dem_contact::ContactLaw;
 use dem_core::{Dim, VecOps};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 /// Particles per block below which one block is used (splitting a small scene costs more in
 /// hand-offs than it gains).
@@ -132,78 +135,12 @@ fn block_count(n: usize, workers: usize) -> usize {
     (n / MIN_BLOCK).clamp(1, workers.max(1))
 }
 
-/// Everything a block needs, split off the shared arrays.
-struct BlockSlices<'a, D: Dim, H> {
-    /// First particle of the block.
-    p0: usize,
-    /// First pair of the block.
-    k0: usize,
-    /// First cross pair (index into the plan's `cross`) of the block.
-    c0: usize,
-    force: &'a mut [D::Vector],
-    torque: &'a mut [D::AngVector],
-    history: &'a mut [H],
-    out: &'a mut [PairForce<D>],
-}
-
-/// `s.split_at_mut(at)`, or two empty slices for an array a pass does not use.
-fn split<T>(s: &mut [T], at: usize) -> (&mut [T], &mut [T]) {
-    if s.is_empty() {
-        (&mut [], &mut [])
-    } else {
-        s.split_at_mut(at)
-    }
-}
-
-/// Splits the arrays at the block boundaries `lo..hi` and runs `f` on each block, in parallel
-/// by recursive halving (no allocation).
-fn for_each_block<'a, D: Dim, H: Send, R: Send>(
-    plan: &BlockPlan,
-    lo: usize,
-    hi: usize,
-    s: BlockSlices<'a, D, H>,
-    f: &(impl Fn(usize, BlockSlices<'a, D, H>) -> R + Sync),
-    merge: &(impl Fn(R, R) -> R + Sync),
-) -> R {
-    if hi - lo == 1 {
-        return f(lo, s);
-    }
-    let mid = (lo + hi) / 2;
-    let (pm, km) = (plan.particles[mid] - s.p0, plan.pairs[mid] - s.k0);
-    let cm = plan.cross_lo[mid] - s.c0;
-    let (f1, f2) = split(s.force, pm);
-    let (t1, t2) = split(s.torque, pm);
-    let (h1, h2) = split(s.history, km);
-    let (o1, o2) = split(s.out, cm);
-    let left = BlockSlices {
-        p0: s.p0,
-        k0: s.k0,
-        c0: s.c0,
-        force: f1,
-        torque: t1,
-        history: h1,
-        out: o1,
-    };
-    let right = BlockSlices {
-        p0: plan.particles[mid],
-        k0: plan.pairs[mid],
-        c0: plan.cross_lo[mid],
-        force: f2,
-        torque: t2,
-        history: h2,
-        out: o2,
-    };
-    let (a, b) = rayon::join(
-        || for_each_block(plan, lo, mid, left, f, merge),
-        || for_each_block(plan, mid, hi, right, f, merge),
-    );
-    merge(a, b)
-}
-
 /// Contact forces summed onto `force` / `torque` (which are overwritten: `m g` plus the pair
 /// contributions), histories updated. Returns the stats and the lowest index of a particle with
 /// a non-finite force or torque. `out` is scratch of one entry per cross pair
-/// ([`BlockPlan::cross_pairs`]).
+/// ([`BlockPlan::cross_pairs`]). `side` (work that reads the particles but not the forces) runs
+/// beside the cross pairs. Each pass is one stage of [`crate::team::for_parts`], one part per
+/// block (plus one for `side`).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
     ctx: &PairCtx<'_, D, L>,
@@ -217,145 +154,119 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
     side: impl FnOnce() -> R + Send,
 ) -> (ContactStats, Option<usize>, R) {
     let t = plan.blocks();
-    let merge_stats = |mut a: ContactStats, b: ContactStats| {
-        a.merge(&b);
-        a
+    let stats = Mutex::new(ContactStats::default());
+    let note = |st: ContactStats| stats.lock().unwrap_or_else(|e| e.into_inner()).merge(&st);
+    let hist = Shared::new(history);
+    let side_out = if t > 1 {
+        // pass 1: the cross pairs, into the buffer; `side` as one more part
+        let side = Mutex::new(Some(side));
+        let side_out = Mutex::new(None);
+        let buf = Shared::new(out);
+        for_parts(t + 1, &|b| {
+            if b == t {
+                let f = side.lock().unwrap_or_else(|e| e.into_inner()).take();
+                let r = f.map(|f| f());
+                *side_out.lock().unwrap_or_else(|e| e.into_inner()) = r;
+                return;
+            }
+            let (c0, c1) = (plan.cross_lo[b], plan.cross_lo[b + 1]);
+            let (k0, k1) = (plan.pairs[b], plan.pairs[b + 1]);
+            // SAFETY: blocks own disjoint pair and cross-pair ranges
+            let (out, history) = unsafe { (buf.range(c0, c1), hist.range(k0, k1)) };
+            let mut st = ContactStats::default();
+            let view = PairView::new(ctx);
+            for (o, &k) in out.iter_mut().zip(&plan.cross[c0..c1]) {
+                let k = k as usize;
+                let [i, j] = pairs[k];
+                *o = eval_pair::<D, L, false>(
+                    ctx,
+                    &view,
+                    k,
+                    i as usize,
+                    j as usize,
+                    &mut history[k - k0],
+                    &mut st,
+                )
+                .unwrap_or_default();
+            }
+            note(st);
+        });
+        side_out.into_inner().unwrap_or_else(|e| e.into_inner())
+    } else {
+        Some(side())
     };
-    // pass 1: the cross pairs, into the buffer
-    let mut stats = ContactStats::default();
-    let mut side = Some(side);
-    let mut side_out = None;
-    if t > 1 {
-        let slices = BlockSlices {
-            p0: 0,
-            k0: 0,
-            c0: 0,
-            force: &mut [],
-            torque: &mut [],
-            history: &mut *history,
-            out: &mut *out,
-        };
-        // force/torque are not touched in this pass: each block gets empty slices. `side`
-        // (work that reads the particles but not the forces) runs beside it.
-        let side = side.take().expect("side job runs once");
-        let pass1 = move || {
-            for_each_block(
-                plan,
-                0,
-                t,
-                slices,
-                &|b, s: BlockSlices<'_, D, L::History>| {
-                    let mut st = ContactStats::default();
-                    let view = PairView::new(ctx.p);
-                    let own = &plan.cross[plan.cross_lo[b]..plan.cross_lo[b + 1]];
-                    for (o, &k) in s.out.iter_mut().zip(own) {
-                        let k = k as usize;
-                        let [i, j] = pairs[k];
-                        *o = eval_pair::<D, L, false>(
-                            ctx,
-                            &view,
-                            k,
-                            i as usize,
-                            j as usize,
-                            &mut s.history[k - s.k0],
-                            &mut st,
-                        )
-                        .unwrap_or_default();
-                    }
-                    st
-                },
-                &merge_stats,
-            )
-        };
-        let (st, r) = rayon::join(pass1, side);
-        stats = st;
-        side_out = Some(r);
-    }
-    let side_out = match side.take() {
-        Some(f) => f(),
-        None => side_out.expect("side job ran"),
-    };
+    let side_out = side_out.expect("the side job ran");
     // pass 2: every block sums its particles
     let out_ro: &[PairForce<D>] = out;
     let mass = &ctx.p.mass;
-    let slices = BlockSlices {
-        p0: 0,
-        k0: 0,
-        c0: 0,
-        force,
-        torque,
-        history,
-        out: &mut [],
-    };
-    let (st2, bad) = for_each_block(
-        plan,
-        0,
-        t,
-        slices,
-        &|b, s: BlockSlices<'_, D, L::History>| {
-            let (p0, k0) = (s.p0, s.k0);
-            let phi = plan.particles[b + 1];
-            let view = PairView::new(ctx.p);
-            // force and torque of the same length: one bounds check covers both
-            let nb = s.force.len();
-            let force = &mut s.force[..nb];
-            let torque = &mut s.torque[..nb];
-            for (f, &m) in force.iter_mut().zip(&mass[p0..p0 + nb]) {
-                *f = gravity * m + D::Vector::ZERO;
-            }
-            for w in torque.iter_mut() {
-                *w = D::AngVector::ZERO;
-            }
-            for &c in &plan.incoming[b] {
-                let [i, j] = pairs[plan.cross[c as usize] as usize];
-                let pf = &out_ro[c as usize];
-                let (i, j) = (i as usize, j as usize);
-                // the non-owner (higher index) is ours
-                if j > i {
-                    force[j - p0] -= pf.force;
-                    torque[j - p0] += pf.torque_b;
-                } else {
-                    force[i - p0] += pf.force;
-                    torque[i - p0] += pf.torque_a;
-                }
-            }
-            let mut st = ContactStats::default();
-            let mut c = plan.cross_lo[b];
-            let k_lo = plan.pairs[b];
-            for (dk, &[i, j]) in pairs[k_lo..plan.pairs[b + 1]].iter().enumerate() {
-                let k = k_lo + dk;
-                let (i, j) = (i as usize, j as usize);
-                if i.max(j) >= phi {
-                    // cross pair: evaluated in pass 1; add our (owner) side only
-                    let pf = &out_ro[c];
-                    c += 1;
-                    if i < j {
-                        force[i - p0] += pf.force;
-                        torque[i - p0] += pf.torque_a;
-                    } else {
-                        force[j - p0] -= pf.force;
-                        torque[j - p0] += pf.torque_b;
-                    }
-                    continue;
-                }
-                let Some(pf) =
-                    eval_pair::<D, L, false>(ctx, &view, k, i, j, &mut s.history[k - k0], &mut st)
-                else {
-                    continue;
-                };
-                force[i - p0] += pf.force;
-                torque[i - p0] += pf.torque_a;
+    let bad = AtomicUsize::new(usize::MAX);
+    let (fs, ts) = (Shared::new(force), Shared::new(torque));
+    for_parts(t, &|b| {
+        let (p0, phi) = (plan.particles[b], plan.particles[b + 1]);
+        let (k_lo, k_hi) = (plan.pairs[b], plan.pairs[b + 1]);
+        // SAFETY: blocks own disjoint particle and pair ranges
+        let (force, torque, history) =
+            unsafe { (fs.range(p0, phi), ts.range(p0, phi), hist.range(k_lo, k_hi)) };
+        let view = PairView::new(ctx);
+        // force and torque of the same length: one bounds check covers both
+        let nb = force.len();
+        let torque = &mut torque[..nb];
+        for (f, &m) in force.iter_mut().zip(&mass[p0..p0 + nb]) {
+            *f = gravity * m + D::Vector::ZERO;
+        }
+        for w in torque.iter_mut() {
+            *w = D::AngVector::ZERO;
+        }
+        for &c in &plan.incoming[b] {
+            let [i, j] = pairs[plan.cross[c as usize] as usize];
+            let pf = &out_ro[c as usize];
+            let (i, j) = (i as usize, j as usize);
+            // the non-owner (higher index) is ours
+            if j > i {
                 force[j - p0] -= pf.force;
                 torque[j - p0] += pf.torque_b;
+            } else {
+                force[i - p0] += pf.force;
+                torque[i - p0] += pf.torque_a;
             }
-            let bad = (0..s.force.len())
-                .find(|&k| !(s.force[k].is_finite_vec() && s.torque[k].is_finite_vec()))
-                .map(|k| p0 + k);
-            (st, bad)
-        },
-        &|(a, ba): (ContactStats, Option<usize>), (b, bb)| (merge_stats(a, b), ba.or(bb)),
-    );
-    stats.merge(&st2);
+        }
+        let mut st = ContactStats::default();
+        let mut c = plan.cross_lo[b];
+        for (dk, (&[i, j], h)) in pairs[k_lo..k_hi].iter().zip(history.iter_mut()).enumerate() {
+            let k = k_lo + dk;
+            let (i, j) = (i as usize, j as usize);
+            if i.max(j) >= phi {
+                // cross pair: evaluated in pass 1; add our (owner) side only
+                let pf = &out_ro[c];
+                c += 1;
+                if i < j {
+                    force[i - p0] += pf.force;
+                    torque[i - p0] += pf.torque_a;
+                } else {
+                    force[j - p0] -= pf.force;
+                    torque[j - p0] += pf.torque_b;
+                }
+                continue;
+            }
+            let Some(pf) = eval_pair::<D, L, false>(ctx, &view, k, i, j, h, &mut st) else {
+                continue;
+            };
+            force[i - p0] += pf.force;
+            torque[i - p0] += pf.torque_a;
+            force[j - p0] -= pf.force;
+            torque[j - p0] += pf.torque_b;
+        }
+        if let Some(k) = (0..nb).find(|&k| !(force[k].is_finite_vec() && torque[k].is_finite_vec()))
+        {
+            bad.fetch_min(p0 + k, Ordering::Relaxed);
+        }
+        note(st);
+    });
+    let bad = match bad.into_inner() {
+        usize::MAX => None,
+        i => Some(i),
+    };
+    let stats = stats.into_inner().unwrap_or_else(|e| e.into_inner());
     (stats, bad, side_out)
 }
 
@@ -403,6 +314,7 @@ mod tests {
                 n_materials: 1,
                 p: &*p,
                 dt: 1e-5,
+                overlap_limit: 0.5,
             };
             let np = store.len();
             let mut out = vec![PairForce::default(); np];
@@ -437,6 +349,7 @@ mod tests {
                     n_materials: 1,
                     p: &q,
                     dt: 1e-5,
+                    overlap_limit: 0.5,
                 };
                 let (pairs, hist) = store.pairs_and_history_mut();
                 let (st, bad, ()) = fused_forces(

@@ -80,24 +80,34 @@ pub(crate) struct PairCtx<'a, D: Dim, L: ContactLaw<D>> {
     pub n_materials: usize,
     pub p: &'a ParticleSet<D>,
     pub dt: f64,
+    /// The overlap fraction above which a contact is an error
+    /// ([`crate::WorldConfig::max_overlap_fraction`]): only contacts that may exceed it are
+    /// noted in the stats' worst overlap (the only use of it).
+    pub overlap_limit: f64,
 }
 
 /// The particle arrays the pair kernel reads, each sliced to the same length `n`: an index
 /// checked against one of them is known in range for all, so the compiler keeps one bounds
 /// check per particle of a pair instead of one per array. Build it inside the loop's closure
 /// (not stored), so the common length stays visible to the optimiser.
-pub(crate) struct PairView<'a, D: Dim> {
+pub(crate) struct PairView<'a, D: Dim, L: ContactLaw<D>> {
     pub position: &'a [D::Vector],
     pub velocity: &'a [D::Vector],
     pub omega: &'a [D::AngVector],
     pub radius: &'a [f64],
     pub inv_mass: &'a [f64],
     pub material: &'a [dem_core::MaterialId],
+    /// The parameters of the only material pair, when the scene has one material (no lookup).
+    pub single: Option<&'a L::Params>,
+    /// `overlap_limit x (1 - 4 eps)`: a contact with `overlap >= this x r_min` may exceed the
+    /// limit and is noted exactly (the factor covers the rounding of the product).
+    pub note_above: f64,
 }
 
-impl<'a, D: Dim> PairView<'a, D> {
+impl<'a, D: Dim, L: ContactLaw<D>> PairView<'a, D, L> {
     #[inline(always)]
-    pub fn new(p: &'a ParticleSet<D>) -> Self {
+    pub fn new(ctx: &PairCtx<'a, D, L>) -> Self {
+        let p = ctx.p;
         let n = p.position.len();
         Self {
             position: &p.position[..n],
@@ -106,6 +116,8 @@ impl<'a, D: Dim> PairView<'a, D> {
             radius: &p.radius[..n],
             inv_mass: &p.inv_mass[..n],
             material: &p.material[..n],
+            single: (ctx.params.len() == 1).then(|| &ctx.params[0]),
+            note_above: ctx.overlap_limit * (1.0 - 4.0 * f64::EPSILON),
         }
     }
 }
@@ -113,10 +125,14 @@ impl<'a, D: Dim> PairView<'a, D> {
 /// Evaluates pair `k` = (`a`, `b`): the force and torques if the two touch (and can move),
 /// updating the history and the chunk stats `s`. Shared by the buffered and the fused kernels,
 /// so both compute the same bits.
+///
+/// The stats note the overlap ratio `overlap / r_min` only of contacts that may exceed the
+/// error limit: the worst of those is the worst contact whenever it exceeds the limit, which
+/// is the only case the worst contact is read.
 #[inline(always)]
 pub(crate) fn eval_pair<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
     ctx: &PairCtx<'_, D, L>,
-    p: &PairView<'_, D>,
+    p: &PairView<'_, D, L>,
     k: usize,
     a: usize,
     b: usize,
@@ -134,9 +150,7 @@ pub(crate) fn eval_pair<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
     let dist = dist2.sqrt();
     let overlap = rsum - dist;
     let r_min = ra.min(rb);
-    // the ratio overlap / r_min only matters when it may beat the chunk's worst: skip the
-    // division when it certainly cannot (the factor covers the rounding of both sides)
-    if dist == 0.0 || overlap >= s.worst_ratio * r_min * (1.0 - 4.0 * f64::EPSILON) {
+    if dist == 0.0 || overlap >= p.note_above * r_min {
         let ratio = if dist == 0.0 {
             f64::INFINITY
         } else {
@@ -149,26 +163,26 @@ pub(crate) fn eval_pair<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
         return None;
     }
     s.touching += 1;
-    let n = d / dist;
-    let la = n * (ra - 0.5 * overlap);
-    let lb = n * -(rb - 0.5 * overlap);
+    // one division for the unit normal
+    let n = d * (1.0 / dist);
+    // lever arms: a at +ca n, b at -cb n from its centre
+    let ca = ra - 0.5 * overlap;
+    let cb = rb - 0.5 * overlap;
     let (wa, wb) = (p.omega[a], p.omega[b]);
-    let va = p.velocity[a] + D::ang_cross(wa, la);
-    let vb = p.velocity[b] + D::ang_cross(wb, lb);
+    // (v_a + w_a x ca n) - (v_b - w_b x cb n) = v_a - v_b + (ca w_a + cb w_b) x n
+    let rel_v = p.velocity[a] - p.velocity[b] + D::ang_cross(wa * ca + wb * cb, n);
     let input = ContactInput::<D> {
         normal: n,
         overlap,
-        relative_velocity: va - vb,
+        relative_velocity: rel_v,
         relative_omega: wa - wb,
         effective_mass: 1.0 / ims,
         effective_radius: ra * rb / rsum,
         dt: ctx.dt,
     };
-    // one material (the common case): no lookup
-    let prm = if ctx.params.len() == 1 {
-        &ctx.params[0]
-    } else {
-        &ctx.params[p.material[a].0 as usize * ctx.n_materials + p.material[b].0 as usize]
+    let prm = match p.single {
+        Some(prm) => prm,
+        None => &ctx.params[p.material[a].0 as usize * ctx.n_materials + p.material[b].0 as usize],
     };
     let r = ctx.law.compute(prm, &input, hist);
     if TRACK {
@@ -177,10 +191,12 @@ pub(crate) fn eval_pair<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
         s.slip += r.slip_dissipation;
         s.rolling += r.rolling_dissipation;
     }
+    // torques about the centres: ca n x F on a, (-cb n) x (-F) = cb n x F on b
+    let nf = D::cross(n, r.force);
     Some(PairForce {
         force: r.force,
-        torque_a: D::cross(la, r.force) + r.rolling_torque,
-        torque_b: D::cross(lb, -r.force) - r.rolling_torque,
+        torque_a: nf * ca + r.rolling_torque,
+        torque_b: nf * cb - r.rolling_torque,
     })
 }
 
@@ -199,7 +215,7 @@ pub(crate) fn pair_forces<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
         .zip(stats.par_iter_mut())
         .enumerate()
         .for_each(|(c, (((pc, hc), oc), st))| {
-            let view = PairView::new(ctx.p);
+            let view = PairView::new(ctx);
             let mut s = ContactStats::default();
             for k in 0..pc.len() {
                 let [a, b] = pc[k];

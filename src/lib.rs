@@ -15,8 +15,9 @@
 //! | clumps | `dem-clump` | templates, mass properties, generation; members wired in by [`ClumpSet`] |
 //!
 //! A step: half kick, drift, rebuild the neighbour list if a particle moved more than half the
-//! skin, pair forces in parallel into a per-pair buffer, a gather per particle in a fixed order
-//! (bitwise the same on any number of threads), walls, local damping, half kick.
+//! skin, pair forces summed onto the particles block by block in a fixed order (bitwise the
+//! same on any number of threads), walls, local damping, half kick. [`World::run`] keeps the
+//! pool's other threads in a spinning team between the parallel stages of its steps.
 //!
 //! ```
 //! use dem::prelude::*;
@@ -54,6 +55,7 @@ mod ledger;
 mod machines;
 mod mesh_kernel;
 mod recorder;
+mod team;
 mod world;
 mod world_machines;
 

@@ -10,7 +10,9 @@ use crate::{ClumpSet, EnergyLedger, SimulationError, WorldConfig};
 use dem_broadphase::{ContactStore, NeighborList};
 use dem_contact::ContactLaw;
 use dem_core::{check_vector, Dim, Material, MaterialId, MaterialTable, ParticleSet, VecOps};
-use dem_integrator::{deterministic_sum, LocalDamping, TimeStep, VelocityVerlet};
+use dem_integrator::{
+    deterministic_sum, KickDrift, KickDriftArrays, LocalDamping, TimeStep, VelocityVerlet,
+};
 use dem_walls::Wall;
 
 mod checkpoint;
@@ -593,6 +595,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 n_materials: n_mat,
                 p: &self.particles,
                 dt,
+                overlap_limit: self.config.max_overlap_fraction,
             };
             debug_assert_eq!(self.pair_out.len(), self.contacts.len());
             let (pairs, hist) = self.contacts.pairs_and_history_mut();
@@ -636,6 +639,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 n_materials: n_mat,
                 p: &self.particles,
                 dt,
+                overlap_limit: self.config.max_overlap_fraction,
             };
             let (pairs, hist) = self.contacts.pairs_and_history_mut();
             let (law, wall_params, walls) = (&self.law, &self.wall_params, &self.walls);
@@ -874,27 +878,34 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         self.prepare()?;
         let dt = self.dt.unwrap_or(self.config.safety_factor * self.limit);
         let h = 0.5 * dt;
+        let rotate = self.config.sphere_orientation;
         // `Some(moved)`: the neighbour-list displacement test done in the drift pass
         let (bad, moved) = if self.config.track_energy && self.config.local_damping.is_some() {
             if pre != 0.0 {
                 VelocityVerlet::kick(&mut self.particles, pre);
             }
             self.half_kick(h);
-            (VelocityVerlet::drift(&mut self.particles, dt), None)
+            (
+                VelocityVerlet::drift_with(&mut self.particles, dt, rotate),
+                None,
+            )
         } else if self.clumps.is_empty() {
             let half = 0.5 * self.neighbors.skin();
-            let (bad, moved) = VelocityVerlet::kick_drift_moved(
-                &mut self.particles,
+            let step = KickDrift {
                 pre,
                 h,
                 dt,
-                self.neighbors.reference_positions(),
-                half * half,
-            );
+                limit_sq: half * half,
+                rotate,
+            };
+            let reference = self.neighbors.reference_positions();
+            let (bad, moved) = kick_drift_parts(&mut self.particles, step, reference);
             (bad, Some(moved))
         } else {
             // clump members move again in `clump_kick_drift`: test after it
-            (VelocityVerlet::kick_drift(&mut self.particles, h, dt), None)
+            let p = &mut self.particles;
+            let (bad, _) = VelocityVerlet::kick_drift_moved(p, 0.0, h, dt, None, 0.0, rotate);
+            (bad, None)
         };
         if let Some(i) = bad {
             return Err(SimulationError::NonFinite {
@@ -956,17 +967,37 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
 
     /// Runs `n` steps, stopping at the first error.
     ///
-    /// The loop runs inside the pool (on one of its workers), so each parallel stage forks
-    /// onto the worker's own queue and the others steal from it, instead of the caller's
-    /// thread handing every stage to the pool and sleeping until it is done (on one thread
-    /// the stages then run inline).
+    /// The loop runs inside the pool (on one of its workers). On more than one thread the
+    /// pool's other workers join a [`crate::team`] for the length of the call: they spin
+    /// between the parallel stages of a step instead of sleeping, so a stage starts in well
+    /// under a microsecond rather than after a wake-up, and meanwhile run any other pending
+    /// work of the pool. Results are the same bits on any number of threads.
     pub fn run(&mut self, n: u64) -> Result<(), SimulationError> {
-        rayon::scope(|_| {
+        let threads = rayon::current_num_threads();
+        let steps = |w: &mut Self| {
             for k in 0..n {
                 // every step but the last leaves its closing half kick to the next one
-                self.step_impl(k + 1 < n)?;
+                w.step_impl(k + 1 < n)?;
             }
             Ok(())
+        };
+        if threads < 2 || n < 2 {
+            return rayon::scope(|_| steps(self));
+        }
+        let team = crate::team::Team::new();
+        rayon::scope(|s| {
+            for _ in 1..threads {
+                s.spawn(|_| team.help());
+            }
+            // stop the helpers even if a step panics
+            struct Stop<'a>(&'a crate::team::Team);
+            impl Drop for Stop<'_> {
+                fn drop(&mut self) {
+                    self.0.stop();
+                }
+            }
+            let _stop = Stop(&team);
+            crate::team::with_team(&team, || steps(self))
         })
     }
 
@@ -996,4 +1027,73 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         eat(self.time);
         h
     }
+}
+
+/// Particles per part of the kick-drift stage, at least.
+const KICK_PART: usize = 1024;
+
+/// The kick-drift pass of [`World::step_impl`] in one stage of [`crate::team::for_parts`]:
+/// contiguous parts, one per thread (each particle is updated on its own, so the cut does not
+/// change the bits). Returns the first index with a non-finite position and whether the
+/// neighbour list is stale.
+fn kick_drift_parts<D: Dim>(
+    p: &mut ParticleSet<D>,
+    step: KickDrift,
+    reference: Option<&[D::Vector]>,
+) -> (Option<usize>, bool) {
+    use crate::team::{for_parts, Shared};
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let n = p.position.len();
+    let reference = reference.filter(|r| r.len() == n);
+    let parts = rayon::current_num_threads()
+        .min(n.div_ceil(KICK_PART))
+        .max(1);
+    let bad = AtomicUsize::new(usize::MAX);
+    let moved = AtomicBool::new(reference.is_none());
+    let ParticleSet {
+        position,
+        velocity,
+        omega,
+        orientation,
+        force,
+        torque,
+        inv_mass,
+        inv_inertia,
+        ..
+    } = p;
+    let (x, v, q, w) = (
+        Shared::new(position),
+        Shared::new(velocity),
+        Shared::new(orientation),
+        Shared::new(omega),
+    );
+    let (f, t, im, ii) = (&force[..n], &torque[..n], &inv_mass[..n], &inv_inertia[..n]);
+    for_parts(parts, &|k| {
+        let (lo, hi) = (k * n / parts, (k + 1) * n / parts);
+        // SAFETY: the parts are disjoint ranges of the particles
+        let arrays = unsafe {
+            KickDriftArrays::<D> {
+                position: x.range(lo, hi),
+                velocity: v.range(lo, hi),
+                force: &f[lo..hi],
+                inv_mass: &im[lo..hi],
+                orientation: q.range(lo, hi),
+                omega: w.range(lo, hi),
+                torque: &t[lo..hi],
+                inv_inertia: &ii[lo..hi],
+            }
+        };
+        let (b, far) = step.run(arrays, reference.map(|r| &r[lo..hi]));
+        if far {
+            moved.store(true, Ordering::Relaxed);
+        }
+        if let Some(b) = b {
+            bad.fetch_min(lo + b, Ordering::Relaxed);
+        }
+    });
+    let bad = match bad.into_inner() {
+        usize::MAX => None,
+        i => Some(i),
+    };
+    (bad, moved.into_inner())
 }

@@ -96,6 +96,22 @@ impl Dashpot {
         viscous + m * self.gamma_shear
     }
 
+    /// Normal and shear coefficients at once, N s/m: the same values as
+    /// [`Dashpot::normal_coefficient`] with `kn` and [`Dashpot::shear_coefficient`] with `ks`
+    /// (N/m), bit for bit. The square roots of the ratio terms sit behind one branch, which
+    /// the compiler keeps as a branch (two one-sided branches it turns into selects that
+    /// compute both roots for every contact, also where both ratios are 0).
+    #[inline]
+    pub fn coefficients(&self, m: f64, kn: f64, ks: f64) -> (f64, f64) {
+        let (mut cn, mut ct) = (m * self.gamma_normal, m * self.gamma_shear);
+        if self.ratio_normal != 0.0 || self.ratio_shear != 0.0 {
+            // a zero ratio adds +0.0 (m, k, gamma >= 0): the sums keep their bits
+            cn += 2.0 * self.ratio_normal * (m * kn).sqrt();
+            ct += 2.0 * self.ratio_shear * (m * ks).sqrt();
+        }
+        (cn, ct)
+    }
+
     /// Checks every field is finite and >= 0.
     pub fn validate(&self) -> Result<(), ContactError> {
         check_non_negative("damping ratio_normal", self.ratio_normal)?;
@@ -165,6 +181,42 @@ impl DashpotSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `coefficients` gives the bits of the two one-sided functions, for every kind of spec.
+    #[test]
+    fn coefficients_match_the_one_sided_functions() {
+        let dashpots = [
+            Dashpot::NONE,
+            DashpotSpec::Restitution(0.4).resolve(None, 1.0).unwrap(),
+            Dashpot {
+                ratio_shear: 0.0,
+                ..DashpotSpec::Restitution(0.7).resolve(None, 1.0).unwrap()
+            },
+            DashpotSpec::MassProportional {
+                gamma_n: 6657.938,
+                gamma_t: 3328.969,
+            }
+            .resolve(None, 1.0)
+            .unwrap(),
+            Dashpot {
+                ratio_normal: 0.0,
+                ratio_shear: 0.3,
+                gamma_normal: 12.5,
+                gamma_shear: 0.0,
+            },
+        ];
+        for d in dashpots {
+            for (m, kn, ks) in [
+                (4.2e-5, 1e4, 2857.142857),
+                (0.3, 2e6, 1.5e6),
+                (1.0, 1.0, 0.0),
+            ] {
+                let (cn, ct) = d.coefficients(m, kn, ks);
+                assert_eq!(cn.to_bits(), d.normal_coefficient(m, kn).to_bits(), "{d:?}");
+                assert_eq!(ct.to_bits(), d.shear_coefficient(m, ks).to_bits(), "{d:?}");
+            }
+        }
+    }
 
     #[test]
     fn resolves_and_rejects() {

@@ -186,7 +186,8 @@ impl<D: Dim> ContactLaw<D> for LinearSpringDashpot {
         let vt = input.relative_velocity - n * vn;
 
         let f_el = p.kn * input.overlap;
-        let f_raw = f_el + p.damping.normal_coefficient(m, p.kn) * vn;
+        let (c_n, c_t) = p.damping.coefficients(m, p.kn, p.ks);
+        let f_raw = f_el + c_n * vn;
         let f_n = if p.allow_tension {
             f_raw
         } else {
@@ -197,7 +198,6 @@ impl<D: Dim> ContactLaw<D> for LinearSpringDashpot {
 
         let before = rotate_into_plane(history.shear_force, n);
         let trial = before - vt * (p.ks * dt);
-        let c_t = p.damping.shear_coefficient(m, p.ks);
         let t = tangential(
             p.cap, before, trial, vt, c_t, p.ks, p.friction, f_n, f_el, dt,
         );

@@ -55,7 +55,7 @@ pub use damping::LocalDamping;
 pub use error::IntegratorError;
 pub use rigid::RigidBody;
 pub use timestep::TimeStep;
-pub use verlet::{deterministic_sum, VelocityVerlet, CHUNK};
+pub use verlet::{deterministic_sum, KickDrift, KickDriftArrays, VelocityVerlet, CHUNK};
 
 /// The items most programs need.
 pub mod prelude {

@@ -114,7 +114,7 @@ impl VelocityVerlet {
     /// arrays (the same arithmetic as [`VelocityVerlet::kick`] then [`VelocityVerlet::drift`],
     /// so the same bits). Returns the smallest index whose new position is not finite.
     pub fn kick_drift<D: Dim>(p: &mut ParticleSet<D>, h: f64, dt: f64) -> Option<usize> {
-        Self::kick_drift_moved(p, 0.0, h, dt, None, 0.0).0
+        Self::kick_drift_moved(p, 0.0, h, dt, None, 0.0, true).0
     }
 
     /// [`VelocityVerlet::kick_drift`], and in the same pass whether some particle ended
@@ -125,7 +125,8 @@ impl VelocityVerlet {
     ///
     /// `pre` (s), when not 0, is a half kick left over from the previous step, applied first
     /// (the same arithmetic as a separate [`VelocityVerlet::kick`] by `pre`, so the same bits,
-    /// without its pass over the arrays).
+    /// without its pass over the arrays). With `rotate = false` the orientations are left as
+    /// they are (a scene of spheres whose orientation nothing reads need not integrate it).
     pub fn kick_drift_moved<D: Dim>(
         p: &mut ParticleSet<D>,
         pre: f64,
@@ -133,7 +134,19 @@ impl VelocityVerlet {
         dt: f64,
         reference: Option<&[D::Vector]>,
         limit_sq: f64,
+        rotate: bool,
     ) -> (Option<usize>, bool) {
+        let n = p.position.len();
+        let reference = reference.filter(|r| r.len() == n);
+        let bad = AtomicUsize::new(usize::MAX);
+        let moved = AtomicBool::new(reference.is_none());
+        let step = KickDrift {
+            pre,
+            h,
+            dt,
+            limit_sq,
+            rotate,
+        };
         let ParticleSet {
             position,
             velocity,
@@ -145,10 +158,6 @@ impl VelocityVerlet {
             inv_inertia,
             ..
         } = p;
-        let n = position.len();
-        let reference = reference.filter(|r| r.len() == n);
-        let bad = AtomicUsize::new(usize::MAX);
-        let moved = AtomicBool::new(reference.is_none());
         position
             .par_chunks_mut(CHUNK)
             .zip(velocity.par_chunks_mut(CHUNK))
@@ -160,37 +169,23 @@ impl VelocityVerlet {
             .zip(inv_inertia.par_chunks(CHUNK))
             .enumerate()
             .for_each(|(c, (((((((x, v), f), im), q), w), t), ii))| {
-                let mut ok = true;
-                if pre != 0.0 {
-                    for ((v, f), im) in v.iter_mut().zip(f).zip(im) {
-                        *v += *f * (*im * pre);
-                    }
-                    for ((w, t), ii) in w.iter_mut().zip(t).zip(ii) {
-                        *w += *t * (*ii * pre);
-                    }
+                let r = reference.map(|r| &r[c * CHUNK..c * CHUNK + x.len()]);
+                let arrays = KickDriftArrays::<D> {
+                    position: x,
+                    velocity: v,
+                    force: f,
+                    inv_mass: im,
+                    orientation: q,
+                    omega: w,
+                    torque: t,
+                    inv_inertia: ii,
+                };
+                let (b, far) = step.run(arrays, r);
+                if far {
+                    moved.store(true, Ordering::Relaxed);
                 }
-                for (((x, v), f), im) in x.iter_mut().zip(v.iter_mut()).zip(f).zip(im) {
-                    *v += *f * (*im * h);
-                    *x += *v * dt;
-                    ok &= x.is_finite_vec();
-                }
-                for (((q, w), t), ii) in q.iter_mut().zip(w.iter_mut()).zip(t).zip(ii) {
-                    *w += *t * (*ii * h);
-                    *q = D::integrate_rotation(*q, *w, dt);
-                }
-                if let Some(r) = reference {
-                    let r = &r[c * CHUNK..c * CHUNK + x.len()];
-                    let far = x.iter().zip(r).any(|(&x, &x0)| {
-                        let d2 = (x - x0).length_squared();
-                        d2 > limit_sq || d2.is_nan()
-                    });
-                    if far {
-                        moved.store(true, Ordering::Relaxed);
-                    }
-                }
-                if !ok {
-                    let first = x.iter().position(|x| !x.is_finite_vec()).unwrap_or(0);
-                    bad.fetch_min(c * CHUNK + first, Ordering::Relaxed);
+                if let Some(b) = b {
+                    bad.fetch_min(c * CHUNK + b, Ordering::Relaxed);
                 }
             });
         let bad = match bad.into_inner() {
@@ -204,6 +199,11 @@ impl VelocityVerlet {
     /// index whose new position is not finite (checked in the same pass, so the check costs no
     /// extra memory traffic), or `None`.
     pub fn drift<D: Dim>(p: &mut ParticleSet<D>, dt: f64) -> Option<usize> {
+        Self::drift_with(p, dt, true)
+    }
+
+    /// [`VelocityVerlet::drift`]; with `rotate = false` the orientations are left as they are.
+    pub fn drift_with<D: Dim>(p: &mut ParticleSet<D>, dt: f64, rotate: bool) -> Option<usize> {
         let ParticleSet {
             position,
             velocity,
@@ -227,18 +227,121 @@ impl VelocityVerlet {
                     bad.fetch_min(c * CHUNK + first, Ordering::Relaxed);
                 }
             });
-        orientation
-            .par_chunks_mut(CHUNK)
-            .zip(omega.par_chunks(CHUNK))
-            .for_each(|(q, w)| {
-                for k in 0..q.len() {
-                    q[k] = D::integrate_rotation(q[k], w[k], dt);
-                }
-            });
+        if rotate {
+            orientation
+                .par_chunks_mut(CHUNK)
+                .zip(omega.par_chunks(CHUNK))
+                .for_each(|(q, w)| {
+                    for k in 0..q.len() {
+                        q[k] = D::integrate_rotation(q[k], w[k], dt);
+                    }
+                });
+        }
         match bad.into_inner() {
             usize::MAX => None,
             i => Some(i),
         }
+    }
+}
+
+/// The arrays one piece of a kick-drift pass updates: the same range of particles in each.
+pub struct KickDriftArrays<'a, D: Dim> {
+    /// Positions, m.
+    pub position: &'a mut [D::Vector],
+    /// Velocities, m/s.
+    pub velocity: &'a mut [D::Vector],
+    /// Forces, N.
+    pub force: &'a [D::Vector],
+    /// Inverse masses, 1/kg.
+    pub inv_mass: &'a [f64],
+    /// Orientations.
+    pub orientation: &'a mut [D::Rotation],
+    /// Spins, rad/s.
+    pub omega: &'a mut [D::AngVector],
+    /// Torques, N m.
+    pub torque: &'a [D::AngVector],
+    /// Inverse moments of inertia, 1/(kg m^2).
+    pub inv_inertia: &'a [f64],
+}
+
+/// One kick-drift pass: `pre` (s) a half kick left over from the last step (0: none), `h` (s)
+/// this step's half kick, `dt` (s) the drift, `limit_sq` (m^2) the squared displacement that
+/// makes the neighbour list stale, `rotate` whether orientations are integrated. See
+/// [`VelocityVerlet::kick_drift_moved`]; [`KickDrift::run`] does one piece of the pass, so a
+/// caller can spread the pieces over its own threads (every particle is updated on its own:
+/// the bits do not depend on the cut).
+#[derive(Copy, Clone, Debug)]
+pub struct KickDrift {
+    /// Leftover half kick, s (0: none).
+    pub pre: f64,
+    /// Half kick, s.
+    pub h: f64,
+    /// Drift, s.
+    pub dt: f64,
+    /// Squared displacement limit, m^2.
+    pub limit_sq: f64,
+    /// Integrate the orientations.
+    pub rotate: bool,
+}
+
+impl KickDrift {
+    /// Updates the piece `a`; `reference`, when given, holds the positions of the same
+    /// particles at the last neighbour build. Returns the first index (within the piece) whose
+    /// new position is not finite, and whether some particle moved further than
+    /// `sqrt(limit_sq)` from its reference (or is at a non-finite position).
+    #[inline]
+    pub fn run<D: Dim>(
+        &self,
+        a: KickDriftArrays<'_, D>,
+        reference: Option<&[D::Vector]>,
+    ) -> (Option<usize>, bool) {
+        let KickDriftArrays {
+            position: x,
+            velocity: v,
+            force: f,
+            inv_mass: im,
+            orientation: q,
+            omega: w,
+            torque: t,
+            inv_inertia: ii,
+        } = a;
+        let (pre, h, dt) = (self.pre, self.h, self.dt);
+        let mut ok = true;
+        if pre != 0.0 {
+            for ((v, f), im) in v.iter_mut().zip(f).zip(im) {
+                *v += *f * (*im * pre);
+            }
+            for ((w, t), ii) in w.iter_mut().zip(t).zip(ii) {
+                *w += *t * (*ii * pre);
+            }
+        }
+        for (((x, v), f), im) in x.iter_mut().zip(v.iter_mut()).zip(f).zip(im) {
+            *v += *f * (*im * h);
+            *x += *v * dt;
+            ok &= x.is_finite_vec();
+        }
+        if self.rotate {
+            for (((q, w), t), ii) in q.iter_mut().zip(w.iter_mut()).zip(t).zip(ii) {
+                *w += *t * (*ii * h);
+                *q = D::integrate_rotation(*q, *w, dt);
+            }
+        } else {
+            for ((w, t), ii) in w.iter_mut().zip(t).zip(ii) {
+                *w += *t * (*ii * h);
+            }
+        }
+        let far = reference.is_some_and(|r| {
+            x.iter().zip(r).any(|(&x, &x0)| {
+                let d2 = (x - x0).length_squared();
+                d2 > self.limit_sq || d2.is_nan()
+            })
+        });
+        let bad = if ok {
+            None
+        } else {
+            Some(x.iter().position(|x| !x.is_finite_vec()).unwrap_or(0))
+        };
+        (bad, far)
     }
 }
 

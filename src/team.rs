@@ -1,0 +1,316 @@
+//! A team of spinning workers for the step loop of [`crate::World::run`].
+//!
+//! A step of a small scene (5000 spheres) takes about half a millisecond and has three
+//! parallel stages. Handing each stage to the rayon pool costs a wake-up of the sleeping
+//! workers (tens of microseconds on a virtual machine), which ate most of the second thread's
+//! gain. For the length of a `run`, the pool's other workers instead join a *team*: they spin
+//! (with a pause instruction, and running any pending rayon job of the pool meanwhile, so the
+//! serial stages' own rayon work is still shared) until the leader, the thread that steps the
+//! world, publishes a stage, and then claim its parts.
+//!
+//! A stage is cut into a fixed number of parts that do not depend on which thread runs them,
+//! so the results stay the same bits on any number of threads. The leader claims parts too and
+//! never waits for a helper to arrive: a helper that is late (or never comes, because the pool
+//! is busy elsewhere) only leaves more parts to the leader. So a team cannot deadlock, and with
+//! no helper it is the serial loop.
+//!
+//! Protocol (all on the `state` word: epoch, a ready bit, the next unclaimed part): the leader
+//! marks a new epoch *not ready*, waits until no helper is still reading the previous job,
+//! writes the job, marks it ready, claims parts, and waits until every part is done. A helper
+//! that sees a ready epoch it has not served registers as a reader, checks the epoch is still
+//! ready, reads the job, claims parts by compare-and-swap on the same word (so a claim of a
+//! stale epoch fails) and deregisters.
+
+use std::cell::{Cell, UnsafeCell};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering::*};
+
+/// The job of one stage: part `k` of it is `f(k)`.
+type Job<'a> = dyn Fn(usize) + Sync + 'a;
+
+const READY: u64 = 1 << 32;
+const PART: u64 = READY - 1;
+const EPOCH_SHIFT: u32 = 33;
+/// Pause-instruction spins of a waiting thread before it starts yielding its core (a few
+/// microseconds).
+const SPINS: u32 = 200;
+
+#[derive(Clone, Copy)]
+struct JobRef {
+    /// Valid while the leader's [`Team::parallel`] call that wrote it runs.
+    f: *const Job<'static>,
+    parts: usize,
+}
+
+/// See the module documentation.
+pub(crate) struct Team {
+    state: AtomicU64,
+    job: UnsafeCell<JobRef>,
+    readers: AtomicUsize,
+    done: AtomicUsize,
+    panicked: AtomicBool,
+    stop: AtomicBool,
+    /// The leader's epoch counter (only the leader touches it).
+    epoch: Cell<u64>,
+}
+
+// SAFETY: `job` is written only by the leader while no helper reads it (the protocol above),
+// and `epoch` only by the leader thread: `Team` is shared with helpers only through `help`,
+// which touches neither mutably.
+unsafe impl Sync for Team {}
+
+fn noop(_: usize) {}
+
+impl Team {
+    pub(crate) fn new() -> Self {
+        let f: &Job<'static> = &noop;
+        Self {
+            state: AtomicU64::new(0),
+            job: UnsafeCell::new(JobRef { f, parts: 0 }),
+            readers: AtomicUsize::new(0),
+            done: AtomicUsize::new(0),
+            panicked: AtomicBool::new(false),
+            stop: AtomicBool::new(false),
+            epoch: Cell::new(0),
+        }
+    }
+
+    /// Claims the next part of epoch `e` (of `parts`), if any is left.
+    #[inline]
+    fn claim(&self, e: u64, parts: usize) -> Option<usize> {
+        let mut s = self.state.load(Acquire);
+        loop {
+            if s >> EPOCH_SHIFT != e || s & READY == 0 {
+                return None;
+            }
+            let k = (s & PART) as usize;
+            if k >= parts {
+                return None;
+            }
+            match self.state.compare_exchange_weak(s, s + 1, AcqRel, Acquire) {
+                Ok(_) => return Some(k),
+                Err(now) => s = now,
+            }
+        }
+    }
+
+    /// Runs the parts of epoch `e` this thread can claim; a panic is recorded, not unwound
+    /// (the leader re-raises it once every part is done).
+    fn work(&self, e: u64, job: JobRef) {
+        while let Some(k) = self.claim(e, job.parts) {
+            // SAFETY: a claim of epoch `e` succeeded, so the leader is inside the
+            // `parallel` call of epoch `e` and waits for this part: the job is alive.
+            let f = unsafe { &*job.f };
+            if std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(k))).is_err() {
+                self.panicked.store(true, Relaxed);
+            }
+            self.done.fetch_add(1, Release);
+        }
+    }
+
+    /// Runs `f(k)` for every `k` in `0..parts` on the team, returning when all are done.
+    /// Leader only (the thread of [`with_team`]).
+    pub(crate) fn parallel(&self, parts: usize, f: &Job<'_>) {
+        if parts <= 1 {
+            if parts == 1 {
+                f(0);
+            }
+            return;
+        }
+        let e = (self.epoch.get() + 1) & ((1 << (64 - EPOCH_SHIFT)) - 1);
+        self.epoch.set(e);
+        // not ready: no new reader can pass, wait for those still holding the old job
+        self.state.store(e << EPOCH_SHIFT, SeqCst);
+        while self.readers.load(SeqCst) != 0 {
+            std::hint::spin_loop();
+        }
+        // SAFETY: the lifetime is erased for storage only; the job is called only through a
+        // claim of this epoch, and this call returns only after every part of it is done.
+        let f_static: *const Job<'static> = unsafe { std::mem::transmute(f as *const Job<'_>) };
+        let job = JobRef { f: f_static, parts };
+        // SAFETY: no reader (checked above, and none can enter before `READY` is set)
+        unsafe { *self.job.get() = job };
+        self.done.store(0, Relaxed);
+        self.state.store(e << EPOCH_SHIFT | READY, SeqCst);
+        self.work(e, job);
+        let mut spins = 0u32;
+        while self.done.load(Acquire) != parts {
+            // a helper still runs a part: spin, then yield if it takes long (it may have been
+            // descheduled on a busy machine)
+            spins = spins.saturating_add(1);
+            if spins < SPINS {
+                std::hint::spin_loop();
+            } else {
+                std::thread::yield_now();
+            }
+        }
+        if self.panicked.swap(false, Relaxed) {
+            panic!("a part of a parallel stage of the step loop panicked");
+        }
+    }
+
+    /// The helper loop: serve the leader's stages until [`Team::stop`].
+    pub(crate) fn help(&self) {
+        let mut served = 0u64;
+        let mut idle = 0u32;
+        loop {
+            let s = self.state.load(Acquire);
+            let e = s >> EPOCH_SHIFT;
+            if s & READY != 0 && e != served {
+                self.readers.fetch_add(1, SeqCst);
+                let s2 = self.state.load(SeqCst);
+                if s2 >> EPOCH_SHIFT == e && s2 & READY != 0 {
+                    // SAFETY: registered as a reader while epoch `e` is ready: the leader
+                    // does not write the job until the reader count is back to zero.
+                    let job = unsafe { *self.job.get() };
+                    self.work(e, job);
+                }
+                self.readers.fetch_sub(1, SeqCst);
+                served = e;
+                idle = 0;
+                continue;
+            }
+            if self.stop.load(Acquire) {
+                return;
+            }
+            idle = idle.saturating_add(1);
+            if idle < SPINS {
+                std::hint::spin_loop();
+            } else if rayon::yield_now() == Some(rayon::Yield::Executed) {
+                // shared the pool's pending work (e.g. a neighbour rebuild's parallel loops)
+                idle = 0;
+            } else {
+                // nothing to do for a while: let other threads of the machine run (on an idle
+                // core this returns at once, so the helper stays within a microsecond or two)
+                std::thread::yield_now();
+            }
+        }
+    }
+
+    /// Tells the helpers to return.
+    pub(crate) fn stop(&self) {
+        self.stop.store(true, Release);
+    }
+}
+
+thread_local! {
+    /// The team this thread leads, if any (null otherwise, and while it runs a stage).
+    static CURRENT: Cell<*const Team> = const { Cell::new(std::ptr::null()) };
+}
+
+/// Runs `f` with this thread as the leader of `team`: [`for_parts`] called from this thread
+/// (and not from inside a stage) runs on the team.
+pub(crate) fn with_team<R>(team: &Team, f: impl FnOnce() -> R) -> R {
+    struct Restore(*const Team);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            CURRENT.with(|c| c.set(self.0));
+        }
+    }
+    let _restore = Restore(CURRENT.with(|c| c.replace(team)));
+    f()
+}
+
+/// Runs `f(k)` for every `k` in `0..parts`, in parallel: on the team this thread leads, or
+/// else on the rayon pool. The parts must not depend on each other.
+pub(crate) fn for_parts(parts: usize, f: &(dyn Fn(usize) + Sync)) {
+    let team = CURRENT.with(|c| c.get());
+    if team.is_null() {
+        use rayon::prelude::*;
+        if parts <= 1 {
+            (0..parts).for_each(f);
+        } else {
+            (0..parts).into_par_iter().for_each(f);
+        }
+        return;
+    }
+    // a stage run from inside a stage goes to rayon, not to the busy team
+    let _inside = with_null();
+    // SAFETY: CURRENT holds a team only inside `with_team`, which borrows it
+    unsafe { &*team }.parallel(parts, f);
+}
+
+/// Clears [`CURRENT`] until the guard drops.
+fn with_null() -> impl Drop {
+    struct Restore(*const Team);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            CURRENT.with(|c| c.set(self.0));
+        }
+    }
+    Restore(CURRENT.with(|c| c.replace(std::ptr::null())))
+}
+
+/// A mutable slice shared by the parts of a stage, each of which takes a disjoint range.
+pub(crate) struct Shared<T> {
+    ptr: *mut T,
+    len: usize,
+}
+
+// SAFETY: parts take disjoint ranges (the caller's contract of `range`)
+unsafe impl<T: Send> Sync for Shared<T> {}
+unsafe impl<T: Send> Send for Shared<T> {}
+
+impl<T> Shared<T> {
+    pub(crate) fn new(s: &mut [T]) -> Self {
+        Self {
+            ptr: s.as_mut_ptr(),
+            len: s.len(),
+        }
+    }
+
+    /// The elements `lo..hi` (clamped to an empty slice for an empty array).
+    ///
+    /// # Safety
+    /// No two live results may overlap, and the slice given to [`Shared::new`] must outlive
+    /// them and not be used otherwise meanwhile.
+    #[allow(clippy::mut_from_ref)]
+    pub(crate) unsafe fn range(&self, lo: usize, hi: usize) -> &mut [T] {
+        if self.len == 0 {
+            return &mut [];
+        }
+        assert!(
+            lo <= hi && hi <= self.len,
+            "range {lo}..{hi} of {}",
+            self.len
+        );
+        std::slice::from_raw_parts_mut(self.ptr.add(lo), hi - lo)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every part runs exactly once per stage, over many stages, with helpers or without.
+    #[test]
+    fn every_part_runs_once() {
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let team = Team::new();
+                rayon::scope(|s| {
+                    for _ in 1..threads {
+                        s.spawn(|_| team.help());
+                    }
+                    with_team(&team, || {
+                        for stage in 0..2000usize {
+                            let parts = 1 + stage % 5;
+                            let hits: Vec<AtomicUsize> =
+                                (0..parts).map(|_| AtomicUsize::new(0)).collect();
+                            for_parts(parts, &|k| {
+                                hits[k].fetch_add(k + stage, Relaxed);
+                            });
+                            for (k, h) in hits.iter().enumerate() {
+                                assert_eq!(h.load(Relaxed), k + stage, "stage {stage}");
+                            }
+                        }
+                    });
+                    team.stop();
+                });
+            });
+        }
+    }
+}
