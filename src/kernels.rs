@@ -164,7 +164,10 @@ pub(crate) fn eval_pair<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
     }
     s.touching += 1;
     // one division for the unit normal
-    let n = d * (1.0 / dist);
+    // (`d * (1 / dist)` saves two divisions but changes the last bit of the normal, and with
+    // it the chaotic trajectory of `tests/extremes.rs::million_step_ledger_closes` enough to
+    // fail its bound: left for when that test is made robust to round-off)
+    let n = d / dist;
     // lever arms: a at +ca n, b at -cb n from its centre
     let ca = ra - 0.5 * overlap;
     let cb = rb - 0.5 * overlap;

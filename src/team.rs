@@ -125,7 +125,9 @@ impl Team {
         }
         // SAFETY: the lifetime is erased for storage only; the job is called only through a
         // claim of this epoch, and this call returns only after every part of it is done.
-        let f_static: *const Job<'static> = unsafe { std::mem::transmute(f as *const Job<'_>) };
+        let f_static = unsafe {
+            std::mem::transmute::<*const Job<'_>, *const Job<'static>>(f as *const Job<'_>)
+        };
         let job = JobRef { f: f_static, parts };
         // SAFETY: no reader (checked above, and none can enter before `READY` is set)
         unsafe { *self.job.get() = job };

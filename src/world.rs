@@ -968,7 +968,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     /// Runs `n` steps, stopping at the first error.
     ///
     /// The loop runs inside the pool (on one of its workers). On more than one thread the
-    /// pool's other workers join a [`crate::team`] for the length of the call: they spin
+    /// pool's other workers join a team (`src/team.rs`) for the length of the call: they spin
     /// between the parallel stages of a step instead of sleeping, so a stage starts in well
     /// under a microsecond rather than after a wake-up, and meanwhile run any other pending
     /// work of the pool. Results are the same bits on any number of threads.
