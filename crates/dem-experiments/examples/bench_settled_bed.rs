@@ -2,11 +2,23 @@
 //! `shared/peer-bench/README.md` (a settled bed of 4 mm spheres in a box of flat walls, the
 //! LAMMPS `gran/hooke/history` law), timed as LIGGGHTS and LAMMPS time it: warm-up steps, then
 //! timed steps, `particle_steps_per_s = N x timed steps / timed wall seconds`.
+//!
+//! Also times a bed made by `bench_make_bed` (its box read from the file's `# box LX LY` line)
+//! and, with `--bucket-speed`, the bed under a moving mesh (issue 7, item 4): the dragline
+//! digging bucket (`dem_walls::bucket::dragline_bucket_3d_digging`, 560 triangles) scaled by
+//! `--bucket-scale`, driven at a constant velocity along +x through the bed's surface, its
+//! lowest point `--bucket-depth` below the highest sphere's top; it starts just outside the wall
+//! x = 0 with its front 1 mm from the wall, so it enters the bed during the warm-up.
 
 use clap::Parser;
 use dem::bench_scene::{bench_box, read_xyzr, settled_bed_world, BENCH_DT};
+use dem::dem_walls::bucket::{dragline_bucket_3d_digging, DraglineLip, BUCKET_3D_WIDTH};
+use dem::dem_walls::MeshWall;
+use dem_core::{DQuat, DVec3, MaterialId, D3};
+use dem_experiments::bench_beds::{box_header, peak_rss_bytes};
 use dem_experiments::prelude::*;
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// The settled-bed speed benchmark.
@@ -28,6 +40,15 @@ struct Cli {
     /// The walls `LX,LY` (m); by default from the particle count, as the peer-bench table gives.
     #[arg(long = "box")]
     box_: Option<String>,
+    /// Drive the bucket mesh through the bed at this speed along +x, m/s; without it, no mesh.
+    #[arg(long, value_parser = parse_positive)]
+    bucket_speed: Option<f64>,
+    /// Size of the bucket mesh relative to the 1:18 model bucket (300 mm wide).
+    #[arg(long, default_value_t = 0.5, value_parser = parse_positive)]
+    bucket_scale: f64,
+    /// Depth of the bucket's lowest point (the teeth's tips) below the highest sphere's top, m.
+    #[arg(long, default_value_t = 0.01, value_parser = parse_positive)]
+    bucket_depth: f64,
 }
 
 fn resolve_bed(p: &PathBuf) -> PathBuf {
@@ -61,15 +82,23 @@ fn main() {
                 let v = vector("--box", s, 2)?;
                 (positive("--box", v[0])?, positive("--box", v[1])?)
             }
-            None => bench_box(bed.len()).ok_or_else(|| {
-                ExperimentError::impossible(format!(
-                    "no box known for a bed of {} particles: give --box LX,LY",
-                    bed.len()
-                ))
-            })?,
+            None => match box_header(&path)? {
+                Some(b) => b,
+                None => bench_box(bed.len()).ok_or_else(|| {
+                    ExperimentError::impossible(format!(
+                        "no box known for a bed of {} particles: give --box LX,LY",
+                        bed.len()
+                    ))
+                })?,
+            },
         };
         positive_count("--steps", cli.steps)?;
         let mut world = settled_bed_world(&bed, lx, ly).run_failed("building the scene")?;
+        let mut triangles = 0;
+        if let Some(v) = cli.bucket_speed {
+            triangles = add_bucket(&mut world, &bed, ly, v, cli.bucket_scale, cli.bucket_depth)?;
+        }
+        drop(bed);
         let n = world.particles.len();
         let progress = exp.progress(cli.warmup + cli.steps, "stepping");
         // in blocks of 100 steps, so the progress bar moves; `World::run` steps inside the pool
@@ -81,15 +110,21 @@ fn main() {
             progress.set_position(done);
         }
         let rebuilds_before = world.neighbor_rebuilds();
-        let t0 = Instant::now();
+        // mesh contacts after each block of 100 timed steps (read between blocks, not timed)
+        let mut mesh_contacts = Vec::new();
+        let mut timed = 0.0;
         let mut done = 0;
         while done < cli.steps {
             let n = (cli.steps - done).min(100);
+            let t0 = Instant::now();
             world.run(n).run_failed("timed run")?;
+            timed += t0.elapsed().as_secs_f64();
             done += n;
             progress.set_position(cli.warmup + done);
+            if let Some(m) = world.mesh_walls().first() {
+                mesh_contacts.push(m.contacts as f64);
+            }
         }
-        let timed = t0.elapsed().as_secs_f64();
         progress.finish();
         let ke = world.particles.kinetic_energy_translational()
             + world.particles.kinetic_energy_rotational();
@@ -109,6 +144,18 @@ fn main() {
             )
             .metric("wall_contacts", world.touching_wall_contacts() as f64)
             .metric("neighbor_pairs", world.neighbor_pairs() as f64);
+        if let Some(b) = peak_rss_bytes() {
+            report
+                .metric("peak_rss_bytes", b as f64)
+                .metric("bytes_per_particle", b as f64 / n as f64);
+        }
+        if !mesh_contacts.is_empty() {
+            let mean = mesh_contacts.iter().sum::<f64>() / mesh_contacts.len() as f64;
+            report
+                .metric("mesh_triangles", triangles as f64)
+                .metric("mesh_contacts_mean", mean)
+                .metric_array("mesh_contacts_per_100_steps", &mesh_contacts);
+        }
         // contacts per particle of the same bed and law in the peers (peer-bench README table)
         let peer = match n {
             5000 => Some((4.21, 4.22)),
@@ -135,6 +182,52 @@ fn main() {
             .parameter("steps", cli.steps)
             .parameter("dt_s", BENCH_DT)
             .parameter("timed_wall_seconds", timed);
+        if let Some(v) = cli.bucket_speed {
+            report
+                .parameter("bucket_speed_m_per_s", v)
+                .parameter("bucket_scale", cli.bucket_scale)
+                .parameter("bucket_depth_m", cli.bucket_depth);
+        }
         Ok(report)
     })
+}
+
+/// Adds the moving bucket mesh (see the module docs); returns its triangle count.
+fn add_bucket(
+    world: &mut dem::World<D3, dem::dem_contact::LinearSpringDashpot>,
+    bed: &[(DVec3, f64)],
+    ly: f64,
+    speed: f64,
+    scale: f64,
+    depth: f64,
+) -> Result<usize, ExperimentError> {
+    let width = BUCKET_3D_WIDTH * scale;
+    if width >= ly {
+        return Err(ExperimentError::impossible(format!(
+            "the bucket ({width} m wide at --bucket-scale {scale}) does not fit the box's \
+             width {ly} m"
+        )));
+    }
+    let lip = DraglineLip::default();
+    let geometry = dragline_bucket_3d_digging(lip)
+        .and_then(|g| g.map_vertices(|v| v * scale))
+        .map_err(|e| ExperimentError::impossible(format!("bucket mesh: {e}")))?;
+    let triangles = geometry.elements().len();
+    let top = bed
+        .iter()
+        .map(|(x, r)| x.z + r)
+        .fold(f64::NEG_INFINITY, f64::max);
+    // the bucket frame: x forward, z up, the floor's front edge at the origin; its front (the
+    // teeth's tips) 1 mm behind the wall x = 0, its lowest point `depth` below the bed's top
+    let position = DVec3::new(
+        -lip.reach() * scale - 0.001,
+        0.5 * ly,
+        top - depth + lip.drop() * scale,
+    );
+    let mesh = MeshWall::<D3>::new(Arc::new(geometry), MaterialId(0))
+        .and_then(|m| m.with_pose(position, DQuat::IDENTITY))
+        .and_then(|m| m.with_motion(DVec3::X * speed, DVec3::ZERO))
+        .map_err(|e| ExperimentError::impossible(format!("bucket wall: {e}")))?;
+    world.add_mesh_wall(mesh).run_failed("bucket wall")?;
+    Ok(triangles)
 }

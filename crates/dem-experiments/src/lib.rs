@@ -87,10 +87,14 @@
 //! - [`calibrate`]: the `calibrate` program (the inverse calibration of Table 1, the sweep of Figures 4
 //!   and 7), [`calibration_journal`]: its checkpoints, one evaluation at a time; [`error_vs_runtime`]:
 //!   relative error against wall time over the fidelities;
+//! - [`bench_beds`]: the scenes of the speed benchmarks beyond the peer beds (a bed of any size, gravel
+//!   clumps); [`bench_plot`]: the throughput table of `benches/peer_comparison.sh` and its plot;
 //! - [`fidelity`]: [`Fidelity`]; [`clock`]: the program's wall clock; [`error`]: [`ExperimentError`].
 #![warn(missing_docs)]
 
 pub mod angle_of_repose;
+pub mod bench_beds;
+pub mod bench_plot;
 pub mod bucket_2d;
 pub mod bulk_density;
 pub mod calibrate;
