@@ -11,8 +11,8 @@
 //! the same sizes. Clumps are drawn until their member spheres reach `--spheres` (the count of
 //! clumps is `--spheres` over the mean members per clump, 3.1 for gravel), placed loose in a
 //! column over a box as deep as the peer beds would be for that many spheres, and settled (with
-//! `--damping` local damping, removed before timing) until no clump moves faster than
-//! `--settle-speed`.
+//! `--damping` local damping and the time step `--settle-dt`, both back to the benchmark's
+//! before timing) until no clump moves faster than `--settle-speed`.
 //!
 //! `particle_steps_per_s` counts member spheres (particles x timed steps / s), as
 //! `bench_settled_bed` counts spheres; `clump_steps_per_s` counts clumps (a free sphere is a
@@ -47,6 +47,9 @@ struct Cli {
     /// floor area (the grains are larger than the peer's 4 mm on average).
     #[arg(long = "box")]
     box_: Option<String>,
+    /// Time step of the settle, s (the timing uses the benchmark's 1e-5 s).
+    #[arg(long, default_value_t = 2.0e-5, value_parser = parse_positive)]
+    settle_dt: f64,
     /// Local damping during the settle, in [0, 1) (none while timing).
     #[arg(long, default_value_t = 0.3)]
     damping: f64,
@@ -98,16 +101,18 @@ fn main() {
                 (a * 2f64.sqrt(), b * 2f64.sqrt())
             }
         };
-        // a loose column: the clumps' sieve-size cubes fill a fifth of it
+        // a loose column: the clumps' sieve-size cubes fill an eighth of it (random placement
+        // runs out of room near a tenth of solids for these shapes)
         let size = &shapes.entries[0].size;
         let mean_cube = (0..100)
             .map(|k| size.quantile((k as f64 + 0.5) / 100.0).powi(3))
             .sum::<f64>()
             / 100.0;
         let height =
-            (clumps_wanted as f64 * mean_cube / (lx * ly) / 0.2).max(4.0 * size.max_size());
+            (clumps_wanted as f64 * mean_cube / (lx * ly) / 0.125).max(4.0 * size.max_size());
         let mut set = SampleSettings::new(BENCH_DENSITY);
         set.seed = exp.common().seed;
+        set.max_attempts = 20_000;
         let t_fill = Instant::now();
         let region = Container::Box {
             min: DVec3::new(0.0, 0.0, 0.0),
@@ -126,6 +131,9 @@ fn main() {
 
         // settle
         world.set_local_damping(Some(damping));
+        world
+            .set_dt(cli.settle_dt)
+            .map_err(|e| ExperimentError::bad_flag("--settle-dt", cli.settle_dt, e.to_string()))?;
         let min_time = (2.0 * height / ((1.0 - cli.damping) * 9.81)).sqrt();
         let progress = exp.progress(cli.warmup + cli.steps, "settling");
         let t_settle = Instant::now();
@@ -150,7 +158,11 @@ fn main() {
         }
         let settle_steps = world.steps();
         let settle_s = t_settle.elapsed().as_secs_f64();
+        let settle_time = world.time();
         world.set_local_damping(None);
+        world
+            .set_dt(BENCH_DT)
+            .run_failed("the benchmark time step")?;
 
         // time, as bench_settled_bed
         let mut done = 0;
@@ -184,7 +196,7 @@ fn main() {
         let mut report = exp.report(3);
         report
             .particles(n)
-            .stepping(settle_steps + cli.warmup + cli.steps, BENCH_DT);
+            .stepping(cli.warmup + cli.steps, BENCH_DT);
         report
             .metric("particle_steps_per_s", n as f64 * cli.steps as f64 / timed)
             .metric(
@@ -205,6 +217,7 @@ fn main() {
             .metric("neighbor_pairs", world.neighbor_pairs() as f64)
             .metric("settled", if settled { 1.0 } else { 0.0 })
             .metric("settle_steps", settle_steps as f64)
+            .metric("settle_time_s", settle_time)
             .metric("settle_max_speed_m_per_s", vmax)
             .metric("settle_wall_s", settle_s)
             .metric("fill_wall_s", fill_s)
@@ -220,6 +233,7 @@ fn main() {
             .parameter("scale", cli.scale)
             .parameter("box_m", serde_json::json!([lx, ly]))
             .parameter("fill_height_m", height)
+            .parameter("settle_dt_s", cli.settle_dt)
             .parameter("local_damping_settle", cli.damping)
             .parameter("settle_speed_m_per_s", cli.settle_speed)
             .parameter("max_settle_time_s", cli.max_settle_time)

@@ -6,14 +6,17 @@
 //! Also times a bed made by `bench_make_bed` (its box read from the file's `# box LX LY` line)
 //! and, with `--bucket-speed`, the bed under a moving mesh (issue 7, item 4): the dragline
 //! digging bucket (`dem_walls::bucket::dragline_bucket_3d_digging`, 560 triangles) scaled by
-//! `--bucket-scale`, driven at a constant velocity along +x through the bed's surface, its
-//! lowest point `--bucket-depth` below the highest sphere's top; it starts just outside the wall
-//! x = 0 with its front 1 mm from the wall, so it enters the bed during the warm-up.
+//! `--bucket-scale`, driven at a constant velocity along +x through the bed's surface: it starts
+//! buried, the teeth's tips at the middle of the box and `--bucket-depth` below the highest
+//! sphere's top, the spheres that would touch its triangles (within 0.1 mm) removed from the bed
+//! (`spheres_removed_for_the_mesh`; N in the report counts the rest), those inside kept.
 
 use clap::Parser;
 use dem::bench_scene::{bench_box, read_xyzr, settled_bed_world, BENCH_DT};
-use dem::dem_walls::bucket::{dragline_bucket_3d_digging, DraglineLip, BUCKET_3D_WIDTH};
-use dem::dem_walls::MeshWall;
+use dem::dem_walls::bucket::{
+    dragline_bucket_3d_digging, DraglineLip, BUCKET_3D_LENGTH, BUCKET_3D_WIDTH,
+};
+use dem::dem_walls::{MeshScratch, MeshWall};
 use dem_core::{DQuat, DVec3, MaterialId, D3};
 use dem_experiments::bench_beds::{box_header, peak_rss_bytes};
 use dem_experiments::prelude::*;
@@ -47,7 +50,7 @@ struct Cli {
     #[arg(long, default_value_t = 0.5, value_parser = parse_positive)]
     bucket_scale: f64,
     /// Depth of the bucket's lowest point (the teeth's tips) below the highest sphere's top, m.
-    #[arg(long, default_value_t = 0.01, value_parser = parse_positive)]
+    #[arg(long, default_value_t = 0.03, value_parser = parse_positive)]
     bucket_depth: f64,
 }
 
@@ -93,10 +96,21 @@ fn main() {
             },
         };
         positive_count("--steps", cli.steps)?;
+        let (mut triangles, mut carved) = (0, 0);
+        let mut mesh = None;
+        let bed = match cli.bucket_speed {
+            Some(v) => {
+                let (m, kept) = bucket(&bed, lx, ly, v, cli.bucket_scale, cli.bucket_depth)?;
+                triangles = m.geometry.elements().len();
+                carved = bed.len() - kept.len();
+                mesh = Some(m);
+                kept
+            }
+            None => bed,
+        };
         let mut world = settled_bed_world(&bed, lx, ly).run_failed("building the scene")?;
-        let mut triangles = 0;
-        if let Some(v) = cli.bucket_speed {
-            triangles = add_bucket(&mut world, &bed, ly, v, cli.bucket_scale, cli.bucket_depth)?;
+        if let Some(m) = mesh {
+            world.add_mesh_wall(m).run_failed("bucket wall")?;
         }
         drop(bed);
         let n = world.particles.len();
@@ -153,6 +167,7 @@ fn main() {
             let mean = mesh_contacts.iter().sum::<f64>() / mesh_contacts.len() as f64;
             report
                 .metric("mesh_triangles", triangles as f64)
+                .metric("spheres_removed_for_the_mesh", carved as f64)
                 .metric("mesh_contacts_mean", mean)
                 .metric_array("mesh_contacts_per_100_steps", &mesh_contacts);
         }
@@ -192,42 +207,53 @@ fn main() {
     })
 }
 
-/// Adds the moving bucket mesh (see the module docs); returns its triangle count.
-fn add_bucket(
-    world: &mut dem::World<D3, dem::dem_contact::LinearSpringDashpot>,
+/// The bucket mesh wall (see the module docs) and the bed without the spheres that would
+/// touch it (within 0.1 mm) at the start.
+fn bucket(
     bed: &[(DVec3, f64)],
+    lx: f64,
     ly: f64,
     speed: f64,
     scale: f64,
     depth: f64,
-) -> Result<usize, ExperimentError> {
-    let width = BUCKET_3D_WIDTH * scale;
-    if width >= ly {
+) -> Result<(MeshWall<D3>, Vec<(DVec3, f64)>), ExperimentError> {
+    let (width, length) = (BUCKET_3D_WIDTH * scale, BUCKET_3D_LENGTH * scale);
+    let lip = DraglineLip::default();
+    // the bucket frame: x forward, z up, the floor's front edge at the origin; the teeth's tips
+    // at the middle of the box, the lowest point `depth` below the bed's top
+    let front = 0.5 * lx - lip.reach() * scale;
+    if width >= ly || front - length <= 0.0 {
         return Err(ExperimentError::impossible(format!(
-            "the bucket ({width} m wide at --bucket-scale {scale}) does not fit the box's \
-             width {ly} m"
+            "the bucket ({length} m long and {width} m wide at --bucket-scale {scale}) does not \
+             fit in the box {lx} m x {ly} m with its teeth at the middle"
         )));
     }
-    let lip = DraglineLip::default();
     let geometry = dragline_bucket_3d_digging(lip)
         .and_then(|g| g.map_vertices(|v| v * scale))
         .map_err(|e| ExperimentError::impossible(format!("bucket mesh: {e}")))?;
-    let triangles = geometry.elements().len();
     let top = bed
         .iter()
         .map(|(x, r)| x.z + r)
         .fold(f64::NEG_INFINITY, f64::max);
-    // the bucket frame: x forward, z up, the floor's front edge at the origin; its front (the
-    // teeth's tips) 1 mm behind the wall x = 0, its lowest point `depth` below the bed's top
-    let position = DVec3::new(
-        -lip.reach() * scale - 0.001,
-        0.5 * ly,
-        top - depth + lip.drop() * scale,
-    );
-    let mesh = MeshWall::<D3>::new(Arc::new(geometry), MaterialId(0))
+    let position = DVec3::new(front, 0.5 * ly, top - depth + lip.drop() * scale);
+    let geometry = Arc::new(geometry);
+    let mesh = MeshWall::<D3>::new(geometry.clone(), MaterialId(0))
         .and_then(|m| m.with_pose(position, DQuat::IDENTITY))
         .and_then(|m| m.with_motion(DVec3::X * speed, DVec3::ZERO))
         .map_err(|e| ExperimentError::impossible(format!("bucket wall: {e}")))?;
-    world.add_mesh_wall(mesh).run_failed("bucket wall")?;
-    Ok(triangles)
+    let (mut cands, mut scratch, mut out) = (Vec::new(), MeshScratch::default(), Vec::new());
+    let kept = bed
+        .iter()
+        .copied()
+        .filter(|&(x, r)| {
+            let local = mesh.to_local(x);
+            let reach = r + 1e-4;
+            cands.clear();
+            out.clear();
+            geometry.candidates(local, reach, &mut cands);
+            geometry.contacts(local, reach, &cands, &mut scratch, &mut out);
+            out.is_empty()
+        })
+        .collect();
+    Ok((mesh, kept))
 }
