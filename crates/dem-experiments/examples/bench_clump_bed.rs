@@ -6,8 +6,9 @@
 //!
 //! The grains: the four gravel shapes of Coetzee & Els 2009 in their count fractions with the
 //! sieve distribution 9.5-37.5 mm (`dem_clump::builtin::gravel_distribution`), every size
-//! multiplied by `--scale` (default 0.21: sieve sizes 2.0-7.9 mm, so the member spheres are
-//! near the 4 mm spheres the law was set for); `--shape sphere` takes the sphere shape alone with
+//! multiplied by `--scale` (default 0.4: sieve sizes 3.8-15 mm; the law's stiffness was set
+//! for 4 mm spheres, and at this scale the benchmark's 1e-5 s step is 0.28 of the stable limit
+//! of the smallest clump's contact mass, 0.73 at the scale 0.21 of 4 mm members); `--shape sphere` takes the sphere shape alone with
 //! the same sizes. Clumps are drawn until their member spheres reach `--spheres` (the count of
 //! clumps is `--spheres` over the mean members per clump, 3.1 for gravel), placed loose in a
 //! column over a box as deep as the peer beds would be for that many spheres, and settled (with
@@ -23,7 +24,9 @@ use dem::bench_scene::{settled_bed_world, BENCH_DENSITY, BENCH_DT};
 use dem::dem_clump::generate::{generate, Container, SampleSettings, SampleTarget};
 use dem::prelude::LocalDamping;
 use dem_core::{DVec3, MaterialId};
-use dem_experiments::bench_beds::{gravel_shapes, mean_members, peak_rss_bytes, peer_like_box};
+use dem_experiments::bench_beds::{
+    gravel_shapes, mean_members, peak_rss_bytes, process_cpu_seconds, PEER_ASPECT,
+};
 use dem_experiments::lab::max_speed;
 use dem_experiments::prelude::*;
 use std::time::Instant;
@@ -41,14 +44,17 @@ struct Cli {
     #[arg(long, default_value_t = 20_000, value_parser = parse_count)]
     spheres: usize,
     /// Factor on the paper's gravel sieve sizes.
-    #[arg(long, default_value_t = 0.21, value_parser = parse_positive)]
+    #[arg(long, default_value_t = 0.4, value_parser = parse_positive)]
     scale: f64,
-    /// Box footprint `LX,LY` (m); default: the peer-like box of the --spheres count with 2x the
-    /// floor area (the grains are larger than the peer's 4 mm on average).
+    /// Box footprint `LX,LY` (m); default: Lx = 2.5 Ly (as the peer beds), the floor area
+    /// such that the clumps' sieve-size cubes at a solid fraction of 0.5 are `--depth` deep.
     #[arg(long = "box")]
     box_: Option<String>,
+    /// Nominal bed depth for the default box, m (the peer beds are 0.068 m deep).
+    #[arg(long, default_value_t = 0.06, value_parser = parse_positive)]
+    depth: f64,
     /// Time step of the settle, s (the timing uses the benchmark's 1e-5 s).
-    #[arg(long, default_value_t = 2.0e-5, value_parser = parse_positive)]
+    #[arg(long, default_value_t = 1.0e-5, value_parser = parse_positive)]
     settle_dt: f64,
     /// Local damping during the settle, in [0, 1) (none while timing).
     #[arg(long, default_value_t = 0.3)]
@@ -91,23 +97,24 @@ fn main() {
         let shapes = gravel_shapes(cli.scale, spheres_only)?;
         let members = mean_members(&shapes);
         let clumps_wanted = ((cli.spheres as f64 / members).round() as usize).max(1);
+        let size = &shapes.entries[0].size;
+        let mean_cube = (0..100)
+            .map(|k| size.quantile((k as f64 + 0.5) / 100.0).powi(3))
+            .sum::<f64>()
+            / 100.0;
         let (lx, ly) = match &cli.box_ {
             Some(s) => {
                 let v = vector("--box", s, 2)?;
                 (positive("--box", v[0])?, positive("--box", v[1])?)
             }
             None => {
-                let (a, b) = peer_like_box(cli.spheres);
-                (a * 2f64.sqrt(), b * 2f64.sqrt())
+                let area = clumps_wanted as f64 * mean_cube / (0.5 * cli.depth);
+                let ly = (area / PEER_ASPECT).sqrt();
+                (PEER_ASPECT * ly, ly)
             }
         };
         // a loose column: the clumps' sieve-size cubes fill an eighth of it (random placement
         // runs out of room near a tenth of solids for these shapes)
-        let size = &shapes.entries[0].size;
-        let mean_cube = (0..100)
-            .map(|k| size.quantile((k as f64 + 0.5) / 100.0).powi(3))
-            .sum::<f64>()
-            / 100.0;
         let height =
             (clumps_wanted as f64 * mean_cube / (lx * ly) / 0.125).max(4.0 * size.max_size());
         let mut set = SampleSettings::new(BENCH_DENSITY);
@@ -173,6 +180,7 @@ fn main() {
             progress.set_position(done);
         }
         let rebuilds_before = world.neighbor_rebuilds();
+        let cpu0 = process_cpu_seconds();
         let mut timed = 0.0;
         let mut done = 0;
         while done < cli.steps {
@@ -183,6 +191,7 @@ fn main() {
             done += k;
             progress.set_position(cli.warmup + done);
         }
+        let timed_cpu = cpu0.zip(process_cpu_seconds()).map(|(a, b)| b - a);
         progress.finish();
         let ke = world.particles.kinetic_energy_translational()
             + world.particles.kinetic_energy_rotational();
@@ -222,6 +231,12 @@ fn main() {
             .metric("settle_wall_s", settle_s)
             .metric("fill_wall_s", fill_s)
             .metric("bed_height_m", top);
+        if let Some(c) = timed_cpu {
+            // process CPU time (all threads) of the timed steps: the cost on a loaded machine
+            report
+                .metric("timed_cpu_s", c)
+                .metric("particle_steps_per_cpu_s", n as f64 * cli.steps as f64 / c);
+        }
         if let Some(b) = peak_rss_bytes() {
             report
                 .metric("peak_rss_bytes", b as f64)
@@ -232,6 +247,7 @@ fn main() {
             .parameter("spheres", cli.spheres)
             .parameter("scale", cli.scale)
             .parameter("box_m", serde_json::json!([lx, ly]))
+            .parameter("depth_m", cli.depth)
             .parameter("fill_height_m", height)
             .parameter("settle_dt_s", cli.settle_dt)
             .parameter("local_damping_settle", cli.damping)

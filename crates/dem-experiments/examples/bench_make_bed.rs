@@ -13,7 +13,9 @@
 use clap::Parser;
 use dem::bench_scene::{settled_bed_world, BENCH_DT};
 use dem::prelude::LocalDamping;
-use dem_experiments::bench_beds::{lattice_bed, peak_rss_bytes, peer_like_box, write_xyzr};
+use dem_experiments::bench_beds::{
+    lattice_bed, peak_rss_bytes, peer_like_box, process_cpu_seconds, write_xyzr,
+};
 use dem_experiments::prelude::*;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -83,6 +85,7 @@ fn main() {
         let n = world.particles.len();
         let mass = world.particles.total_mass();
         let progress = exp.progress(cli.max_steps as u64, "settling");
+        let cpu0 = process_cpu_seconds();
         let t0 = Instant::now();
         let (mut steps, mut rms, mut settled) = (0u64, 0.0, false);
         while steps < cli.max_steps as u64 {
@@ -102,6 +105,7 @@ fn main() {
             }
         }
         let settle_s = t0.elapsed().as_secs_f64();
+        let settle_cpu = cpu0.zip(process_cpu_seconds()).map(|(a, b)| b - a);
         progress.finish();
         let bed: Vec<_> = world
             .particles
@@ -138,6 +142,12 @@ fn main() {
             // bulk's fraction: the rough surface counts as empty)
             .metric("solid_fraction_to_top", volume / (lx * ly * height))
             .metric("contacts_per_particle", world.coordination_number());
+        if let Some(c) = settle_cpu {
+            report.metric("settle_cpu_s", c).metric(
+                "settle_particle_steps_per_cpu_s",
+                n as f64 * steps as f64 / c,
+            );
+        }
         if let Some(b) = peak_rss_bytes() {
             report
                 .metric("peak_rss_bytes", b as f64)

@@ -18,7 +18,7 @@ use dem::dem_walls::bucket::{
 };
 use dem::dem_walls::{MeshScratch, MeshWall};
 use dem_core::{DQuat, DVec3, MaterialId, D3};
-use dem_experiments::bench_beds::{box_header, peak_rss_bytes};
+use dem_experiments::bench_beds::{box_header, peak_rss_bytes, process_cpu_seconds};
 use dem_experiments::prelude::*;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -126,6 +126,7 @@ fn main() {
         let rebuilds_before = world.neighbor_rebuilds();
         // mesh contacts after each block of 100 timed steps (read between blocks, not timed)
         let mut mesh_contacts = Vec::new();
+        let cpu0 = process_cpu_seconds();
         let mut timed = 0.0;
         let mut done = 0;
         while done < cli.steps {
@@ -139,6 +140,7 @@ fn main() {
                 mesh_contacts.push(m.contacts as f64);
             }
         }
+        let timed_cpu = cpu0.zip(process_cpu_seconds()).map(|(a, b)| b - a);
         progress.finish();
         let ke = world.particles.kinetic_energy_translational()
             + world.particles.kinetic_energy_rotational();
@@ -158,6 +160,12 @@ fn main() {
             )
             .metric("wall_contacts", world.touching_wall_contacts() as f64)
             .metric("neighbor_pairs", world.neighbor_pairs() as f64);
+        if let Some(c) = timed_cpu {
+            // process CPU time (all threads) of the timed steps: the cost on a loaded machine
+            report
+                .metric("timed_cpu_s", c)
+                .metric("particle_steps_per_cpu_s", n as f64 * cli.steps as f64 / c);
+        }
         if let Some(b) = peak_rss_bytes() {
             report
                 .metric("peak_rss_bytes", b as f64)

@@ -219,6 +219,25 @@ pub fn peak_rss_bytes() -> Option<u64> {
     Some(kb * 1024)
 }
 
+/// CPU time this process has used so far, user + system, all threads, s (`utime + stime` of
+/// `/proc/self/stat`, in the kernel's fixed 100 ticks per second of that file, so 10 ms
+/// resolution); `None` where there is no such file. On a loaded machine the CPU time of a timed
+/// section says what it cost, where its wall time also counts the waits for a core.
+pub fn process_cpu_seconds() -> Option<f64> {
+    stat_cpu_seconds(&std::fs::read_to_string("/proc/self/stat").ok()?)
+}
+
+/// `utime + stime` (s) of a `/proc/PID/stat` line.
+fn stat_cpu_seconds(s: &str) -> Option<f64> {
+    // the command name (field 2) is in parentheses and may hold spaces: count after the last ')'
+    let rest = &s[s.rfind(')')? + 1..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    // fields 14 and 15 of the line are the 12th and 13th after the name
+    let utime: f64 = f.get(11)?.parse().ok()?;
+    let stime: f64 = f.get(12)?.parse().ok()?;
+    Some((utime + stime) / 100.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -257,6 +276,17 @@ mod tests {
         assert!(box_header(&path).is_err());
         std::fs::write(&path, "0 0 0 1\n").unwrap();
         assert_eq!(box_header(&path).unwrap(), None);
+    }
+
+    /// A `/proc/PID/stat` line with a command name holding spaces and a ')' (as the kernel
+    /// writes it): utime 250 and stime 30 ticks are 2.8 s.
+    #[test]
+    fn cpu_time_is_read_from_the_stat_fields() {
+        let line = "4242 (my (odd) prog) R 1 4242 4242 0 -1 4194304 150 0 0 0 250 30 0 0 20 0 3 0 \
+                    100 1000000 200 18446744073709551615";
+        assert_eq!(stat_cpu_seconds(line), Some(2.8));
+        assert_eq!(stat_cpu_seconds("4242 (x) R 1 2"), None);
+        assert!(process_cpu_seconds().is_none_or(|c| c >= 0.0));
     }
 
     #[test]
