@@ -10,7 +10,8 @@ cd "$(dirname "$0")/.."
 sizes=${1:-"5000 20000 80000"}; warm=${2:-1000}; steps=${3:-5000}
 csv=${4:-${CARGO_TARGET_DIR:-target}/peer_comparison.csv}
 mkdir -p "$(dirname "$csv")"
-echo "code,n,threads,particle_steps_per_s,contacts_per_particle" > "$csv.tmp"
+{ echo "# benches/peer_comparison.sh \"$sizes\" $warm $steps, $(date -u '+%Y-%m-%d %H:%M UTC'), $(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
+  echo "code,n,threads,particle_steps_per_s,contacts_per_particle"; } > "$csv.tmp"
 peer=../shared/peer-bench/run-peer.sh
 cargo build --release -q -p dem-experiments --example bench_settled_bed
 bin=${CARGO_TARGET_DIR:-target}/release/examples/bench_settled_bed

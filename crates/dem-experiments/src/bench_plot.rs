@@ -31,8 +31,8 @@ pub struct ThroughputRow {
 /// A malformed throughput table.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum TableError {
-    /// The first line is not [`THROUGHPUT_HEADER`].
-    #[error("line 1: expected the header `{THROUGHPUT_HEADER}`, found {found:?}")]
+    /// The first line (after `#` comments) is not [`THROUGHPUT_HEADER`].
+    #[error("the first line that is not a comment must be the header `{THROUGHPUT_HEADER}`, found {found:?}")]
     Header {
         /// The first line as found.
         found: String,
@@ -64,12 +64,13 @@ pub enum TableError {
     Empty,
 }
 
-/// Parses the throughput table (see the module docs). Blank lines are skipped.
+/// Parses the throughput table (see the module docs). Blank lines and lines starting with `#`
+/// (comments: where the numbers come from) are skipped.
 pub fn parse_throughput(text: &str) -> Result<Vec<ThroughputRow>, TableError> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
+    let mut lines = text.lines().enumerate().filter(|(_, l)| {
+        let t = l.trim();
+        !t.is_empty() && !t.starts_with('#')
+    });
     match lines.next() {
         Some((_, h)) if h.trim() == THROUGHPUT_HEADER => {}
         other => {
@@ -137,7 +138,7 @@ pub fn parse_throughput(text: &str) -> Result<Vec<ThroughputRow>, TableError> {
 }
 
 /// The plot of the table: x = log10 of the particle count, y = million particle-steps per
-/// second, one line per (code, threads), its points in increasing N (the mean where a size was
+/// second from 0, one line per (code, threads), its points in increasing N (the mean where a size was
 /// run more than once).
 pub fn throughput_plot(rows: &[ThroughputRow], title: &str) -> LinePlot {
     let mut lines: BTreeMap<(String, usize), BTreeMap<usize, (f64, usize)>> = BTreeMap::new();
@@ -156,6 +157,12 @@ pub fn throughput_plot(rows: &[ThroughputRow], title: &str) -> LinePlot {
         "million particle-steps per second",
     )
     .size(900, 600);
+    // from zero, so the lines' ratios read true; headroom for the legend
+    let top = rows
+        .iter()
+        .map(|r| r.particle_steps_per_s / 1e6)
+        .fold(0.0, f64::max);
+    plot = plot.y_range(0.0, 1.3 * top);
     for ((code, t), pts) in lines {
         let unit = match (code.as_str(), t) {
             ("dem", 1) => "thread",
@@ -176,7 +183,8 @@ pub fn throughput_plot(rows: &[ThroughputRow], title: &str) -> LinePlot {
 mod tests {
     use super::*;
 
-    const TABLE: &str = "code,n,threads,particle_steps_per_s,contacts_per_particle
+    const TABLE: &str = "# made up
+code,n,threads,particle_steps_per_s,contacts_per_particle
 dem,5000,1,8.8e6,4.18
 lammps,5000,1,6.7e6,4.21
 dem,20000,1,7.3e6,4.34
@@ -199,6 +207,7 @@ dem,5000,2,9.1e6,4.18
         assert_eq!(dem1.len(), 2);
         assert!((dem1[1].0 - 20000f64.log10()).abs() < 1e-12);
         assert!((dem1[1].1 - 7.4).abs() < 1e-12);
+        assert_eq!(plot.y_range, Some((0.0, 1.3 * 9.1)));
         let dir = crate::output::test_dir::fresh("bench_plot");
         let path = plot.write_png(dir.join("throughput.png")).unwrap();
         let bytes = std::fs::read(path).unwrap();
