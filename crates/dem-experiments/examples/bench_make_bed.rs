@@ -9,12 +9,18 @@
 //! no local damping), until the root-mean-square speed of the spheres is below `--settle-speed`
 //! after at least the time the top layer takes to fall to the floor, or `--max-steps`. The bed
 //! is saved at rest (positions only, as the peer beds).
+//!
+//! With `--tile-from FILE --tiles NX,NY` it settles nothing: it lays NX x NY copies of a bed this
+//! program made (its box from the file's `# box` line) side by side into a box NX Lx x NY Ly, a
+//! large settled bed for the price of a small one (the copies meet where the small bed had its
+//! walls, so the seams are as loose as a bed at a wall).
 
 use clap::Parser;
-use dem::bench_scene::{settled_bed_world, BENCH_DT};
+use dem::bench_scene::{read_xyzr, settled_bed_world, BENCH_DT};
 use dem::prelude::LocalDamping;
+use dem_core::DVec3;
 use dem_experiments::bench_beds::{
-    lattice_bed, peak_rss_bytes, peer_like_box, process_cpu_seconds, write_xyzr,
+    box_header, lattice_bed, peak_rss_bytes, peer_like_box, process_cpu_seconds, write_xyzr,
 };
 use dem_experiments::prelude::*;
 use std::path::PathBuf;
@@ -52,6 +58,65 @@ struct Cli {
     /// Where to write the bed; default DIR/bed_N.xyzr.
     #[arg(long)]
     bed_out: Option<PathBuf>,
+    /// Tile this bed (made by this program, with a `# box` line) instead of filling and settling.
+    #[arg(long, requires = "tiles")]
+    tile_from: Option<PathBuf>,
+    /// Copies `NX,NY` along x and y for --tile-from.
+    #[arg(long, requires = "tile_from")]
+    tiles: Option<String>,
+}
+
+/// The `--tile-from` mode (see the module docs).
+fn tile(
+    exp: &Experiment,
+    cli: &Cli,
+    from: &std::path::Path,
+    tiles: &str,
+) -> Result<Report, ExperimentError> {
+    let v = vector("--tiles", tiles, 2)?;
+    let (nx, ny) = (positive("--tiles", v[0])?, positive("--tiles", v[1])?);
+    if nx.fract() != 0.0 || ny.fract() != 0.0 {
+        return Err(ExperimentError::bad_flag(
+            "--tiles",
+            tiles,
+            "expected two whole numbers NX,NY",
+        ));
+    }
+    let (lx, ly) = box_header(from)?.ok_or_else(|| {
+        ExperimentError::bad_flag(
+            "--tile-from",
+            from.display(),
+            "the file has no `# box LX LY` line",
+        )
+    })?;
+    let bed = read_xyzr(from)
+        .map_err(|e| ExperimentError::bad_flag("--tile-from", from.display(), e.to_string()))?;
+    let (nx, ny) = (nx as usize, ny as usize);
+    let mut out = Vec::with_capacity(bed.len() * nx * ny);
+    for j in 0..ny {
+        for i in 0..nx {
+            let shift = DVec3::new(i as f64 * lx, j as f64 * ly, 0.0);
+            out.extend(bed.iter().map(|&(x, r)| (x + shift, r)));
+        }
+    }
+    let n = out.len();
+    let path = cli
+        .bed_out
+        .clone()
+        .unwrap_or_else(|| exp.out_dir().join(format!("bed_{n}.xyzr")));
+    write_xyzr(&path, &out, nx as f64 * lx, ny as f64 * ly)?;
+    let mut report = exp.report(3);
+    report.particles(n);
+    report.metric("tiles", (nx * ny) as f64).metric(
+        "bed_height_m",
+        out.iter().map(|(x, r)| x.z + r).fold(0.0, f64::max),
+    );
+    report
+        .parameter("tile_from", from.display().to_string())
+        .parameter("tiles", serde_json::json!([nx, ny]))
+        .parameter("box_m", serde_json::json!([nx as f64 * lx, ny as f64 * ly]))
+        .parameter("bed_file", path.display().to_string());
+    Ok(report)
 }
 
 fn main() {
@@ -60,6 +125,9 @@ fn main() {
         exp.common().refuse_checkpoints(
             "bench_make_bed saves its bed at the end; rerun it to remake the bed",
         )?;
+        if let (Some(from), Some(tiles)) = (&cli.tile_from, &cli.tiles) {
+            return tile(exp, &cli, from, tiles);
+        }
         let (lx, ly) = match &cli.box_ {
             Some(s) => {
                 let v = vector("--box", s, 2)?;
