@@ -10,10 +10,14 @@
 //! after at least the time the top layer takes to fall to the floor, or `--max-steps`. The bed
 //! is saved at rest (positions only, as the peer beds).
 //!
-//! With `--tile-from FILE --tiles NX,NY` it settles nothing: it lays NX x NY copies of a bed this
-//! program made (its box from the file's `# box` line) side by side into a box NX Lx x NY Ly, a
-//! large settled bed for the price of a small one (the copies meet where the small bed had its
-//! walls, so the seams are as loose as a bed at a wall).
+//! With `--tile-from FILE --tiles NX,NY` the fill is NX x NY copies of a bed this program made
+//! (its box from the file's `# box` line) side by side in a box NX Lx x NY Ly, spaced by twice
+//! the largest overlap of a sphere with a side wall so that no two copies overlap, then settled
+//! as above for at least `--min-settle-time`: the copies meet along flat wall layers that no
+//! longer hold each other up by wall friction, and left unsettled the seams slump (measured: a
+//! 1 x 2 tiling of a settled 20 000 bed, timed as is, lost a fifth of its contacts in 1300 steps
+//! while its kinetic energy grew a hundredfold). A large bed for less than a settle from the
+//! lattice.
 
 use clap::Parser;
 use dem::bench_scene::{read_xyzr, settled_bed_world, BENCH_DT};
@@ -64,15 +68,17 @@ struct Cli {
     /// Copies `NX,NY` along x and y for --tile-from.
     #[arg(long, requires = "tile_from")]
     tiles: Option<String>,
+    /// Settle at least this long, s (simulated): for --tile-from, where nothing falls, the time
+    /// the seams take to close; for the fill, the fall time of the top layer if longer.
+    #[arg(long, default_value_t = 0.05, value_parser = parse_non_negative)]
+    min_settle_time: f64,
 }
 
-/// The `--tile-from` mode (see the module docs).
-fn tile(
-    exp: &Experiment,
-    cli: &Cli,
-    from: &std::path::Path,
-    tiles: &str,
-) -> Result<Report, ExperimentError> {
+/// The bed of the `--tile-from` mode (see the module docs): the spheres, the box `(Lx, Ly)` (m)
+/// and the largest overlap of a sphere of the source bed with a side wall (m).
+type Tiled = (Vec<(DVec3, f64)>, f64, f64, f64);
+
+fn tile(from: &std::path::Path, tiles: &str) -> Result<Tiled, ExperimentError> {
     let v = vector("--tiles", tiles, 2)?;
     let (nx, ny) = (positive("--tiles", v[0])?, positive("--tiles", v[1])?);
     if nx.fract() != 0.0 || ny.fract() != 0.0 {
@@ -92,31 +98,23 @@ fn tile(
     let bed = read_xyzr(from)
         .map_err(|e| ExperimentError::bad_flag("--tile-from", from.display(), e.to_string()))?;
     let (nx, ny) = (nx as usize, ny as usize);
+    // the settled spheres overlap the walls a little (the contact law is soft): the copies are
+    // laid at a pitch of the box plus twice the largest overlap, so no two copies overlap
+    let over = bed.iter().fold(0.0f64, |m, &(x, r)| {
+        m.max(r - x.x)
+            .max(x.x + r - lx)
+            .max(r - x.y)
+            .max(x.y + r - ly)
+    });
+    let (px, py) = (lx + 2.0 * over, ly + 2.0 * over);
     let mut out = Vec::with_capacity(bed.len() * nx * ny);
     for j in 0..ny {
         for i in 0..nx {
-            let shift = DVec3::new(i as f64 * lx, j as f64 * ly, 0.0);
+            let shift = DVec3::new(i as f64 * px + over, j as f64 * py + over, 0.0);
             out.extend(bed.iter().map(|&(x, r)| (x + shift, r)));
         }
     }
-    let n = out.len();
-    let path = cli
-        .bed_out
-        .clone()
-        .unwrap_or_else(|| exp.out_dir().join(format!("bed_{n}.xyzr")));
-    write_xyzr(&path, &out, nx as f64 * lx, ny as f64 * ly)?;
-    let mut report = exp.report(3);
-    report.particles(n);
-    report.metric("tiles", (nx * ny) as f64).metric(
-        "bed_height_m",
-        out.iter().map(|(x, r)| x.z + r).fold(0.0, f64::max),
-    );
-    report
-        .parameter("tile_from", from.display().to_string())
-        .parameter("tiles", serde_json::json!([nx, ny]))
-        .parameter("box_m", serde_json::json!([nx as f64 * lx, ny as f64 * ly]))
-        .parameter("bed_file", path.display().to_string());
-    Ok(report)
+    Ok((out, nx as f64 * px, ny as f64 * py, over))
 }
 
 fn main() {
@@ -125,21 +123,31 @@ fn main() {
         exp.common().refuse_checkpoints(
             "bench_make_bed saves its bed at the end; rerun it to remake the bed",
         )?;
-        if let (Some(from), Some(tiles)) = (&cli.tile_from, &cli.tiles) {
-            return tile(exp, &cli, from, tiles);
-        }
-        let (lx, ly) = match &cli.box_ {
-            Some(s) => {
-                let v = vector("--box", s, 2)?;
-                (positive("--box", v[0])?, positive("--box", v[1])?)
-            }
-            None => peer_like_box(cli.n),
-        };
         let damping = LocalDamping::new(cli.damping)
             .map_err(|e| ExperimentError::bad_flag("--damping", cli.damping, e.to_string()))?;
         let radius = 0.002;
         let t_fill = Instant::now();
-        let bed = lattice_bed(cli.n, lx, ly, radius, exp.common().seed)?;
+        let (bed, lx, ly, min_time, over) = match (&cli.tile_from, &cli.tiles) {
+            (Some(from), Some(tiles)) => {
+                let (bed, lx, ly, over) = tile(from, tiles)?;
+                (bed, lx, ly, cli.min_settle_time, Some(over))
+            }
+            _ => {
+                let (lx, ly) = match &cli.box_ {
+                    Some(s) => {
+                        let v = vector("--box", s, 2)?;
+                        (positive("--box", v[0])?, positive("--box", v[1])?)
+                    }
+                    None => peer_like_box(cli.n),
+                };
+                let bed = lattice_bed(cli.n, lx, ly, radius, exp.common().seed)?;
+                let top = bed.iter().map(|(x, _)| x.z).fold(0.0, f64::max);
+                // the top layer's fall to the floor under gravity reduced by the damping (an
+                // upper bound)
+                let fall = (2.0 * top / ((1.0 - cli.damping) * 9.81)).sqrt();
+                (bed, lx, ly, fall.max(cli.min_settle_time), None)
+            }
+        };
         let fill_s = t_fill.elapsed().as_secs_f64();
         let top = bed.iter().map(|(x, _)| x.z).fold(0.0, f64::max);
         let mut world = settled_bed_world(&bed, lx, ly).run_failed("building the scene")?;
@@ -148,8 +156,6 @@ fn main() {
             .set_dt(cli.settle_dt)
             .map_err(|e| ExperimentError::bad_flag("--settle-dt", cli.settle_dt, e.to_string()))?;
         world.set_local_damping(Some(damping));
-        // the top layer's fall to the floor under gravity reduced by the damping (an upper bound)
-        let min_time = (2.0 * top / ((1.0 - cli.damping) * 9.81)).sqrt();
         let n = world.particles.len();
         let mass = world.particles.total_mass();
         let progress = exp.progress(cli.max_steps as u64, "settling");
@@ -233,6 +239,12 @@ fn main() {
             .parameter("max_steps", cli.max_steps)
             .parameter("check_every", cli.check_every)
             .parameter("bed_file", out.display().to_string());
+        if let (Some(from), Some(tiles), Some(over)) = (&cli.tile_from, &cli.tiles, over) {
+            report
+                .parameter("tile_from", from.display().to_string())
+                .parameter("tiles", tiles.as_str())
+                .metric("source_wall_overlap_m", over);
+        }
         Ok(report)
     })
 }
