@@ -215,6 +215,9 @@ fn main() {
     })
 }
 
+/// Spheres: centre (m) and radius (m).
+type Bed = Vec<(DVec3, f64)>;
+
 /// The bucket mesh wall (see the module docs) and the bed without the spheres that would
 /// touch it (within 0.1 mm) at the start.
 fn bucket(
@@ -224,7 +227,7 @@ fn bucket(
     speed: f64,
     scale: f64,
     depth: f64,
-) -> Result<(MeshWall<D3>, Vec<(DVec3, f64)>), ExperimentError> {
+) -> Result<(MeshWall<D3>, Bed), ExperimentError> {
     let (width, length) = (BUCKET_3D_WIDTH * scale, BUCKET_3D_LENGTH * scale);
     let lip = DraglineLip::default();
     // the bucket frame: x forward, z up, the floor's front edge at the origin; the teeth's tips
