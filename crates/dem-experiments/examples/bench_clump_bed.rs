@@ -9,7 +9,7 @@
 //! multiplied by `--scale` (default 0.4: sieve sizes 3.8-15 mm; the law's stiffness was set
 //! for 4 mm spheres, and at this scale the benchmark's 1e-5 s step is 0.28 of the stable limit
 //! of the smallest clump's contact mass, 0.73 at the scale 0.21 of 4 mm members); `--shape sphere` takes the sphere shape alone with
-//! the same sizes. Clumps are drawn until their member spheres reach `--spheres` (the count of
+//! the same sizes, added as plain spheres (`World::add_ball`, not clumps of one). Clumps are drawn until their member spheres reach `--spheres` (the count of
 //! clumps is `--spheres` over the mean members per clump, 3.1 for gravel), placed loose in a
 //! column over a box as deep as the peer beds would be for that many spheres, and settled (with
 //! `--damping` local damping and the time step `--settle-dt`, both back to the benchmark's
@@ -128,9 +128,19 @@ fn main() {
         let sample = generate(&shapes, &region, SampleTarget::Count(clumps_wanted), &set)
             .map_err(|e| ExperimentError::impossible(format!("filling the box: {e}")))?;
         let mut world = settled_bed_world(&[], lx, ly).run_failed("building the scene")?;
-        world
-            .add_sample(&sample, MaterialId(0))
-            .run_failed("adding the clumps")?;
+        if spheres_only {
+            // plain spheres, not clumps of one (a clump of one is a rigid body with a member)
+            for c in &sample.clumps {
+                let x = c.member_centres()[0];
+                world
+                    .add_ball(x, DVec3::ZERO, c.properties.radii[0], MaterialId(0))
+                    .run_failed("adding the spheres")?;
+            }
+        } else {
+            world
+                .add_sample(&sample, MaterialId(0))
+                .run_failed("adding the clumps")?;
+        }
         let fill_s = t_fill.elapsed().as_secs_f64();
         let n = world.particles.len();
         let n_clumps = sample.clumps.len();
