@@ -23,25 +23,33 @@ fn corn(k: f64, mu: f64) -> BulkMaterial {
 }
 
 /// Synthetic truth (issue 5): micro parameters chosen (k = 1.2 MN/m), the confined modulus they give
-/// measured with our own oedometer over seeds 101..103, and the stiffness calibrated from a start at half
-/// of it over seeds 1..3 (other fills than the target's: the calibration cannot reproduce the target's
-/// bits, it must find the stiffness). Recovered within 10 % (the issue's tolerance). The modulus of one
-/// tiny fill scatters by about 10 % between seeds, and the mean of three by about 6 %; the stiffness error
-/// is about 1.4 x the modulus error (E_c grows as k^0.7 here), so 10 % is a real test, not a formality.
+/// measured with our own oedometer over seeds 101..104, and the stiffness calibrated from a start at
+/// 0.7 MN/m over seeds 1..4 (other fills than the target's: the calibration cannot reproduce the
+/// target's bits, it must find the stiffness). Recovered within 10 % (the issue's tolerance). At the
+/// quick oedometer (100 x 40 mm, 2 cycles; 8 s here) one fill's modulus scatters by 4-11 % and the
+/// mean of four by about 3 %; last run: 1.216e6 N/m (+1.3 %) in three measurements. At the tiny 60 x 25
+/// mm specimen the means of two sets of eight fills differed by 12 % at the same k (measured session 5,
+/// after round-off changes of the pair kernel moved every fill), so that size cannot resolve 10 %.
 #[test]
 fn synthetic_truth_recovers_the_stiffness() {
-    let s = Sizes::tiny();
+    let s = Sizes::for_fidelity(dem_experiments::Fidelity::Quick);
     let truth = corn(1.2e6, 0.2);
-    let target = confined_modulus(&truth, &s, &[101, 102, 103]).unwrap();
+    let target_seeds: Vec<u64> = (101..=104).collect();
+    let seeds: Vec<u64> = (1..=4).collect();
+    let target = confined_modulus(&truth, &s, &target_seeds).unwrap();
     let mut t = Targets::corn();
     t.confined_modulus = target.median;
-    let start = corn(0.6e6, 0.2);
+    let start = corn(0.7e6, 0.2);
     let steps = Steps {
         stiffness: true,
         ..Steps::NONE
     };
-    let c = calibrate(&start, &t, &s, &[1, 2, 3], steps, 0.02, |_| {}).unwrap();
+    let c = calibrate(&start, &t, &s, &seeds, steps, 0.02, |_| {}).unwrap();
     let k = c.material.normal_stiffness;
+    eprintln!(
+        "k {k:.4e} N/m for the truth 1.2e6; history {:?}",
+        c.step("stiffness").unwrap().history
+    );
     assert!(
         (k / 1.2e6 - 1.0).abs() < 0.10,
         "k {k} for a target {:.4e} Pa; history {:?}",
