@@ -1,13 +1,13 @@
-//! A funnel meshed from an STL file: a conical funnel (top radius 60 mm, outlet radius 12 mm,
-//! 60 mm tall, walls 38.7 deg from vertical) is written to `funnel.stl` in millimetres, read back
-//! with a unit scale of 0.001 m/mm as any CAD export would be, and 300 glass beads (radius
-//! 2.5 mm) rained into it drain through the outlet onto a floor 80 mm below. Prints the mesh
-//! statistics and the mass that has passed the outlet over time; writes a VTK series with the
+//! A funnel meshed from an STL file: `examples/data/funnel.stl` (a binary STL in millimetres, as a
+//! CAD export would be: a cone frustum of 96 facets, top radius 60 mm, outlet radius 12 mm, 60 mm
+//! tall, walls 38.7 deg from vertical) is read with a unit scale of 0.001 m/mm, and 300 glass beads
+//! (radius 2.5 mm) rained into it drain through the outlet onto a floor 80 mm below. Prints the
+//! mesh statistics and the mass that has passed the outlet over time; writes a VTK series with the
 //! mesh (`target/examples/stl_funnel/funnel.pvd`).
 //!
 //! Run: `cargo run --release --example stl_funnel`
 
-use dem::dem_walls::{read_stl, write_stl, MeshGeometry, MeshWall, StlOptions};
+use dem::dem_walls::{read_stl, MeshWall, StlOptions};
 use dem::prelude::*;
 use dem_io::{CellTag, PolyMesh, VtkSeries};
 use std::sync::Arc;
@@ -15,32 +15,9 @@ use std::sync::Arc;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = std::path::Path::new("target/examples/stl_funnel");
     std::fs::create_dir_all(out)?;
-    // a cone frustum of 48 facets, in mm, z from 0 (outlet) to 60 (top)
-    let (n, r_out, r_top, h) = (48, 12.0, 60.0, 60.0);
-    let ring = |r: f64, z: f64| {
-        (0..n).map(move |k| {
-            DVec3::from((
-                (k as f64 / n as f64 * std::f64::consts::TAU).cos() * r,
-                (k as f64 / n as f64 * std::f64::consts::TAU).sin() * r,
-                z,
-            ))
-        })
-    };
-    let vertices: Vec<DVec3> = ring(r_out, 0.0).chain(ring(r_top, h)).collect();
-    let n = n as u32;
-    let triangles = (0..n)
-        .flat_map(|k| {
-            let j = (k + 1) % n;
-            [[k, j, n + j], [k, n + j, n + k]]
-        })
-        .collect();
-    write_stl(
-        &MeshGeometry::triangles(vertices, triangles)?,
-        &out.join("funnel.stl"),
-        1.0,
-    )?;
+    let stl = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/funnel.stl");
     let mesh = Arc::new(read_stl(
-        &out.join("funnel.stl"),
+        &stl,
         &StlOptions {
             scale: 1e-3,
             ..StlOptions::default()
