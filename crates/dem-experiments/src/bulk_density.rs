@@ -59,8 +59,8 @@ pub struct BulkDensityCli {
     /// Starting particle density, kg/m^3 [default: the paper's calibrated value].
     #[arg(long, value_name = "KG_PER_M3", value_parser = parse_positive)]
     pub start_density: Option<f64>,
-    /// Relative tolerance on the bulk density.
-    #[arg(long, default_value_t = 1e-3, value_parser = parse_positive)]
+    /// Relative tolerance on the bulk density, a fraction (1e-3 = 0.1 %, the paper's).
+    #[arg(long, value_name = "FRACTION", default_value_t = 1e-3, value_parser = parse_positive)]
     pub tolerance: f64,
     /// Largest number of measurements.
     #[arg(long, default_value_t = 8, value_parser = parse_count)]
