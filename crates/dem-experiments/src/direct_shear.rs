@@ -103,7 +103,8 @@ pub struct DirectShearCli {
     /// Box length, m [default: 0.1875 quick, 0.375 standard and paper]; the height is 0.467 x.
     #[arg(long, value_name = "M", value_parser = parse_positive)]
     pub length: Option<f64>,
-    /// Shear speed of the upper half, m/s [default: 0.01 quick, 0.005 standard, 0.0025 paper].
+    /// Shear speed of the upper half, m/s [default: 0.01 quick (gravel 0.03), 0.005 standard,
+    /// 0.0025 paper].
     #[arg(long, value_name = "M_PER_S", value_parser = parse_positive)]
     pub speed: Option<f64>,
     /// PFC particle stiffness k_n = k_s, N/m [default: the material's, corn 450 kN/m]: a
@@ -346,17 +347,21 @@ impl ShearParams {
         }
     }
 
-    /// The defaults for `material`: [`ShearParams::for_fidelity`] for both (the quick 187.5 mm
-    /// box holds about ten 19 mm gravel grains across, two in each half); the place to give a
-    /// material its own sizes.
+    /// The defaults for `material`: [`ShearParams::for_fidelity`] (the quick 187.5 mm box holds
+    /// about ten 19 mm gravel grains across, two in each half), except for gravel (3D) at quick:
+    /// a shear speed of 0.03 m/s (inertial number about 2.6e-3, as the quick gravel oedometer's
+    /// 3e-3), to fit the quick budget (at 0.01 m/s the 187.5 mm box took 62 s of CPU, seed 1).
     pub fn for_material(
         f: crate::Fidelity,
         against: Against,
         normal_stress: f64,
         material: &BulkMaterial,
     ) -> Self {
-        let _ = material;
-        Self::for_fidelity(f, against, normal_stress)
+        let mut p = Self::for_fidelity(f, against, normal_stress);
+        if material.dim == 3 && f == crate::Fidelity::Quick {
+            p.speed = 0.03;
+        }
+        p
     }
 }
 
@@ -479,13 +484,14 @@ fn shear_test_in<D: ShearDim>(
             &D::container(l, y0, loose),
             mass,
             seed,
-            3.0,
+            D::FILL_MAX_TIME,
         )?,
     };
     if !fill.settled {
-        return Err(ExperimentError::run_failed(
-            "the fill did not settle within 3 s",
-        ));
+        return Err(ExperimentError::run_failed(format!(
+            "the fill did not settle (every grain below 5 mm/s) within {} s",
+            D::FILL_MAX_TIME
+        )));
     }
     let dt = match &resumed {
         Some(r) => r.protocol.dt,

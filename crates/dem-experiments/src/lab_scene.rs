@@ -141,16 +141,24 @@ pub trait SceneDim: LabDim {
     /// 19 % solids (the largest grains, up to 82 mm long, find no free place in 100 000 draws:
     /// measured in the 250 mm cylinder at 3 x, 20 % solids), so the loose sample is kept at 15 %.
     const LOOSE_FACTOR: f64;
+    /// The longest the fill of the shear box and the oedometer may take to settle
+    /// ([`fill_local`]), simulated s: 2D 3; 3D 5. A 3D gravel pack creeps for seconds after the
+    /// grains have landed (the 187.5 mm shear box against the material, seed 1: 2.37 s until
+    /// every sphere was below 5 mm/s; 3 s left some fills unsettled, and the run failed). A
+    /// cap, not a duration: a fill that settles sooner stops sooner.
+    const FILL_MAX_TIME: f64;
 }
 
 impl SceneDim for D2 {
     const GRAIN_WIDTH: f64 = builtin::CORN_WIDTH;
     const LOOSE_FACTOR: f64 = LOOSE_HEIGHT_FACTOR;
+    const FILL_MAX_TIME: f64 = 3.0;
 }
 
 impl SceneDim for D3 {
     const GRAIN_WIDTH: f64 = builtin::GRAVEL_SIEVES[2];
     const LOOSE_FACTOR: f64 = 4.0;
+    const FILL_MAX_TIME: f64 = 5.0;
 }
 
 /// [`SceneDim::GRAIN_WIDTH`] of the material's dimension, m.

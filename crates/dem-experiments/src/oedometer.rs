@@ -58,6 +58,16 @@ pub const MAX_OVERLAP: f64 = 0.9;
 /// Unloading stops at this platen stress, Pa.
 pub const UNLOAD_STRESS: f64 = 1e3;
 
+/// The corn particle stiffness `k_n = k_s` the program uses when `--stiffness-n-per-m` is not
+/// given, N/m: 4.6e6, the stiffness our calibration found for the measured 1.60 MPa at standard
+/// fidelity (`calibrate --fidelity standard`, README, Table 1 section: 4.60e6 +- 0.13e6 N/m).
+/// Table 1's 450 kN/m ([`crate::materials::BulkMaterial::corn`]) is `--stiffness-n-per-m 4.5e5`:
+/// at it our 1 m deep 2D specimen cannot carry 80 kPa (a grain-grain overlap passes
+/// [`MAX_OVERLAP`] x the tip disc's radius at the first peak and the run exits 1), so the default
+/// is the stiffness at which the test finishes and reproduces the measured modulus. Gravel keeps
+/// its material's stiffness (Table 3 gives no modulus to calibrate against).
+pub const CORN_CALIBRATED_STIFFNESS: f64 = 4.6e6;
+
 /// The flags of `oedometer`.
 #[derive(Debug, Clone, clap::Parser)]
 #[command(
@@ -88,7 +98,9 @@ pub struct OedometerCli {
     /// Platen speed, m/s [default: 0.02 quick (gravel 0.04), 0.01 standard, 0.005 paper].
     #[arg(long, value_name = "M_PER_S", value_parser = parse_positive)]
     pub speed: Option<f64>,
-    /// PFC particle stiffness k_n = k_s, N/m [default: the material's, corn 450 kN/m]: a
+    /// PFC particle stiffness k_n = k_s, N/m [default: corn 4.6e6, our calibration at standard
+    /// fidelity (Table 1's 450 kN/m, `--stiffness-n-per-m 4.5e5`, cannot carry 80 kPa in our 1 m
+    /// deep 2D specimen: the run stops on a runaway overlap); gravel its material's 1.75e5]: a
     /// grain-grain contact has half of it, a grain-wall contact all of it.
     #[arg(long, value_name = "N_PER_M", value_parser = parse_positive)]
     pub stiffness_n_per_m: Option<f64>,
@@ -397,13 +409,14 @@ fn oedometer_in<D: OedometerDim>(
             &vessel.container,
             bulk * area * ht,
             seed,
-            3.0,
+            D::FILL_MAX_TIME,
         )?,
     };
     if !fill.settled {
-        return Err(ExperimentError::run_failed(
-            "the fill did not settle within 3 s",
-        ));
+        return Err(ExperimentError::run_failed(format!(
+            "the fill did not settle (every grain below 5 mm/s) within {} s",
+            D::FILL_MAX_TIME
+        )));
     }
     let dt = match &resumed {
         Some(r) => r.protocol.dt,
@@ -593,9 +606,16 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
     let fid = exp.fidelity();
     let mut material = BulkMaterial::by_name(&cli.material)
         .ok_or_else(|| ExperimentError::bad_flag("--material", &cli.material, "corn or gravel"))?;
-    if let Some(k) = cli.stiffness_n_per_m {
-        (material.normal_stiffness, material.shear_stiffness) = (k, k);
-    }
+    let table_stiffness = material.normal_stiffness;
+    let (k, stiffness_source) = match (cli.stiffness_n_per_m, material.name) {
+        (Some(k), _) => (k, "--stiffness-n-per-m"),
+        (None, "corn") => (
+            CORN_CALIBRATED_STIFFNESS,
+            "our calibration at standard fidelity (Table 1's 4.5e5 N/m cannot carry 80 kPa here)",
+        ),
+        (None, _) => (material.normal_stiffness, "the material's"),
+    };
+    (material.normal_stiffness, material.shear_stiffness) = (k, k);
     let dim = material.dim as u8;
     exp.common().dim_among(dim, &[dim])?;
     let d = OedometerParams::for_material(fid, &material);
@@ -686,6 +706,8 @@ pub fn run_oedometer(exp: &mut Experiment, cli: &OedometerCli) -> Result<Report>
         .parameter("platen_speed_m_per_s", v)
         .parameter("particle_density_kg_per_m3", material.particle_density)
         .parameter("stiffness_n_per_m", material.normal_stiffness)
+        .parameter("stiffness_source", stiffness_source)
+        .parameter("material_table_stiffness_n_per_m", table_stiffness)
         .parameter("friction", material.friction)
         .parameter("wall_friction_steel", material.steel_friction)
         .parameter("local_damping", material.local_damping)

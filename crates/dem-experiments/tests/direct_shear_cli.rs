@@ -171,3 +171,38 @@ fn gravel_on_a_steel_plate() {
     let angle = r.metric_number("friction_angle_deg").unwrap();
     assert!(angle.is_finite(), "angle {angle}");
 }
+
+/// Gravel (3D) against the material (the program's default `--against`), which failed at quick before
+/// session 6 ("the fill did not settle within 3 s": a 3D gravel pack creeps for seconds after landing;
+/// the fill's cap is now 5 s in 3D, [`dem_experiments::lab_scene::SceneDim::FILL_MAX_TIME`]). The
+/// 150 mm box (70 mm high, the whole height filled) at the quick gravel speed 0.03 m/s, the smallest
+/// size that still has two grain layers per half. Asserted: the run succeeds, the fill settled within
+/// the cap (its time is reported), the servo holds 2 kPa within 2 % on average while shearing (issue 5),
+/// and the friction angle is a finite angle between 0 and 90 deg (no tighter bound at two layers: the
+/// steel-plate test's doc gives the scatter).
+#[test]
+fn gravel_against_the_material_runs() {
+    let cli: DirectShearCli = try_parse_from(common::quick_args(
+        "direct_shear",
+        "gravel-material",
+        &["--material", "gravel", "--length", "0.15"],
+    ))
+    .expect("valid flags");
+    let path = run(NAME, &cli.common, |exp| run_direct_shear(exp, &cli)).expect("the run succeeds");
+    let r = Report::read(path).unwrap();
+    assert_eq!((r.experiment.as_str(), r.dim), ("direct_shear", 3));
+    let speed = r
+        .parameters
+        .get("shear_speed_m_per_s")
+        .and_then(|v| v.as_f64());
+    assert_eq!(speed, Some(0.03));
+    let fill = r.metric_number("fill_time_s").unwrap();
+    assert!(fill > 0.0 && fill <= 5.0 + 1e-3, "fill {fill} s");
+    let held = r.metric_number("normal_stress_pa").unwrap();
+    assert!((held / 2000.0 - 1.0).abs() < 0.02, "held {held}");
+    let angle = r.metric_number("friction_angle_deg").unwrap();
+    assert!(
+        angle.is_finite() && angle > 0.0 && angle < 90.0,
+        "angle {angle}"
+    );
+}

@@ -54,6 +54,38 @@ fn small_specimen_run_writes_the_contract() {
     assert_eq!(r.references.len(), 2);
 }
 
+/// The corn default (no `--stiffness-n-per-m`) is our calibrated 4.6e6 N/m
+/// ([`dem_experiments::oedometer::CORN_CALIBRATED_STIFFNESS`]), stated in the report's parameters, and
+/// the run finishes with a finite positive modulus; Table 1's 4.5e5 N/m, one flag away, stops on the
+/// runaway overlap in the same small specimen (the reason for the default: a default command that exits
+/// 1 is no default). One cycle, the 60 x 25 mm specimen, so both take seconds in the dev profile.
+#[test]
+fn default_corn_stiffness_finishes_and_table_1_stiffness_overlaps() {
+    let small = ["--width", "0.06", "--height", "0.025", "--cycles", "1"];
+    let cli: OedometerCli =
+        try_parse_from(common::quick_args("oedometer", "default-k", &small)).expect("valid flags");
+    let path = run(NAME, &cli.common, |exp| run_oedometer(exp, &cli)).expect("the run succeeds");
+    let r = Report::read(path).unwrap();
+    let k = r
+        .parameters
+        .get("stiffness_n_per_m")
+        .and_then(|v| v.as_f64());
+    assert_eq!(k, Some(4.6e6));
+    let table = r
+        .parameters
+        .get("material_table_stiffness_n_per_m")
+        .and_then(|v| v.as_f64());
+    assert_eq!(table, Some(4.5e5));
+    let ec = r.metric_number("confined_modulus_pa").unwrap();
+    assert!(ec.is_finite() && ec > 0.0, "E_c {ec}");
+    let mut table1 = small.to_vec();
+    table1.extend_from_slice(&["--stiffness-n-per-m", "4.5e5"]);
+    let cli: OedometerCli =
+        try_parse_from(common::quick_args("oedometer", "table1-k", &table1)).expect("valid flags");
+    let e = run(NAME, &cli.common, |exp| run_oedometer(exp, &cli)).unwrap_err();
+    assert!(e.to_string().contains("overlap"), "{e}");
+}
+
 /// Values wrong on their own exit with status 2 naming the flag and the value.
 #[test]
 fn bad_flags_exit_2() {
