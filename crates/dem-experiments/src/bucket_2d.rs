@@ -34,7 +34,8 @@
 //! Bands: below 0.10, 0.10-0.25, 0.25-0.40, 0.40-0.65, above 0.65 (the limits the paper quotes).
 //!
 //! **Fidelity.** `paper`: a 1.3 m x 150 mm bed, 800 mm at 10 mm/s (80 s of drag). `standard`: 1.1 m x
-//! 120 mm, 800 mm at 50 mm/s. `quick`: 0.75 m x 90 mm, 300 mm at 100 mm/s. The faster drags are shortcuts of
+//! 120 mm, 800 mm at 50 mm/s. `quick`: 0.75 m x 90 mm, 200 mm at 100 mm/s (300 mm before session 6: 68 s
+//! of CPU on one thread, over the quick budget; `--drag-mm 300` gives it). The faster drags are shortcuts of
 //! the lower fidelities and are stated in the report's parameters (`drag_speed_m_per_s`,
 //! `drag_speed_factor`).
 //!
@@ -102,7 +103,7 @@ pub struct Bucket2dCli {
     /// Drag speed, mm/s [default: 100 quick, 50 standard, 10 paper].
     #[arg(long, value_name = "MM_PER_S", value_parser = parse_positive)]
     pub drag_speed_mm_s: Option<f64>,
-    /// Drag length, mm [default: 300 quick, 800 standard and paper].
+    /// Drag length, mm [default: 200 quick, 800 standard and paper].
     #[arg(long, value_name = "MM", value_parser = parse_positive)]
     pub drag_mm: Option<f64>,
     /// Bed length (bin floor), mm [default: 750 quick, 1100 standard, 1300 paper].
@@ -174,7 +175,7 @@ impl BucketSpec {
             rig_angle: cli.rig_angle_deg.to_radians(),
             weight: cli.effective_weight_n,
             speed: mm(cli.drag_speed_mm_s, 0.1, 0.05, 0.01),
-            drag: mm(cli.drag_mm, 0.3, 0.8, 0.8),
+            drag: mm(cli.drag_mm, 0.2, 0.8, 0.8),
             bed_length: mm(cli.bed_length_mm, 0.75, 1.1, 1.3),
             bed_depth: mm(cli.bed_depth_mm, 0.09, 0.12, 0.15),
             start: cli.start_mm * 1e-3,

@@ -2,7 +2,7 @@
 //! and 3D (gravel, `--material gravel`), one protocol generic over the dimension ([`ShearDim`]).
 //!
 //! 3D: the box is `L x L` in plan (paper 375 x 375 mm; quick 187.5 mm, about ten 19 mm grains
-//! across), its side walls bounded mesh rectangles so that the upper frame's act only on the
+//! across, sheared at 0.03 m/s: [`ShearParams::for_material`]), its side walls bounded mesh rectangles so that the upper frame's act only on the
 //! upper half ([`ShearDim::build_box`]); the shear stress is over `L x L`. The paper did not shear
 //! its gravel (its box was too small for the rock; it took the angle of repose as the indication
 //! of the internal friction angle), so there is no gravel reference.
@@ -350,7 +350,9 @@ impl ShearParams {
     /// The defaults for `material`: [`ShearParams::for_fidelity`] (the quick 187.5 mm box holds
     /// about ten 19 mm gravel grains across, two in each half), except for gravel (3D) at quick:
     /// a shear speed of 0.03 m/s (inertial number about 2.6e-3, as the quick gravel oedometer's
-    /// 3e-3), to fit the quick budget (at 0.01 m/s the 187.5 mm box took 62 s of CPU, seed 1).
+    /// 3e-3), to fit the quick budget (seed 1, release, one thread: 62 s of CPU and 38.8 deg at
+    /// 0.01 m/s, 55 s and 44.5 deg at 0.03 m/s; the fill, 2.37 s of the 3.1 s simulated, is most of
+    /// the cost).
     pub fn for_material(
         f: crate::Fidelity,
         against: Against,
