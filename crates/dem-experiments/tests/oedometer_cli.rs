@@ -56,9 +56,11 @@ fn small_specimen_run_writes_the_contract() {
 
 /// The corn default (no `--stiffness-n-per-m`) is our calibrated 4.6e6 N/m
 /// ([`dem_experiments::oedometer::CORN_CALIBRATED_STIFFNESS`]), stated in the report's parameters, and
-/// the run finishes with a finite positive modulus; Table 1's 4.5e5 N/m, one flag away, stops on the
-/// runaway overlap in the same small specimen (the reason for the default: a default command that exits
-/// 1 is no default). One cycle, the 60 x 25 mm specimen, so both take seconds in the dev profile.
+/// the run finishes with a finite positive modulus (one cycle of the 60 x 25 mm specimen); Table 1's
+/// 4.5e5 N/m, one flag away, stops on the runaway overlap in the quick default specimen (250 x 80 mm,
+/// one cycle: 2.5 s of CPU in release to the failure at the first peak; the 60 x 25 mm specimen carries
+/// 80 kPa at 4.5e5 N/m, measured, so it cannot show the failure). That failure is the reason for the
+/// default: a default command that exits 1 is no default.
 #[test]
 fn default_corn_stiffness_finishes_and_table_1_stiffness_overlaps() {
     let small = ["--width", "0.06", "--height", "0.025", "--cycles", "1"];
@@ -78,8 +80,7 @@ fn default_corn_stiffness_finishes_and_table_1_stiffness_overlaps() {
     assert_eq!(table, Some(4.5e5));
     let ec = r.metric_number("confined_modulus_pa").unwrap();
     assert!(ec.is_finite() && ec > 0.0, "E_c {ec}");
-    let mut table1 = small.to_vec();
-    table1.extend_from_slice(&["--stiffness-n-per-m", "4.5e5"]);
+    let table1 = ["--cycles", "1", "--stiffness-n-per-m", "4.5e5"];
     let cli: OedometerCli =
         try_parse_from(common::quick_args("oedometer", "table1-k", &table1)).expect("valid flags");
     let e = run(NAME, &cli.common, |exp| run_oedometer(exp, &cli)).unwrap_err();
