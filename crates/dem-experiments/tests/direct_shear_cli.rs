@@ -176,7 +176,9 @@ fn gravel_on_a_steel_plate() {
 /// session 6 ("the fill did not settle within 3 s": a 3D gravel pack creeps for seconds after landing;
 /// the fill's cap is now 5 s in 3D, [`dem_experiments::lab_scene::SceneDim::FILL_MAX_TIME`]). The
 /// 150 mm box (70 mm high, the whole height filled) at the quick gravel speed 0.03 m/s, the smallest
-/// size that still has two grain layers per half. Asserted: the run succeeds, the fill settled within
+/// size that still has two grain layers per half; here (seed 1) the fill settles at 3.07 s, past the old
+/// 3 s cap, so this run failed before (measured, release: 131 s wall on the loaded machine, 272 spheres,
+/// 457 029 steps, 24.4 deg). Asserted: the run succeeds, the fill settled within
 /// the cap (its time is reported), the servo holds 2 kPa within 2 % on average while shearing (issue 5),
 /// and the friction angle is a finite angle between 0 and 90 deg (no tighter bound at two layers: the
 /// steel-plate test's doc gives the scatter).
