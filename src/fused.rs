@@ -23,6 +23,7 @@
 //! the gather) agree bit for bit.
 
 use crate::kernels::{eval_pair, ContactStats, PairCtx, PairForce, PairView};
+use crate::simd::{run_block, Block, LinearD3};
 use crate::team::{for_parts, Shared};
 use dem_contact::ContactLaw;
 use dem_core::{Dim, VecOps};
@@ -200,6 +201,7 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
     let out_ro: &[PairForce<D>] = out;
     let mass = &ctx.p.mass;
     let bad = AtomicUsize::new(usize::MAX);
+    let simd = LinearD3::new(ctx);
     let (fs, ts) = (Shared::new(force), Shared::new(torque));
     for_parts(t, &|b| {
         let (p0, phi) = (plan.particles[b], plan.particles[b + 1]);
@@ -207,7 +209,6 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
         // SAFETY: blocks own disjoint particle and pair ranges
         let (force, torque, history) =
             unsafe { (fs.range(p0, phi), ts.range(p0, phi), hist.range(k_lo, k_hi)) };
-        let view = PairView::new(ctx);
         // force and torque of the same length: one bounds check covers both
         let nb = force.len();
         let torque = &mut torque[..nb];
@@ -231,30 +232,20 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
             }
         }
         let mut st = ContactStats::default();
-        let mut c = plan.cross_lo[b];
-        for (dk, (&[i, j], h)) in pairs[k_lo..k_hi].iter().zip(history.iter_mut()).enumerate() {
-            let k = k_lo + dk;
-            let (i, j) = (i as usize, j as usize);
-            if i.max(j) >= phi {
-                // cross pair: evaluated in pass 1; add our (owner) side only
-                let pf = &out_ro[c];
-                c += 1;
-                if i < j {
-                    force[i - p0] += pf.force;
-                    torque[i - p0] += pf.torque_a;
-                } else {
-                    force[j - p0] -= pf.force;
-                    torque[j - p0] += pf.torque_b;
-                }
-                continue;
-            }
-            let Some(pf) = eval_pair::<D, L, false>(ctx, &view, k, i, j, h, &mut st) else {
-                continue;
-            };
-            force[i - p0] += pf.force;
-            torque[i - p0] += pf.torque_a;
-            force[j - p0] -= pf.force;
-            torque[j - p0] += pf.torque_b;
+        let (c0, c1) = (plan.cross_lo[b], plan.cross_lo[b + 1]);
+        let blk = Block {
+            pairs: &pairs[k_lo..k_hi],
+            k_lo,
+            p0,
+            phi,
+            history,
+            cross: &out_ro[c0..c1],
+            force: &mut force[..],
+            torque: &mut torque[..],
+        };
+        match &simd {
+            Some(kern) => run_block(kern, blk, &mut st),
+            None => block_pairs(ctx, blk, &mut st),
         }
         if let Some(k) = (0..nb).find(|&k| !(force[k].is_finite_vec() && torque[k].is_finite_vec()))
         {
@@ -268,6 +259,54 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
     };
     let stats = stats.into_inner().unwrap_or_else(|e| e.into_inner());
     (stats, bad, side_out)
+}
+
+/// One block's own pairs (pass 2 of [`fused_forces`]) with the scalar kernel: internal pairs
+/// evaluated and added onto both particles, cross pairs' buffered owner side added, in pair
+/// order.
+pub(crate) fn block_pairs<D: Dim, L: ContactLaw<D>>(
+    ctx: &PairCtx<'_, D, L>,
+    blk: Block<'_, D, L::History>,
+    st: &mut ContactStats,
+) {
+    let Block {
+        pairs,
+        k_lo,
+        p0,
+        phi,
+        history,
+        cross,
+        force,
+        torque,
+    } = blk;
+    let view = PairView::new(ctx);
+    let nb = force.len();
+    let torque = &mut torque[..nb];
+    let mut c = 0;
+    for (dk, (&[i, j], h)) in pairs.iter().zip(history.iter_mut()).enumerate() {
+        let k = k_lo + dk;
+        let (i, j) = (i as usize, j as usize);
+        if i.max(j) >= phi {
+            // cross pair: evaluated in pass 1; add our (owner) side only
+            let pf = &cross[c];
+            c += 1;
+            if i < j {
+                force[i - p0] += pf.force;
+                torque[i - p0] += pf.torque_a;
+            } else {
+                force[j - p0] -= pf.force;
+                torque[j - p0] += pf.torque_b;
+            }
+            continue;
+        }
+        let Some(pf) = eval_pair::<D, L, false>(ctx, &view, k, i, j, h, st) else {
+            continue;
+        };
+        force[i - p0] += pf.force;
+        torque[i - p0] += pf.torque_a;
+        force[j - p0] -= pf.force;
+        torque[j - p0] += pf.torque_b;
+    }
 }
 
 #[cfg(test)]

@@ -55,6 +55,7 @@ mod ledger;
 mod machines;
 mod mesh_kernel;
 mod recorder;
+mod simd;
 mod team;
 mod world;
 mod world_machines;

@@ -1,0 +1,337 @@
+//! A 4-lane (AVX2) pair kernel for 3D spheres under [`LinearSpringDashpot`], with the same bits
+//! as the scalar kernel.
+//!
+//! # What is vectorised
+//! Pass 2 of [`crate::fused`] (every block's own pairs) on the fused, non-energy-tracking path,
+//! when the scene is 3D, the law is [`LinearSpringDashpot`] and there is one parameter set (one
+//! material pair): the peer benchmark's case. A block's pairs are walked in order; a pair that is
+//! apart is settled in scalar code (its history reset, as the scalar kernel does), a touching
+//! pair is queued, and every four queued pairs are evaluated at once by [`avx2`]: geometry,
+//! normal spring and dashpot, the tangential spring rotated into the new tangent plane, the
+//! Coulomb cap (both [`dem_contact::CoulombCap`] modes, tension on or off, any dashpot), the
+//! torques. Branches (stick or slip, dashpot saturating the cap, a stored spring along the
+//! normal, a fixed pair) are computed on every lane and chosen by blends. The four results are
+//! then added onto the particles one pair after another in pair order, so every particle
+//! receives its contributions in the order of the scalar loop. The queue is flushed early (with
+//! fewer lanes) before a cross-block pair's buffered contribution is added and at the end of
+//! the block, for the same reason. Queuing touching pairs only keeps the lanes busy: about half
+//! of the candidate pairs of a settled bed are apart.
+//!
+//! Not vectorised: the cross-block pairs (pass 1, a few per cent), the energy-tracking buffered
+//! path ([`crate::kernels::pair_forces`]), walls, other laws, 2D, scenes of several materials.
+//! They run the scalar kernel as before.
+//!
+//! # Why the bits are equal
+//! Every lane performs the scalar kernel's IEEE operations ([`crate::kernels::eval_pair`] with
+//! the law's `compute` inlined) in the same order, with the same operands: glam's `dot` is
+//! `(x x' + y y') + z z'` and its `cross` is reproduced term by term; there is no FMA (the
+//! function enables AVX2 only, and neither Rust nor LLVM contracts a multiply and an add
+//! without being asked), no reciprocal or square-root estimate (`vdivpd` and `vsqrtpd` are
+//! correctly rounded, like their scalar forms), and `min`/`max` agree with `f64::min`/`max` on
+//! every non-NaN input that can occur (`f_n.max(0)` also on NaN). Addition and multiplication
+//! are commutative in IEEE arithmetic, so only the order of subtractions and of association
+//! matters, and that is kept. The energy terms of the law are not computed: the fused path does
+//! not read them. The claim is checked by `tests.rs` (random batches against
+//! [`crate::kernels::eval_pair`], bit for bit) and by the workspace's tests, which pass
+//! unchanged.
+//!
+//! # Dispatch
+//! [`LinearD3::new`] returns a kernel only when the law and dimension are the ones above
+//! (checked by `TypeId`, so other scenes pay one comparison per step), the CPU has AVX2
+//! (`is_x86_feature_detected!`, cached by std) and the environment variable `DEM_SIMD` is not
+//! `off` (read once; for A/B comparisons in one binary). Elsewhere, and on other
+//! architectures, the scalar loop runs.
+
+use crate::kernels::{ContactStats, PairCtx, PairForce};
+use dem_contact::{ContactLaw, LinearHistory, LinearParams, LinearSpringDashpot};
+use dem_core::{Dim, ParticleSet, D3};
+use glam::DVec3;
+use std::any::{Any, TypeId};
+
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+#[cfg(test)]
+mod tests;
+
+/// Whether the CPU has AVX2.
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Whether `DEM_SIMD` is not `off` (read once).
+fn allowed() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| std::env::var("DEM_SIMD").map_or(true, |v| v != "off"))
+}
+
+/// `s` as a slice of `U`, when `T` is `U`.
+fn same_mut<T: 'static, U: 'static>(s: &mut [T]) -> Option<&mut [U]> {
+    // SAFETY: T and U are the same type
+    (TypeId::of::<T>() == TypeId::of::<U>())
+        .then(|| unsafe { std::slice::from_raw_parts_mut(s.as_mut_ptr().cast::<U>(), s.len()) })
+}
+
+/// `s` as a slice of `U`, when `T` is `U`.
+fn same_ref<T: 'static, U: 'static>(s: &[T]) -> Option<&[U]> {
+    // SAFETY: T and U are the same type
+    (TypeId::of::<T>() == TypeId::of::<U>())
+        .then(|| unsafe { std::slice::from_raw_parts(s.as_ptr().cast::<U>(), s.len()) })
+}
+
+/// What the 4-lane kernel reads: the particle arrays (one length), the one parameter set.
+pub(crate) struct LinearD3<'a> {
+    position: &'a [DVec3],
+    velocity: &'a [DVec3],
+    omega: &'a [DVec3],
+    radius: &'a [f64],
+    inv_mass: &'a [f64],
+    prm: LinearParams,
+    dt: f64,
+    /// As [`crate::kernels::PairView::note_above`].
+    note_above: f64,
+}
+
+/// The results of four lanes (component arrays, lane `l` at index `l`).
+#[derive(Clone, Copy, Default)]
+pub(crate) struct Lanes {
+    /// Force on the first particle, N.
+    force: [[f64; 4]; 3],
+    /// Torque on the first particle, N m.
+    torque_a: [[f64; 4]; 3],
+    /// Torque on the second particle, N m.
+    torque_b: [[f64; 4]; 3],
+    /// The history to store.
+    history: [[f64; 4]; 3],
+    /// Overlap, distance and smaller radius, m (for the overlap note).
+    overlap: [f64; 4],
+    dist: [f64; 4],
+    r_min: [f64; 4],
+    /// Bit `l`: lane `l` touches and can move (it has a force).
+    contributes: u8,
+    /// Bit `l`: lane `l` may exceed the overlap limit (note it in the stats).
+    note: u8,
+}
+
+impl<'a> LinearD3<'a> {
+    /// The kernel for `ctx`, when it applies (see the module docs).
+    pub fn new<D: Dim, L: ContactLaw<D>>(ctx: &PairCtx<'a, D, L>) -> Option<Self> {
+        if allowed() {
+            Self::for_scene(ctx)
+        } else {
+            None
+        }
+    }
+
+    /// [`LinearD3::new`] without the `DEM_SIMD` switch.
+    fn for_scene<D: Dim, L: ContactLaw<D>>(ctx: &PairCtx<'a, D, L>) -> Option<Self> {
+        if TypeId::of::<L>() != TypeId::of::<LinearSpringDashpot>()
+            || ctx.params.len() != 1
+            || !has_avx2()
+        {
+            return None;
+        }
+        let p: &'a ParticleSet<D3> = (ctx.p as &'a dyn Any).downcast_ref()?;
+        let prm: &LinearParams = (&ctx.params[0] as &dyn Any).downcast_ref()?;
+        let n = p.position.len();
+        Some(Self {
+            position: &p.position[..n],
+            velocity: &p.velocity[..n],
+            omega: &p.omega[..n],
+            radius: &p.radius[..n],
+            inv_mass: &p.inv_mass[..n],
+            prm: *prm,
+            dt: ctx.dt,
+            note_above: ctx.overlap_limit * (1.0 - 4.0 * f64::EPSILON),
+        })
+    }
+
+    /// Evaluates up to four pairs `(a[l], b[l])`, `l < len`, with stored springs `h[l]`; lanes
+    /// from `len` on repeat lane 0 and are to be ignored.
+    ///
+    /// Panics if an index is out of range of the particle arrays.
+    #[inline]
+    fn eval(&self, a: &[usize; 4], b: &[usize; 4], h: &[DVec3; 4]) -> Lanes {
+        let n = self.position.len();
+        assert!(a.iter().chain(b).all(|&i| i < n), "pair index out of range");
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: `new` checked AVX2; indices checked above against the common length
+            unsafe { avx2::eval4(self, a, b, h) }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = h;
+            unreachable!("LinearD3 is only built on x86_64")
+        }
+    }
+}
+
+/// One block's pass 2 in [`crate::fused::fused_forces`]: its own pairs, in order.
+pub(crate) struct Block<'b, D: Dim, H> {
+    /// The block's pairs (`k_lo..k_hi` of the list), local particle indices.
+    pub pairs: &'b [[u32; 2]],
+    /// Index of the first of them in the pair list.
+    pub k_lo: usize,
+    /// The block's particles are `p0..phi`; `force` and `torque` are theirs.
+    pub p0: usize,
+    pub phi: usize,
+    /// Histories of `pairs`.
+    pub history: &'b mut [H],
+    /// The buffered forces of the block's cross pairs, in pair order.
+    pub cross: &'b [PairForce<D>],
+    pub force: &'b mut [D::Vector],
+    pub torque: &'b mut [D::AngVector],
+}
+
+/// Runs `blk` with the 4-lane kernel.
+///
+/// Panics if the types are not the kernel's, which cannot happen for a kernel that
+/// [`LinearD3::new`] built from the same scene (it checked `D = D3` and the law, which fixes
+/// `H`).
+pub(crate) fn run_block<D: Dim, H: 'static>(
+    k: &LinearD3<'_>,
+    blk: Block<'_, D, H>,
+    st: &mut ContactStats,
+) {
+    let (Some(history), Some(cross), Some(force), Some(torque)) = (
+        same_mut::<H, LinearHistory<D3>>(blk.history),
+        same_ref::<PairForce<D>, PairForce<D3>>(blk.cross),
+        same_mut::<D::Vector, DVec3>(blk.force),
+        same_mut::<D::AngVector, DVec3>(blk.torque),
+    ) else {
+        panic!("the 4-lane kernel runs a 3D linear spring-dashpot scene only");
+    };
+    let blk = Block::<D3, LinearHistory<D3>> {
+        pairs: blk.pairs,
+        k_lo: blk.k_lo,
+        p0: blk.p0,
+        phi: blk.phi,
+        history,
+        cross,
+        force,
+        torque,
+    };
+    block_pairs(k, blk, st);
+}
+
+/// Touching pairs waiting for a 4-lane evaluation.
+struct Queue {
+    /// Indices into the block's pairs.
+    dk: [usize; 4],
+    a: [usize; 4],
+    b: [usize; 4],
+    len: usize,
+}
+
+/// The block loop of the scalar kernel (`fused_forces`, pass 2), with touching pairs queued
+/// and evaluated four at a time.
+fn block_pairs(k: &LinearD3<'_>, blk: Block<'_, D3, LinearHistory<D3>>, st: &mut ContactStats) {
+    let Block {
+        pairs,
+        k_lo,
+        p0,
+        phi,
+        history,
+        cross,
+        force,
+        torque,
+    } = blk;
+    let history = &mut history[..pairs.len()];
+    let nb = force.len();
+    let torque = &mut torque[..nb];
+    let (pos, rad) = (k.position, &k.radius[..k.position.len()]);
+    let mut q = Queue {
+        dk: [0; 4],
+        a: [0; 4],
+        b: [0; 4],
+        len: 0,
+    };
+    let mut c = 0;
+    for (dk, &[i, j]) in pairs.iter().enumerate() {
+        let (i, j) = (i as usize, j as usize);
+        if i.max(j) >= phi {
+            // cross pair: evaluated in pass 1; earlier pairs first, then our (owner) side
+            flush(k, &mut q, k_lo, history, force, torque, p0, st);
+            let pf = &cross[c];
+            c += 1;
+            if i < j {
+                force[i - p0] += pf.force;
+                torque[i - p0] += pf.torque_a;
+            } else {
+                force[j - p0] -= pf.force;
+                torque[j - p0] += pf.torque_b;
+            }
+            continue;
+        }
+        // the scalar kernel's first test, the same operations
+        let d = pos[j] - pos[i];
+        let rsum = rad[i] + rad[j];
+        if d.length_squared() >= rsum * rsum {
+            history[dk] = LinearHistory::default();
+            continue;
+        }
+        q.dk[q.len] = dk;
+        q.a[q.len] = i;
+        q.b[q.len] = j;
+        q.len += 1;
+        if q.len == 4 {
+            flush(k, &mut q, k_lo, history, force, torque, p0, st);
+        }
+    }
+    flush(k, &mut q, k_lo, history, force, torque, p0, st);
+}
+
+/// Evaluates the queued pairs and adds them onto the particles in queue (= pair) order.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn flush(
+    k: &LinearD3<'_>,
+    q: &mut Queue,
+    k_lo: usize,
+    history: &mut [LinearHistory<D3>],
+    force: &mut [DVec3],
+    torque: &mut [DVec3],
+    p0: usize,
+    st: &mut ContactStats,
+) {
+    let len = q.len;
+    if len == 0 {
+        return;
+    }
+    q.len = 0;
+    for l in len..4 {
+        (q.dk[l], q.a[l], q.b[l]) = (q.dk[0], q.a[0], q.b[0]);
+    }
+    let h = q.dk.map(|dk| history[dk].shear_force);
+    let r = k.eval(&q.a, &q.b, &h);
+    for l in 0..len {
+        let dk = q.dk[l];
+        if r.note >> l & 1 != 0 {
+            let ratio = if r.dist[l] == 0.0 {
+                f64::INFINITY
+            } else {
+                r.overlap[l] / r.r_min[l]
+            };
+            st.note_overlap(ratio, k_lo + dk, r.overlap[l]);
+        }
+        let v = |c: &[[f64; 4]; 3]| DVec3::new(c[0][l], c[1][l], c[2][l]);
+        history[dk].shear_force = v(&r.history);
+        if r.contributes >> l & 1 == 0 {
+            continue;
+        }
+        st.touching += 1;
+        let (i, j) = (q.a[l] - p0, q.b[l] - p0);
+        let f = v(&r.force);
+        force[i] += f;
+        torque[i] += v(&r.torque_a);
+        force[j] -= f;
+        torque[j] += v(&r.torque_b);
+    }
+}

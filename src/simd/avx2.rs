@@ -1,0 +1,281 @@
+//! The AVX2 body of the 4-lane linear spring-dashpot pair kernel (see [`super`]).
+//!
+//! Each line below is one IEEE operation of [`crate::kernels::eval_pair`] with
+//! [`dem_contact::LinearSpringDashpot::compute`] and the tangential update of `dem-contact`
+//! inlined (the energy terms left out: the fused path does not track energy), applied to four
+//! pairs at once, in the scalar code's order. Branches are computed on every lane and chosen by
+//! blends. Only `add`, `sub`, `mul`, `div`, `sqrt`, `min`, `max` and compares are used: no FMA
+//! (not enabled here, and LLVM does not contract separate multiplies and adds), no reciprocal
+//! estimates.
+
+use super::{Lanes, LinearD3};
+use dem_contact::CoulombCap;
+use glam::DVec3;
+use std::arch::x86_64::*;
+
+/// Three components of four lanes.
+#[derive(Copy, Clone)]
+struct V {
+    x: __m256d,
+    y: __m256d,
+    z: __m256d,
+}
+
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn splat(v: f64) -> __m256d {
+    _mm256_set1_pd(v)
+}
+
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn add(a: V, b: V) -> V {
+    V {
+        x: _mm256_add_pd(a.x, b.x),
+        y: _mm256_add_pd(a.y, b.y),
+        z: _mm256_add_pd(a.z, b.z),
+    }
+}
+
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn sub(a: V, b: V) -> V {
+    V {
+        x: _mm256_sub_pd(a.x, b.x),
+        y: _mm256_sub_pd(a.y, b.y),
+        z: _mm256_sub_pd(a.z, b.z),
+    }
+}
+
+/// `a * s` per component (glam's `DVec3 * f64`).
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn scale(a: V, s: __m256d) -> V {
+    V {
+        x: _mm256_mul_pd(a.x, s),
+        y: _mm256_mul_pd(a.y, s),
+        z: _mm256_mul_pd(a.z, s),
+    }
+}
+
+/// glam's `dot`: `(x x' + y y') + z z'`.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn dot(a: V, b: V) -> __m256d {
+    _mm256_add_pd(
+        _mm256_add_pd(_mm256_mul_pd(a.x, b.x), _mm256_mul_pd(a.y, b.y)),
+        _mm256_mul_pd(a.z, b.z),
+    )
+}
+
+/// glam's `cross`: `(a.y b.z - b.y a.z, a.z b.x - b.z a.x, a.x b.y - b.x a.y)`.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn cross(a: V, b: V) -> V {
+    V {
+        x: _mm256_sub_pd(_mm256_mul_pd(a.y, b.z), _mm256_mul_pd(b.y, a.z)),
+        y: _mm256_sub_pd(_mm256_mul_pd(a.z, b.x), _mm256_mul_pd(b.z, a.x)),
+        z: _mm256_sub_pd(_mm256_mul_pd(a.x, b.y), _mm256_mul_pd(b.x, a.y)),
+    }
+}
+
+/// `if m { a } else { b }` per lane (`m` all ones or all zeros per lane).
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn pick(m: __m256d, a: V, b: V) -> V {
+    V {
+        x: _mm256_blendv_pd(b.x, a.x, m),
+        y: _mm256_blendv_pd(b.y, a.y, m),
+        z: _mm256_blendv_pd(b.z, a.z, m),
+    }
+}
+
+/// Four `DVec3` (`repr(C)`: x, y, z) at `base + i[l]`, transposed to components.
+///
+/// Safety: every `i[l]` is in bounds of the slice starting at `base`.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn load3(base: *const DVec3, i: &[usize; 4]) -> V {
+    let p = |l: usize| base.add(i[l]).cast::<f64>();
+    // (x, y) of lanes 0 and 2, and of lanes 1 and 3, in the two 128-bit halves
+    let a = _mm256_insertf128_pd::<1>(
+        _mm256_castpd128_pd256(_mm_loadu_pd(p(0))),
+        _mm_loadu_pd(p(2)),
+    );
+    let b = _mm256_insertf128_pd::<1>(
+        _mm256_castpd128_pd256(_mm_loadu_pd(p(1))),
+        _mm_loadu_pd(p(3)),
+    );
+    let z01 = _mm_loadh_pd(_mm_load_sd(p(0).add(2)), p(1).add(2));
+    let z23 = _mm_loadh_pd(_mm_load_sd(p(2).add(2)), p(3).add(2));
+    V {
+        x: _mm256_unpacklo_pd(a, b),
+        y: _mm256_unpackhi_pd(a, b),
+        z: _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(z01), z23),
+    }
+}
+
+/// Four scalars `base[i[l]]`.
+///
+/// Safety: every `i[l]` is in bounds of the slice starting at `base`.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn load1(base: *const f64, i: &[usize; 4]) -> __m256d {
+    let lo = _mm_loadh_pd(_mm_load_sd(base.add(i[0])), base.add(i[1]));
+    let hi = _mm_loadh_pd(_mm_load_sd(base.add(i[2])), base.add(i[3]));
+    _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(lo), hi)
+}
+
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn store3(v: V, out: &mut [[f64; 4]; 3]) {
+    _mm256_storeu_pd(out[0].as_mut_ptr(), v.x);
+    _mm256_storeu_pd(out[1].as_mut_ptr(), v.y);
+    _mm256_storeu_pd(out[2].as_mut_ptr(), v.z);
+}
+
+/// The four pairs `(a[l], b[l])` with stored shear springs `h[l]`: see [`super::Lanes`].
+///
+/// Safety: the CPU has AVX2, and every `a[l]`, `b[l]` is below the length of the particle
+/// arrays of `k` (which all have one length).
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn eval4(
+    k: &LinearD3<'_>,
+    a: &[usize; 4],
+    b: &[usize; 4],
+    h: &[DVec3; 4],
+) -> Lanes {
+    let prm = &k.prm;
+    let zero = _mm256_setzero_pd();
+    // geometry (eval_pair)
+    let pa = load3(k.position.as_ptr(), a);
+    let pb = load3(k.position.as_ptr(), b);
+    let d = sub(pb, pa);
+    let ra = load1(k.radius.as_ptr(), a);
+    let rb = load1(k.radius.as_ptr(), b);
+    let rsum = _mm256_add_pd(ra, rb);
+    let dist2 = dot(d, d);
+    // touching unless `dist2 >= rsum^2` (a NaN touches, as in the scalar branch)
+    let apart = _mm256_cmp_pd::<_CMP_GE_OQ>(dist2, _mm256_mul_pd(rsum, rsum));
+    let dist = _mm256_sqrt_pd(dist2);
+    let overlap = _mm256_sub_pd(rsum, dist);
+    let r_min = _mm256_min_pd(ra, rb);
+    let at_zero = _mm256_cmp_pd::<_CMP_EQ_OQ>(dist, zero);
+    let deep = _mm256_cmp_pd::<_CMP_GE_OQ>(overlap, _mm256_mul_pd(splat(k.note_above), r_min));
+    let note = _mm256_andnot_pd(apart, _mm256_or_pd(at_zero, deep));
+    let ims = _mm256_add_pd(load1(k.inv_mass.as_ptr(), a), load1(k.inv_mass.as_ptr(), b));
+    let fixed = _mm256_or_pd(at_zero, _mm256_cmp_pd::<_CMP_EQ_OQ>(ims, zero));
+    let n = V {
+        x: _mm256_div_pd(d.x, dist),
+        y: _mm256_div_pd(d.y, dist),
+        z: _mm256_div_pd(d.z, dist),
+    };
+    let half = _mm256_mul_pd(splat(0.5), overlap);
+    let ca = _mm256_sub_pd(ra, half);
+    let cb = _mm256_sub_pd(rb, half);
+    let wa = load3(k.omega.as_ptr(), a);
+    let wb = load3(k.omega.as_ptr(), b);
+    let va = load3(k.velocity.as_ptr(), a);
+    let vb = load3(k.velocity.as_ptr(), b);
+    let arm = add(scale(wa, ca), scale(wb, cb));
+    let rel_v = add(sub(va, vb), cross(arm, n));
+    let m = _mm256_div_pd(splat(1.0), ims);
+    // the law (LinearSpringDashpot::compute)
+    let vn = dot(rel_v, n);
+    let vt = sub(rel_v, scale(n, vn));
+    let f_el = _mm256_mul_pd(splat(prm.kn), overlap);
+    let dp = &prm.damping;
+    let mut c_n = _mm256_mul_pd(m, splat(dp.gamma_normal));
+    let mut c_t = _mm256_mul_pd(m, splat(dp.gamma_shear));
+    if dp.ratio_normal != 0.0 || dp.ratio_shear != 0.0 {
+        let rn = _mm256_sqrt_pd(_mm256_mul_pd(m, splat(prm.kn)));
+        let rs = _mm256_sqrt_pd(_mm256_mul_pd(m, splat(prm.ks)));
+        c_n = _mm256_add_pd(c_n, _mm256_mul_pd(splat(2.0 * dp.ratio_normal), rn));
+        c_t = _mm256_add_pd(c_t, _mm256_mul_pd(splat(2.0 * dp.ratio_shear), rs));
+    }
+    let f_raw = _mm256_add_pd(f_el, _mm256_mul_pd(c_n, vn));
+    // `f64::max(x, 0.0)`: maxpd returns its second operand (0) for a NaN, as `max` does
+    let f_n = if prm.allow_tension {
+        f_raw
+    } else {
+        _mm256_max_pd(f_raw, zero)
+    };
+    // rotate_into_plane(history, n)
+    let hs = load3(h.as_ptr(), &[0, 1, 2, 3]);
+    let p = sub(hs, scale(n, dot(hs, n)));
+    let l2 = dot(p, p);
+    let s2 = dot(hs, hs);
+    let keep = _mm256_cmp_pd::<_CMP_GT_OQ>(l2, _mm256_mul_pd(splat(1e-24), s2));
+    let before = pick(keep, scale(p, _mm256_sqrt_pd(_mm256_div_pd(s2, l2))), p);
+    let trial = sub(before, scale(vt, splat(prm.ks * k.dt)));
+    // tangential(cap, before, trial, vt, c_t, ks, mu, f_n, f_el, dt)
+    let dash = scale(vt, _mm256_xor_pd(c_t, splat(-0.0)));
+    let stick_force = add(trial, dash);
+    let (force_t, spring) = match prm.cap {
+        CoulombCap::Total => {
+            let cap = _mm256_mul_pd(splat(prm.friction), _mm256_max_pd(f_n, zero));
+            let cap2 = _mm256_mul_pd(cap, cap);
+            let capped = stick_force;
+            let c2 = dot(capped, capped);
+            let stick = _mm256_cmp_pd::<_CMP_LE_OQ>(c2, cap2);
+            let d2 = dot(dash, dash);
+            let sat = _mm256_cmp_pd::<_CMP_GE_OQ>(d2, cap2);
+            let some = _mm256_cmp_pd::<_CMP_GT_OQ>(d2, zero);
+            let dash_capped = scale(dash, _mm256_div_pd(cap, _mm256_sqrt_pd(d2)));
+            let zv = V {
+                x: zero,
+                y: zero,
+                z: zero,
+            };
+            let sat_force = pick(some, dash_capped, zv);
+            let scaled = scale(capped, _mm256_div_pd(cap, _mm256_sqrt_pd(c2)));
+            let slip_force = pick(sat, sat_force, scaled);
+            let slip_spring = pick(sat, zv, sub(scaled, dash));
+            (
+                pick(stick, stick_force, slip_force),
+                pick(stick, trial, slip_spring),
+            )
+        }
+        CoulombCap::Elastic => {
+            let cap = _mm256_mul_pd(splat(prm.friction), _mm256_max_pd(f_el, zero));
+            let c2 = dot(trial, trial);
+            let stick = _mm256_cmp_pd::<_CMP_LE_OQ>(c2, _mm256_mul_pd(cap, cap));
+            let scaled = scale(trial, _mm256_div_pd(cap, _mm256_sqrt_pd(c2)));
+            (pick(stick, stick_force, scaled), pick(stick, trial, scaled))
+        }
+    };
+    let force = sub(force_t, scale(n, f_n));
+    // torques (eval_pair): `nf ca + rolling (= +0.0)` on a, `nf cb - 0.0` (= nf cb) on b
+    let nf = cross(n, force);
+    let ta = add(
+        scale(nf, ca),
+        V {
+            x: zero,
+            y: zero,
+            z: zero,
+        },
+    );
+    let tb = scale(nf, cb);
+    // the history: zero where apart, unchanged where skipped, else the new spring
+    let zv = V {
+        x: zero,
+        y: zero,
+        z: zero,
+    };
+    let hist = pick(apart, zv, pick(fixed, hs, spring));
+    let mut out = Lanes::default();
+    store3(force, &mut out.force);
+    store3(ta, &mut out.torque_a);
+    store3(tb, &mut out.torque_b);
+    store3(hist, &mut out.history);
+    _mm256_storeu_pd(out.overlap.as_mut_ptr(), overlap);
+    _mm256_storeu_pd(out.dist.as_mut_ptr(), dist);
+    _mm256_storeu_pd(out.r_min.as_mut_ptr(), r_min);
+    let contrib = _mm256_andnot_pd(
+        _mm256_or_pd(apart, fixed),
+        _mm256_castsi256_pd(_mm256_set1_epi64x(-1)),
+    );
+    out.contributes = _mm256_movemask_pd(contrib) as u8;
+    out.note = _mm256_movemask_pd(note) as u8;
+    out
+}
