@@ -98,8 +98,10 @@ pub(crate) struct LinearD3<'a> {
     note_above: f64,
 }
 
-/// The results of four lanes (component arrays, lane `l` at index `l`).
+/// The results of four lanes (component arrays, lane `l` at index `l`). The hot path fills
+/// only the overlap fields (the forces go straight onto the particles); the lane test reads all.
 #[derive(Clone, Copy, Default)]
+#[cfg_attr(not(test), allow(dead_code))]
 pub(crate) struct Lanes {
     /// Force on the first particle, N.
     force: [[f64; 4]; 3],
@@ -156,7 +158,7 @@ impl<'a> LinearD3<'a> {
     /// from `len` on repeat lane 0 and are to be ignored.
     ///
     /// Panics if an index is out of range of the particle arrays.
-    #[inline]
+    #[cfg(test)]
     fn eval(&self, a: &[usize; 4], b: &[usize; 4], h: &[DVec3; 4]) -> Lanes {
         let n = self.position.len();
         assert!(a.iter().chain(b).all(|&i| i < n), "pair index out of range");
@@ -247,6 +249,8 @@ fn block_pairs(k: &LinearD3<'_>, blk: Block<'_, D3, LinearHistory<D3>>, st: &mut
     let nb = force.len();
     let torque = &mut torque[..nb];
     let (pos, rad) = (k.position, &k.radius[..k.position.len()]);
+    // an internal pair has both particles in p0..phi: in range of every array below
+    assert!(phi <= pos.len() && p0 + nb == phi, "block out of range");
     let mut q = Queue {
         dk: [0; 4],
         a: [0; 4],
@@ -271,8 +275,13 @@ fn block_pairs(k: &LinearD3<'_>, blk: Block<'_, D3, LinearHistory<D3>>, st: &mut
             continue;
         }
         // the scalar kernel's first test, the same operations
-        let d = pos[j] - pos[i];
-        let rsum = rad[i] + rad[j];
+        // SAFETY: i, j < phi <= pos.len() = rad.len() (asserted above)
+        let (d, rsum) = unsafe {
+            (
+                *pos.get_unchecked(j) - *pos.get_unchecked(i),
+                rad.get_unchecked(i) + rad.get_unchecked(j),
+            )
+        };
         if d.length_squared() >= rsum * rsum {
             history[dk] = LinearHistory::default();
             continue;
@@ -289,6 +298,7 @@ fn block_pairs(k: &LinearD3<'_>, blk: Block<'_, D3, LinearHistory<D3>>, st: &mut
 }
 
 /// Evaluates the queued pairs and adds them onto the particles in queue (= pair) order.
+/// The queued pairs are internal pairs of the block (`block_pairs` checked the range).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn flush(
@@ -309,29 +319,44 @@ fn flush(
     for l in len..4 {
         (q.dk[l], q.a[l], q.b[l]) = (q.dk[0], q.a[0], q.b[0]);
     }
-    let h = q.dk.map(|dk| history[dk].shear_force);
-    let r = k.eval(&q.a, &q.b, &h);
-    for l in 0..len {
-        let dk = q.dk[l];
-        if r.note >> l & 1 != 0 {
-            let ratio = if r.dist[l] == 0.0 {
-                f64::INFINITY
-            } else {
-                r.overlap[l] / r.r_min[l]
-            };
-            st.note_overlap(ratio, k_lo + dk, r.overlap[l]);
+    #[cfg(target_arch = "x86_64")]
+    {
+        let hp = history.as_mut_ptr();
+        // SAFETY: dk < history.len() (queued from its enumeration)
+        let h =
+            q.dk.map(|dk| unsafe { std::ptr::addr_of_mut!((*hp.add(dk)).shear_force) });
+        // SAFETY: `LinearD3::new` checked AVX2; the queued pairs are internal: both particles
+        // in p0..phi, so in range of the particle arrays and, minus p0, of force and torque;
+        // lanes from len on repeat lane 0
+        let noted = unsafe {
+            avx2::flush4(
+                k,
+                &q.a,
+                &q.b,
+                &h,
+                len,
+                force.as_mut_ptr(),
+                torque.as_mut_ptr(),
+                p0,
+                &mut st.touching,
+            )
+        };
+        if let Some(r) = noted {
+            for l in 0..len {
+                if r.note >> l & 1 != 0 {
+                    let ratio = if r.dist[l] == 0.0 {
+                        f64::INFINITY
+                    } else {
+                        r.overlap[l] / r.r_min[l]
+                    };
+                    st.note_overlap(ratio, k_lo + q.dk[l], r.overlap[l]);
+                }
+            }
         }
-        let v = |c: &[[f64; 4]; 3]| DVec3::new(c[0][l], c[1][l], c[2][l]);
-        history[dk].shear_force = v(&r.history);
-        if r.contributes >> l & 1 == 0 {
-            continue;
-        }
-        st.touching += 1;
-        let (i, j) = (q.a[l] - p0, q.b[l] - p0);
-        let f = v(&r.force);
-        force[i] += f;
-        torque[i] += v(&r.torque_a);
-        force[j] -= f;
-        torque[j] += v(&r.torque_b);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = (k, k_lo, history, force, torque, p0, st);
+        unreachable!("LinearD3 is only built on x86_64")
     }
 }

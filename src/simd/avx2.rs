@@ -126,6 +126,7 @@ unsafe fn load1(base: *const f64, i: &[usize; 4]) -> __m256d {
     _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(lo), hi)
 }
 
+#[cfg(test)]
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn store3(v: V, out: &mut [[f64; 4]; 3]) {
@@ -134,17 +135,30 @@ unsafe fn store3(v: V, out: &mut [[f64; 4]; 3]) {
     _mm256_storeu_pd(out[2].as_mut_ptr(), v.z);
 }
 
-/// The four pairs `(a[l], b[l])` with stored shear springs `h[l]`: see [`super::Lanes`].
+/// The results of four lanes, in registers.
+#[derive(Copy, Clone)]
+struct Out {
+    force: V,
+    torque_a: V,
+    torque_b: V,
+    history: V,
+    overlap: __m256d,
+    dist: __m256d,
+    r_min: __m256d,
+    /// Bit `l`: lane `l` has a force.
+    contributes: i32,
+    /// Bit `l`: lane `l` is to be noted in the overlap stats.
+    note: i32,
+}
+
+/// The four pairs `(a[l], b[l])` with stored shear springs `hs` (lane `l`): see
+/// [`super::Lanes`].
 ///
-/// Safety: the CPU has AVX2, and every `a[l]`, `b[l]` is below the length of the particle
-/// arrays of `k` (which all have one length).
+/// Safety: every `a[l]`, `b[l]` is below the length of the particle arrays of `k` (which all
+/// have one length).
+#[inline]
 #[target_feature(enable = "avx2")]
-pub(super) unsafe fn eval4(
-    k: &LinearD3<'_>,
-    a: &[usize; 4],
-    b: &[usize; 4],
-    h: &[DVec3; 4],
-) -> Lanes {
+unsafe fn core(k: &LinearD3<'_>, a: &[usize; 4], b: &[usize; 4], hs: V) -> Out {
     let prm = &k.prm;
     let zero = _mm256_setzero_pd();
     // geometry (eval_pair)
@@ -201,7 +215,6 @@ pub(super) unsafe fn eval4(
         _mm256_max_pd(f_raw, zero)
     };
     // rotate_into_plane(history, n)
-    let hs = load3(h.as_ptr(), &[0, 1, 2, 3]);
     let p = sub(hs, scale(n, dot(hs, n)));
     let l2 = dot(p, p);
     let s2 = dot(hs, hs);
@@ -263,19 +276,156 @@ pub(super) unsafe fn eval4(
         z: zero,
     };
     let hist = pick(apart, zv, pick(fixed, hs, spring));
-    let mut out = Lanes::default();
-    store3(force, &mut out.force);
-    store3(ta, &mut out.torque_a);
-    store3(tb, &mut out.torque_b);
-    store3(hist, &mut out.history);
-    _mm256_storeu_pd(out.overlap.as_mut_ptr(), overlap);
-    _mm256_storeu_pd(out.dist.as_mut_ptr(), dist);
-    _mm256_storeu_pd(out.r_min.as_mut_ptr(), r_min);
     let contrib = _mm256_andnot_pd(
         _mm256_or_pd(apart, fixed),
         _mm256_castsi256_pd(_mm256_set1_epi64x(-1)),
     );
-    out.contributes = _mm256_movemask_pd(contrib) as u8;
-    out.note = _mm256_movemask_pd(note) as u8;
+    Out {
+        force,
+        torque_a: ta,
+        torque_b: tb,
+        history: hist,
+        overlap,
+        dist,
+        r_min,
+        contributes: _mm256_movemask_pd(contrib),
+        note: _mm256_movemask_pd(note),
+    }
+}
+
+/// [`core`] with the results stored as [`Lanes`] (the form the lane test reads).
+///
+/// Safety: the CPU has AVX2, and every `a[l]`, `b[l]` is below the length of the particle
+/// arrays of `k`.
+#[cfg(test)]
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn eval4(
+    k: &LinearD3<'_>,
+    a: &[usize; 4],
+    b: &[usize; 4],
+    h: &[DVec3; 4],
+) -> Lanes {
+    let o = core(k, a, b, load3(h.as_ptr(), &[0, 1, 2, 3]));
+    let mut out = Lanes::default();
+    store3(o.force, &mut out.force);
+    store3(o.torque_a, &mut out.torque_a);
+    store3(o.torque_b, &mut out.torque_b);
+    store3(o.history, &mut out.history);
+    _mm256_storeu_pd(out.overlap.as_mut_ptr(), o.overlap);
+    _mm256_storeu_pd(out.dist.as_mut_ptr(), o.dist);
+    _mm256_storeu_pd(out.r_min.as_mut_ptr(), o.r_min);
+    out.contributes = o.contributes as u8;
+    out.note = o.note as u8;
     out
+}
+
+/// Lane `l`'s (x, y) and z of `v` split by [`split`].
+type Split = ([__m128d; 4], [f64; 4]);
+
+/// The four lanes of `v` as (x, y) pairs and z values.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn split(v: V) -> Split {
+    let t0 = _mm256_unpacklo_pd(v.x, v.y); // x0 y0 | x2 y2
+    let t1 = _mm256_unpackhi_pd(v.x, v.y); // x1 y1 | x3 y3
+    let mut z = [0.0; 4];
+    _mm256_storeu_pd(z.as_mut_ptr(), v.z);
+    (
+        [
+            _mm256_castpd256_pd128(t0),
+            _mm256_castpd256_pd128(t1),
+            _mm256_extractf128_pd::<1>(t0),
+            _mm256_extractf128_pd::<1>(t1),
+        ],
+        z,
+    )
+}
+
+/// `*p += (xy, z)` (`sub`: `-=`), component by component as glam's `+=` does.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn add_to(p: *mut DVec3, v: &Split, l: usize, sub: bool) {
+    let p = p.cast::<f64>();
+    let old = _mm_loadu_pd(p);
+    if sub {
+        _mm_storeu_pd(p, _mm_sub_pd(old, v.0[l]));
+        *p.add(2) -= v.1[l];
+    } else {
+        _mm_storeu_pd(p, _mm_add_pd(old, v.0[l]));
+        *p.add(2) += v.1[l];
+    }
+}
+
+/// The hot path of [`super::flush`]: evaluates the queued pairs `(a[l], b[l])`, `l < len`
+/// (lanes from `len` on repeat lane 0), stores their histories at `h[l]`, adds their forces
+/// and torques onto `force` and `torque` (indices minus `p0`) lane after lane, counts the
+/// touching lanes in `touching`. Returns [`Lanes`] with the overlap fields set when a lane is
+/// to be noted (bit set in `note`), else `None`.
+///
+/// Safety: the CPU has AVX2; every `a[l]`, `b[l]` is below the length of the particle arrays
+/// of `k` and, minus `p0`, of `force` and `torque`; `h[l]` are valid, and lanes from `len` on
+/// point at lane 0's history.
+#[allow(clippy::too_many_arguments)]
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn flush4(
+    k: &LinearD3<'_>,
+    a: &[usize; 4],
+    b: &[usize; 4],
+    h: &[*mut DVec3; 4],
+    len: usize,
+    force: *mut DVec3,
+    torque: *mut DVec3,
+    p0: usize,
+    touching: &mut usize,
+) -> Option<Lanes> {
+    // the histories by pointer: (x, y) and z of each lane, as `load3` does
+    let hp = |l: usize| h[l].cast::<f64>().cast_const();
+    let lo = _mm256_insertf128_pd::<1>(
+        _mm256_castpd128_pd256(_mm_loadu_pd(hp(0))),
+        _mm_loadu_pd(hp(2)),
+    );
+    let hi = _mm256_insertf128_pd::<1>(
+        _mm256_castpd128_pd256(_mm_loadu_pd(hp(1))),
+        _mm_loadu_pd(hp(3)),
+    );
+    let z01 = _mm_loadh_pd(_mm_load_sd(hp(0).add(2)), hp(1).add(2));
+    let z23 = _mm_loadh_pd(_mm_load_sd(hp(2).add(2)), hp(3).add(2));
+    let hs = V {
+        x: _mm256_unpacklo_pd(lo, hi),
+        y: _mm256_unpackhi_pd(lo, hi),
+        z: _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(z01), z23),
+    };
+    let o = core(k, a, b, hs);
+    // histories back, lanes in order (a repeated lane writes lane 0's value again)
+    let hs = split(o.history);
+    for l in 0..4 {
+        let p = h[l].cast::<f64>();
+        _mm_storeu_pd(p, hs.0[l]);
+        *p.add(2) = hs.1[l];
+    }
+    let live = (1i32 << len) - 1;
+    let contrib = o.contributes & live;
+    *touching += contrib.count_ones() as usize;
+    let (f, ta, tb) = (split(o.force), split(o.torque_a), split(o.torque_b));
+    for l in 0..len {
+        if contrib >> l & 1 == 0 {
+            continue;
+        }
+        let (i, j) = (a[l] - p0, b[l] - p0);
+        add_to(force.add(i), &f, l, false);
+        add_to(torque.add(i), &ta, l, false);
+        add_to(force.add(j), &f, l, true);
+        add_to(torque.add(j), &tb, l, false);
+    }
+    if o.note & live == 0 {
+        return None;
+    }
+    let mut out = Lanes {
+        note: (o.note & live) as u8,
+        ..Lanes::default()
+    };
+    _mm256_storeu_pd(out.overlap.as_mut_ptr(), o.overlap);
+    _mm256_storeu_pd(out.dist.as_mut_ptr(), o.dist);
+    _mm256_storeu_pd(out.r_min.as_mut_ptr(), o.r_min);
+    Some(out)
 }
