@@ -299,7 +299,7 @@ fn block_pairs(k: &LinearD3<'_>, blk: Block<'_, D3, LinearHistory<D3>>, st: &mut
 
 /// Evaluates the queued pairs and adds them onto the particles in queue (= pair) order.
 /// The queued pairs are internal pairs of the block (`block_pairs` checked the range).
-#[allow(clippy::too_many_arguments)]
+#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
 #[inline]
 fn flush(
     k: &LinearD3<'_>,
@@ -343,7 +343,7 @@ fn flush(
         };
         if let Some(r) = noted {
             for l in 0..len {
-                if r.note >> l & 1 != 0 {
+                if (r.note >> l) & 1 != 0 {
                     let ratio = if r.dist[l] == 0.0 {
                         f64::INFINITY
                     } else {

@@ -8,6 +8,8 @@
 //! (not enabled here, and LLVM does not contract separate multiplies and adds), no reciprocal
 //! estimates.
 
+#![allow(clippy::needless_range_loop)] // lanes index several parallel arrays
+
 use super::{Lanes, LinearD3};
 use dem_contact::CoulombCap;
 use glam::DVec3;
@@ -408,7 +410,7 @@ pub(super) unsafe fn flush4(
     *touching += contrib.count_ones() as usize;
     let (f, ta, tb) = (split(o.force), split(o.torque_a), split(o.torque_b));
     for l in 0..len {
-        if contrib >> l & 1 == 0 {
+        if (contrib >> l) & 1 == 0 {
             continue;
         }
         let (i, j) = (a[l] - p0, b[l] - p0);

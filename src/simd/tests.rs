@@ -4,6 +4,8 @@
 //! [`crate::fused::block_pairs`]). Tolerance: none; every force, torque, history and overlap
 //! note must have the same bits.
 
+#![allow(clippy::needless_range_loop)] // lanes index several parallel arrays
+
 use super::*;
 use crate::fused::block_pairs as scalar_block;
 use crate::kernels::{eval_pair, PairView};
@@ -189,13 +191,13 @@ proptest! {
                 let pf = eval_pair::<D3, _, false>(&c, &view, 7, a, b, &mut h, &mut st);
                 let v = |x: &[[f64; 4]; 3]| DVec3::new(x[0][l], x[1][l], x[2][l]);
                 prop_assert_eq!(bits(h.shear_force), bits(v(&lanes.history)), "history, lane {}", l);
-                prop_assert_eq!(pf.is_some(), lanes.contributes >> l & 1 == 1, "lane {}", l);
+                prop_assert_eq!(pf.is_some(), (lanes.contributes >> l) & 1 == 1, "lane {}", l);
                 if let Some(pf) = pf {
                     prop_assert_eq!(bits(pf.force), bits(v(&lanes.force)), "force, lane {}", l);
                     prop_assert_eq!(bits(pf.torque_a), bits(v(&lanes.torque_a)), "lane {}", l);
                     prop_assert_eq!(bits(pf.torque_b), bits(v(&lanes.torque_b)), "lane {}", l);
                 }
-                prop_assert_eq!(st.worst_index == 7, lanes.note >> l & 1 == 1, "note, lane {}", l);
+                prop_assert_eq!(st.worst_index == 7, (lanes.note >> l) & 1 == 1, "note, lane {}", l);
             }
         }
     }
