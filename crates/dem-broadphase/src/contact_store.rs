@@ -7,15 +7,6 @@ use rayon::prelude::*;
 /// Above this many pairs the key sort runs in parallel.
 const PAR_SORT_MIN: usize = 16_384;
 
-/// The global identity of a pair, plus its index in a pair list. Ordered by (lo, hi, k), which
-/// is a total order over distinct entries, so sorting is deterministic even with duplicates.
-#[derive(Copy, Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
-struct PairKey {
-    lo: u64,
-    hi: u64,
-    k: u32,
-}
-
 /// The pairs of the current neighbour list with one history value `H` per pair (tangential
 /// spring, rolling spring, ... as the contact law declares), kept across rebuilds.
 ///
@@ -30,9 +21,19 @@ struct PairKey {
 /// the two particles does not flip the sign of a tangential spring. The pairs keep the order of
 /// the input list (sorted by local index, cache friendly).
 ///
-/// **Matching** costs O(P log P) for P pairs: the new (id_lo, id_hi) keys are sorted (in
-/// parallel for large P) and merged with the sorted keys kept from the previous sync, a linear
-/// walk. Duplicate keys (possible only with periodic self-images) are matched in order.
+/// **Matching** costs O(P log P) for P pairs: the new pairs are sorted by their key
+/// (id_lo, id_hi, k) (in parallel for large P) and merged with the order kept from the previous
+/// sync, a linear walk. Duplicate keys (possible only with periodic self-images) are matched in
+/// order.
+///
+/// **Memory.** The store keeps one set of arrays: the pairs (8 bytes each), the history
+/// (`size_of::<H>()`), the incidence (8 bytes per pair, 4 per particle), the key order of the
+/// pairs (4 bytes per pair, pair indices sorted by key) and the ids of the last sync (8 bytes
+/// per particle), from which the old keys are read again instead of being stored (24 bytes per
+/// pair saved). During `sync` the new key order is sorted in the incidence buffer, the new pairs
+/// overwrite the old ones in place after the merge, and the only second array is the new
+/// history, which replaces the old one (freed) when the sync ends; [`heap_bytes`](Self::heap_bytes)
+/// reports what is held.
 ///
 /// **Incidence.** `sync` also builds, for every particle `p` in `0..ids.len()`, the list of the
 /// pairs it belongs to in increasing pair index, as CSR: entries
@@ -44,13 +45,15 @@ struct PairKey {
 pub struct ContactStore<H: Copy + Default> {
     pairs: Vec<[u32; 2]>,
     history: Vec<H>,
-    keys: Vec<PairKey>,
+    /// Pair indices sorted by key (ids of the two members, then the index): the order the next
+    /// sync merges against.
+    order: Vec<u32>,
+    /// The ids of the last sync, indexed by the local indices of `pairs`.
+    ids: Vec<u64>,
     offsets: Vec<u32>,
+    /// The incidence lists; during `sync`, scratch for the new key order.
     incidence: Vec<u32>,
     carried: usize,
-    new_pairs: Vec<[u32; 2]>,
-    new_history: Vec<H>,
-    new_keys: Vec<PairKey>,
 }
 
 impl<H: Copy + Default> Default for ContactStore<H> {
@@ -65,13 +68,11 @@ impl<H: Copy + Default> ContactStore<H> {
         Self {
             pairs: Vec::new(),
             history: Vec::new(),
-            keys: Vec::new(),
+            order: Vec::new(),
+            ids: Vec::new(),
             offsets: vec![0],
             incidence: Vec::new(),
             carried: 0,
-            new_pairs: Vec::new(),
-            new_history: Vec::new(),
-            new_keys: Vec::new(),
         }
     }
 
@@ -87,52 +88,76 @@ impl<H: Copy + Default> ContactStore<H> {
             pairs.len() < (1usize << 31),
             "too many pairs for the incidence encoding"
         );
-        self.new_pairs.clear();
-        self.new_keys.clear();
-        self.new_pairs.reserve(pairs.len());
-        self.new_keys.reserve(pairs.len());
         for (k, &[a, b]) in pairs.iter().enumerate() {
             assert!(
                 (a as usize) < n && (b as usize) < n,
                 "pair {k} = [{a}, {b}] is out of range of the {n} particles"
             );
-            let (ia, ib) = (ids[a as usize].0, ids[b as usize].0);
-            let (pair, lo, hi) = if ib < ia {
-                ([b, a], ib, ia)
-            } else {
-                ([a, b], ia, ib)
-            };
-            self.new_pairs.push(pair);
-            self.new_keys.push(PairKey {
-                lo,
-                hi,
-                k: k as u32,
-            });
         }
-        if self.new_keys.len() >= PAR_SORT_MIN {
-            self.new_keys.par_sort_unstable();
+        // The key (id_lo, id_hi, k) is a total order over distinct pair indices, so the
+        // unstable sort has one result whatever the thread count.
+        let new_key = |k: u32| {
+            let [a, b] = pairs[k as usize];
+            let (ia, ib) = (ids[a as usize].0, ids[b as usize].0);
+            (ia.min(ib), ia.max(ib), k)
+        };
+        let mut order = std::mem::take(&mut self.incidence);
+        order.clear();
+        order.extend(0..pairs.len() as u32);
+        if order.len() >= PAR_SORT_MIN {
+            order.par_sort_unstable_by_key(|&k| new_key(k));
         } else {
-            self.new_keys.sort_unstable();
+            order.sort_unstable_by_key(|&k| new_key(k));
         }
 
-        self.new_history.clear();
-        self.new_history.resize(pairs.len(), H::default());
+        // the old keys, read from the old (oriented) pairs and the old ids
+        let (old_pairs, old_ids) = (&self.pairs, &self.ids);
+        let old_key = |k: u32| {
+            let [a, b] = old_pairs[k as usize];
+            (old_ids[a as usize], old_ids[b as usize])
+        };
+        let mut history = vec![H::default(); pairs.len()];
         let (mut o, mut carried) = (0, 0);
-        for nk in &self.new_keys {
-            while o < self.keys.len() && (self.keys[o].lo, self.keys[o].hi) < (nk.lo, nk.hi) {
+        let old_order = &self.order;
+        for &k in &order {
+            let (lo, hi, _) = new_key(k);
+            while o < old_order.len() && old_key(old_order[o]) < (lo, hi) {
                 o += 1;
             }
-            if o < self.keys.len() && (self.keys[o].lo, self.keys[o].hi) == (nk.lo, nk.hi) {
-                self.new_history[nk.k as usize] = self.history[self.keys[o].k as usize];
+            if o < old_order.len() && old_key(old_order[o]) == (lo, hi) {
+                history[k as usize] = self.history[old_order[o] as usize];
                 carried += 1;
                 o += 1;
             }
         }
         self.carried = carried;
-        std::mem::swap(&mut self.pairs, &mut self.new_pairs);
-        std::mem::swap(&mut self.history, &mut self.new_history);
-        std::mem::swap(&mut self.keys, &mut self.new_keys);
+        self.history = history;
+        self.order.clear();
+        self.order.extend_from_slice(&order);
+        self.incidence = order;
+        self.pairs.clear();
+        self.pairs.extend(pairs.iter().map(|&[a, b]| {
+            if ids[b as usize].0 < ids[a as usize].0 {
+                [b, a]
+            } else {
+                [a, b]
+            }
+        }));
+        self.ids.clear();
+        self.ids.extend(ids.iter().map(|id| id.0));
         self.build_incidence(n);
+    }
+
+    /// Bytes of heap the store holds (the capacities of its arrays): see the type's
+    /// "Memory" paragraph.
+    pub fn heap_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.pairs.capacity() * size_of::<[u32; 2]>()
+            + self.history.capacity() * size_of::<H>()
+            + self.order.capacity() * size_of::<u32>()
+            + self.ids.capacity() * size_of::<u64>()
+            + self.offsets.capacity() * size_of::<u32>()
+            + self.incidence.capacity() * size_of::<u32>()
     }
 
     /// Restores a store saved as its [`history`](Self::history) for the neighbour-list pairs

@@ -113,6 +113,13 @@ fn hash_cell(c: [i64; 3], bits: u32) -> u32 {
 }
 
 impl<D: Dim> CellGrid<D> {
+    /// Bytes of heap held (capacities of the arrays).
+    pub fn heap_bytes(&self) -> usize {
+        (self.starts.capacity() + self.bucket_of.capacity() + self.idx.capacity()) * 4
+            + self.pos.capacity() * std::mem::size_of::<D::Vector>()
+            + self.rad.capacity() * 8
+    }
+
     /// True when the level holds no particle.
     pub fn is_empty(&self) -> bool {
         self.idx.is_empty()

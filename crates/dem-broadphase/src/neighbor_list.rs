@@ -76,7 +76,6 @@ pub struct NeighborList<D: Dim> {
     grids: Vec<CellGrid<D>>,
     chunks: Vec<ChunkBuf>,
     backward: Vec<u64>,
-    merged: Vec<[u32; 2]>,
 }
 
 impl<D: Dim> NeighborList<D> {
@@ -97,7 +96,6 @@ impl<D: Dim> NeighborList<D> {
             grids: Vec::new(),
             chunks: Vec::new(),
             backward: Vec::new(),
-            merged: Vec::new(),
         })
     }
 
@@ -316,12 +314,12 @@ impl<D: Dim> NeighborList<D> {
                 }
             });
 
-        let total: usize = self.chunks[..n_chunks]
-            .iter()
-            .map(|b| b.forward.len())
-            .sum();
-        self.pairs.reserve(total);
+        let (forward, backward) = self.chunks[..n_chunks].iter().fold((0, 0), |(f, b), c| {
+            (f + c.forward.len(), b + c.backward.len())
+        });
+        self.pairs.reserve(forward + backward);
         self.backward.clear();
+        self.backward.reserve(backward);
         for b in &self.chunks[..n_chunks] {
             self.pairs.extend_from_slice(&b.forward);
             self.backward.extend_from_slice(&b.backward);
@@ -332,9 +330,31 @@ impl<D: Dim> NeighborList<D> {
             } else {
                 self.backward.sort_unstable();
             }
-            merge_sorted(&self.pairs, &self.backward, &mut self.merged);
-            std::mem::swap(&mut self.pairs, &mut self.merged);
+            merge_in_place(&mut self.pairs, &self.backward);
         }
+    }
+
+    /// Bytes of heap the list holds (capacities): `(pairs, scratch)`, where `pairs` is the
+    /// output list (8 bytes per pair) and `scratch` everything kept for the next build (the
+    /// saved positions, the size classes, the grids, the per-chunk and set-aside pairs).
+    pub fn heap_bytes(&self) -> (usize, usize) {
+        use std::mem::size_of;
+        let v = size_of::<D::Vector>();
+        let grids: usize = self.grids.iter().map(CellGrid::heap_bytes).sum();
+        let chunks: usize = self
+            .chunks
+            .iter()
+            .map(|c| c.forward.capacity() * 8 + c.backward.capacity() * 8)
+            .sum();
+        let members: usize = self.members.iter().map(|m| m.capacity() * 4).sum();
+        let scratch = self.saved.capacity() * v
+            + self.level.capacity()
+            + members
+            + grids
+            + chunks
+            + self.chunks.capacity() * size_of::<ChunkBuf>()
+            + self.backward.capacity() * 8;
+        (self.pairs.capacity() * 8, scratch)
     }
 }
 
@@ -412,24 +432,27 @@ fn search_one<D: Dim>(
     buf.forward[mark..].sort_unstable();
 }
 
-/// Merges two sorted, disjoint pair lists into `out`; `b` is packed as `lo << 32 | hi`.
-fn merge_sorted(a: &[[u32; 2]], b: &[u64], out: &mut Vec<[u32; 2]>) {
+/// Merges the sorted pair list `b` (packed as `lo << 32 | hi`) into the sorted list `a`, in
+/// place: `a` grows by `b.len()` and is filled from the back, the larger head first (from `b`
+/// on a tie, so equal pairs end up with `a`'s first, as a forward merge puts them). No second
+/// copy of the list is made.
+fn merge_in_place(a: &mut Vec<[u32; 2]>, b: &[u64]) {
     let unpack = |k: u64| [(k >> 32) as u32, k as u32];
-    out.clear();
-    out.reserve(a.len() + b.len());
-    let (mut i, mut j) = (0, 0);
-    while i < a.len() && j < b.len() {
+    let mut i = a.len();
+    a.resize(i + b.len(), [0, 0]);
+    let mut w = a.len();
+    for j in (0..b.len()).rev() {
         let pb = unpack(b[j]);
-        if a[i] <= pb {
-            out.push(a[i]);
-            i += 1;
-        } else {
-            out.push(pb);
-            j += 1;
+        // move every element of `a` above `pb` up, then place `pb`
+        while i > 0 && a[i - 1] > pb {
+            w -= 1;
+            i -= 1;
+            a[w] = a[i];
         }
+        w -= 1;
+        a[w] = pb;
     }
-    out.extend_from_slice(&a[i..]);
-    out.extend(b[j..].iter().map(|&k| unpack(k)));
+    debug_assert_eq!(w, i);
 }
 
 #[cfg(test)]
@@ -457,6 +480,24 @@ mod tests {
 
     use super::*;
     use dem_core::{DVec2, DVec3, D2, D3};
+
+    #[test]
+    fn merge_in_place_matches_a_sort() {
+        let a = vec![[0, 3], [1, 2], [1, 5], [4, 6], [7, 8]];
+        let b: Vec<[u32; 2]> = vec![[0, 1], [1, 2], [2, 0], [9, 9]];
+        let packed: Vec<u64> = b
+            .iter()
+            .map(|p| (p[0] as u64) << 32 | p[1] as u64)
+            .collect();
+        let mut want = [a.clone(), b].concat();
+        want.sort();
+        let mut got = a;
+        merge_in_place(&mut got, &packed);
+        assert_eq!(got, want);
+        let mut empty = Vec::new();
+        merge_in_place(&mut empty, &packed[..2]);
+        assert_eq!(empty, vec![[0, 1], [1, 2]]);
+    }
 
     #[test]
     fn skin_is_validated() {
