@@ -1,14 +1,15 @@
 //! Criterion benches of the hot paths on the peer benchmark scene (`shared/peer-bench`):
 //! one full step of the 5000-sphere settled bed, a `run` of 20 steps on one and on two threads
 //! (the second with the spinning team of the step loop), the kick-drift pass alone, one
-//! neighbour-list build of the bed, and the contact-force kernel (the bench law on every
-//! touching pair of the bed, with history).
+//! neighbour-list build of the bed, the contact store's sync after a rebuild (every history
+//! carried), and the contact-force kernel (the bench law on every touching pair of the bed,
+//! with history).
 //! Run: `cargo bench -p dem --bench step`. Without the shared bed file the bench builds a
 //! lattice bed of the same size and law, so it still runs from a bare clone.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dem::bench_scene::{read_xyzr, settled_bed_world};
-use dem::dem_broadphase::NeighborList;
+use dem::dem_broadphase::{ContactStore, NeighborList};
 use dem::dem_contact::{
     ContactInput, ContactLaw, DashpotSpec, LinearHistory, LinearParams, LinearSpringDashpot,
 };
@@ -72,6 +73,18 @@ fn step(c: &mut Criterion) {
     c.bench_function("settled_bed_5000_neighbor_build", |bench| {
         bench.iter(|| nl.build(&pos, &rad, pos.len(), &[]))
     });
+    // the contact store's sync after a rebuild: every pair already known (the steady state of a
+    // settled bed), with the ids of the bed's particles, so each sync carries every history
+    let ids = w.particles.id.clone();
+    let mut store = ContactStore::<LinearHistory<D3>>::new();
+    store.sync(nl.pairs(), &ids);
+    c.bench_function(
+        &format!(
+            "settled_bed_5000_contact_store_sync_{}_pairs",
+            nl.pairs().len()
+        ),
+        |bench| bench.iter(|| store.sync(nl.pairs(), &ids)),
+    );
     // the contact law alone on the touching pairs of the settled bed (normal, overlap and
     // relative velocity as the step computes them), histories carried between iterations
     let p = &w.particles;

@@ -101,8 +101,10 @@ impl<H: Copy + Default> ContactStore<H> {
             let (ia, ib) = (ids[a as usize].0, ids[b as usize].0);
             (ia.min(ib), ia.max(ib), k)
         };
+        // exact reservations: a list a few pairs longer than the last must not double a buffer
         let mut order = std::mem::take(&mut self.incidence);
         order.clear();
+        order.reserve_exact(2 * pairs.len());
         order.extend(0..pairs.len() as u32);
         if order.len() >= PAR_SORT_MIN {
             order.par_sort_unstable_by_key(|&k| new_key(k));
@@ -133,9 +135,11 @@ impl<H: Copy + Default> ContactStore<H> {
         self.carried = carried;
         self.history = history;
         self.order.clear();
+        self.order.reserve_exact(order.len());
         self.order.extend_from_slice(&order);
         self.incidence = order;
         self.pairs.clear();
+        self.pairs.reserve_exact(pairs.len());
         self.pairs.extend(pairs.iter().map(|&[a, b]| {
             if ids[b as usize].0 < ids[a as usize].0 {
                 [b, a]
@@ -144,6 +148,7 @@ impl<H: Copy + Default> ContactStore<H> {
             }
         }));
         self.ids.clear();
+        self.ids.reserve_exact(n);
         self.ids.extend(ids.iter().map(|id| id.0));
         self.build_incidence(n);
     }
@@ -196,6 +201,7 @@ impl<H: Copy + Default> ContactStore<H> {
     /// CSR by counting sort; scanning pairs in order gives each particle increasing k.
     fn build_incidence(&mut self, n: usize) {
         self.offsets.clear();
+        self.offsets.reserve_exact(n + 1);
         self.offsets.resize(n + 1, 0);
         for &[a, b] in &self.pairs {
             self.offsets[a as usize + 1] += 1;

@@ -317,9 +317,10 @@ impl<D: Dim> NeighborList<D> {
         let (forward, backward) = self.chunks[..n_chunks].iter().fold((0, 0), |(f, b), c| {
             (f + c.forward.len(), b + c.backward.len())
         });
-        self.pairs.reserve(forward + backward);
+        // exact: a list a few pairs longer than the last must not double the buffer
+        self.pairs.reserve_exact(forward + backward);
         self.backward.clear();
-        self.backward.reserve(backward);
+        self.backward.reserve_exact(backward);
         for b in &self.chunks[..n_chunks] {
             self.pairs.extend_from_slice(&b.forward);
             self.backward.extend_from_slice(&b.backward);

@@ -152,3 +152,45 @@ fn empty_store() {
     assert_eq!(cs.incidence_offsets(), &[0]);
     assert_eq!(cs.len(), 0);
 }
+
+/// Issue 7 (memory): the store used to double-buffer its pairs, 24-byte keys and history, so
+/// after the second sync it held two full sets. After any number of syncs it must hold one set
+/// of its documented arrays, sized exactly for the last sync: pairs (8 B), history
+/// (`size_of::<H>()`), key order (4 B) and incidence (8 B) per pair; ids (8 B) and offsets
+/// (4 B) per particle. A list a few pairs longer than the last must not double a buffer either.
+#[test]
+fn store_holds_one_set_of_arrays() {
+    use std::mem::size_of;
+    let n = 2000usize;
+    // a chain with next-but-one links: 2n - 3 pairs, sorted as a neighbour list gives them
+    let mut pairs: Vec<[u32; 2]> = Vec::new();
+    for i in 0..n as u32 {
+        for j in [i + 1, i + 2] {
+            if (j as usize) < n {
+                pairs.push([i, j]);
+            }
+        }
+    }
+    let ids: Vec<ParticleId> = (0..n as u64)
+        .map(|i| ParticleId((i * 7919) % 2003))
+        .collect();
+    let expect = |p: usize| p * (8 + size_of::<Hist>() + 4 + 8) + n * 8 + (n + 1) * 4;
+    let mut cs = ContactStore::<Hist>::new();
+    cs.sync(&pairs, &ids);
+    assert_eq!(cs.heap_bytes(), expect(pairs.len()));
+    cs.history_mut().iter_mut().for_each(|h| *h = (1, 1));
+    // same pairs and count, storage reversed (ids move with their particles)
+    let rev: Vec<ParticleId> = ids.iter().rev().copied().collect();
+    let m = |i: u32| n as u32 - 1 - i;
+    let mut moved: Vec<[u32; 2]> = pairs.iter().map(|&[a, b]| [m(b), m(a)]).collect();
+    moved.sort_unstable();
+    cs.sync(&moved, &rev);
+    assert_eq!(cs.carried_count(), pairs.len());
+    assert_eq!(cs.heap_bytes(), expect(pairs.len()));
+    // three pairs more
+    moved.extend([[0, 5], [0, 6], [0, 7]]);
+    moved.sort_unstable();
+    cs.sync(&moved, &rev);
+    assert_eq!(cs.carried_count(), pairs.len());
+    assert_eq!(cs.heap_bytes(), expect(moved.len()));
+}
