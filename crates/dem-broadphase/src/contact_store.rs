@@ -6,6 +6,68 @@ use rayon::prelude::*;
 
 /// Above this many pairs the key sort runs in parallel.
 const PAR_SORT_MIN: usize = 16_384;
+/// "No earlier pair" in the merge's source map.
+const NONE: u32 = u32::MAX;
+
+/// Rearranges `h` in place so that `h[k]` becomes the old `h[src[k]]` (or `H::default()` where
+/// `src[k] == NONE`) for `k` in `0..src.len()`, and `h` ends `src.len()` long. `src` must be
+/// injective on its non-`NONE` entries (each old value goes to at most one place), which the
+/// merge guarantees. The map "k takes from src[k]" is then a set of disjoint chains and
+/// cycles: a chain starts at a position whose old value nobody takes and is copied along
+/// towards its end; a cycle needs one temporary. O(len) moves, two bit sets of scratch.
+fn gather_in_place<H: Copy + Default>(h: &mut Vec<H>, src: &[u32]) {
+    let p_new = src.len();
+    let m = h.len().max(p_new);
+    h.reserve_exact(m - h.len());
+    h.resize(m, H::default());
+    let bit = |v: &[u64], i: usize| (v[i >> 6] >> (i & 63)) & 1 == 1;
+    let set = |v: &mut [u64], i: usize| v[i >> 6] |= 1 << (i & 63);
+    let mut needed = vec![0u64; m.div_ceil(64)];
+    let mut done = vec![0u64; m.div_ceil(64)];
+    for &s in src {
+        if s != NONE {
+            set(&mut needed, s as usize);
+        }
+    }
+    for start in 0..p_new {
+        if bit(&needed, start) || bit(&done, start) {
+            continue;
+        }
+        let mut cur = start;
+        loop {
+            set(&mut done, cur);
+            let s = src[cur];
+            if s == NONE {
+                h[cur] = H::default();
+                break;
+            }
+            h[cur] = h[s as usize];
+            if s as usize >= p_new {
+                break;
+            }
+            cur = s as usize;
+        }
+    }
+    // what is left are cycles among the new positions
+    for start in 0..p_new {
+        if bit(&done, start) {
+            continue;
+        }
+        let first = h[start];
+        let mut cur = start;
+        loop {
+            set(&mut done, cur);
+            let s = src[cur] as usize;
+            if s == start {
+                h[cur] = first;
+                break;
+            }
+            h[cur] = h[s];
+            cur = s;
+        }
+    }
+    h.truncate(p_new);
+}
 
 /// The pairs of the current neighbour list with one history value `H` per pair (tangential
 /// spring, rolling spring, ... as the contact law declares), kept across rebuilds.
@@ -30,10 +92,10 @@ const PAR_SORT_MIN: usize = 16_384;
 /// (`size_of::<H>()`), the incidence (8 bytes per pair, 4 per particle), the key order of the
 /// pairs (4 bytes per pair, pair indices sorted by key) and the ids of the last sync (8 bytes
 /// per particle), from which the old keys are read again instead of being stored (24 bytes per
-/// pair saved). During `sync` the new key order is sorted in the incidence buffer, the new pairs
-/// overwrite the old ones in place after the merge, and the only second array is the new
-/// history, which replaces the old one (freed) when the sync ends; [`heap_bytes`](Self::heap_bytes)
-/// reports what is held.
+/// pair saved). During `sync` the new key order and the merge's source map (4 bytes per pair
+/// each) live in the incidence buffer, the history is moved in place, and the new pairs
+/// overwrite the old ones after the merge: no array is allocated twice, nothing is freed, and
+/// [`heap_bytes`](Self::heap_bytes) reports what is held.
 ///
 /// **Incidence.** `sync` also builds, for every particle `p` in `0..ids.len()`, the list of the
 /// pairs it belongs to in increasing pair index, as CSR: entries
@@ -118,24 +180,29 @@ impl<H: Copy + Default> ContactStore<H> {
             let [a, b] = old_pairs[k as usize];
             (old_ids[a as usize], old_ids[b as usize])
         };
-        let mut history = vec![H::default(); pairs.len()];
+        // the merge records, for each new pair, the old pair whose history it takes (`src`, in
+        // the second half of the scratch), then the history is moved in place
+        let p_new = pairs.len();
+        order.resize(2 * p_new, NONE);
+        let (new_order, src) = order.split_at_mut(p_new);
         let (mut o, mut carried) = (0, 0);
         let old_order = &self.order;
-        for &k in &order {
+        for &k in &*new_order {
             let (lo, hi, _) = new_key(k);
             while o < old_order.len() && old_key(old_order[o]) < (lo, hi) {
                 o += 1;
             }
             if o < old_order.len() && old_key(old_order[o]) == (lo, hi) {
-                history[k as usize] = self.history[old_order[o] as usize];
+                src[k as usize] = old_order[o];
                 carried += 1;
                 o += 1;
             }
         }
         self.carried = carried;
-        self.history = history;
+        gather_in_place(&mut self.history, src);
+        order.truncate(p_new);
         self.order.clear();
-        self.order.reserve_exact(order.len());
+        self.order.reserve_exact(p_new);
         self.order.extend_from_slice(&order);
         self.incidence = order;
         self.pairs.clear();
@@ -297,6 +364,45 @@ mod tests {
 
     fn ids(v: &[u64]) -> Vec<ParticleId> {
         v.iter().map(|&i| ParticleId(i)).collect()
+    }
+
+    /// Against the obvious gather into a new array, on maps with chains, cycles, fixed points,
+    /// unmatched positions, and lists that grow and shrink.
+    #[test]
+    fn gather_in_place_matches_a_copy() {
+        let mut seed = 12345u64;
+        let mut next = |m: u64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) % m
+        };
+        for case in 0..200 {
+            let p_old = next(40) as usize;
+            let p_new = next(40) as usize;
+            let old: Vec<u64> = (0..p_old as u64).map(|i| 100 + i).collect();
+            // a random injective partial map from new positions to old ones
+            let mut pool: Vec<u32> = (0..p_old as u32).collect();
+            let src: Vec<u32> = (0..p_new)
+                .map(|_| {
+                    if pool.is_empty() || next(4) == 0 {
+                        NONE
+                    } else {
+                        pool.swap_remove(next(pool.len() as u64) as usize)
+                    }
+                })
+                .collect();
+            let want: Vec<u64> = src
+                .iter()
+                .map(|&s| if s == NONE { 0 } else { old[s as usize] })
+                .collect();
+            let mut h = old.clone();
+            gather_in_place(&mut h, &src);
+            assert_eq!(h, want, "case {case}: src {src:?}");
+        }
+        let mut h = vec![1.0, 2.0, 3.0];
+        gather_in_place(&mut h, &[1, 2, 0]); // one 3-cycle
+        assert_eq!(h, [2.0, 3.0, 1.0]);
     }
 
     #[test]
