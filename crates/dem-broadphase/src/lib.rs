@@ -69,9 +69,11 @@
 //!
 //! [`ContactStore::sync`] replaces the pair list after a rebuild and carries the history of
 //! pairs that survive, matched by their pair of global [`ParticleId`](dem_core::ParticleId)s
-//! (O(P log P): sort the new keys, merge with the previous sorted keys). Each pair is oriented
-//! so its first member has the lower global id, so the history's sign does not depend on the
-//! storage order.
+//! (O(P log P): sort the new pairs by key, merge with the key order kept from the previous
+//! sync). Each pair is oriented so its first member has the lower global id, so the history's
+//! sign does not depend on the storage order. The store is rebuilt in place: it holds one set
+//! of arrays, 44 bytes per pair for a 24-byte history plus 12 per particle
+//! ([`ContactStore::heap_bytes`]).
 //!
 //! ## Example (2D and 3D from one function)
 //!
