@@ -6,14 +6,67 @@ use rayon::prelude::*;
 
 /// Above this many pairs the key sort runs in parallel.
 const PAR_SORT_MIN: usize = 16_384;
+/// "No earlier pair" in the merge's source map.
+const NONE: u32 = u32::MAX;
 
-/// The global identity of a pair, plus its index in a pair list. Ordered by (lo, hi, k), which
-/// is a total order over distinct entries, so sorting is deterministic even with duplicates.
-#[derive(Copy, Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
-struct PairKey {
-    lo: u64,
-    hi: u64,
-    k: u32,
+/// Rearranges `h` in place so that `h[k]` becomes the old `h[src[k]]` (or `H::default()` where
+/// `src[k] == NONE`) for `k` in `0..src.len()`, and `h` ends `src.len()` long. `src` must be
+/// injective on its non-`NONE` entries (each old value goes to at most one place), which the
+/// merge guarantees. The map "k takes from src[k]" is then a set of disjoint chains and
+/// cycles: a chain starts at a position whose old value nobody takes and is copied along
+/// towards its end; a cycle needs one temporary. O(len) moves, two bit sets of scratch.
+fn gather_in_place<H: Copy + Default>(h: &mut Vec<H>, src: &[u32]) {
+    let p_new = src.len();
+    let m = h.len().max(p_new);
+    h.reserve_exact(m - h.len());
+    h.resize(m, H::default());
+    let bit = |v: &[u64], i: usize| (v[i >> 6] >> (i & 63)) & 1 == 1;
+    let set = |v: &mut [u64], i: usize| v[i >> 6] |= 1 << (i & 63);
+    let mut needed = vec![0u64; m.div_ceil(64)];
+    let mut done = vec![0u64; m.div_ceil(64)];
+    for &s in src {
+        if s != NONE {
+            set(&mut needed, s as usize);
+        }
+    }
+    for start in 0..p_new {
+        if bit(&needed, start) || bit(&done, start) {
+            continue;
+        }
+        let mut cur = start;
+        loop {
+            set(&mut done, cur);
+            let s = src[cur];
+            if s == NONE {
+                h[cur] = H::default();
+                break;
+            }
+            h[cur] = h[s as usize];
+            if s as usize >= p_new {
+                break;
+            }
+            cur = s as usize;
+        }
+    }
+    // what is left are cycles among the new positions
+    for start in 0..p_new {
+        if bit(&done, start) {
+            continue;
+        }
+        let first = h[start];
+        let mut cur = start;
+        loop {
+            set(&mut done, cur);
+            let s = src[cur] as usize;
+            if s == start {
+                h[cur] = first;
+                break;
+            }
+            h[cur] = h[s];
+            cur = s;
+        }
+    }
+    h.truncate(p_new);
 }
 
 /// The pairs of the current neighbour list with one history value `H` per pair (tangential
@@ -30,9 +83,19 @@ struct PairKey {
 /// the two particles does not flip the sign of a tangential spring. The pairs keep the order of
 /// the input list (sorted by local index, cache friendly).
 ///
-/// **Matching** costs O(P log P) for P pairs: the new (id_lo, id_hi) keys are sorted (in
-/// parallel for large P) and merged with the sorted keys kept from the previous sync, a linear
-/// walk. Duplicate keys (possible only with periodic self-images) are matched in order.
+/// **Matching** costs O(P log P) for P pairs: the new pairs are sorted by their key
+/// (id_lo, id_hi, k) (in parallel for large P) and merged with the order kept from the previous
+/// sync, a linear walk. Duplicate keys (possible only with periodic self-images) are matched in
+/// order.
+///
+/// **Memory.** The store keeps one set of arrays: the pairs (8 bytes each), the history
+/// (`size_of::<H>()`), the incidence (8 bytes per pair, 4 per particle), the key order of the
+/// pairs (4 bytes per pair, pair indices sorted by key) and the ids of the last sync (8 bytes
+/// per particle), from which the old keys are read again instead of being stored (24 bytes per
+/// pair saved). During `sync` the new key order and the merge's source map (4 bytes per pair
+/// each) live in the incidence buffer, the history is moved in place, and the new pairs
+/// overwrite the old ones after the merge: no array is allocated twice, nothing is freed, and
+/// [`heap_bytes`](Self::heap_bytes) reports what is held.
 ///
 /// **Incidence.** `sync` also builds, for every particle `p` in `0..ids.len()`, the list of the
 /// pairs it belongs to in increasing pair index, as CSR: entries
@@ -44,13 +107,15 @@ struct PairKey {
 pub struct ContactStore<H: Copy + Default> {
     pairs: Vec<[u32; 2]>,
     history: Vec<H>,
-    keys: Vec<PairKey>,
+    /// Pair indices sorted by key (ids of the two members, then the index): the order the next
+    /// sync merges against.
+    order: Vec<u32>,
+    /// The ids of the last sync, indexed by the local indices of `pairs`.
+    ids: Vec<u64>,
     offsets: Vec<u32>,
+    /// The incidence lists; during `sync`, scratch for the new key order.
     incidence: Vec<u32>,
     carried: usize,
-    new_pairs: Vec<[u32; 2]>,
-    new_history: Vec<H>,
-    new_keys: Vec<PairKey>,
 }
 
 impl<H: Copy + Default> Default for ContactStore<H> {
@@ -65,13 +130,11 @@ impl<H: Copy + Default> ContactStore<H> {
         Self {
             pairs: Vec::new(),
             history: Vec::new(),
-            keys: Vec::new(),
+            order: Vec::new(),
+            ids: Vec::new(),
             offsets: vec![0],
             incidence: Vec::new(),
             carried: 0,
-            new_pairs: Vec::new(),
-            new_history: Vec::new(),
-            new_keys: Vec::new(),
         }
     }
 
@@ -87,52 +150,86 @@ impl<H: Copy + Default> ContactStore<H> {
             pairs.len() < (1usize << 31),
             "too many pairs for the incidence encoding"
         );
-        self.new_pairs.clear();
-        self.new_keys.clear();
-        self.new_pairs.reserve(pairs.len());
-        self.new_keys.reserve(pairs.len());
         for (k, &[a, b]) in pairs.iter().enumerate() {
             assert!(
                 (a as usize) < n && (b as usize) < n,
                 "pair {k} = [{a}, {b}] is out of range of the {n} particles"
             );
-            let (ia, ib) = (ids[a as usize].0, ids[b as usize].0);
-            let (pair, lo, hi) = if ib < ia {
-                ([b, a], ib, ia)
-            } else {
-                ([a, b], ia, ib)
-            };
-            self.new_pairs.push(pair);
-            self.new_keys.push(PairKey {
-                lo,
-                hi,
-                k: k as u32,
-            });
         }
-        if self.new_keys.len() >= PAR_SORT_MIN {
-            self.new_keys.par_sort_unstable();
+        // The key (id_lo, id_hi, k) is a total order over distinct pair indices, so the
+        // unstable sort has one result whatever the thread count.
+        let new_key = |k: u32| {
+            let [a, b] = pairs[k as usize];
+            let (ia, ib) = (ids[a as usize].0, ids[b as usize].0);
+            (ia.min(ib), ia.max(ib), k)
+        };
+        // exact reservations: a list a few pairs longer than the last must not double a buffer
+        let mut order = std::mem::take(&mut self.incidence);
+        order.clear();
+        order.reserve_exact(2 * pairs.len());
+        order.extend(0..pairs.len() as u32);
+        if order.len() >= PAR_SORT_MIN {
+            order.par_sort_unstable_by_key(|&k| new_key(k));
         } else {
-            self.new_keys.sort_unstable();
+            order.sort_unstable_by_key(|&k| new_key(k));
         }
 
-        self.new_history.clear();
-        self.new_history.resize(pairs.len(), H::default());
+        // the old keys, read from the old (oriented) pairs and the old ids
+        let (old_pairs, old_ids) = (&self.pairs, &self.ids);
+        let old_key = |k: u32| {
+            let [a, b] = old_pairs[k as usize];
+            (old_ids[a as usize], old_ids[b as usize])
+        };
+        // the merge records, for each new pair, the old pair whose history it takes (`src`, in
+        // the second half of the scratch), then the history is moved in place
+        let p_new = pairs.len();
+        order.resize(2 * p_new, NONE);
+        let (new_order, src) = order.split_at_mut(p_new);
         let (mut o, mut carried) = (0, 0);
-        for nk in &self.new_keys {
-            while o < self.keys.len() && (self.keys[o].lo, self.keys[o].hi) < (nk.lo, nk.hi) {
+        let old_order = &self.order;
+        for &k in &*new_order {
+            let (lo, hi, _) = new_key(k);
+            while o < old_order.len() && old_key(old_order[o]) < (lo, hi) {
                 o += 1;
             }
-            if o < self.keys.len() && (self.keys[o].lo, self.keys[o].hi) == (nk.lo, nk.hi) {
-                self.new_history[nk.k as usize] = self.history[self.keys[o].k as usize];
+            if o < old_order.len() && old_key(old_order[o]) == (lo, hi) {
+                src[k as usize] = old_order[o];
                 carried += 1;
                 o += 1;
             }
         }
         self.carried = carried;
-        std::mem::swap(&mut self.pairs, &mut self.new_pairs);
-        std::mem::swap(&mut self.history, &mut self.new_history);
-        std::mem::swap(&mut self.keys, &mut self.new_keys);
+        gather_in_place(&mut self.history, src);
+        order.truncate(p_new);
+        self.order.clear();
+        self.order.reserve_exact(p_new);
+        self.order.extend_from_slice(&order);
+        self.incidence = order;
+        self.pairs.clear();
+        self.pairs.reserve_exact(pairs.len());
+        self.pairs.extend(pairs.iter().map(|&[a, b]| {
+            if ids[b as usize].0 < ids[a as usize].0 {
+                [b, a]
+            } else {
+                [a, b]
+            }
+        }));
+        self.ids.clear();
+        self.ids.reserve_exact(n);
+        self.ids.extend(ids.iter().map(|id| id.0));
         self.build_incidence(n);
+    }
+
+    /// Bytes of heap the store holds (the capacities of its arrays): see the type's
+    /// "Memory" paragraph.
+    pub fn heap_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.pairs.capacity() * size_of::<[u32; 2]>()
+            + self.history.capacity() * size_of::<H>()
+            + self.order.capacity() * size_of::<u32>()
+            + self.ids.capacity() * size_of::<u64>()
+            + self.offsets.capacity() * size_of::<u32>()
+            + self.incidence.capacity() * size_of::<u32>()
     }
 
     /// Restores a store saved as its [`history`](Self::history) for the neighbour-list pairs
@@ -171,6 +268,7 @@ impl<H: Copy + Default> ContactStore<H> {
     /// CSR by counting sort; scanning pairs in order gives each particle increasing k.
     fn build_incidence(&mut self, n: usize) {
         self.offsets.clear();
+        self.offsets.reserve_exact(n + 1);
         self.offsets.resize(n + 1, 0);
         for &[a, b] in &self.pairs {
             self.offsets[a as usize + 1] += 1;
@@ -266,6 +364,45 @@ mod tests {
 
     fn ids(v: &[u64]) -> Vec<ParticleId> {
         v.iter().map(|&i| ParticleId(i)).collect()
+    }
+
+    /// Against the obvious gather into a new array, on maps with chains, cycles, fixed points,
+    /// unmatched positions, and lists that grow and shrink.
+    #[test]
+    fn gather_in_place_matches_a_copy() {
+        let mut seed = 12345u64;
+        let mut next = |m: u64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) % m
+        };
+        for case in 0..200 {
+            let p_old = next(40) as usize;
+            let p_new = next(40) as usize;
+            let old: Vec<u64> = (0..p_old as u64).map(|i| 100 + i).collect();
+            // a random injective partial map from new positions to old ones
+            let mut pool: Vec<u32> = (0..p_old as u32).collect();
+            let src: Vec<u32> = (0..p_new)
+                .map(|_| {
+                    if pool.is_empty() || next(4) == 0 {
+                        NONE
+                    } else {
+                        pool.swap_remove(next(pool.len() as u64) as usize)
+                    }
+                })
+                .collect();
+            let want: Vec<u64> = src
+                .iter()
+                .map(|&s| if s == NONE { 0 } else { old[s as usize] })
+                .collect();
+            let mut h = old.clone();
+            gather_in_place(&mut h, &src);
+            assert_eq!(h, want, "case {case}: src {src:?}");
+        }
+        let mut h = vec![1.0, 2.0, 3.0];
+        gather_in_place(&mut h, &[1, 2, 0]); // one 3-cycle
+        assert_eq!(h, [2.0, 3.0, 1.0]);
     }
 
     #[test]
