@@ -65,12 +65,14 @@ pub struct AngleOfReposeCli {
     /// The flags every program takes.
     #[command(flatten)]
     pub common: CommonArgs,
-    /// The material: corn (2D) or gravel (3D) [default: corn for drop, gravel for funnel].
+    /// The material: corn (2D) or gravel (3D) [default: corn for drop, gravel for funnel, corn
+    /// when neither is given].
     #[arg(long, value_enum)]
     pub material: Option<LabMaterial>,
-    /// How the grains are poured.
-    #[arg(long, value_enum, default_value_t = Method::Drop)]
-    pub method: Method,
+    /// How the grains are poured [default: drop for corn, funnel for gravel, as the paper did
+    /// (sections 3.5 and 6.1)].
+    #[arg(long, value_enum)]
+    pub method: Option<Method>,
     /// Grains poured [default: quick 200 (corn) / 150 (gravel), standard and paper 1000].
     #[arg(long, value_name = "N", value_parser = parse_count)]
     pub grains: Option<usize>,
@@ -431,8 +433,12 @@ impl AngleOfReposeCli {
     /// The resolved inputs.
     pub fn params(&self, f: crate::Fidelity, seed: u64) -> ReposeParams {
         let material = self.material.unwrap_or(match self.method {
-            Method::Drop => LabMaterial::Corn,
-            Method::Funnel => LabMaterial::Gravel,
+            Some(Method::Funnel) => LabMaterial::Gravel,
+            Some(Method::Drop) | None => LabMaterial::Corn,
+        });
+        let method = self.method.unwrap_or(match material {
+            LabMaterial::Corn => Method::Drop,
+            LabMaterial::Gravel => Method::Funnel,
         });
         let g = match material {
             LabMaterial::Corn => D2::grain_size(),
@@ -445,9 +451,9 @@ impl AngleOfReposeCli {
         };
         ReposeParams {
             material,
-            method: self.method,
+            method,
             grains: self.grains.unwrap_or_else(|| f.choose(quick, 1000, 1000)),
-            drop_height: self.drop_height.unwrap_or(match self.method {
+            drop_height: self.drop_height.unwrap_or(match method {
                 Method::Drop => 0.1,
                 Method::Funnel => 0.15,
             }),

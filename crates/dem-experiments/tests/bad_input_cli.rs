@@ -548,7 +548,7 @@ fn every_programs_tested_bad_flags_give_the_documented_message() {
         (
             &["bulk_density", "--tolerance", "-1"],
             2,
-            "error: invalid value '-1' for '--tolerance <TOLERANCE>': must be > 0",
+            "error: invalid value '-1' for '--tolerance <FRACTION>': must be > 0",
         ),
         (
             &["bulk_density", "--container", "0.1,-0.1"],

@@ -64,6 +64,39 @@ fn bad_flags_exit_2() {
     }
 }
 
+/// The method follows the material when it is not given, as the paper poured each (section 3.5: corn
+/// dropped; section 6.1: gravel through a funnel), and the material follows the method; an explicit
+/// pair is kept as given.
+#[test]
+fn method_and_material_default_to_the_papers_pairs() {
+    use dem_experiments::angle_of_repose::Method;
+    use dem_experiments::lab::LabMaterial;
+    let pick = |args: &[&str]| {
+        let mut v = vec![REPOSE];
+        v.extend_from_slice(args);
+        let cli: AngleOfReposeCli = try_parse_from(v).unwrap();
+        let p = cli.params(dem_experiments::Fidelity::Quick, 1);
+        (p.material, p.method)
+    };
+    assert_eq!(pick(&[]), (LabMaterial::Corn, Method::Drop));
+    assert_eq!(
+        pick(&["--material", "gravel"]),
+        (LabMaterial::Gravel, Method::Funnel)
+    );
+    assert_eq!(
+        pick(&["--method", "funnel"]),
+        (LabMaterial::Gravel, Method::Funnel)
+    );
+    assert_eq!(
+        pick(&["--material", "corn"]),
+        (LabMaterial::Corn, Method::Drop)
+    );
+    assert_eq!(
+        pick(&["--material", "gravel", "--method", "drop"]),
+        (LabMaterial::Gravel, Method::Drop)
+    );
+}
+
 fn bulk(name: &str, extra: &[&str]) -> Report {
     let mut args = vec!["--container", "0.05,0.05"];
     args.extend_from_slice(extra);
