@@ -220,21 +220,33 @@ pub(crate) fn run_block<D: Dim, H: 'static>(
         force,
         torque,
     };
-    block_pairs(k, blk, st);
+    // SAFETY: `k` was built by `LinearD3::new`, which checked AVX2
+    unsafe { block_pairs(k, blk, st) };
 }
 
-/// Touching pairs waiting for a 4-lane evaluation.
+/// Touching pairs waiting for a 4-lane evaluation: indices into the block's pairs, in pair
+/// order. Up to 7 are held: four are pushed at once ([`avx2::push4`]) onto at most three, and
+/// every four are evaluated at once.
 struct Queue {
-    /// Indices into the block's pairs.
-    dk: [usize; 4],
-    a: [usize; 4],
-    b: [usize; 4],
+    dk: [u32; 8],
     len: usize,
 }
 
 /// The block loop of the scalar kernel (`fused_forces`, pass 2), with touching pairs queued
-/// and evaluated four at a time.
-fn block_pairs(k: &LinearD3<'_>, blk: Block<'_, D3, LinearHistory<D3>>, st: &mut ContactStats) {
+/// and evaluated four at a time. The pairs are read four at a time too: when none of the four
+/// is a cross pair, one 4-lane test ([`avx2::touching4`], the scalar kernel's first test with
+/// the same operations) tells which of them touch, the histories of those apart are zeroed
+/// (as the scalar kernel does) and those touching are queued, without a branch per pair; four
+/// with a cross pair among them, and the last fewer than four, are taken one by one as the
+/// scalar kernel does.
+///
+/// Safety: the CPU has AVX2 ([`LinearD3::new`] checked it).
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
+unsafe fn block_pairs(
+    k: &LinearD3<'_>,
+    blk: Block<'_, D3, LinearHistory<D3>>,
+    st: &mut ContactStats,
+) {
     let Block {
         pairs,
         k_lo,
@@ -245,102 +257,138 @@ fn block_pairs(k: &LinearD3<'_>, blk: Block<'_, D3, LinearHistory<D3>>, st: &mut
         force,
         torque,
     } = blk;
-    let history = &mut history[..pairs.len()];
+    let np = pairs.len();
+    let history = &mut history[..np];
     let nb = force.len();
     let torque = &mut torque[..nb];
     let (pos, rad) = (k.position, &k.radius[..k.position.len()]);
-    // an internal pair has both particles in p0..phi: in range of every array below
+    // an internal pair has both particles in p0..phi: in range of every array below; the
+    // queue holds pair indices as u32
     assert!(phi <= pos.len() && p0 + nb == phi, "block out of range");
-    let mut q = Queue {
-        dk: [0; 4],
-        a: [0; 4],
-        b: [0; 4],
-        len: 0,
+    assert!(u32::try_from(np).is_ok(), "too many pairs in a block");
+    let mut q = Queue { dk: [0; 8], len: 0 };
+    let mut blk = Lists {
+        pairs,
+        k_lo,
+        p0,
+        history,
+        force,
+        torque,
     };
     let mut c = 0;
-    for (dk, &[i, j]) in pairs.iter().enumerate() {
-        let (i, j) = (i as usize, j as usize);
-        if i.max(j) >= phi {
-            // cross pair: evaluated in pass 1; earlier pairs first, then our (owner) side
-            flush(k, &mut q, k_lo, history, force, torque, p0, st);
-            let pf = &cross[c];
-            c += 1;
-            if i < j {
-                force[i - p0] += pf.force;
-                torque[i - p0] += pf.torque_a;
-            } else {
-                force[j - p0] -= pf.force;
-                torque[j - p0] += pf.torque_b;
+    let mut dk = 0;
+    while dk < np {
+        #[cfg(target_arch = "x86_64")]
+        if dk + 4 <= np {
+            // SAFETY: dk + 4 <= np = pairs.len()
+            let four = &*pairs.as_ptr().add(dk).cast::<[[u32; 2]; 4]>();
+            // SAFETY: AVX2 (this function's precondition); touching4 reads the particles
+            // only when all eight indices are below phi <= pos.len() = rad.len()
+            if let Some(touch) = avx2::touching4(k, four, phi) {
+                // SAFETY: histories dk..dk + 4 < np are the block's; q.len <= 3 (below)
+                avx2::zero_apart(blk.history.as_mut_ptr().add(dk), touch);
+                q.len += avx2::push4(q.dk.as_mut_ptr().add(q.len), dk as u32, touch);
+                if q.len >= 4 {
+                    flush(k, &mut q, &mut blk, st);
+                }
+                dk += 4;
+                continue;
             }
-            continue;
         }
-        // the scalar kernel's first test, the same operations
-        // SAFETY: i, j < phi <= pos.len() = rad.len() (asserted above)
-        let (d, rsum) = unsafe {
-            (
+        // one at a time: a cross pair among the next four, or fewer than four left
+        let end = (dk + 4).min(np);
+        for (dk, &[i, j]) in pairs.iter().enumerate().take(end).skip(dk) {
+            let (i, j) = (i as usize, j as usize);
+            if i.max(j) >= phi {
+                // cross pair: evaluated in pass 1; earlier pairs first, then our (owner) side
+                while q.len > 0 {
+                    flush(k, &mut q, &mut blk, st);
+                }
+                let pf = &cross[c];
+                c += 1;
+                if i < j {
+                    blk.force[i - p0] += pf.force;
+                    blk.torque[i - p0] += pf.torque_a;
+                } else {
+                    blk.force[j - p0] -= pf.force;
+                    blk.torque[j - p0] += pf.torque_b;
+                }
+                continue;
+            }
+            // the scalar kernel's first test, the same operations
+            // SAFETY: i, j < phi <= pos.len() = rad.len() (asserted above)
+            let (d, rsum) = (
                 *pos.get_unchecked(j) - *pos.get_unchecked(i),
                 rad.get_unchecked(i) + rad.get_unchecked(j),
-            )
-        };
-        if d.length_squared() >= rsum * rsum {
-            history[dk] = LinearHistory::default();
-            continue;
+            );
+            if d.length_squared() >= rsum * rsum {
+                blk.history[dk] = LinearHistory::default();
+                continue;
+            }
+            q.dk[q.len] = dk as u32;
+            q.len += 1;
+            if q.len == 4 {
+                flush(k, &mut q, &mut blk, st);
+            }
         }
-        q.dk[q.len] = dk;
-        q.a[q.len] = i;
-        q.b[q.len] = j;
-        q.len += 1;
-        if q.len == 4 {
-            flush(k, &mut q, k_lo, history, force, torque, p0, st);
-        }
+        dk = end;
     }
-    flush(k, &mut q, k_lo, history, force, torque, p0, st);
+    while q.len > 0 {
+        flush(k, &mut q, &mut blk, st);
+    }
 }
 
-/// Evaluates the queued pairs and adds them onto the particles in queue (= pair) order.
-/// The queued pairs are internal pairs of the block (`block_pairs` checked the range).
-#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
-#[inline]
-fn flush(
-    k: &LinearD3<'_>,
-    q: &mut Queue,
+/// What [`flush`] reads and writes of a block: its pairs (`k_lo..` of the list) and their
+/// histories, the forces and torques of its particles (from `p0` on).
+struct Lists<'b> {
+    pairs: &'b [[u32; 2]],
     k_lo: usize,
-    history: &mut [LinearHistory<D3>],
-    force: &mut [DVec3],
-    torque: &mut [DVec3],
     p0: usize,
-    st: &mut ContactStats,
-) {
-    let len = q.len;
+    history: &'b mut [LinearHistory<D3>],
+    force: &'b mut [DVec3],
+    torque: &'b mut [DVec3],
+}
+
+/// Evaluates the first (up to) four queued pairs, adds them onto the particles in queue (=
+/// pair) order, and moves the rest of the queue to its front.
+///
+/// Safety: the CPU has AVX2; the queued pairs are internal pairs of the block (`block_pairs`
+/// checked the range) and index its histories.
+#[allow(clippy::needless_range_loop)]
+#[inline]
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
+unsafe fn flush(k: &LinearD3<'_>, q: &mut Queue, blk: &mut Lists<'_>, st: &mut ContactStats) {
+    let len = q.len.min(4);
     if len == 0 {
         return;
     }
-    q.len = 0;
-    for l in len..4 {
-        (q.dk[l], q.a[l], q.b[l]) = (q.dk[0], q.a[0], q.b[0]);
-    }
+    let dk0 = q.dk;
+    let dk = [0, 1, 2, 3].map(|l| dk0[if l < len { l } else { 0 }] as usize);
+    // the rest (up to three) to the front
+    q.dk.copy_within(4..8, 0);
+    q.len -= len;
     #[cfg(target_arch = "x86_64")]
     {
-        let hp = history.as_mut_ptr();
-        // SAFETY: dk < history.len() (queued from its enumeration)
-        let h =
-            q.dk.map(|dk| unsafe { std::ptr::addr_of_mut!((*hp.add(dk)).shear_force) });
-        // SAFETY: `LinearD3::new` checked AVX2; the queued pairs are internal: both particles
-        // in p0..phi, so in range of the particle arrays and, minus p0, of force and torque;
+        // SAFETY: dk < pairs.len() = the histories' length (queued from their enumeration)
+        let ab = dk.map(|dk| *blk.pairs.get_unchecked(dk));
+        let a = ab.map(|[i, _]| i as usize);
+        let b = ab.map(|[_, j]| j as usize);
+        let hp = blk.history.as_mut_ptr();
+        let h = dk.map(|dk| std::ptr::addr_of_mut!((*hp.add(dk)).shear_force));
+        // SAFETY: AVX2 (precondition); the queued pairs are internal: both particles in
+        // p0..phi, so in range of the particle arrays and, minus p0, of force and torque;
         // lanes from len on repeat lane 0
-        let noted = unsafe {
-            avx2::flush4(
-                k,
-                &q.a,
-                &q.b,
-                &h,
-                len,
-                force.as_mut_ptr(),
-                torque.as_mut_ptr(),
-                p0,
-                &mut st.touching,
-            )
-        };
+        let noted = avx2::flush4(
+            k,
+            &a,
+            &b,
+            &h,
+            len,
+            blk.force.as_mut_ptr(),
+            blk.torque.as_mut_ptr(),
+            blk.p0,
+            &mut st.touching,
+        );
         if let Some(r) = noted {
             for l in 0..len {
                 if (r.note >> l) & 1 != 0 {
@@ -349,14 +397,14 @@ fn flush(
                     } else {
                         r.overlap[l] / r.r_min[l]
                     };
-                    st.note_overlap(ratio, k_lo + q.dk[l], r.overlap[l]);
+                    st.note_overlap(ratio, blk.k_lo + dk[l], r.overlap[l]);
                 }
             }
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        let _ = (k, k_lo, history, force, torque, p0, st);
+        let _ = (k, dk, blk, st);
         unreachable!("LinearD3 is only built on x86_64")
     }
 }

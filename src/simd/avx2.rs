@@ -11,7 +11,8 @@
 #![allow(clippy::needless_range_loop)] // lanes index several parallel arrays
 
 use super::{Lanes, LinearD3};
-use dem_contact::CoulombCap;
+use dem_contact::{CoulombCap, LinearHistory};
+use dem_core::D3;
 use glam::DVec3;
 use std::arch::x86_64::*;
 
@@ -135,6 +136,101 @@ unsafe fn store3(v: V, out: &mut [[f64; 4]; 3]) {
     _mm256_storeu_pd(out[0].as_mut_ptr(), v.x);
     _mm256_storeu_pd(out[1].as_mut_ptr(), v.y);
     _mm256_storeu_pd(out[2].as_mut_ptr(), v.z);
+}
+
+/// Which of the four pairs `pairs` touch (bit `l` for pair `l`): the scalar kernel's first test,
+/// `dist2 < rsum^2` (a NaN touches), with the same operations (`d = x_j - x_i`, glam's
+/// `length_squared`, `r_i + r_j`); `None`, without reading a particle, when one of the eight
+/// indices is at or above `phi` (a cross pair among them).
+///
+/// Safety: the CPU has AVX2, and `phi` is at most the length of the particle arrays of `k`.
+#[inline]
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn touching4(k: &LinearD3<'_>, pairs: &[[u32; 2]; 4], phi: usize) -> Option<i32> {
+    // all eight below phi <=> max(index, phi - 1) == phi - 1 in every u32 lane (phi >= 1: a
+    // block with pairs has particles; phi <= u32::MAX + 1 as the indices are u32)
+    let idx = _mm256_loadu_si256(pairs.as_ptr().cast());
+    let top = _mm256_set1_epi32((phi as u32).wrapping_sub(1) as i32);
+    let inside = _mm256_cmpeq_epi32(_mm256_max_epu32(idx, top), top);
+    if _mm256_movemask_epi8(inside) != -1 {
+        return None;
+    }
+    let a = pairs.map(|[i, _]| i as usize);
+    let b = pairs.map(|[_, j]| j as usize);
+    let d = sub(
+        load3(k.position.as_ptr(), &b),
+        load3(k.position.as_ptr(), &a),
+    );
+    let rsum = _mm256_add_pd(load1(k.radius.as_ptr(), &a), load1(k.radius.as_ptr(), &b));
+    let apart = _mm256_cmp_pd::<_CMP_GE_OQ>(dot(d, d), _mm256_mul_pd(rsum, rsum));
+    Some(!_mm256_movemask_pd(apart) & 0xF)
+}
+
+// `zero_apart` reads four histories as twelve f64: x, y, z of each in turn
+const _: () = assert!(
+    std::mem::size_of::<LinearHistory<D3>>() == 24
+        && std::mem::offset_of!(LinearHistory<D3>, shear_force) == 0
+);
+
+/// Zeroes the histories `h[0..4]` of the pairs that are apart (bit `l` of `touch` clear), as
+/// the scalar kernel resets a pair apart (`+0.0`, the bits of `LinearHistory::default()`), and
+/// stores those touching back unchanged (and-ed with all ones), without a branch.
+///
+/// Safety: the CPU has AVX2; `h[0..4]` are valid for reads and writes.
+#[inline]
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn zero_apart(h: *mut LinearHistory<D3>, touch: i32) {
+    let t = _mm256_set1_epi64x(i64::from(touch));
+    // the lane bit of each of the twelve f64 (three per history)
+    let lane_bits = [
+        _mm256_setr_epi64x(1, 1, 1, 2),
+        _mm256_setr_epi64x(2, 2, 4, 4),
+        _mm256_setr_epi64x(4, 8, 8, 8),
+    ];
+    let h = h.cast::<f64>();
+    for (c, &b) in lane_bits.iter().enumerate() {
+        let keep = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(t, b), b));
+        let p = h.add(4 * c);
+        let mut v = _mm256_loadu_pd(p);
+        // an empty asm hides that `v` is what is stored at `p`, else LLVM makes the and and
+        // store a masked store (`vpmaskmovq`), microcoded and slow on AMD Zen
+        std::arch::asm!("/* {0} */", inout(ymm_reg) v, options(pure, nomem, nostack, preserves_flags));
+        _mm256_storeu_pd(p, _mm256_and_pd(v, keep));
+    }
+}
+
+/// For each 4-bit lane mask, its set lanes in ascending order (padded with 0), and their count.
+const LANES: [([u32; 4], usize); 16] = {
+    let mut t = [([0u32; 4], 0usize); 16];
+    let mut m = 0;
+    while m < 16 {
+        let mut l = 0;
+        while l < 4 {
+            if (m >> l) & 1 == 1 {
+                t[m].0[t[m].1] = l as u32;
+                t[m].1 += 1;
+            }
+            l += 1;
+        }
+        m += 1;
+    }
+    t
+};
+
+/// Writes `dk + l` for the lanes `l` set in `touch`, in ascending order, at `out[0..]` (four
+/// values are written; those past the count are to be ignored) and returns their count.
+///
+/// Safety: the CPU has AVX2; `out[0..4]` is valid for writes; `dk + 3` fits in a `u32`.
+#[inline]
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn push4(out: *mut u32, dk: u32, touch: i32) -> usize {
+    let (lanes, count) = &LANES[(touch & 0xF) as usize];
+    let v = _mm_add_epi32(
+        _mm_loadu_si128(lanes.as_ptr().cast()),
+        _mm_set1_epi32(dk as i32),
+    );
+    _mm_storeu_si128(out.cast(), v);
+    *count
 }
 
 /// The results of four lanes, in registers.
