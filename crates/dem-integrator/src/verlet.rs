@@ -306,36 +306,41 @@ impl KickDrift {
             inv_inertia: ii,
         } = a;
         let (pre, h, dt) = (self.pre, self.h, self.dt);
-        let mut ok = true;
-        if pre != 0.0 {
-            for ((v, f), im) in v.iter_mut().zip(f).zip(im) {
-                *v += *f * (*im * pre);
-            }
-            for ((w, t), ii) in w.iter_mut().zip(t).zip(ii) {
-                *w += *t * (*ii * pre);
-            }
-        }
-        for (((x, v), f), im) in x.iter_mut().zip(v.iter_mut()).zip(f).zip(im) {
-            *v += *f * (*im * h);
-            *x += *v * dt;
-            ok &= x.is_finite_vec();
-        }
-        if self.rotate {
-            for (((q, w), t), ii) in q.iter_mut().zip(w.iter_mut()).zip(t).zip(ii) {
-                *w += *t * (*ii * h);
-                *q = D::integrate_rotation(*q, *w, dt);
-            }
+        // One pass over the particles (each array read and written once: at 80 000
+        // particles, far beyond L2, the separate loops re-read v, omega and x from memory;
+        // cachegrind, BENCHMARKS.md: 10.9 -> 8.8 last-level read misses per particle-step), every
+        // particle's operations in the order of the separate loops it replaces: the leftover
+        // kick, then this step's kick, then the drift, for v and x, and likewise for omega.
+        // The far test compares the same squared displacements (it no longer stops at the
+        // first far particle; the answer is the same).
+        let n = x.len();
+        let (v, f, im) = (&mut v[..n], &f[..n], &im[..n]);
+        let (w, t, ii) = (&mut w[..n], &t[..n], &ii[..n]);
+        let q = if self.rotate {
+            &mut q[..n]
         } else {
-            for ((w, t), ii) in w.iter_mut().zip(t).zip(ii) {
-                *w += *t * (*ii * h);
+            &mut q[..0]
+        };
+        let reference = reference.map(|r| &r[..n]);
+        let mut ok = true;
+        let mut far = false;
+        for k in 0..n {
+            if pre != 0.0 {
+                v[k] += f[k] * (im[k] * pre);
+                w[k] += t[k] * (ii[k] * pre);
+            }
+            v[k] += f[k] * (im[k] * h);
+            x[k] += v[k] * dt;
+            ok &= x[k].is_finite_vec();
+            w[k] += t[k] * (ii[k] * h);
+            if self.rotate {
+                q[k] = D::integrate_rotation(q[k], w[k], dt);
+            }
+            if let Some(r) = reference {
+                let d2 = (x[k] - r[k]).length_squared();
+                far |= d2 > self.limit_sq || d2.is_nan();
             }
         }
-        let far = reference.is_some_and(|r| {
-            x.iter().zip(r).any(|(&x, &x0)| {
-                let d2 = (x - x0).length_squared();
-                d2 > self.limit_sq || d2.is_nan()
-            })
-        });
         let bad = if ok {
             None
         } else {
