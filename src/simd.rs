@@ -4,9 +4,12 @@
 //! # What is vectorised
 //! Pass 2 of [`crate::fused`] (every block's own pairs) on the fused, non-energy-tracking path,
 //! when the scene is 3D, the law is [`LinearSpringDashpot`] and there is one parameter set (one
-//! material pair): the peer benchmark's case. A block's pairs are walked in order; a pair that is
-//! apart is settled in scalar code (its history reset, as the scalar kernel does), a touching
-//! pair is queued, and every four queued pairs are evaluated at once by [`avx2`]: geometry,
+//! material pair): the peer benchmark's case. A block's pairs are walked in order, four at a
+//! time: one 4-lane distance test (the scalar kernel's first test, the same operations) tells
+//! which of the four touch; the histories of those apart are reset (as the scalar kernel does)
+//! and those touching are queued, both without a branch per pair (four with a cross pair among
+//! them, and the last fewer than four, are tested one by one in scalar code). Every four queued
+//! pairs are evaluated at once by [`avx2`]: geometry,
 //! normal spring and dashpot, the tangential spring rotated into the new tangent plane, the
 //! Coulomb cap (both [`dem_contact::CoulombCap`] modes, tension on or off, any dashpot), the
 //! torques. Branches (stick or slip, dashpot saturating the cap, a stored spring along the
