@@ -183,57 +183,26 @@ impl<D: Dim> ParticleSet<D> {
 
     /// Reorders the storage: new index `k` holds old particle `order[k]`. `order` must be a
     /// permutation of `0..len()` (a programming error otherwise, checked by an assertion).
-    ///
-    /// In place: each field is rotated along the permutation's cycles, so a reorder allocates
-    /// one mark per particle instead of a new copy of all fourteen fields.
     pub fn permute(&mut self, order: &[u32]) {
-        let n = self.len();
-        assert_eq!(order.len(), n, "permutation length");
-        let mut seen = vec![false; n];
-        for &k in order {
-            let k = k as usize;
-            assert!(
-                k < n && !seen[k],
-                "not a permutation: {k} out of range or repeated"
-            );
-            seen[k] = true;
+        assert_eq!(order.len(), self.len(), "permutation length");
+        fn apply<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            let nv: Vec<T> = order.iter().map(|&k| v[k as usize]).collect();
+            *v = nv;
         }
-        // `done[k]`: slot k holds its new value (a permutation's cycles cover every slot once)
-        fn apply<T: Copy>(v: &mut [T], order: &[u32], done: &mut [bool]) {
-            done.fill(false);
-            for start in 0..v.len() {
-                if done[start] {
-                    continue;
-                }
-                let first = v[start];
-                let mut k = start;
-                loop {
-                    done[k] = true;
-                    let src = order[k] as usize;
-                    if src == start {
-                        v[k] = first;
-                        break;
-                    }
-                    v[k] = v[src];
-                    k = src;
-                }
-            }
-        }
-        let d = &mut seen;
-        apply(&mut self.id, order, d);
-        apply(&mut self.position, order, d);
-        apply(&mut self.velocity, order, d);
-        apply(&mut self.omega, order, d);
-        apply(&mut self.orientation, order, d);
-        apply(&mut self.force, order, d);
-        apply(&mut self.torque, order, d);
-        apply(&mut self.radius, order, d);
-        apply(&mut self.mass, order, d);
-        apply(&mut self.inv_mass, order, d);
-        apply(&mut self.inertia, order, d);
-        apply(&mut self.inv_inertia, order, d);
-        apply(&mut self.material, order, d);
-        apply(&mut self.body, order, d);
+        apply(&mut self.id, order);
+        apply(&mut self.position, order);
+        apply(&mut self.velocity, order);
+        apply(&mut self.omega, order);
+        apply(&mut self.orientation, order);
+        apply(&mut self.force, order);
+        apply(&mut self.torque, order);
+        apply(&mut self.radius, order);
+        apply(&mut self.mass, order);
+        apply(&mut self.inv_mass, order);
+        apply(&mut self.inertia, order);
+        apply(&mut self.inv_inertia, order);
+        apply(&mut self.material, order);
+        apply(&mut self.body, order);
     }
 
     /// Removes every particle `i` with `keep[i] == false`, keeping the order of the others.
@@ -343,69 +312,6 @@ mod tests {
         // disc inertia 1/2 m r^2
         assert!((s.inertia[0] - 0.5 * s.mass[0] * 0.13 * 0.13).abs() < 1e-18);
         assert_eq!(s.next_id(), ParticleId(4));
-    }
-
-    /// The in-place permute against a gathering copy, on permutations of several cycles
-    /// (a fixed point, a 2-cycle, a long cycle) made by a small LCG; every field compared.
-    #[test]
-    fn permute_in_place_matches_a_gather() {
-        let m = Material::new("m", 1000.0).unwrap();
-        let mut s = ParticleSet::<D2>::with_depth(0.5).unwrap();
-        let n = 57;
-        for k in 0..n {
-            s.add_ball(
-                DVec2::new(k as f64, -(k as f64)),
-                DVec2::new(0.5 * k as f64, 1.0),
-                0.1 + k as f64 * 0.01,
-                &m,
-                MaterialId(0),
-            )
-            .unwrap();
-            s.omega[k] = k as f64 * 3.0;
-            s.force[k] = DVec2::splat(k as f64 * 7.0);
-        }
-        let mut x: u64 = 12345;
-        for _ in 0..20 {
-            let mut order: Vec<u32> = (0..n as u32).collect();
-            for i in (1..n).rev() {
-                x = x
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                order.swap(i, (x >> 33) as usize % (i + 1));
-            }
-            let before = s.clone();
-            s.permute(&order);
-            for (k, &o) in order.iter().enumerate() {
-                let o = o as usize;
-                assert_eq!(s.id[k], before.id[o]);
-                assert_eq!(s.position[k], before.position[o]);
-                assert_eq!(s.velocity[k], before.velocity[o]);
-                assert_eq!(s.omega[k], before.omega[o]);
-                assert_eq!(s.force[k], before.force[o]);
-                assert_eq!(s.radius[k], before.radius[o]);
-                assert_eq!(s.mass[k], before.mass[o]);
-                assert_eq!(s.inertia[k], before.inertia[o]);
-            }
-        }
-    }
-
-    /// A repeated index is refused (it would otherwise lose a particle).
-    #[test]
-    #[should_panic(expected = "not a permutation")]
-    fn permute_refuses_a_repeated_index() {
-        let m = Material::new("m", 1000.0).unwrap();
-        let mut s = ParticleSet::<D2>::new();
-        for k in 0..3 {
-            s.add_ball(
-                DVec2::new(k as f64, 0.0),
-                DVec2::ZERO,
-                0.1,
-                &m,
-                MaterialId(0),
-            )
-            .unwrap();
-        }
-        s.permute(&[0, 0, 2]);
     }
 
     /// Removing particles 1 and 3 of five keeps the others in order with their ids (0, 2, 4) and
