@@ -118,6 +118,14 @@ fn synthetic_truth_recovers_the_steel_friction() {
 /// Last run (release, 183 s, shared machine): target 25.3 deg (median of the eight fills, std 2.8 deg);
 /// recovered mu = 0.179, off by 0.021, just outside the 0.02: the median angle over eight fills
 /// is still not monotone in mu at a resolution of 0.01 (0.173: 22.9 deg, 0.179: 26.4, 0.186: 25.6).
+///
+/// Taking the target from the calibration's own fills (as the steel test does) does not rescue a
+/// quick-size version: the shear of a granular sample is chaotic in mu, so the same four fills
+/// sheared at mu and at mu + 0.01 are as different as four other fills. Measured (session 7, release,
+/// quick sizes, 90 mm box, seeds 1..4, k = 450 kN/m): the median angle for mu = 0.10, 0.11, ..., 0.30
+/// read 24.2, 24.9, 26.1, 20.0, 22.9, 26.1, 23.2, 25.9, 28.2, 29.8, 26.3, 25.6, 27.5, 29.2, 34.9, 23.9,
+/// 22.0, 28.4, 23.8, 30.7, 27.4 deg: a trend of about 3 deg over the whole range under a scatter of
+/// 2-8 deg, so the root find would land anywhere in [0.1, 0.3].
 #[test]
 #[ignore = "minutes in release, and it fails by 0.001 (mu 0.179 for 0.2, last run): cargo test --release -p dem-experiments --test calibrate_cli -- --ignored"]
 fn synthetic_truth_recovers_the_particle_friction() {
