@@ -39,7 +39,7 @@
 
 use crate::angle_of_repose::{run_angle_of_repose_with, Method, ReposeParams};
 use crate::bulk_density::{run_bulk_density_with, BulkDensityParams};
-use crate::calibration_journal::{DensityRun, Journal, Outcome};
+use crate::calibration_journal::{DensityRun, Journal, Outcome, StepClock};
 use crate::cli::CommonArgs;
 use crate::direct_shear::{shear_test, Against, ShearParams};
 use crate::error::{ExperimentError, Result};
@@ -817,12 +817,12 @@ pub fn calibrate_with(
     let mut out = Vec::new();
     if steps.density {
         progress("density: ratio iteration");
-        let clock = Instant::now();
+        let clock = StepClock::start(journal);
         let k = key(&format!("density to {:?}", t.bulk_density), &m, s, seeds);
         let runs = density_runs::<D2, _>(&m, seeds, journal, k, |seed| {
             bulk_params(&m, s, Some(t.bulk_density), seed)
         })?;
-        let wall = clock.elapsed().as_secs_f64();
+        let wall = clock.seconds(journal);
         let rho = Stats::of(runs.iter().map(|r| r.0).collect(), wall);
         let bulk = Stats::of(runs.iter().map(|r| r.1).collect(), wall);
         m.particle_density = rho.median;
@@ -839,7 +839,7 @@ pub fn calibrate_with(
     }
     if steps.stiffness {
         progress("stiffness: confined modulus, line fit");
-        let clock = Instant::now();
+        let clock = StepClock::start(journal);
         let f = calibrate_stiffness_with(&m, s, t.confined_modulus, seeds, modulus_tol, journal)?;
         m.normal_stiffness = f.stiffness;
         m.shear_stiffness = f.stiffness;
@@ -851,13 +851,13 @@ pub fn calibrate_with(
             reached: vec![("confined_modulus_pa", f.at.clone())],
             evaluations: f.history.len(),
             converged: conv,
-            wall_seconds: clock.elapsed().as_secs_f64(),
+            wall_seconds: clock.seconds(journal),
             history: f.history,
         });
     }
     if steps.friction {
         progress("friction: root find on the internal friction angle");
-        let clock = Instant::now();
+        let clock = StepClock::start(journal);
         let base = m.clone();
         let r = find_root(
             |mu| {
@@ -879,7 +879,7 @@ pub fn calibrate_with(
             reached: vec![("friction_angle_deg", r.at.clone())],
             evaluations: r.history.len(),
             converged: r.bracketed,
-            wall_seconds: clock.elapsed().as_secs_f64(),
+            wall_seconds: clock.seconds(journal),
             history: r.history,
         });
     }
@@ -906,7 +906,7 @@ pub fn calibrate_with(
                 continue;
             }
             progress(&format!("{name}: root find on the {metric}"));
-            let clock = Instant::now();
+            let clock = StepClock::start(journal);
             let base = m.clone();
             let x0 = match against {
                 Against::Steel => base.steel_friction,
@@ -938,14 +938,14 @@ pub fn calibrate_with(
                 reached: vec![(metric, r.at.clone())],
                 evaluations: r.history.len(),
                 converged: r.bracketed,
-                wall_seconds: clock.elapsed().as_secs_f64(),
+                wall_seconds: clock.seconds(journal),
                 history: r.history,
             });
         }
     }
     if steps.check {
         progress("check: bulk density, confined modulus, angle of repose");
-        let clock = Instant::now();
+        let clock = StepClock::start(journal);
         let bulk = journal.stats(key("check bulk density", &m, s, seeds), || {
             bulk_density_sim(&m, s, seeds)
         })?;
@@ -966,7 +966,7 @@ pub fn calibrate_with(
             ],
             evaluations: 3,
             converged: true,
-            wall_seconds: clock.elapsed().as_secs_f64(),
+            wall_seconds: clock.seconds(journal),
             history: Vec::new(),
         });
     }

@@ -35,7 +35,7 @@ use crate::calibrate::{
     table_csv, table_markdown, write_history, write_text, CalibrateCli, Calibration, RootOptions,
     StepRecord, TableRow,
 };
-use crate::calibration_journal::Journal;
+use crate::calibration_journal::{Journal, StepClock};
 use crate::cli::CommonArgs;
 use crate::error::{ExperimentError, Result};
 use crate::experiment::Experiment;
@@ -45,7 +45,6 @@ use crate::materials::BulkMaterial;
 use crate::report::Report;
 use crate::validate::vector;
 use dem_core::D3;
-use std::time::Instant;
 
 /// Table 3's target angle of repose, deg.
 pub const TABLE3_REPOSE_DEG: f64 = 41.0;
@@ -187,12 +186,12 @@ pub fn calibrate_gravel_with(
     let mut out = Vec::new();
     if steps.0 {
         progress("density: settled fills");
-        let clock = Instant::now();
+        let clock = StepClock::start(journal);
         let k = key(&format!("density to {target_bulk:?}"), &m, s, seeds);
         let runs = density_runs::<D3, _>(&m, seeds, journal, k, |seed| {
             bulk_params(&m, s, target_bulk, seed)
         })?;
-        let wall = clock.elapsed().as_secs_f64();
+        let wall = clock.seconds(journal);
         let rho = crate::calibrate::Stats::of(runs.iter().map(|r| r.0).collect(), wall);
         let bulk = crate::calibrate::Stats::of(runs.iter().map(|r| r.1).collect(), wall);
         m.particle_density = rho.median;
@@ -209,7 +208,7 @@ pub fn calibrate_gravel_with(
     }
     if steps.1 {
         progress("friction: root find on the funnel angle of repose");
-        let clock = Instant::now();
+        let clock = StepClock::start(journal);
         let base = m.clone();
         let r = find_root(
             |mu| {
@@ -231,13 +230,13 @@ pub fn calibrate_gravel_with(
             reached: vec![("angle_of_repose_deg", r.at.clone())],
             evaluations: r.history.len(),
             converged: r.bracketed,
-            wall_seconds: clock.elapsed().as_secs_f64(),
+            wall_seconds: clock.seconds(journal),
             history: r.history,
         });
     }
     if steps.2 {
         progress("check: bulk density and angle of repose");
-        let clock = Instant::now();
+        let clock = StepClock::start(journal);
         let bulk = journal.stats(key("check bulk density", &m, s, seeds), || {
             over_seeds_sim(seeds, |seed| {
                 let p = bulk_params(&m, s, None, seed);
@@ -263,7 +262,7 @@ pub fn calibrate_gravel_with(
             ],
             evaluations: 2,
             converged: true,
-            wall_seconds: clock.elapsed().as_secs_f64(),
+            wall_seconds: clock.seconds(journal),
             history: Vec::new(),
         });
     }

@@ -10,8 +10,11 @@
 //! `--checkpoint-every` seconds of simulated time (the sub-tests' simulated seconds, summed over seeds
 //! and evaluations) have passed since the last checkpoint. A resumed calibration ([`read_checkpoint`])
 //! replays the saved evaluations in order, checking each key, instead of running them, and continues:
-//! the calibrated values, the statistics and the tables are the same bits as the uninterrupted run's
-//! (the wall times are those measured then, plus those of the new evaluations). Inside an evaluation
+//! the calibrated values, the statistics and the tables are the same bits as the uninterrupted run's.
+//! The steps' wall times are those measured then (a replayed evaluation of statistics carries the wall
+//! time of its measurement, [`Stats::wall_seconds`], and [`Journal::replayed_wall_s`] sums them), plus
+//! those of the new evaluations; the density step's saved runs carry no wall time, so a replayed density
+//! step (and a failed evaluation) reports only the time of the replay. Inside an evaluation
 //! there is no checkpoint: a kill loses at most the evaluation under way.
 
 use crate::calibrate::Stats;
@@ -54,6 +57,7 @@ pub struct Journal<'a> {
     saved: Vec<Evaluation>,
     done: Vec<Evaluation>,
     simulated_s: f64,
+    replayed_wall_s: f64,
     on_new: Option<OnEvaluation<'a>>,
 }
 
@@ -70,6 +74,7 @@ impl<'a> Journal<'a> {
             saved,
             done: Vec::new(),
             simulated_s: 0.0,
+            replayed_wall_s: 0.0,
             on_new,
         }
     }
@@ -87,6 +92,13 @@ impl<'a> Journal<'a> {
     /// Simulated time of the evaluations so far, s.
     pub fn simulated_s(&self) -> f64 {
         self.simulated_s
+    }
+
+    /// Wall time, s, that the evaluations replayed so far took when they were measured: the sum of
+    /// their [`Stats::wall_seconds`] (a density evaluation carries none). A step's wall time is its
+    /// own clock plus the growth of this sum while it ran.
+    pub fn replayed_wall_s(&self) -> f64 {
+        self.replayed_wall_s
     }
 
     /// Evaluation `key`: the saved one at this position if there is one (its key must be `key`:
@@ -110,6 +122,9 @@ impl<'a> Journal<'a> {
                         saved.key
                     ),
                 ));
+            }
+            if let Ok(Outcome::Stats(st)) = &saved.result {
+                self.replayed_wall_s += st.wall_seconds;
             }
             saved.clone()
         } else {
@@ -148,6 +163,29 @@ impl<'a> Journal<'a> {
                 "--resume: a saved evaluation holds {other:?}, not statistics"
             ))),
         }
+    }
+}
+
+/// The wall clock of a calibration step, s: its own elapsed time plus the wall time the evaluations
+/// replayed while it ran took when they were measured ([`Journal::replayed_wall_s`]), so that a resumed
+/// calibration reports the steps' times as the uninterrupted run would have.
+pub struct StepClock {
+    start: std::time::Instant,
+    replayed_s: f64,
+}
+
+impl StepClock {
+    /// Starts the clock of a step that will measure through `journal`.
+    pub fn start(journal: &Journal) -> Self {
+        Self {
+            start: std::time::Instant::now(),
+            replayed_s: journal.replayed_wall_s(),
+        }
+    }
+
+    /// The step's wall time so far, s.
+    pub fn seconds(&self, journal: &Journal) -> f64 {
+        self.start.elapsed().as_secs_f64() + (journal.replayed_wall_s() - self.replayed_s)
     }
 }
 
@@ -220,6 +258,35 @@ mod tests {
 
     fn stats(v: f64) -> (Stats, f64) {
         (Stats::of(vec![v, v + 1.0], 0.0), 0.5)
+    }
+
+    /// A step's clock counts the wall time a replayed evaluation took when it was measured (its
+    /// statistics' `wall_seconds`, here 100 s and 20 s), once each, and nothing for a failed one or for
+    /// one run now beyond its own (sub-second) time.
+    #[test]
+    fn step_clock_counts_the_replayed_measurements_wall_time() {
+        let mut first = Journal::default();
+        first
+            .stats("a".into(), || Ok((Stats::of(vec![1.0], 100.0), 0.5)))
+            .unwrap();
+        first
+            .stats("b".into(), || Err(ExperimentError::run_failed("overlap")))
+            .unwrap_err();
+        first
+            .stats("c".into(), || Ok((Stats::of(vec![2.0], 20.0), 0.5)))
+            .unwrap();
+        let mut j = Journal::new(first.evaluations().to_vec(), None);
+        let outer = StepClock::start(&j);
+        j.stats("a".into(), || panic!("replayed")).unwrap();
+        let inner = StepClock::start(&j);
+        j.stats("b".into(), || panic!("replayed")).unwrap_err();
+        j.stats("c".into(), || panic!("replayed")).unwrap();
+        j.stats("d".into(), || Ok((Stats::of(vec![3.0], 7.0), 0.5)))
+            .unwrap();
+        assert_eq!(j.replayed_wall_s(), 120.0);
+        let (o, i) = (outer.seconds(&j), inner.seconds(&j));
+        assert!((120.0..121.0).contains(&o), "{o}");
+        assert!((20.0..21.0).contains(&i), "{i}");
     }
 
     /// Replay: the saved evaluations are returned (not run) while the keys match, a failed one as its
