@@ -7,13 +7,15 @@
 //! **Container.** The paper fills a cylindrical container and does not give its size. Here: an
 //! open box of steel plane walls (2D: the section through the cylinder's axis, times the disc
 //! depth), `quick` 120 x 120 mm (10 corn lengths across), `standard` 200 x 200 mm, `paper`
-//! 300 x 300 mm (a 20 L pail); gravel (3D) a square box `quick` 150 mm, `standard` 250 mm,
-//! `paper` 400 mm (20 gravel sieve sizes). `--container W,H` (2D) or `W,D,H` (3D) overrides.
+//! 300 x 300 mm (a 20 L pail); gravel (3D) a cube `quick` 120 mm (150 mm until session 7: the
+//! 120 mm cube reads 4.8 % lower, seed 1), `standard` 250 mm, `paper` 400 mm (20 gravel sieve
+//! sizes). `--container W,H` (2D) or `W,D,H` (3D) overrides.
 //!
 //! **Fill protocol.** A loose non-overlapping sample (random sequential addition, solid fraction
-//! about 0.35 in 2D, 0.25 in 3D) is generated in the container's footprint from the floor up, of
-//! 1.3 x the mass the container holds at the target bulk density, so the settled bed overfills the
-//! rim; it settles under gravity with PFC local damping (speed < 5 mm/s after at least 0.3 s).
+//! about 0.35 in 2D, 0.1 in 3D) is generated in the container's footprint from the floor up, of
+//! 1.3 x the mass the container holds at the target bulk density (without one: a solid fraction
+//! of 0.8 in 2D, 0.58 in 3D, and 0.42 for quick gravel, what its fills settle at), so the settled
+//! bed overfills the rim; it settles under gravity with PFC local damping (speed < 5 mm/s after at least 0.3 s).
 //! The mass inside counts each grain whose centre of mass lies below the rim
 //! ([`crate::lab::mass_in_box`]): the grains above the rim are those the lab's straight edge
 //! strikes off. **Iteration.** The density is changed in place ([`Lab::with_density`]: every
@@ -86,6 +88,23 @@ pub struct BulkDensityParams {
     pub seed: u64,
     /// Settling criteria.
     pub settle: SettleCriteria,
+    /// Solid fraction the settled fill is sized for when there is no target: the fill's mass is
+    /// 1.3 x this x the particle density x the container volume. `None`: 0.8 (2D), 0.58 (3D), the
+    /// standard and paper sizes; quick gravel [`QUICK_GRAVEL_FILL_FRACTION`].
+    pub fill_fraction: Option<f64>,
+}
+
+/// The solid fraction quick gravel fills are sized for (see [`BulkDensityParams::fill_fraction`]):
+/// what they settle at (0.41-0.44 measured in the 120 and 150 mm cubes, seed 1), so the settled bed
+/// stands 1.3 x the rim height instead of 1.7-1.9 x, with a third fewer grains to settle.
+pub const QUICK_GRAVEL_FILL_FRACTION: f64 = 0.42;
+
+/// The fill fraction of `material` at fidelity `f` ([`BulkDensityParams::fill_fraction`]).
+pub fn default_fill_fraction(material: LabMaterial, f: crate::Fidelity) -> Option<f64> {
+    match (material, f) {
+        (LabMaterial::Gravel, crate::Fidelity::Quick) => Some(QUICK_GRAVEL_FILL_FRACTION),
+        _ => None,
+    }
 }
 
 /// One measurement.
@@ -139,7 +158,7 @@ pub fn default_container(material: LabMaterial, f: crate::Fidelity) -> Vec<f64> 
             vec![s, s]
         }
         LabMaterial::Gravel => {
-            let s = f.choose(0.15, 0.25, 0.4);
+            let s = f.choose(0.12, 0.25, 0.4);
             vec![s, s, s]
         }
     }
@@ -244,6 +263,7 @@ where
             // loose sample from the floor up: 1.3 x the mass the container holds at the target
             // (the random placement of the 3D gravel clumps stops at 10-14 % solid: 0.1 leaves room)
             let (loose, settled) = if D::N == 2 { (0.35, 0.8) } else { (0.1, 0.58) };
+            let settled = p.fill_fraction.unwrap_or(settled);
             let target_bulk = p.target.unwrap_or(settled * p.start_density);
             let mass = 1.3 * target_bulk * volume;
             let height = p.container[D::N - 1] * 1.3 * target_bulk / (loose * p.start_density);
@@ -349,6 +369,7 @@ impl BulkDensityCli {
             max_iterations: self.max_iterations,
             seed,
             settle: SettleCriteria::default(),
+            fill_fraction: default_fill_fraction(self.material, f),
         })
     }
 }
@@ -463,6 +484,9 @@ fn program<D: LabDim>(exp: &mut Experiment, p: &BulkDensityParams) -> Result<Rep
         .parameter("settle_min_time_s", p.settle.min_time)
         .parameter("settle_max_time_s", p.settle.max_time)
         .parameter("fill_overfill_factor", 1.3);
+    if let (None, Some(x)) = (p.target, p.fill_fraction) {
+        r.parameter("fill_sized_for_solid_fraction", x);
+    }
     Ok(r)
 }
 

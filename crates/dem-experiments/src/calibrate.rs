@@ -318,6 +318,7 @@ fn bulk_params(m: &BulkMaterial, s: &Sizes, target: Option<f64>, seed: u64) -> B
         max_iterations: 8,
         seed,
         settle: SettleCriteria::default(),
+        fill_fraction: None,
     }
 }
 

@@ -66,6 +66,9 @@ pub const GRAVEL_ROOT: RootOptions = RootOptions {
 pub struct GravelSizes {
     /// Bulk-density container, m: width, depth, height.
     pub container: Vec<f64>,
+    /// The solid fraction the fill is sized for without a target
+    /// ([`crate::bulk_density::BulkDensityParams::fill_fraction`]).
+    pub fill_fraction: Option<f64>,
     /// Grains poured through the funnel.
     pub repose_grains: usize,
     /// Funnel outlet diameter, m.
@@ -75,13 +78,14 @@ pub struct GravelSizes {
 }
 
 impl GravelSizes {
-    /// The sizes at fidelity `f`: the container of `bulk_density --material gravel` (150, 250,
-    /// 400 mm cubes) and heaps of 100, 300 and 1000 grains through the funnel of
+    /// The sizes at fidelity `f`: the container and fill of `bulk_density --material gravel` (120,
+    /// 250, 400 mm cubes) and heaps of 100, 300 and 1000 grains through the funnel of
     /// `angle_of_repose --method funnel` (outlet 5 grain sizes, 95 mm, 150 mm above the base).
     pub fn for_fidelity(f: Fidelity) -> Self {
         let c = crate::bulk_density::default_container(LabMaterial::Gravel, f);
         Self {
             container: c,
+            fill_fraction: crate::bulk_density::default_fill_fraction(LabMaterial::Gravel, f),
             repose_grains: f.choose(100, 300, 1000),
             outlet: 5.0 * D3::grain_size(),
             drop_height: 0.15,
@@ -138,6 +142,7 @@ fn bulk_params(
         max_iterations: 8,
         seed,
         settle: SettleCriteria::default(),
+        fill_fraction: s.fill_fraction,
     }
 }
 
@@ -518,6 +523,7 @@ pub fn run_calibrate_gravel(exp: &mut Experiment, cli: &CalibrateCli) -> Result<
         .parameter("target_angle_of_repose_deg", target_repose)
         .parameter_serialized("target_bulk_density_kg_per_m3", &cli.target_bulk_density)?
         .parameter_serialized("container_m", &s.container)?
+        .parameter_serialized("fill_sized_for_solid_fraction", &s.fill_fraction)?
         .parameter("repose_grains", s.repose_grains as f64)
         .parameter("funnel_outlet_m", s.outlet)
         .parameter("funnel_height_m", s.drop_height)

@@ -206,3 +206,35 @@ fn repose_funnel_resumes_to_the_same_bits() {
         &[usize::MAX],
     );
 }
+
+/// Quick gravel fills are sized for the solid fraction they settle at (0.42, not the 0.58 of standard
+/// and paper) in a 120 mm cube: the parsed defaults at quick and at standard, and the sample generated
+/// (stopped after the first 200-step check, before anything settles) holds 1.3 x 0.42 x
+/// 1518 kg/m^3 x the volume, to within the last grain drawn (the generator stops at the first grain that
+/// reaches the target: at most one 82 mm grain, 0.1 kg, over).
+#[test]
+fn quick_gravel_fill_is_sized_for_what_it_settles_at() {
+    use dem_experiments::bulk_density::{run_bulk_density, QUICK_GRAVEL_FILL_FRACTION};
+    use dem_experiments::lab::SettleCriteria;
+    use dem_experiments::Fidelity;
+    let cli: BulkDensityCli = try_parse_from([NAME, "--material", "gravel"]).unwrap();
+    let quick = cli.params(Fidelity::Quick, 1).unwrap();
+    assert_eq!(quick.container, vec![0.12; 3]);
+    assert_eq!(quick.fill_fraction, Some(0.42));
+    let standard = cli.params(Fidelity::Standard, 1).unwrap();
+    assert_eq!(standard.container, vec![0.25; 3]);
+    assert_eq!(standard.fill_fraction, None);
+    let corn: BulkDensityCli = try_parse_from([NAME]).unwrap();
+    assert_eq!(corn.params(Fidelity::Quick, 1).unwrap().fill_fraction, None);
+
+    let mut p = quick;
+    p.settle = SettleCriteria {
+        min_time: 0.0,
+        max_time: 0.0,
+        ..SettleCriteria::default()
+    };
+    let (_, lab) = run_bulk_density::<dem_core::D3, _>(&p, |_, _| Ok(())).unwrap();
+    let want = 1.3 * QUICK_GRAVEL_FILL_FRACTION * 1518.0 * 0.12f64.powi(3);
+    let got = lab.clump_mass();
+    assert!(got >= want && got < want + 0.1, "{got} kg for {want} kg");
+}
