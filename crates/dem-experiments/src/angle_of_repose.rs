@@ -73,7 +73,7 @@ pub struct AngleOfReposeCli {
     /// (sections 3.5 and 6.1)].
     #[arg(long, value_enum)]
     pub method: Option<Method>,
-    /// Grains poured [default: quick 200 (corn) / 150 (gravel), standard and paper 1000].
+    /// Grains poured [default: quick 200 (corn) / 100 (gravel), standard and paper 1000].
     #[arg(long, value_name = "N", value_parser = parse_count)]
     pub grains: Option<usize>,
     /// Drop height, m: drop, release above the heap top [default 0.1]; funnel, outlet above the
@@ -444,10 +444,11 @@ impl AngleOfReposeCli {
             LabMaterial::Corn => D2::grain_size(),
             LabMaterial::Gravel => D3::grain_size(),
         };
+        // gravel: the quick calibration's heap, which reaches the outlet (150 until session 7)
         let quick = if material == LabMaterial::Corn {
             200
         } else {
-            150
+            100
         };
         ReposeParams {
             material,

@@ -238,3 +238,21 @@ fn quick_gravel_fill_is_sized_for_what_it_settles_at() {
     let got = lab.clump_mass();
     assert!(got >= want && got < want + 0.1, "{got} kg for {want} kg");
 }
+
+/// The quick gravel heap is the quick calibration's 100 grains (150 until session 7), through the column
+/// pour of every fidelity; corn keeps 200; standard pours 1000 of either.
+#[test]
+fn quick_gravel_heap_is_the_calibrations_hundred_grains() {
+    use dem_experiments::Fidelity;
+    let grains = |args: &[&str], f: Fidelity| {
+        let mut v = vec![REPOSE];
+        v.extend_from_slice(args);
+        let cli: AngleOfReposeCli = try_parse_from(v).unwrap();
+        cli.params(f, 1).grains
+    };
+    assert_eq!(grains(&["--material", "gravel"], Fidelity::Quick), 100);
+    assert_eq!(grains(&[], Fidelity::Quick), 200);
+    assert_eq!(grains(&["--material", "gravel"], Fidelity::Standard), 1000);
+    let gravel = dem_experiments::calibrate_gravel::GravelSizes::for_fidelity(Fidelity::Quick);
+    assert_eq!(gravel.repose_grains, 100);
+}
