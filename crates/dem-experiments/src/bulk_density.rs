@@ -95,8 +95,9 @@ pub struct BulkDensityParams {
 }
 
 /// The solid fraction quick gravel fills are sized for (see [`BulkDensityParams::fill_fraction`]):
-/// what they settle at (0.41-0.44 measured in the 120 and 150 mm cubes, seed 1), so the settled bed
-/// stands 1.3 x the rim height instead of 1.7-1.9 x, with a third fewer grains to settle.
+/// about what they settle at (seed 1: 0.436 in the 150 mm cube and 0.415 in the 120 mm cube filled
+/// for 0.58, 0.458 in the 120 mm cube filled for 0.42), so the settled bed stands about 1.2 x the
+/// rim height instead of 1.9 x, with a sixth fewer grains to settle in the 120 mm cube.
 pub const QUICK_GRAVEL_FILL_FRACTION: f64 = 0.42;
 
 /// The fill fraction of `material` at fidelity `f` ([`BulkDensityParams::fill_fraction`]).
