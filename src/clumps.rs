@@ -12,8 +12,14 @@
 //! * PFC local damping on the body's degrees of freedom (world components of force and
 //!   torque against the velocity and angular velocity of the body), not on the members;
 //! * velocity Verlet of the bodies ([`RigidBody::kick`] / [`RigidBody::drift`]: NO_SQUISH
-//!   free rotation), then the members' positions, velocities, orientations and spins set from
-//!   the body pose every step (`x_i = X + q b_i`, `v_i = V + w x (q b_i)`, `w_i = w`).
+//!   free rotation, or the closed form of a symmetric top, [`dem_core::Dim::free_rotation`]),
+//!   then the members' positions, velocities, orientations and spins set from the body pose
+//!   every step (`x_i = X + q b_i`, `v_i = V + w x (q b_i)`, `w_i = w`).
+//!
+//! **Threads.** The body stages (gather, the two half kicks, the drift, the members' sync) run
+//! in parts of at least 256 bodies, one per thread; each body is updated on its own and the
+//! local-damping work is summed in body order, so the bits do not depend on the thread count
+//! (`tests/determinism.rs::clumps_give_the_same_bits_on_any_thread_count`).
 //!
 //! **Member mass.** Each member carries the clump's mass `M` (and `inv_mass = 1/M`) with zero
 //! rotational inertia, as LIGGGHTS multisphere does: the contact laws then see the body's mass
@@ -34,7 +40,9 @@ use dem_clump::{ClumpDim, MassProperties};
 use dem_core::{check_vector, Dim, Material, MaterialId, ParticleSet, VecOps, NO_BODY};
 use dem_integrator::{LocalDamping, RigidBody};
 
+use crate::team::{for_parts, Shared};
 use crate::SimulationError;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The clumps of a world (see the module docs).
 #[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
@@ -60,6 +68,21 @@ pub struct ClumpSet<D: Dim> {
     /// whenever its length does not match the bodies' (after a load, a removal, a rescale).
     #[serde(skip)]
     omega: Vec<D::AngVector>,
+    /// Each body's local-damping work of the last kick, J (summed in body order, so the total
+    /// is the same bits however the bodies were split between threads).
+    #[serde(skip)]
+    work: Vec<f64>,
+}
+
+/// Bodies per part of a parallel clump stage at least: smaller sets run in one part.
+const BODY_PART: usize = 256;
+
+/// The parts of a parallel stage over `n` bodies: one per thread, of at least [`BODY_PART`]
+/// bodies. Each body is updated on its own, so the cut does not change the bits.
+fn body_parts(n: usize) -> usize {
+    rayon::current_num_threads()
+        .min(n.div_ceil(BODY_PART))
+        .max(1)
 }
 
 impl<D: Dim> ClumpSet<D> {
@@ -75,6 +98,7 @@ impl<D: Dim> ClumpSet<D> {
             damp_force: Vec::new(),
             damp_torque: Vec::new(),
             omega: Vec::new(),
+            work: Vec::new(),
         }
     }
 
@@ -266,34 +290,51 @@ impl<D: Dim> ClumpSet<D> {
         damping: Option<LocalDamping>,
     ) {
         self.ensure_omega();
-        for (b, body) in self.bodies.iter_mut().enumerate() {
-            let (lo, hi) = (self.start[b] as usize, self.start[b + 1] as usize);
-            let mg = gravity * body.mass;
-            let mut f = D::Vector::ZERO;
-            let mut t = D::AngVector::ZERO;
-            for &i in &self.index[lo..hi] {
-                let i = i as usize;
-                // the gather gave each member m_i g with m_i = M: keep one M g in total
-                f += p.force[i];
-                t += p.torque[i] + D::cross(p.position[i] - body.position, p.force[i] - mg);
-                p.force[i] = D::Vector::ZERO;
-                p.torque[i] = D::AngVector::ZERO;
+        let n = self.bodies.len();
+        let parts = body_parts(n);
+        let (bodies, df, dt) = (
+            Shared::new(&mut self.bodies),
+            Shared::new(&mut self.damp_force),
+            Shared::new(&mut self.damp_torque),
+        );
+        let (start, index, omega) = (&self.start, &self.index, &self.omega);
+        let (pf, pt) = (Shared::new(&mut p.force), Shared::new(&mut p.torque));
+        let position = &p.position;
+        for_parts(parts, &|k| {
+            for b in k * n / parts..(k + 1) * n / parts {
+                // SAFETY: a body and its damping slots belong to one part; a member particle
+                // belongs to one body
+                let body = unsafe { bodies.at(b) };
+                let (lo, hi) = (start[b] as usize, start[b + 1] as usize);
+                let mg = gravity * body.mass;
+                let mut f = D::Vector::ZERO;
+                let mut t = D::AngVector::ZERO;
+                for &i in &index[lo..hi] {
+                    let i = i as usize;
+                    let (fi, ti) = unsafe { (pf.at(i), pt.at(i)) };
+                    // the gather gave each member m_i g with m_i = M: keep one M g in total
+                    f += *fi;
+                    t += *ti + D::cross(position[i] - body.position, *fi - mg);
+                    *fi = D::Vector::ZERO;
+                    *ti = D::AngVector::ZERO;
+                }
+                f -= mg * (hi - lo - 1) as f64;
+                let (dfb, dtb) = unsafe { (df.at(b), dt.at(b)) };
+                if let Some(d) = damping {
+                    let fd = d.force(f, body.velocity);
+                    let td = d.force(t, omega[b]);
+                    f += fd;
+                    t += td;
+                    *dfb = fd;
+                    *dtb = td;
+                } else {
+                    *dfb = D::Vector::ZERO;
+                    *dtb = D::AngVector::ZERO;
+                }
+                body.force = f;
+                body.torque = t;
             }
-            f -= mg * (hi - lo - 1) as f64;
-            if let Some(d) = damping {
-                let df = d.force(f, body.velocity);
-                let dt = d.force(t, self.omega[b]);
-                f += df;
-                t += dt;
-                self.damp_force[b] = df;
-                self.damp_torque[b] = dt;
-            } else {
-                self.damp_force[b] = D::Vector::ZERO;
-                self.damp_torque[b] = D::AngVector::ZERO;
-            }
-            body.force = f;
-            body.torque = t;
-        }
+        });
     }
 
     /// Half kick of every body by `h` (s). Returns the work of local damping during the kick,
@@ -301,52 +342,95 @@ impl<D: Dim> ClumpSet<D> {
     /// orientation being fixed during a kick).
     pub(crate) fn kick(&mut self, h: f64) -> f64 {
         self.ensure_omega();
-        let mut work = 0.0;
-        for (b, body) in self.bodies.iter_mut().enumerate() {
-            let (v0, w0) = (body.velocity, self.omega[b]);
-            body.kick(h);
-            let w1 = body.omega();
-            self.omega[b] = w1;
-            work += self.damp_force[b].dot(v0 + body.velocity) * (0.5 * h)
-                + self.damp_torque[b].dot(w0 + w1) * (0.5 * h);
-        }
-        work
+        let n = self.bodies.len();
+        self.work.resize(n, 0.0);
+        let parts = body_parts(n);
+        let (bodies, omega, work) = (
+            Shared::new(&mut self.bodies),
+            Shared::new(&mut self.omega),
+            Shared::new(&mut self.work),
+        );
+        let (df, dt) = (&self.damp_force, &self.damp_torque);
+        for_parts(parts, &|k| {
+            for b in k * n / parts..(k + 1) * n / parts {
+                // SAFETY: body b's slots belong to one part
+                let (body, w, work) = unsafe { (bodies.at(b), omega.at(b), work.at(b)) };
+                let (v0, w0) = (body.velocity, *w);
+                body.kick(h);
+                let w1 = body.omega();
+                *w = w1;
+                *work = df[b].dot(v0 + body.velocity) * (0.5 * h) + dt[b].dot(w0 + w1) * (0.5 * h);
+            }
+        });
+        // in body order from zero: the serial loop's sum
+        self.work.iter().fold(0.0, |a, w| a + w)
     }
 
     /// Drift of every body by `dt` (s). Returns the index of a body whose position went
-    /// non-finite.
+    /// non-finite (the first).
     pub(crate) fn drift(&mut self, dt: f64) -> Option<usize> {
         self.ensure_omega();
-        let mut bad = None;
-        for (b, body) in self.bodies.iter_mut().enumerate() {
-            body.drift(dt);
-            self.omega[b] = body.omega();
-            if bad.is_none() && !body.position.is_finite_vec() {
-                bad = Some(b);
+        let n = self.bodies.len();
+        let parts = body_parts(n);
+        let (bodies, omega) = (Shared::new(&mut self.bodies), Shared::new(&mut self.omega));
+        let bad = AtomicUsize::new(usize::MAX);
+        for_parts(parts, &|k| {
+            for b in k * n / parts..(k + 1) * n / parts {
+                // SAFETY: body b's slots belong to one part
+                let (body, w) = unsafe { (bodies.at(b), omega.at(b)) };
+                body.drift(dt);
+                *w = body.omega();
+                if !body.position.is_finite_vec() {
+                    bad.fetch_min(b, Ordering::Relaxed);
+                }
             }
+        });
+        match bad.into_inner() {
+            usize::MAX => None,
+            b => Some(b),
         }
-        bad
     }
 
     /// Sets the members' positions (when `pose`), velocities, orientations and spins from the
     /// bodies.
     pub(crate) fn sync(&mut self, p: &mut ParticleSet<D>, pose: bool) {
         self.ensure_omega();
-        for (b, body) in self.bodies.iter().enumerate() {
-            let (lo, hi) = (self.start[b] as usize, self.start[b + 1] as usize);
-            let w = self.omega[b];
-            let frame = D::frame(body.orientation);
-            for s in lo..hi {
-                let i = self.index[s] as usize;
-                let lever = D::rotate_in(&frame, self.offsets[s]);
-                if pose {
-                    p.position[i] = body.position + lever;
-                    p.orientation[i] = body.orientation;
+        let n = self.bodies.len();
+        let parts = body_parts(n);
+        let (bodies, start, index, offsets, omega) = (
+            &self.bodies,
+            &self.start,
+            &self.index,
+            &self.offsets,
+            &self.omega,
+        );
+        let (px, pq, pv, pw) = (
+            Shared::new(&mut p.position),
+            Shared::new(&mut p.orientation),
+            Shared::new(&mut p.velocity),
+            Shared::new(&mut p.omega),
+        );
+        for_parts(parts, &|k| {
+            for b in k * n / parts..(k + 1) * n / parts {
+                let body = &bodies[b];
+                let (lo, hi) = (start[b] as usize, start[b + 1] as usize);
+                let w = omega[b];
+                let frame = D::frame(body.orientation);
+                for s in lo..hi {
+                    let i = index[s] as usize;
+                    let lever = D::rotate_in(&frame, offsets[s]);
+                    // SAFETY: a member particle belongs to one body
+                    unsafe {
+                        if pose {
+                            *px.at(i) = body.position + lever;
+                            *pq.at(i) = body.orientation;
+                        }
+                        *pv.at(i) = body.velocity + D::ang_cross(w, lever);
+                        *pw.at(i) = w;
+                    }
                 }
-                p.velocity[i] = body.velocity + D::ang_cross(w, lever);
-                p.omega[i] = w;
             }
-        }
+        });
     }
 
     /// What the particle sums of the ledger must add for the clumps, J: (translational kinetic,

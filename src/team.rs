@@ -260,6 +260,18 @@ impl<T> Shared<T> {
         }
     }
 
+    /// Element `i`.
+    ///
+    /// # Safety
+    /// No two live results (of `at` or [`Shared::range`]) may alias, and the slice given to
+    /// [`Shared::new`] must outlive them and not be used otherwise meanwhile.
+    #[allow(clippy::mut_from_ref)]
+    #[inline]
+    pub(crate) unsafe fn at(&self, i: usize) -> &mut T {
+        assert!(i < self.len, "index {i} of {}", self.len);
+        &mut *self.ptr.add(i)
+    }
+
     /// The elements `lo..hi` (clamped to an empty slice for an empty array).
     ///
     /// # Safety

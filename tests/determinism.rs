@@ -133,3 +133,83 @@ fn run_gives_the_bits_of_single_steps() {
     };
     assert_eq!(v(&a), v(&b));
 }
+
+/// The determinism scene's box filled with clumps instead of balls: 750 bodies (3D: 4500) of
+/// three templates (a pair, a bent triple, a single: a symmetric, an asymmetric and a spherical
+/// top in 3D), so the clump stages run in several parts, with local damping and the energy
+/// ledger on.
+fn clump_scene<D: dem::dem_clump::ClumpDim>() -> World<D, LinearSpringDashpot> {
+    let base = scene::<D>();
+    let m = base.particles.material[0];
+    let cfg = WorldConfig::<D> {
+        local_damping: Some(LocalDamping::new(0.1).unwrap()),
+        track_energy: true,
+        ..WorldConfig::<D>::default()
+    };
+    let mut mats = MaterialTable::new();
+    mats.add(material(1e5, 0.5, 0.5)).unwrap();
+    let mut w = World::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
+    for wall in base.walls.iter() {
+        w.add_wall(wall.clone()).unwrap();
+    }
+    let (x, y) = (D::vector(1.0, 0.0, 0.0), D::up());
+    let r = 0.0015;
+    let templates = [
+        ClumpTemplate::<D>::new("pair", vec![x * -0.0015, x * 0.0015], vec![r, r]).unwrap(),
+        ClumpTemplate::<D>::new(
+            "bent",
+            vec![x * -0.0015, x * 0.0015, y * 0.0018],
+            vec![r, r * 0.9, r * 0.8],
+        )
+        .unwrap(),
+        ClumpTemplate::<D>::single("single", 0.002).unwrap(),
+    ];
+    for (k, i) in (0..base.particles.len()).enumerate() {
+        let t = &templates[k % 3];
+        // 3D: four times the balls' speeds (up to 2 m/s), so that the bodies collide within
+        // the run (2D: the balls' speeds; faster 2D bodies overlap too far for this stiffness)
+        let speed = if D::N == 3 { 4.0 } else { 1.0 };
+        let (p, v) = (
+            base.particles.position[i],
+            base.particles.velocity[i] * speed,
+        );
+        w.add_clump(t, p, D::Rotation::IDENTITY, v, D::AngVector::ZERO, m)
+            .unwrap();
+    }
+    w
+}
+
+fn clump_bits_on<D: dem::dem_clump::ClumpDim>(threads: usize) -> (u64, u64) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let mut w = clump_scene::<D>();
+        w.run(1500).unwrap();
+        eprintln!(
+            "{}D clumps {} touching {} t {}",
+            D::N,
+            w.clumps().len(),
+            w.touching_pairs(),
+            w.time()
+        );
+        assert!(w.touching_pairs() > 10);
+        (
+            w.state_hash(),
+            w.ledger().dissipated_local_damping.to_bits(),
+        )
+    })
+}
+
+/// Clumps: the body stages (gather, kicks, drift, member sync) are split between threads; the
+/// state and the local-damping work must be the same bits on 1, 2 and 3 threads.
+#[test]
+fn clumps_give_the_same_bits_on_any_thread_count() {
+    let one = clump_bits_on::<D3>(1);
+    assert_eq!(one, clump_bits_on::<D3>(2));
+    assert_eq!(one, clump_bits_on::<D3>(3));
+    let one = clump_bits_on::<D2>(1);
+    assert_eq!(one, clump_bits_on::<D2>(2));
+    assert_eq!(one, clump_bits_on::<D2>(3));
+}

@@ -219,7 +219,12 @@ pub trait Dim: Copy + Clone + Debug + Default + PartialEq + Send + Sync + 'stati
     /// al. 2002): `R1(dt/2) R2(dt/2) R3(dt) R2(dt/2) R1(dt/2)`, each `Rk` the exact free rotation
     /// about principal axis k alone. Second order, symplectic, time-reversible; it conserves the
     /// world angular momentum to round-off and keeps the kinetic energy error bounded, for any
-    /// (asymmetric) inertia.
+    /// (asymmetric) inertia. A symmetric top (two inverse moments equal within 1e-12 relative:
+    /// every clump of two spheres or of spheres on a line, a regular tetrahedron, a sphere) takes
+    /// the exact solution instead, `q(dt) = exp(a L dt) q exp((c - a) (L . n) dt e_k)` (`a` the
+    /// two equal inverse moments, `c` the third, about body axis `e_k`, `n = q e_k`): a rotation
+    /// about `L` in the world and a spin about the symmetry axis in the body, cheaper than the
+    /// five sub-rotations and without their splitting error.
     fn free_rotation(
         q: Self::Rotation,
         l_world: Self::AngVector,
@@ -327,7 +332,128 @@ impl Dim for D2 {
     }
 }
 
+/// The kind of a body's inertia that has a closed-form torque-free rotation
+/// ([`D3::symmetric_top`]).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub enum Top {
+    /// All three inverse principal moments equal (1/(kg m^2)).
+    Spherical(f64),
+    /// Two inverse moments equal (`a`, 1/(kg m^2)), the third (`c`) about body axis `axis`.
+    Symmetric {
+        /// The symmetry axis: 0, 1 or 2 of the principal frame.
+        axis: usize,
+        /// The two equal inverse moments (their mean), 1/(kg m^2).
+        a: f64,
+        /// The inverse moment about the symmetry axis, 1/(kg m^2).
+        c: f64,
+    },
+}
+
 impl D3 {
+    /// Whether inverse principal moments `inv` (1/(kg m^2)) make a spherical or a symmetric
+    /// top: two moments count as equal when they differ by at most 1e-12 of the larger (a
+    /// template's symmetric moments agree to a few units in the last place). `None`: asymmetric.
+    #[inline]
+    pub fn symmetric_top(inv: DVec3) -> Option<Top> {
+        let eq = |x: f64, y: f64| (x - y).abs() <= 1e-12 * x.abs().max(y.abs());
+        let (e01, e12, e02) = (eq(inv.x, inv.y), eq(inv.y, inv.z), eq(inv.x, inv.z));
+        if e01 && e12 && e02 {
+            Some(Top::Spherical((inv.x + inv.y + inv.z) / 3.0))
+        } else if e12 {
+            Some(Top::Symmetric {
+                axis: 0,
+                a: 0.5 * (inv.y + inv.z),
+                c: inv.x,
+            })
+        } else if e02 {
+            Some(Top::Symmetric {
+                axis: 1,
+                a: 0.5 * (inv.x + inv.z),
+                c: inv.y,
+            })
+        } else if e01 {
+            Some(Top::Symmetric {
+                axis: 2,
+                a: 0.5 * (inv.x + inv.y),
+                c: inv.z,
+            })
+        } else {
+            None
+        }
+    }
+
+    /// Body axis `k` (0, 1, 2) of the unit quaternion `q` in the world: column `k` of its
+    /// rotation matrix.
+    #[inline]
+    pub fn body_axis(q: DQuat, k: usize) -> DVec3 {
+        let (x, y, z, w) = (q.x, q.y, q.z, q.w);
+        match k {
+            0 => DVec3::new(
+                1.0 - 2.0 * (y * y + z * z),
+                2.0 * (x * y + w * z),
+                2.0 * (x * z - w * y),
+            ),
+            1 => DVec3::new(
+                2.0 * (x * y - w * z),
+                1.0 - 2.0 * (x * x + z * z),
+                2.0 * (y * z + w * x),
+            ),
+            _ => DVec3::new(
+                2.0 * (x * z + w * y),
+                2.0 * (y * z - w * x),
+                1.0 - 2.0 * (x * x + y * y),
+            ),
+        }
+    }
+
+    /// The five-sub-rotation splitting of [`Dim::free_rotation`] (NO_SQUISH's rotation part)
+    /// for any inertia: second order in `dt` (s). `free_rotation` takes it for asymmetric bodies.
+    pub fn no_squish(q: DQuat, l_world: DVec3, inv_principal: DVec3, dt: f64) -> DQuat {
+        let mut q = q;
+        let mut l = q.inverse() * l_world;
+        let h = 0.5 * dt;
+        for (axis, t) in [(0, h), (1, h), (2, dt), (1, h), (0, h)] {
+            // free rotation about body axis `axis` at rate w = L_k / I_k: the body turns by
+            // +w t about the axis, so its body-frame angular momentum turns by -w t
+            let angle = l[axis] * inv_principal[axis] * t;
+            if angle == 0.0 {
+                continue;
+            }
+            // one sine and cosine of the half angle serve the quaternion and, by the double
+            // angle formulas, the rotation of L
+            let (sh, ch) = D3::small_sin_cos(0.5 * angle);
+            let (s, c) = (2.0 * sh * ch, (ch - sh) * (ch + sh));
+            let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+            let (la, lb) = (l[a], l[b]);
+            l[a] = c * la + s * lb;
+            l[b] = -s * la + c * lb;
+            // q (sh e_axis + ch): the Hamilton product with a quaternion about a body axis
+            let (v, w) = (DVec3::new(q.x, q.y, q.z), q.w);
+            let (x, y, z, w) = match axis {
+                0 => (
+                    ch * v.x + sh * w,
+                    ch * v.y + sh * v.z,
+                    ch * v.z - sh * v.y,
+                    ch * w - sh * v.x,
+                ),
+                1 => (
+                    ch * v.x - sh * v.z,
+                    ch * v.y + sh * w,
+                    ch * v.z + sh * v.x,
+                    ch * w - sh * v.y,
+                ),
+                _ => (
+                    ch * v.x + sh * v.y,
+                    ch * v.y - sh * v.x,
+                    ch * v.z + sh * w,
+                    ch * w - sh * v.z,
+                ),
+            };
+            q = DQuat::from_xyzw(x, y, z, w);
+        }
+        q.normalize()
+    }
+
     /// The exponential map of a rotation vector `theta` (rad) as a unit quaternion.
     ///
     /// For the small angles of one time step (|theta| < 1e-2 rad) the Taylor series
@@ -407,52 +533,29 @@ impl Dim for D3 {
         (D3::quat_exp(w * dt) * q).normalize()
     }
     fn free_rotation(q: DQuat, l_world: DVec3, inv_principal: DVec3, dt: f64) -> DQuat {
-        let mut q = q;
-        let mut l = q.inverse() * l_world;
-        let h = 0.5 * dt;
-        for (axis, t) in [(0, h), (1, h), (2, dt), (1, h), (0, h)] {
-            // free rotation about body axis `axis` at rate w = L_k / I_k: the body turns by
-            // +w t about the axis, so its body-frame angular momentum turns by -w t
-            let angle = l[axis] * inv_principal[axis] * t;
-            if angle == 0.0 {
-                continue;
+        match D3::symmetric_top(inv_principal) {
+            Some(Top::Spherical(a)) => return (D3::quat_exp(l_world * (a * dt)) * q).normalize(),
+            Some(Top::Symmetric { axis, a, c }) => {
+                let n = D3::body_axis(q, axis);
+                let spin = (c - a) * l_world.dot(n) * dt;
+                let mut e = DVec3::ZERO;
+                e[axis] = spin;
+                return (D3::quat_exp(l_world * (a * dt)) * q * D3::quat_exp(e)).normalize();
             }
-            // one sine and cosine of the half angle serve the quaternion and, by the double
-            // angle formulas, the rotation of L
-            let (sh, ch) = D3::small_sin_cos(0.5 * angle);
-            let (s, c) = (2.0 * sh * ch, (ch - sh) * (ch + sh));
-            let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
-            let (la, lb) = (l[a], l[b]);
-            l[a] = c * la + s * lb;
-            l[b] = -s * la + c * lb;
-            // q (sh e_axis + ch): the Hamilton product with a quaternion about a body axis
-            let (v, w) = (DVec3::new(q.x, q.y, q.z), q.w);
-            let (x, y, z, w) = match axis {
-                0 => (
-                    ch * v.x + sh * w,
-                    ch * v.y + sh * v.z,
-                    ch * v.z - sh * v.y,
-                    ch * w - sh * v.x,
-                ),
-                1 => (
-                    ch * v.x - sh * v.z,
-                    ch * v.y + sh * w,
-                    ch * v.z + sh * v.x,
-                    ch * w - sh * v.y,
-                ),
-                _ => (
-                    ch * v.x + sh * v.y,
-                    ch * v.y - sh * v.x,
-                    ch * v.z + sh * w,
-                    ch * w - sh * v.z,
-                ),
-            };
-            q = DQuat::from_xyzw(x, y, z, w);
+            None => {}
         }
-        q.normalize()
+        D3::no_squish(q, l_world, inv_principal, dt)
     }
     fn body_omega(q: DQuat, l_world: DVec3, inv_principal: DVec3) -> DVec3 {
-        q * ((q.inverse() * l_world) * inv_principal)
+        match D3::symmetric_top(inv_principal) {
+            Some(Top::Spherical(a)) => l_world * a,
+            // w = a L + (c - a) (L . n) n, n the symmetry axis in the world
+            Some(Top::Symmetric { axis, a, c }) => {
+                let n = D3::body_axis(q, axis);
+                l_world * a + n * ((c - a) * l_world.dot(n))
+            }
+            None => q * ((q.inverse() * l_world) * inv_principal),
+        }
     }
     fn body_angular_momentum(q: DQuat, omega: DVec3, principal: DVec3) -> DVec3 {
         q * ((q.inverse() * omega) * principal)
@@ -477,6 +580,76 @@ impl Dim for D3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Which inertias are tops: equal within 1e-12 relative, and which axis is the odd one.
+    #[test]
+    fn symmetric_tops_are_recognised() {
+        let s = 1.0 + 4e-16; // one unit in the last place, as a template's moments can differ
+        assert_eq!(
+            D3::symmetric_top(DVec3::new(2.0, 2.0 * s, 2.0)),
+            Some(Top::Spherical((2.0 + 2.0 * s + 2.0) / 3.0))
+        );
+        for (inv, axis) in [
+            (DVec3::new(3.0, 1.0, 1.0 * s), 0),
+            (DVec3::new(1.0, 3.0, 1.0), 1),
+            (DVec3::new(1.0, 1.0, 3.0), 2),
+        ] {
+            match D3::symmetric_top(inv) {
+                Some(Top::Symmetric { axis: k, c, .. }) => {
+                    assert_eq!((k, c), (axis, 3.0), "{inv:?}")
+                }
+                t => panic!("{inv:?}: {t:?}"),
+            }
+        }
+        assert_eq!(D3::symmetric_top(DVec3::new(1.0, 1.0 + 1e-9, 3.0)), None);
+        // locked rotation (inverse moment 0) about two axes: a top about the third
+        assert!(matches!(
+            D3::symmetric_top(DVec3::new(0.0, 0.0, 5.0)),
+            Some(Top::Symmetric { axis: 2, .. })
+        ));
+    }
+
+    /// The closed-form rotation of a symmetric top is the limit of the (second-order) NO_SQUISH
+    /// splitting: over 1 s of a fast, tumbling top, the splitting's orientation error against
+    /// the closed form (one call) falls by 4x (3.9-4.1) per halving of dt and is below 1e-6 at
+    /// dt = 1/1600 s. Its world angular velocity equals the general `q I^-1 q^-1 L` to 1e-14.
+    #[test]
+    fn symmetric_top_rotation_is_the_splittings_limit() {
+        let q0 = DQuat::from_axis_angle(DVec3::new(0.3, -0.5, 0.8).normalize(), 0.9);
+        let l = DVec3::new(0.3, -0.7, 1.1);
+        for inv in [
+            DVec3::new(2.5, 1.0, 1.0),
+            DVec3::new(1.0, 0.4, 1.0),
+            DVec3::new(0.7, 0.7, 3.0),
+        ] {
+            let exact = D3::free_rotation(q0, l, inv, 1.0);
+            let mut errors = Vec::new();
+            for n in [200usize, 400, 800, 1600] {
+                let dt = 1.0 / n as f64;
+                let mut q = q0;
+                for _ in 0..n {
+                    q = D3::no_squish(q, l, inv, dt);
+                }
+                // the angle of the rotation between the two (rad): 2 asin |vector part|
+                let d = exact.inverse() * q;
+                errors.push(2.0 * DVec3::new(d.x, d.y, d.z).length().min(1.0).asin());
+            }
+            for w in errors.windows(2) {
+                let ratio = w[0] / w[1];
+                assert!((3.9..4.1).contains(&ratio), "{inv:?}: {errors:?}");
+            }
+            assert!(errors[3] < 1e-6, "{inv:?}: {errors:?}");
+            let general = q0 * ((q0.inverse() * l) * inv);
+            assert!(
+                (D3::body_omega(q0, l, inv) - general).length() < 1e-14,
+                "{inv:?}"
+            );
+            // a spherical body turns about L at |L| / I
+            let sph = D3::free_rotation(q0, l, DVec3::splat(inv.x), 1.0);
+            let want = DQuat::from_axis_angle(l.normalize(), l.length() * inv.x) * q0;
+            assert!(sph.dot(want).abs() > 1.0 - 1e-15);
+        }
+    }
 
     #[test]
     fn cross_2d_is_z_of_3d_cross() {
