@@ -301,10 +301,13 @@ impl<D: Dim> ClumpSet<D> {
         let (pf, pt) = (Shared::new(&mut p.force), Shared::new(&mut p.torque));
         let position = &p.position;
         for_parts(parts, &|k| {
-            for b in k * n / parts..(k + 1) * n / parts {
-                // SAFETY: a body and its damping slots belong to one part; a member particle
-                // belongs to one body
-                let body = unsafe { bodies.at(b) };
+            let (b0, b1) = (k * n / parts, (k + 1) * n / parts);
+            // SAFETY: the parts are disjoint ranges of the bodies; a member particle belongs to
+            // one body, and the index map holds valid particle indices
+            let (bodies, df, dt) =
+                unsafe { (bodies.range(b0, b1), df.range(b0, b1), dt.range(b0, b1)) };
+            for (j, ((body, dfb), dtb)) in bodies.iter_mut().zip(df).zip(dt).enumerate() {
+                let b = b0 + j;
                 let (lo, hi) = (start[b] as usize, start[b + 1] as usize);
                 let mg = gravity * body.mass;
                 let mut f = D::Vector::ZERO;
@@ -319,7 +322,6 @@ impl<D: Dim> ClumpSet<D> {
                     *ti = D::AngVector::ZERO;
                 }
                 f -= mg * (hi - lo - 1) as f64;
-                let (dfb, dtb) = unsafe { (df.at(b), dt.at(b)) };
                 if let Some(d) = damping {
                     let fd = d.force(f, body.velocity);
                     let td = d.force(t, omega[b]);
@@ -352,14 +354,24 @@ impl<D: Dim> ClumpSet<D> {
         );
         let (df, dt) = (&self.damp_force, &self.damp_torque);
         for_parts(parts, &|k| {
-            for b in k * n / parts..(k + 1) * n / parts {
-                // SAFETY: body b's slots belong to one part
-                let (body, w, work) = unsafe { (bodies.at(b), omega.at(b), work.at(b)) };
+            let (b0, b1) = (k * n / parts, (k + 1) * n / parts);
+            // SAFETY: the parts are disjoint ranges of the bodies
+            let (bodies, omega, work) = unsafe {
+                (
+                    bodies.range(b0, b1),
+                    omega.range(b0, b1),
+                    work.range(b0, b1),
+                )
+            };
+            let (df, dt) = (&df[b0..b1], &dt[b0..b1]);
+            for ((((body, w), work), df), dt) in
+                bodies.iter_mut().zip(omega).zip(work).zip(df).zip(dt)
+            {
                 let (v0, w0) = (body.velocity, *w);
                 body.kick(h);
                 let w1 = body.omega();
                 *w = w1;
-                *work = df[b].dot(v0 + body.velocity) * (0.5 * h) + dt[b].dot(w0 + w1) * (0.5 * h);
+                *work = df.dot(v0 + body.velocity) * (0.5 * h) + dt.dot(w0 + w1) * (0.5 * h);
             }
         });
         // in body order from zero: the serial loop's sum
@@ -375,13 +387,14 @@ impl<D: Dim> ClumpSet<D> {
         let (bodies, omega) = (Shared::new(&mut self.bodies), Shared::new(&mut self.omega));
         let bad = AtomicUsize::new(usize::MAX);
         for_parts(parts, &|k| {
-            for b in k * n / parts..(k + 1) * n / parts {
-                // SAFETY: body b's slots belong to one part
-                let (body, w) = unsafe { (bodies.at(b), omega.at(b)) };
+            let (b0, b1) = (k * n / parts, (k + 1) * n / parts);
+            // SAFETY: the parts are disjoint ranges of the bodies
+            let (bodies, omega) = unsafe { (bodies.range(b0, b1), omega.range(b0, b1)) };
+            for (j, (body, w)) in bodies.iter_mut().zip(omega).enumerate() {
                 body.drift(dt);
                 *w = body.omega();
                 if !body.position.is_finite_vec() {
-                    bad.fetch_min(b, Ordering::Relaxed);
+                    bad.fetch_min(b0 + j, Ordering::Relaxed);
                 }
             }
         });
@@ -411,15 +424,16 @@ impl<D: Dim> ClumpSet<D> {
             Shared::new(&mut p.omega),
         );
         for_parts(parts, &|k| {
-            for b in k * n / parts..(k + 1) * n / parts {
-                let body = &bodies[b];
+            let (b0, b1) = (k * n / parts, (k + 1) * n / parts);
+            for (j, (body, &w)) in bodies[b0..b1].iter().zip(&omega[b0..b1]).enumerate() {
+                let b = b0 + j;
                 let (lo, hi) = (start[b] as usize, start[b + 1] as usize);
-                let w = omega[b];
                 let frame = D::frame(body.orientation);
-                for s in lo..hi {
-                    let i = index[s] as usize;
-                    let lever = D::rotate_in(&frame, offsets[s]);
-                    // SAFETY: a member particle belongs to one body
+                for (&i, &offset) in index[lo..hi].iter().zip(&offsets[lo..hi]) {
+                    let i = i as usize;
+                    let lever = D::rotate_in(&frame, offset);
+                    // SAFETY: a member particle belongs to one body, and the index map holds
+                    // valid particle indices
                     unsafe {
                         if pose {
                             *px.at(i) = body.position + lever;

@@ -263,12 +263,13 @@ impl<T> Shared<T> {
     /// Element `i`.
     ///
     /// # Safety
-    /// No two live results (of `at` or [`Shared::range`]) may alias, and the slice given to
-    /// [`Shared::new`] must outlive them and not be used otherwise meanwhile.
+    /// `i` must be in bounds; no two live results (of `at` or [`Shared::range`]) may alias, and
+    /// the slice given to [`Shared::new`] must outlive them and not be used otherwise meanwhile.
     #[allow(clippy::mut_from_ref)]
     #[inline]
     pub(crate) unsafe fn at(&self, i: usize) -> &mut T {
-        assert!(i < self.len, "index {i} of {}", self.len);
+        // checked in debug builds only: the callers index with maps they maintain (a hot path)
+        debug_assert!(i < self.len, "index {i} of {}", self.len);
         &mut *self.ptr.add(i)
     }
 
