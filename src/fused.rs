@@ -88,13 +88,39 @@ impl BlockPlan {
         self.build_blocks(n, pairs, block_count(n, workers));
     }
 
-    /// Cuts `n` particles into `t` blocks.
+    /// Cuts `n` particles into `t` blocks of about equal work: a block's pass-2 cost is
+    /// mostly its pairs (about 30 instructions per candidate pair and 170 more per touching
+    /// one, against about 9 per particle: callgrind, BENCHMARKS.md "Threads"), and a settled
+    /// bed has more pairs per particle at the bottom than at the top, so blocks of equal
+    /// particle counts are unequal in work (5k bed, 2 blocks: 277 against 236 instructions per
+    /// particle-step). The cut balances `PAIR_WEIGHT x owned pairs + particles`. Any cut gives
+    /// the same bits (module docs); this one only evens the threads' shares.
     fn build_blocks(&mut self, n: usize, pairs: &[[u32; 2]], t: usize) {
         let t = t.clamp(1, n.max(1));
-        self.particles.clear();
-        self.particles.extend((0..=t).map(|b| b * n / t));
         let owner = |p: &[u32; 2]| p[0].min(p[1]) as usize;
         debug_assert!(pairs.windows(2).all(|w| owner(&w[0]) <= owner(&w[1])));
+        // cost of the particles 0..i and the pairs they own
+        let cost = |i: usize| PAIR_WEIGHT * pairs.partition_point(|p| owner(p) < i) + i;
+        let total = cost(n);
+        self.particles.clear();
+        self.particles.push(0);
+        for b in 1..t {
+            let target = total * b / t;
+            // the first i whose cost reaches the target (cost is increasing in i), kept above
+            // the last cut so that no block is empty
+            let (mut lo, mut hi) = (0, n);
+            while lo < hi {
+                let mid = (lo + hi) / 2;
+                if cost(mid) < target {
+                    lo = mid + 1;
+                } else {
+                    hi = mid;
+                }
+            }
+            let prev = *self.particles.last().unwrap_or(&0);
+            self.particles.push(lo.clamp(prev + 1, n - (t - b)));
+        }
+        self.particles.push(n);
         self.pairs.clear();
         self.pairs.extend(
             self.particles
@@ -131,13 +157,18 @@ impl BlockPlan {
     }
 }
 
+/// The weight of an owned pair against a particle in the block cut (see
+/// [`BlockPlan::build_blocks`]).
+const PAIR_WEIGHT: usize = 16;
+
 /// Blocks for `n` particles on `workers` threads.
 fn block_count(n: usize, workers: usize) -> usize {
     (n / MIN_BLOCK).clamp(1, workers.max(1))
 }
 
 /// Contact forces summed onto `force` / `torque` (which are overwritten: `m g` plus the pair
-/// contributions), histories updated. Returns the stats and the lowest index of a particle with
+/// contributions; with `started` they already hold `m g + 0` and zero, set by the caller in an
+/// earlier pass over the particles, computed as here), histories updated. Returns the stats and the lowest index of a particle with
 /// a non-finite force or torque. `out` is scratch of one entry per cross pair
 /// ([`BlockPlan::cross_pairs`]). `side` (work that reads the particles but not the forces) runs
 /// beside the cross pairs. Each pass is one stage of [`crate::team::for_parts`], one part per
@@ -146,6 +177,7 @@ fn block_count(n: usize, workers: usize) -> usize {
 pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
     ctx: &PairCtx<'_, D, L>,
     plan: &BlockPlan,
+    started: bool,
     pairs: &[[u32; 2]],
     history: &mut [L::History],
     out: &mut [PairForce<D>],
@@ -212,11 +244,13 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
         // force and torque of the same length: one bounds check covers both
         let nb = force.len();
         let torque = &mut torque[..nb];
-        for (f, &m) in force.iter_mut().zip(&mass[p0..p0 + nb]) {
-            *f = gravity * m + D::Vector::ZERO;
-        }
-        for w in torque.iter_mut() {
-            *w = D::AngVector::ZERO;
+        if !started {
+            for (f, &m) in force.iter_mut().zip(&mass[p0..p0 + nb]) {
+                *f = gravity * m + D::Vector::ZERO;
+            }
+            for w in torque.iter_mut() {
+                *w = D::AngVector::ZERO;
+            }
         }
         for &c in &plan.incoming[b] {
             let [i, j] = pairs[plan.cross[c as usize] as usize];
@@ -243,12 +277,16 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
             force: &mut force[..],
             torque: &mut torque[..],
         };
-        match &simd {
+        // the lowest particle of the block with a non-finite force or torque: the 4-lane loop
+        // checks each particle as soon as its sums are complete (while they are in cache)
+        let first_bad = match &simd {
             Some(kern) => run_block(kern, blk, &mut st),
-            None => block_pairs(ctx, blk, &mut st),
-        }
-        if let Some(k) = (0..nb).find(|&k| !(force[k].is_finite_vec() && torque[k].is_finite_vec()))
-        {
+            None => {
+                block_pairs(ctx, blk, &mut st);
+                (0..nb).find(|&k| !(force[k].is_finite_vec() && torque[k].is_finite_vec()))
+            }
+        };
+        if let Some(k) = first_bad {
             bad.fetch_min(p0 + k, Ordering::Relaxed);
         }
         note(st);
@@ -394,6 +432,7 @@ mod tests {
                 let (st, bad, ()) = fused_forces(
                     &ctx,
                     &plan,
+                    false,
                     pairs,
                     hist,
                     &mut out,

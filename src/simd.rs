@@ -195,7 +195,8 @@ pub(crate) struct Block<'b, D: Dim, H> {
     pub torque: &'b mut [D::AngVector],
 }
 
-/// Runs `blk` with the 4-lane kernel.
+/// Runs `blk` with the 4-lane kernel. Returns the lowest index (within the block) of a
+/// particle whose force or torque is not finite once all the block's pairs are added.
 ///
 /// Panics if the types are not the kernel's, which cannot happen for a kernel that
 /// [`LinearD3::new`] built from the same scene (it checked `D = D3` and the law, which fixes
@@ -204,7 +205,7 @@ pub(crate) fn run_block<D: Dim, H: 'static>(
     k: &LinearD3<'_>,
     blk: Block<'_, D, H>,
     st: &mut ContactStats,
-) {
+) -> Option<usize> {
     let (Some(history), Some(cross), Some(force), Some(torque)) = (
         same_mut::<H, LinearHistory<D3>>(blk.history),
         same_ref::<PairForce<D>, PairForce<D3>>(blk.cross),
@@ -224,7 +225,22 @@ pub(crate) fn run_block<D: Dim, H: 'static>(
         torque,
     };
     // SAFETY: `k` was built by `LinearD3::new`, which checked AVX2
-    unsafe { block_pairs(k, blk, st) };
+    unsafe { block_pairs(k, blk, st) }
+}
+
+/// Particles whose sums [`block_pairs`] checks at a time: it checks a particle's force and
+/// torque once every pair that adds to them is added, i.e. once the loop has passed the pairs
+/// it owns (pairs are sorted by owner, the lower index, and a pair adds only to particles at
+/// or above its owner), every `FINAL_RUN` particles or more, after flushing the queue.
+const FINAL_RUN: usize = 256;
+
+/// The lowest `k` in `lo..hi` with a non-finite `force[k]` or `torque[k]`.
+#[inline]
+fn first_non_finite(force: &[DVec3], torque: &[DVec3], lo: usize, hi: usize) -> Option<usize> {
+    let (f, t) = (&force[lo..hi], &torque[lo..hi]);
+    (0..f.len())
+        .find(|&k| !(f[k].is_finite() && t[k].is_finite()))
+        .map(|k| lo + k)
 }
 
 /// Touching pairs waiting for a 4-lane evaluation: indices into the block's pairs, in pair
@@ -243,13 +259,17 @@ struct Queue {
 /// with a cross pair among them, and the last fewer than four, are taken one by one as the
 /// scalar kernel does.
 ///
+/// Returns the lowest index (within the block) of a particle with a non-finite force or
+/// torque, checked while the particle's sums are still in cache (every [`FINAL_RUN`]
+/// particles, see there) rather than in a second pass over the block.
+///
 /// Safety: the CPU has AVX2 ([`LinearD3::new`] checked it).
 #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
 unsafe fn block_pairs(
     k: &LinearD3<'_>,
     blk: Block<'_, D3, LinearHistory<D3>>,
     st: &mut ContactStats,
-) {
+) -> Option<usize> {
     let Block {
         pairs,
         k_lo,
@@ -280,7 +300,20 @@ unsafe fn block_pairs(
     };
     let mut c = 0;
     let mut dk = 0;
+    // particles p0..p0 + checked are checked; the first non-finite one
+    let mut checked = 0;
+    let mut bad = None;
+    // the loop passes owner `checked + FINAL_RUN` (as a local index): check up to the owner
+    let mut next_check = p0 + FINAL_RUN;
     while dk < np {
+        // SAFETY: dk < np = pairs.len()
+        let [i0, j0] = *pairs.get_unchecked(dk);
+        let owner = i0.min(j0) as usize;
+        if owner >= next_check {
+            check_run(k, &mut q, &mut blk, st, &mut bad, checked, owner - p0);
+            checked = owner - p0;
+            next_check = owner + FINAL_RUN;
+        }
         #[cfg(target_arch = "x86_64")]
         if dk + 4 <= np {
             // SAFETY: dk + 4 <= np = pairs.len()
@@ -338,6 +371,36 @@ unsafe fn block_pairs(
     }
     while q.len > 0 {
         flush(k, &mut q, &mut blk, st);
+    }
+    if bad.is_none() {
+        bad = first_non_finite(blk.force, blk.torque, checked, nb);
+    }
+    bad
+}
+
+/// The check of [`block_pairs`] once it reaches the pairs of (local) owner `upto`: every pair
+/// owned by a particle below it is behind, so after the queued ones are flushed the particles
+/// `checked..upto` have their final sums; the first non-finite one goes to `bad` (if none is
+/// there yet). Out of line: the pair loop stays as tight as without the check.
+///
+/// Safety: as [`flush`].
+#[cold]
+#[inline(never)]
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
+unsafe fn check_run(
+    k: &LinearD3<'_>,
+    q: &mut Queue,
+    blk: &mut Lists<'_>,
+    st: &mut ContactStats,
+    bad: &mut Option<usize>,
+    checked: usize,
+    upto: usize,
+) {
+    while q.len > 0 {
+        flush(k, q, blk, st);
+    }
+    if bad.is_none() {
+        *bad = first_non_finite(blk.force, blk.torque, checked, upto);
     }
 }
 

@@ -20,6 +20,13 @@
 //! that sees a ready epoch it has not served registers as a reader, checks the epoch is still
 //! ready, reads the job, claims parts by compare-and-swap on the same word (so a claim of a
 //! stale epoch fails) and deregisters.
+//!
+//! For profiling only, `DEM_TEAM_STATIC=1` (read once) fixes the schedule instead: member `m`
+//! of a team of `T` (the leader is 0, the helpers 1.. in spawn order) runs parts `m, m + T,
+//! ...` of every stage, and the leader waits for them. Under valgrind, which runs one thread at
+//! a time, the dynamic claims go mostly to whichever thread happens to run; with the static
+//! schedule `callgrind --separate-threads=yes` counts the instructions each thread would
+//! execute per stage (BENCHMARKS.md, "Threads"). The parts, and so the bits, are the same.
 
 use std::cell::{Cell, UnsafeCell};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering::*};
@@ -51,6 +58,14 @@ pub(crate) struct Team {
     stop: AtomicBool,
     /// The leader's epoch counter (only the leader touches it).
     epoch: Cell<u64>,
+    /// Members (leader and helpers) under the static schedule; 0: claim parts dynamically.
+    fixed: usize,
+}
+
+/// Whether `DEM_TEAM_STATIC=1` (read once; see the module docs).
+fn static_schedule() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| std::env::var("DEM_TEAM_STATIC").is_ok_and(|v| v == "1"))
 }
 
 // SAFETY: `job` is written only by the leader while no helper reads it (the protocol above),
@@ -61,7 +76,8 @@ unsafe impl Sync for Team {}
 fn noop(_: usize) {}
 
 impl Team {
-    pub(crate) fn new() -> Self {
+    /// A team for `members` threads (the leader and `members - 1` helpers).
+    pub(crate) fn new(members: usize) -> Self {
         let f: &Job<'static> = &noop;
         Self {
             state: AtomicU64::new(0),
@@ -71,6 +87,7 @@ impl Team {
             panicked: AtomicBool::new(false),
             stop: AtomicBool::new(false),
             epoch: Cell::new(0),
+            fixed: if static_schedule() { members } else { 0 },
         }
     }
 
@@ -95,7 +112,20 @@ impl Team {
 
     /// Runs the parts of epoch `e` this thread can claim; a panic is recorded, not unwound
     /// (the leader re-raises it once every part is done).
-    fn work(&self, e: u64, job: JobRef) {
+    fn work(&self, e: u64, job: JobRef, member: usize) {
+        if self.fixed > 1 {
+            // static schedule (profiling): parts member, member + fixed, ...; the leader waits
+            // for every part of epoch `e`, so the job stays alive
+            for k in (member..job.parts).step_by(self.fixed) {
+                // SAFETY: as below (the leader waits for this part)
+                let f = unsafe { &*job.f };
+                if std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(k))).is_err() {
+                    self.panicked.store(true, Relaxed);
+                }
+                self.done.fetch_add(1, Release);
+            }
+            return;
+        }
         while let Some(k) = self.claim(e, job.parts) {
             // SAFETY: a claim of epoch `e` succeeded, so the leader is inside the
             // `parallel` call of epoch `e` and waits for this part: the job is alive.
@@ -133,7 +163,7 @@ impl Team {
         unsafe { *self.job.get() = job };
         self.done.store(0, Relaxed);
         self.state.store(e << EPOCH_SHIFT | READY, SeqCst);
-        self.work(e, job);
+        self.work(e, job, 0);
         let mut spins = 0u32;
         while self.done.load(Acquire) != parts {
             // a helper still runs a part: spin, then yield if it takes long (it may have been
@@ -150,8 +180,9 @@ impl Team {
         }
     }
 
-    /// The helper loop: serve the leader's stages until [`Team::stop`].
-    pub(crate) fn help(&self) {
+    /// The helper loop of member `member` (1.., in spawn order): serve the leader's stages
+    /// until [`Team::stop`].
+    pub(crate) fn help(&self, member: usize) {
         let mut served = 0u64;
         let mut idle = 0u32;
         loop {
@@ -164,7 +195,7 @@ impl Team {
                     // SAFETY: registered as a reader while epoch `e` is ready: the leader
                     // does not write the job until the reader count is back to zero.
                     let job = unsafe { *self.job.get() };
-                    self.work(e, job);
+                    self.work(e, job, member);
                 }
                 self.readers.fetch_sub(1, SeqCst);
                 served = e;
@@ -292,10 +323,11 @@ mod tests {
                 .build()
                 .unwrap();
             pool.install(|| {
-                let team = Team::new();
+                let team = Team::new(threads);
                 rayon::scope(|s| {
-                    for _ in 1..threads {
-                        s.spawn(|_| team.help());
+                    for m in 1..threads {
+                        let team = &team;
+                        s.spawn(move |_| team.help(m));
                     }
                     with_team(&team, || {
                         for stage in 0..2000usize {

@@ -84,6 +84,9 @@ pub struct World<D: Dim, L: ContactLaw<D>> {
     /// A half kick (s) left by the last step for the next one's kick-drift pass; 0 outside
     /// [`World::run`].
     deferred_kick: f64,
+    /// The kick-drift pass of this step already set every force to `m g` and every torque to
+    /// zero (the start of the fused force evaluation), so the evaluation need not.
+    forces_started: bool,
 }
 
 impl<D: Dim, L: ContactLaw<D>> World<D, L> {
@@ -137,6 +140,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             load_series: None,
             ledger_prev: ContactStats::default(),
             deferred_kick: 0.0,
+            forces_started: false,
         })
     }
 
@@ -668,9 +672,11 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             let particles = &self.particles;
             // the wall contacts read positions and velocities only: they run beside the
             // cross-block pairs
+            let started = std::mem::take(&mut self.forces_started);
             let (stats, bad, ()) = fused_forces::<D, L, ()>(
                 &ctx,
                 &self.blocks,
+                started,
                 pairs,
                 hist,
                 &mut self.cross_out,
@@ -886,6 +892,13 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         !self.config.track_energy && self.clumps.is_empty() && self.machines.is_none()
     }
 
+    /// Whether the kick-drift pass may start the forces of the step's evaluation (`m g`, zero
+    /// torque): only when that evaluation is the fused one ([`crate::fused`]: no energy
+    /// ledger) and nothing between the two reads the forces (no machines).
+    fn can_start_forces(&self) -> bool {
+        !self.config.track_energy && self.machines.is_none()
+    }
+
     /// One step; with `defer` the closing half kick is left in `deferred_kick` for the next
     /// step (only [`World::run`] asks, never for its last step, so the particles seen between
     /// calls are always fully kicked).
@@ -921,7 +934,11 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 rotate,
             };
             let reference = self.neighbors.reference_positions();
-            let (bad, moved) = kick_drift_parts(&mut self.particles, step, reference);
+            // the fused force evaluation of this step starts from `m g`: set it in this pass
+            // (nothing between the two reads the forces)
+            let start = self.can_start_forces().then_some(self.config.gravity);
+            let (bad, moved) = kick_drift_parts(&mut self.particles, step, reference, start);
+            self.forces_started = start.is_some() && bad.is_none();
             (bad, Some(moved))
         } else {
             // clump members move again in `clump_kick_drift`: test after it
@@ -1006,10 +1023,11 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         if threads < 2 || n < 2 {
             return rayon::scope(|_| steps(self));
         }
-        let team = crate::team::Team::new();
+        let team = crate::team::Team::new(threads);
         rayon::scope(|s| {
-            for _ in 1..threads {
-                s.spawn(|_| team.help());
+            for m in 1..threads {
+                let team = &team;
+                s.spawn(move |_| team.help(m));
             }
             // stop the helpers even if a step panics
             struct Stop<'a>(&'a crate::team::Team);
@@ -1062,6 +1080,7 @@ fn kick_drift_parts<D: Dim>(
     p: &mut ParticleSet<D>,
     step: KickDrift,
     reference: Option<&[D::Vector]>,
+    start: Option<D::Vector>,
 ) -> (Option<usize>, bool) {
     use crate::team::{for_parts, Shared};
     use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -1081,6 +1100,7 @@ fn kick_drift_parts<D: Dim>(
         torque,
         inv_mass,
         inv_inertia,
+        mass,
         ..
     } = p;
     let (x, v, q, w) = (
@@ -1089,7 +1109,8 @@ fn kick_drift_parts<D: Dim>(
         Shared::new(orientation),
         Shared::new(omega),
     );
-    let (f, t, im, ii) = (&force[..n], &torque[..n], &inv_mass[..n], &inv_inertia[..n]);
+    let (f, t) = (Shared::new(force), Shared::new(torque));
+    let (im, ii, m) = (&inv_mass[..n], &inv_inertia[..n], &mass[..n]);
     for_parts(parts, &|k| {
         let (lo, hi) = (k * n / parts, (k + 1) * n / parts);
         // SAFETY: the parts are disjoint ranges of the particles
@@ -1097,12 +1118,13 @@ fn kick_drift_parts<D: Dim>(
             KickDriftArrays::<D> {
                 position: x.range(lo, hi),
                 velocity: v.range(lo, hi),
-                force: &f[lo..hi],
+                force: f.range(lo, hi),
                 inv_mass: &im[lo..hi],
                 orientation: q.range(lo, hi),
                 omega: w.range(lo, hi),
-                torque: &t[lo..hi],
+                torque: t.range(lo, hi),
                 inv_inertia: &ii[lo..hi],
+                reset: start.map(|g| (&m[lo..hi], g)),
             }
         };
         let (b, far) = step.run(arrays, reference.map(|r| &r[lo..hi]));

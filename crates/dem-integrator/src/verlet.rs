@@ -161,11 +161,11 @@ impl VelocityVerlet {
         position
             .par_chunks_mut(CHUNK)
             .zip(velocity.par_chunks_mut(CHUNK))
-            .zip(force.par_chunks(CHUNK))
+            .zip(force.par_chunks_mut(CHUNK))
             .zip(inv_mass.par_chunks(CHUNK))
             .zip(orientation.par_chunks_mut(CHUNK))
             .zip(omega.par_chunks_mut(CHUNK))
-            .zip(torque.par_chunks(CHUNK))
+            .zip(torque.par_chunks_mut(CHUNK))
             .zip(inv_inertia.par_chunks(CHUNK))
             .enumerate()
             .for_each(|(c, (((((((x, v), f), im), q), w), t), ii))| {
@@ -179,6 +179,7 @@ impl VelocityVerlet {
                     omega: w,
                     torque: t,
                     inv_inertia: ii,
+                    reset: None,
                 };
                 let (b, far) = step.run(arrays, r);
                 if far {
@@ -250,18 +251,23 @@ pub struct KickDriftArrays<'a, D: Dim> {
     pub position: &'a mut [D::Vector],
     /// Velocities, m/s.
     pub velocity: &'a mut [D::Vector],
-    /// Forces, N.
-    pub force: &'a [D::Vector],
+    /// Forces, N (written only with [`KickDriftArrays::reset`]).
+    pub force: &'a mut [D::Vector],
     /// Inverse masses, 1/kg.
     pub inv_mass: &'a [f64],
     /// Orientations.
     pub orientation: &'a mut [D::Rotation],
     /// Spins, rad/s.
     pub omega: &'a mut [D::AngVector],
-    /// Torques, N m.
-    pub torque: &'a [D::AngVector],
+    /// Torques, N m (written only with [`KickDriftArrays::reset`]).
+    pub torque: &'a mut [D::AngVector],
     /// Inverse moments of inertia, 1/(kg m^2).
     pub inv_inertia: &'a [f64],
+    /// `Some((mass, g))`: once a particle's kicks have read its force and torque, they are set
+    /// to `g * mass + 0` (N, the gravity a force evaluation starts from: `mass` in kg, `g` in
+    /// m/s^2) and zero, in the same pass (the caller's next force evaluation then need not
+    /// stream the arrays once more to start them). `None`: force and torque are only read.
+    pub reset: Option<(&'a [f64], D::Vector)>,
 }
 
 /// One kick-drift pass: `pre` (s) a half kick left over from the last step (0: none), `h` (s)
@@ -304,6 +310,7 @@ impl KickDrift {
             omega: w,
             torque: t,
             inv_inertia: ii,
+            reset,
         } = a;
         let (pre, h, dt) = (self.pre, self.h, self.dt);
         // One pass over the particles (each array read and written once: at 80 000
@@ -314,8 +321,11 @@ impl KickDrift {
         // The far test compares the same squared displacements (it no longer stops at the
         // first far particle; the answer is the same).
         let n = x.len();
-        let (v, f, im) = (&mut v[..n], &f[..n], &im[..n]);
-        let (w, t, ii) = (&mut w[..n], &t[..n], &ii[..n]);
+        let (v, f, im) = (&mut v[..n], &mut f[..n], &im[..n]);
+        let (w, t, ii) = (&mut w[..n], &mut t[..n], &ii[..n]);
+        // the gravity start of the next force evaluation, with its operations
+        let (mass, g) = reset.map_or((&[][..], D::Vector::ZERO), |(m, g)| (&m[..n], g));
+        let reset = reset.is_some();
         let q = if self.rotate {
             &mut q[..n]
         } else {
@@ -339,6 +349,10 @@ impl KickDrift {
             if let Some(r) = reference {
                 let d2 = (x[k] - r[k]).length_squared();
                 far |= d2 > self.limit_sq || d2.is_nan();
+            }
+            if reset {
+                f[k] = g * mass[k] + D::Vector::ZERO;
+                t[k] = D::AngVector::ZERO;
             }
         }
         let bad = if ok {
