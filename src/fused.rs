@@ -170,11 +170,12 @@ fn block_count(n: usize, workers: usize) -> usize {
 /// contributions; with `started` they already hold `m g + 0` and zero, set by the caller in an
 /// earlier pass over the particles, computed as here), histories updated. Returns the stats and the lowest index of a particle with
 /// a non-finite force or torque. `out` is scratch of one entry per cross pair
-/// ([`BlockPlan::cross_pairs`]). `side` (work that reads the particles but not the forces) runs
-/// beside the cross pairs. Each pass is one stage of [`crate::team::for_parts`], one part per
-/// block (plus one for `side`).
+/// ([`BlockPlan::cross_pairs`]). `side(k)`, `k < side_parts` (independent parts of work that
+/// reads the particles but not the forces: the walls, one part each), runs beside the cross
+/// pairs. Each pass is one stage of [`crate::team::for_parts`], one part per block (plus the
+/// side parts).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
+pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
     ctx: &PairCtx<'_, D, L>,
     plan: &BlockPlan,
     started: bool,
@@ -184,22 +185,19 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
     force: &mut [D::Vector],
     torque: &mut [D::AngVector],
     gravity: D::Vector,
-    side: impl FnOnce() -> R + Send,
-) -> (ContactStats, Option<usize>, R) {
+    side_parts: usize,
+    side: &(dyn Fn(usize) + Sync),
+) -> (ContactStats, Option<usize>) {
     let t = plan.blocks();
     let stats = Mutex::new(ContactStats::default());
     let note = |st: ContactStats| stats.lock().unwrap_or_else(|e| e.into_inner()).merge(&st);
     let hist = Shared::new(history);
-    let side_out = if t > 1 {
-        // pass 1: the cross pairs, into the buffer; `side` as one more part
-        let side = Mutex::new(Some(side));
-        let side_out = Mutex::new(None);
+    if t > 1 {
+        // pass 1: the cross pairs, into the buffer; the parts of `side` as more parts
         let buf = Shared::new(out);
-        for_parts(t + 1, &|b| {
-            if b == t {
-                let f = side.lock().unwrap_or_else(|e| e.into_inner()).take();
-                let r = f.map(|f| f());
-                *side_out.lock().unwrap_or_else(|e| e.into_inner()) = r;
+        for_parts(t + side_parts, &|b| {
+            if b >= t {
+                side(b - t);
                 return;
             }
             let (c0, c1) = (plan.cross_lo[b], plan.cross_lo[b + 1]);
@@ -224,11 +222,9 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
             }
             note(st);
         });
-        side_out.into_inner().unwrap_or_else(|e| e.into_inner())
     } else {
-        Some(side())
-    };
-    let side_out = side_out.expect("the side job ran");
+        for_parts(side_parts, side);
+    }
     // pass 2: every block sums its particles
     let out_ro: &[PairForce<D>] = out;
     let mass = &ctx.p.mass;
@@ -296,7 +292,7 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
         i => Some(i),
     };
     let stats = stats.into_inner().unwrap_or_else(|e| e.into_inner());
-    (stats, bad, side_out)
+    (stats, bad)
 }
 
 /// One block's own pairs (pass 2 of [`fused_forces`]) with the scalar kernel: internal pairs
@@ -417,9 +413,21 @@ mod tests {
             plan.build_blocks(q.len(), store.pairs(), t);
             assert_eq!(plan.blocks(), t);
             let mut out = vec![PairForce::default(); plan.cross_pairs()];
-            for _ in 0..2 {
+            for pass in 0..2 {
                 let mut force = std::mem::take(&mut q.force);
                 let mut torque = std::mem::take(&mut q.torque);
+                // the second evaluation starts from forces set beforehand (as the kick-drift
+                // pass of `World` does), the first from anything
+                let started = pass == 1;
+                if started {
+                    for (f, &m) in force.iter_mut().zip(&q.mass) {
+                        *f = g * m + DVec3::ZERO;
+                    }
+                    torque.fill(DVec3::ZERO);
+                } else {
+                    force.fill(DVec3::splat(7.0));
+                    torque.fill(DVec3::splat(-3.0));
+                }
                 let ctx = PairCtx {
                     law: &law,
                     params: &params,
@@ -429,17 +437,18 @@ mod tests {
                     overlap_limit: 0.5,
                 };
                 let (pairs, hist) = store.pairs_and_history_mut();
-                let (st, bad, ()) = fused_forces(
+                let (st, bad) = fused_forces(
                     &ctx,
                     &plan,
-                    false,
+                    started,
                     pairs,
                     hist,
                     &mut out,
                     &mut force,
                     &mut torque,
                     g,
-                    || (),
+                    0,
+                    &|_| (),
                 );
                 assert!(bad.is_none());
                 touching = st.touching;
@@ -464,5 +473,38 @@ mod tests {
             assert_eq!(store.history(), ref_store.history());
         }
         assert!(touching > 200, "only {touching} contacts");
+        // a non-finite spin far into the list: the lowest particle with a non-finite force or
+        // torque is reported, on 1 to 3 blocks (the 4-lane loop checks as it goes)
+        let mut q = p.clone();
+        let far = q.len() - 150;
+        q.omega[far] = DVec3::new(f64::NAN, 0.0, 0.0);
+        for t in 1..=3 {
+            let mut r = q.clone();
+            let mut store = ContactStore::new();
+            store.sync(nl.pairs(), &r.id);
+            let mut plan = BlockPlan::default();
+            plan.build_blocks(r.len(), store.pairs(), t);
+            let mut out = vec![PairForce::default(); plan.cross_pairs()];
+            let mut force = std::mem::take(&mut r.force);
+            let mut torque = std::mem::take(&mut r.torque);
+            let ctx = PairCtx {
+                law: &law,
+                params: &params,
+                n_materials: 1,
+                p: &r,
+                dt: 1e-5,
+                overlap_limit: 0.5,
+            };
+            let (pairs, hist) = store.pairs_and_history_mut();
+            let (_, bad) = fused_forces(
+                &ctx, &plan, false, pairs, hist, &mut out, &mut force, &mut torque, g, 0,
+                &|_| (),
+            );
+            let lowest = (0..force.len())
+                .find(|&i| !(force[i].is_finite() && torque[i].is_finite()))
+                .expect("the spin makes a force non-finite");
+            assert!(lowest <= far, "{lowest}");
+            assert_eq!(bad, Some(lowest), "{t} blocks");
+        }
     }
 }

@@ -2,9 +2,10 @@
 
 use crate::fused::{fused_forces, BlockPlan};
 use crate::kernels::{
-    gather, pair_forces, wall_stage, ContactStats, PairCtx, PairForce, WallContacts, WallForce,
-    PAIR_CHUNK,
+    gather, pair_forces, wall_forces, wall_stage, ContactStats, PairCtx, PairForce, WallContacts,
+    WallForce, PAIR_CHUNK,
 };
+use crate::team::Shared;
 use crate::machines::Machines;
 use crate::{ClumpSet, EnergyLedger, SimulationError, WorldConfig};
 use dem_broadphase::{ContactStore, NeighborList};
@@ -667,13 +668,26 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             };
             let (pairs, hist) = self.contacts.pairs_and_history_mut();
             let (law, wall_params, walls) = (&self.law, &self.wall_params, &self.walls);
-            let (wall_contacts, wall_out) = (&mut self.wall_contacts, &mut self.wall_out);
-            let wall_stats = &mut self.wall_stats;
+            let wall_contacts = Shared::new(&mut self.wall_contacts);
+            let wall_out = Shared::new(&mut self.wall_out);
+            let wall_stats = Shared::new(&mut self.wall_stats);
             let particles = &self.particles;
             // the wall contacts read positions and velocities only: they run beside the
-            // cross-block pairs
+            // cross-block pairs, one part per wall (so the team shares them out)
+            let wall_part = |w: usize| {
+                // SAFETY: one part per wall, each takes its own entries
+                let (wc, o, st) = unsafe {
+                    (
+                        &mut wall_contacts.range(w, w + 1)[0],
+                        &mut wall_out.range(w, w + 1)[0],
+                        &mut wall_stats.range(w, w + 1)[0],
+                    )
+                };
+                *st = ContactStats::default();
+                wall_forces::<D, L, TRACK>(law, &wall_params[w], &walls[w], wc, particles, dt, o, st);
+            };
             let started = std::mem::take(&mut self.forces_started);
-            let (stats, bad, ()) = fused_forces::<D, L, ()>(
+            let (stats, bad) = fused_forces::<D, L>(
                 &ctx,
                 &self.blocks,
                 started,
@@ -683,18 +697,8 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 &mut force,
                 &mut torque,
                 gravity,
-                || {
-                    wall_stage::<D, L, TRACK>(
-                        law,
-                        wall_params,
-                        walls,
-                        wall_contacts,
-                        wall_out,
-                        wall_stats,
-                        particles,
-                        dt,
-                    )
-                },
+                walls.len(),
+                &wall_part,
             );
             self.particles.force = force;
             self.particles.torque = torque;
@@ -1082,7 +1086,7 @@ fn kick_drift_parts<D: Dim>(
     reference: Option<&[D::Vector]>,
     start: Option<D::Vector>,
 ) -> (Option<usize>, bool) {
-    use crate::team::{for_parts, Shared};
+    use crate::team::for_parts;
     use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
     let n = p.position.len();
     let reference = reference.filter(|r| r.len() == n);
