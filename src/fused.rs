@@ -17,6 +17,11 @@
 //! ascending pair index whatever the number of blocks: the result is the same bits on any number
 //! of threads, and with one block it is the plain sequential loop.
 //!
+//! The blocks are cut by work, not by particle count ([`BlockPlan`]'s `build_blocks`), the
+//! walls run as parts of their own beside the cross pairs, and on [`crate::World`]'s step the
+//! gravity start `m g` of every force is written by the kick-drift pass before (the same
+//! operation, one pass over the force and torque arrays fewer): none of this changes a bit.
+//!
 //! Adding a zero contribution (a candidate pair not touching) leaves a sum unchanged unless the
 //! sum is `-0.0`; sums start at `m g + 0.0` and `+0.0`, which are never `-0.0`, and a sum of such
 //! values is never `-0.0` in round-to-nearest, so skipping the zeros (here) and adding them (in
@@ -158,7 +163,7 @@ impl BlockPlan {
 }
 
 /// The weight of an owned pair against a particle in the block cut (see
-/// [`BlockPlan::build_blocks`]).
+/// `BlockPlan::build_blocks`).
 const PAIR_WEIGHT: usize = 16;
 
 /// Blocks for `n` particles on `workers` threads.
@@ -168,8 +173,11 @@ fn block_count(n: usize, workers: usize) -> usize {
 
 /// Contact forces summed onto `force` / `torque` (which are overwritten: `m g` plus the pair
 /// contributions; with `started` they already hold `m g + 0` and zero, set by the caller in an
-/// earlier pass over the particles, computed as here), histories updated. Returns the stats and the lowest index of a particle with
-/// a non-finite force or torque. `out` is scratch of one entry per cross pair
+/// earlier pass over the particles, computed as here), histories updated; then
+/// `finish(p0, force, torque)` adds to each block's particles `p0..` once their pair sums are
+/// done (the walls' forces). Returns the stats and the lowest index of a particle with a
+/// non-finite force or torque after its pairs (before `finish`), with whether its force is
+/// finite (so its torque is not). `out` is scratch of one entry per cross pair
 /// ([`BlockPlan::cross_pairs`]). `side(k)`, `k < side_parts` (independent parts of work that
 /// reads the particles but not the forces: the walls, one part each), runs beside the cross
 /// pairs. Each pass is one stage of [`crate::team::for_parts`], one part per block (plus the
@@ -187,7 +195,8 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
     gravity: D::Vector,
     side_parts: usize,
     side: &(dyn Fn(usize) + Sync),
-) -> (ContactStats, Option<usize>) {
+    finish: &(dyn Fn(usize, &mut [D::Vector], &mut [D::AngVector]) + Sync),
+) -> (ContactStats, Option<(usize, bool)>) {
     let t = plan.blocks();
     let stats = Mutex::new(ContactStats::default());
     let note = |st: ContactStats| stats.lock().unwrap_or_else(|e| e.into_inner()).merge(&st);
@@ -283,13 +292,16 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
             }
         };
         if let Some(k) = first_bad {
-            bad.fetch_min(p0 + k, Ordering::Relaxed);
+            // the lowest particle wins; the low bit: its force is finite (so the torque is not)
+            let code = 2 * (p0 + k) + usize::from(force[k].is_finite_vec());
+            bad.fetch_min(code, Ordering::Relaxed);
         }
+        finish(p0, &mut force[..], &mut torque[..]);
         note(st);
     });
     let bad = match bad.into_inner() {
         usize::MAX => None,
-        i => Some(i),
+        c => Some((c / 2, c % 2 == 1)),
     };
     let stats = stats.into_inner().unwrap_or_else(|e| e.into_inner());
     (stats, bad)
@@ -449,6 +461,7 @@ mod tests {
                     g,
                     0,
                     &|_| (),
+                    &|_, _, _| (),
                 );
                 assert!(bad.is_none());
                 touching = st.touching;
@@ -497,14 +510,24 @@ mod tests {
             };
             let (pairs, hist) = store.pairs_and_history_mut();
             let (_, bad) = fused_forces(
-                &ctx, &plan, false, pairs, hist, &mut out, &mut force, &mut torque, g, 0,
+                &ctx,
+                &plan,
+                false,
+                pairs,
+                hist,
+                &mut out,
+                &mut force,
+                &mut torque,
+                g,
+                0,
                 &|_| (),
+                &|_, _, _| (),
             );
             let lowest = (0..force.len())
                 .find(|&i| !(force[i].is_finite() && torque[i].is_finite()))
                 .expect("the spin makes a force non-finite");
             assert!(lowest <= far, "{lowest}");
-            assert_eq!(bad, Some(lowest), "{t} blocks");
+            assert_eq!(bad.map(|b| b.0), Some(lowest), "{t} blocks");
         }
     }
 }

@@ -18,7 +18,10 @@
 //! receives its contributions in the order of the scalar loop. The queue is flushed early (with
 //! fewer lanes) before a cross-block pair's buffered contribution is added and at the end of
 //! the block, for the same reason. Queuing touching pairs only keeps the lanes busy: about half
-//! of the candidate pairs of a settled bed are apart.
+//! of the candidate pairs of a settled bed are apart. Every 256 particles or so the queue is
+//! also flushed so that the particles whose pairs are all behind (pairs are sorted by their
+//! lower index) can be checked for a non-finite force or torque while still in cache, instead
+//! of in a second pass over the block's arrays (`check_run`).
 //!
 //! Not vectorised: the cross-block pairs (pass 1, a few per cent), the energy-tracking buffered
 //! path ([`crate::kernels::pair_forces`]), walls, other laws, 2D, scenes of several materials.

@@ -291,6 +291,18 @@ impl<T> Shared<T> {
         }
     }
 
+    /// All the elements, to read.
+    ///
+    /// # Safety
+    /// No result of [`Shared::range`] may be live meanwhile, and the slice given to
+    /// [`Shared::new`] must outlive the result and not be used otherwise meanwhile.
+    pub(crate) unsafe fn all(&self) -> &[T] {
+        if self.len == 0 {
+            return &[];
+        }
+        std::slice::from_raw_parts(self.ptr, self.len)
+    }
+
     /// The elements `lo..hi` (clamped to an empty slice for an empty array).
     ///
     /// # Safety

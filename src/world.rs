@@ -5,8 +5,8 @@ use crate::kernels::{
     gather, pair_forces, wall_forces, wall_stage, ContactStats, PairCtx, PairForce, WallContacts,
     WallForce, PAIR_CHUNK,
 };
-use crate::team::Shared;
 use crate::machines::Machines;
+use crate::team::Shared;
 use crate::{ClumpSet, EnergyLedger, SimulationError, WorldConfig};
 use dem_broadphase::{ContactStore, NeighborList};
 use dem_contact::ContactLaw;
@@ -88,6 +88,10 @@ pub struct World<D: Dim, L: ContactLaw<D>> {
     /// The kick-drift pass of this step already set every force to `m g` and every torque to
     /// zero (the start of the fused force evaluation), so the evaluation need not.
     forces_started: bool,
+    /// Per wall, the fused path's sums of the last evaluation: force (N) and torque (N m) on
+    /// the wall, and the first candidate with a non-finite contact force.
+    #[allow(clippy::type_complexity)]
+    wall_sums: Vec<(D::Vector, D::AngVector, Option<usize>)>,
 }
 
 impl<D: Dim, L: ContactLaw<D>> World<D, L> {
@@ -142,6 +146,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             ledger_prev: ContactStats::default(),
             deferred_kick: 0.0,
             forces_started: false,
+            wall_sums: Vec::new(),
         })
     }
 
@@ -668,23 +673,71 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             };
             let (pairs, hist) = self.contacts.pairs_and_history_mut();
             let (law, wall_params, walls) = (&self.law, &self.wall_params, &self.walls);
+            self.wall_sums
+                .resize(walls.len(), (D::Vector::ZERO, D::AngVector::ZERO, None));
             let wall_contacts = Shared::new(&mut self.wall_contacts);
             let wall_out = Shared::new(&mut self.wall_out);
             let wall_stats = Shared::new(&mut self.wall_stats);
+            let wall_sums = Shared::new(&mut self.wall_sums);
             let particles = &self.particles;
             // the wall contacts read positions and velocities only: they run beside the
-            // cross-block pairs, one part per wall (so the team shares them out)
+            // cross-block pairs, one part per wall (so the team shares them out); each part also
+            // sums its wall's load (force and torque on the wall, in candidate order, as the
+            // serial loop of the energy-tracking path does) and notes its first non-finite
+            // contact force
             let wall_part = |w: usize| {
                 // SAFETY: one part per wall, each takes its own entries
-                let (wc, o, st) = unsafe {
+                let (wc, o, st, sum) = unsafe {
                     (
                         &mut wall_contacts.range(w, w + 1)[0],
                         &mut wall_out.range(w, w + 1)[0],
                         &mut wall_stats.range(w, w + 1)[0],
+                        &mut wall_sums.range(w, w + 1)[0],
                     )
                 };
                 *st = ContactStats::default();
-                wall_forces::<D, L, TRACK>(law, &wall_params[w], &walls[w], wc, particles, dt, o, st);
+                wall_forces::<D, L, TRACK>(
+                    law,
+                    &wall_params[w],
+                    &walls[w],
+                    wc,
+                    particles,
+                    dt,
+                    o,
+                    st,
+                );
+                let origin = walls[w].torque_origin;
+                let mut wf = D::Vector::ZERO;
+                let mut wt = D::AngVector::ZERO;
+                let mut first_bad = None;
+                for (k, f) in o.iter().enumerate() {
+                    if !f.touching {
+                        continue;
+                    }
+                    wf -= f.force;
+                    wt += D::cross(f.point - origin, -f.force);
+                    if !(f.force.is_finite_vec() && f.torque.is_finite_vec()) {
+                        first_bad = Some(k);
+                        break;
+                    }
+                }
+                *sum = (wf, wt, first_bad);
+            };
+            // pass 2 adds each block's wall forces after its pairs, walls in order: every
+            // particle's sum in the order of the serial loop
+            let wall_add = |p0: usize, force: &mut [D::Vector], torque: &mut [D::AngVector]| {
+                let phi = p0 + force.len();
+                for w in 0..walls.len() {
+                    // SAFETY: pass 1, which wrote these, is over; pass 2 only reads them
+                    let (wc, o) = unsafe { (&wall_contacts.all()[w], &wall_out.all()[w]) };
+                    for (f, &i) in o.iter().zip(&wc.particles) {
+                        let i = i as usize;
+                        if f.touching && (p0..phi).contains(&i) {
+                            force[i - p0] += f.force;
+                            torque[i - p0] += f.torque;
+                        }
+                    }
+                }
             };
             let started = std::mem::take(&mut self.forces_started);
             let (stats, bad) = fused_forces::<D, L>(
@@ -699,17 +752,12 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 gravity,
                 walls.len(),
                 &wall_part,
+                &wall_add,
             );
             self.particles.force = force;
             self.particles.torque = torque;
-            let bad = bad.map(|i| {
-                let q = if self.particles.force[i].is_finite_vec() {
-                    "torque"
-                } else {
-                    "force"
-                };
-                (i, q)
-            });
+            let bad =
+                bad.map(|(i, force_finite)| (i, if force_finite { "torque" } else { "force" }));
             (stats, bad)
         };
         self.touching_pairs = stats.touching;
@@ -749,6 +797,25 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 });
             }
             let wall = &mut self.walls[w];
+            if !TRACK {
+                // the fused path added the wall forces onto the particles in pass 2 and summed
+                // the wall's load in its part of pass 1
+                let (wf, wt, first_bad) = self.wall_sums[w];
+                if let Some(k) = first_bad {
+                    let i = self.wall_contacts[w].particles[k] as usize;
+                    return Err(SimulationError::NonFinite {
+                        step: self.steps,
+                        particle: self.particles.id[i],
+                        quantity: "wall force",
+                    });
+                }
+                wall.force = wf;
+                wall.torque = wt;
+                wall.contacts = ws.touching;
+                self.touching_wall += ws.touching;
+                stats.merge(&ws);
+                continue;
+            }
             let mut wf = D::Vector::ZERO;
             let mut wt = D::AngVector::ZERO;
             for (k, f) in self.wall_out[w].iter().enumerate() {
@@ -884,7 +951,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     }
 
     /// Advances one time step. On error the state is left readable: positions are those of the
-    /// failed step (finite), velocities at the half step.
+    /// failed step (finite), velocities at the half step; the forces are those of the failed
+    /// evaluation, or (an error found in the kick-drift pass, before it) the `m g` that pass
+    /// starts them from.
     pub fn step(&mut self) -> Result<(), SimulationError> {
         self.step_impl(false)
     }
