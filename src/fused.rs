@@ -171,6 +171,11 @@ fn block_count(n: usize, workers: usize) -> usize {
     (n / MIN_BLOCK).clamp(1, workers.max(1))
 }
 
+/// What [`fused_forces`] adds to a block's particles after their pairs: `(p0, force, torque)`,
+/// the block's particles from `p0` on.
+pub(crate) type Finish<'a, D> =
+    dyn Fn(usize, &mut [<D as Dim>::Vector], &mut [<D as Dim>::AngVector]) + Sync + 'a;
+
 /// Contact forces summed onto `force` / `torque` (which are overwritten: `m g` plus the pair
 /// contributions; with `started` they already hold `m g + 0` and zero, set by the caller in an
 /// earlier pass over the particles, computed as here), histories updated; then
@@ -195,7 +200,7 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
     gravity: D::Vector,
     side_parts: usize,
     side: &(dyn Fn(usize) + Sync),
-    finish: &(dyn Fn(usize, &mut [D::Vector], &mut [D::AngVector]) + Sync),
+    finish: &Finish<'_, D>,
 ) -> (ContactStats, Option<(usize, bool)>) {
     let t = plan.blocks();
     let stats = Mutex::new(ContactStats::default());
