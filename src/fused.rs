@@ -17,6 +17,11 @@
 //! ascending pair index whatever the number of blocks: the result is the same bits on any number
 //! of threads, and with one block it is the plain sequential loop.
 //!
+//! The blocks are cut by work, not by particle count ([`BlockPlan`]'s `build_blocks`), the
+//! walls run as parts of their own beside the cross pairs, and on [`crate::World`]'s step the
+//! gravity start `m g` of every force is written by the kick-drift pass before (the same
+//! operation, one pass over the force and torque arrays fewer): none of this changes a bit.
+//!
 //! Adding a zero contribution (a candidate pair not touching) leaves a sum unchanged unless the
 //! sum is `-0.0`; sums start at `m g + 0.0` and `+0.0`, which are never `-0.0`, and a sum of such
 //! values is never `-0.0` in round-to-nearest, so skipping the zeros (here) and adding them (in
@@ -88,13 +93,39 @@ impl BlockPlan {
         self.build_blocks(n, pairs, block_count(n, workers));
     }
 
-    /// Cuts `n` particles into `t` blocks.
+    /// Cuts `n` particles into `t` blocks of about equal work: a block's pass-2 cost is
+    /// mostly its pairs (about 30 instructions per candidate pair and 170 more per touching
+    /// one, against about 9 per particle: callgrind, BENCHMARKS.md "Threads"), and a settled
+    /// bed has more pairs per particle at the bottom than at the top, so blocks of equal
+    /// particle counts are unequal in work (5k bed, 2 blocks: 277 against 236 instructions per
+    /// particle-step). The cut balances `PAIR_WEIGHT x owned pairs + particles`. Any cut gives
+    /// the same bits (module docs); this one only evens the threads' shares.
     fn build_blocks(&mut self, n: usize, pairs: &[[u32; 2]], t: usize) {
         let t = t.clamp(1, n.max(1));
-        self.particles.clear();
-        self.particles.extend((0..=t).map(|b| b * n / t));
         let owner = |p: &[u32; 2]| p[0].min(p[1]) as usize;
         debug_assert!(pairs.windows(2).all(|w| owner(&w[0]) <= owner(&w[1])));
+        // cost of the particles 0..i and the pairs they own
+        let cost = |i: usize| PAIR_WEIGHT * pairs.partition_point(|p| owner(p) < i) + i;
+        let total = cost(n);
+        self.particles.clear();
+        self.particles.push(0);
+        for b in 1..t {
+            let target = total * b / t;
+            // the first i whose cost reaches the target (cost is increasing in i), kept above
+            // the last cut so that no block is empty
+            let (mut lo, mut hi) = (0, n);
+            while lo < hi {
+                let mid = (lo + hi) / 2;
+                if cost(mid) < target {
+                    lo = mid + 1;
+                } else {
+                    hi = mid;
+                }
+            }
+            let prev = *self.particles.last().unwrap_or(&0);
+            self.particles.push(lo.clamp(prev + 1, n - (t - b)));
+        }
+        self.particles.push(n);
         self.pairs.clear();
         self.pairs.extend(
             self.particles
@@ -131,43 +162,56 @@ impl BlockPlan {
     }
 }
 
+/// The weight of an owned pair against a particle in the block cut (see
+/// `BlockPlan::build_blocks`).
+const PAIR_WEIGHT: usize = 16;
+
 /// Blocks for `n` particles on `workers` threads.
 fn block_count(n: usize, workers: usize) -> usize {
     (n / MIN_BLOCK).clamp(1, workers.max(1))
 }
 
+/// What [`fused_forces`] adds to a block's particles after their pairs: `(p0, force, torque)`,
+/// the block's particles from `p0` on.
+pub(crate) type Finish<'a, D> =
+    dyn Fn(usize, &mut [<D as Dim>::Vector], &mut [<D as Dim>::AngVector]) + Sync + 'a;
+
 /// Contact forces summed onto `force` / `torque` (which are overwritten: `m g` plus the pair
-/// contributions), histories updated. Returns the stats and the lowest index of a particle with
-/// a non-finite force or torque. `out` is scratch of one entry per cross pair
-/// ([`BlockPlan::cross_pairs`]). `side` (work that reads the particles but not the forces) runs
-/// beside the cross pairs. Each pass is one stage of [`crate::team::for_parts`], one part per
-/// block (plus one for `side`).
+/// contributions; with `started` they already hold `m g + 0` and zero, set by the caller in an
+/// earlier pass over the particles, computed as here), histories updated; then
+/// `finish(p0, force, torque)` adds to each block's particles `p0..` once their pair sums are
+/// done (the walls' forces). Returns the stats and the lowest index of a particle with a
+/// non-finite force or torque after its pairs (before `finish`), with whether its force is
+/// finite (so its torque is not). `out` is scratch of one entry per cross pair
+/// ([`BlockPlan::cross_pairs`]). `side(k)`, `k < side_parts` (independent parts of work that
+/// reads the particles but not the forces: the walls, one part each), runs beside the cross
+/// pairs. Each pass is one stage of [`crate::team::for_parts`], one part per block (plus the
+/// side parts).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
+pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
     ctx: &PairCtx<'_, D, L>,
     plan: &BlockPlan,
+    started: bool,
     pairs: &[[u32; 2]],
     history: &mut [L::History],
     out: &mut [PairForce<D>],
     force: &mut [D::Vector],
     torque: &mut [D::AngVector],
     gravity: D::Vector,
-    side: impl FnOnce() -> R + Send,
-) -> (ContactStats, Option<usize>, R) {
+    side_parts: usize,
+    side: &(dyn Fn(usize) + Sync),
+    finish: &Finish<'_, D>,
+) -> (ContactStats, Option<(usize, bool)>) {
     let t = plan.blocks();
     let stats = Mutex::new(ContactStats::default());
     let note = |st: ContactStats| stats.lock().unwrap_or_else(|e| e.into_inner()).merge(&st);
     let hist = Shared::new(history);
-    let side_out = if t > 1 {
-        // pass 1: the cross pairs, into the buffer; `side` as one more part
-        let side = Mutex::new(Some(side));
-        let side_out = Mutex::new(None);
+    if t > 1 {
+        // pass 1: the cross pairs, into the buffer; the parts of `side` as more parts
         let buf = Shared::new(out);
-        for_parts(t + 1, &|b| {
-            if b == t {
-                let f = side.lock().unwrap_or_else(|e| e.into_inner()).take();
-                let r = f.map(|f| f());
-                *side_out.lock().unwrap_or_else(|e| e.into_inner()) = r;
+        for_parts(t + side_parts, &|b| {
+            if b >= t {
+                side(b - t);
                 return;
             }
             let (c0, c1) = (plan.cross_lo[b], plan.cross_lo[b + 1]);
@@ -192,11 +236,9 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
             }
             note(st);
         });
-        side_out.into_inner().unwrap_or_else(|e| e.into_inner())
     } else {
-        Some(side())
-    };
-    let side_out = side_out.expect("the side job ran");
+        for_parts(side_parts, side);
+    }
     // pass 2: every block sums its particles
     let out_ro: &[PairForce<D>] = out;
     let mass = &ctx.p.mass;
@@ -212,11 +254,13 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
         // force and torque of the same length: one bounds check covers both
         let nb = force.len();
         let torque = &mut torque[..nb];
-        for (f, &m) in force.iter_mut().zip(&mass[p0..p0 + nb]) {
-            *f = gravity * m + D::Vector::ZERO;
-        }
-        for w in torque.iter_mut() {
-            *w = D::AngVector::ZERO;
+        if !started {
+            for (f, &m) in force.iter_mut().zip(&mass[p0..p0 + nb]) {
+                *f = gravity * m + D::Vector::ZERO;
+            }
+            for w in torque.iter_mut() {
+                *w = D::AngVector::ZERO;
+            }
         }
         for &c in &plan.incoming[b] {
             let [i, j] = pairs[plan.cross[c as usize] as usize];
@@ -243,22 +287,29 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>, R: Send>(
             force: &mut force[..],
             torque: &mut torque[..],
         };
-        match &simd {
+        // the lowest particle of the block with a non-finite force or torque: the 4-lane loop
+        // checks each particle as soon as its sums are complete (while they are in cache)
+        let first_bad = match &simd {
             Some(kern) => run_block(kern, blk, &mut st),
-            None => block_pairs(ctx, blk, &mut st),
+            None => {
+                block_pairs(ctx, blk, &mut st);
+                (0..nb).find(|&k| !(force[k].is_finite_vec() && torque[k].is_finite_vec()))
+            }
+        };
+        if let Some(k) = first_bad {
+            // the lowest particle wins; the low bit: its force is finite (so the torque is not)
+            let code = 2 * (p0 + k) + usize::from(force[k].is_finite_vec());
+            bad.fetch_min(code, Ordering::Relaxed);
         }
-        if let Some(k) = (0..nb).find(|&k| !(force[k].is_finite_vec() && torque[k].is_finite_vec()))
-        {
-            bad.fetch_min(p0 + k, Ordering::Relaxed);
-        }
+        finish(p0, &mut force[..], &mut torque[..]);
         note(st);
     });
     let bad = match bad.into_inner() {
         usize::MAX => None,
-        i => Some(i),
+        c => Some((c / 2, c % 2 == 1)),
     };
     let stats = stats.into_inner().unwrap_or_else(|e| e.into_inner());
-    (stats, bad, side_out)
+    (stats, bad)
 }
 
 /// One block's own pairs (pass 2 of [`fused_forces`]) with the scalar kernel: internal pairs
@@ -379,9 +430,21 @@ mod tests {
             plan.build_blocks(q.len(), store.pairs(), t);
             assert_eq!(plan.blocks(), t);
             let mut out = vec![PairForce::default(); plan.cross_pairs()];
-            for _ in 0..2 {
+            for pass in 0..2 {
                 let mut force = std::mem::take(&mut q.force);
                 let mut torque = std::mem::take(&mut q.torque);
+                // the second evaluation starts from forces set beforehand (as the kick-drift
+                // pass of `World` does), the first from anything
+                let started = pass == 1;
+                if started {
+                    for (f, &m) in force.iter_mut().zip(&q.mass) {
+                        *f = g * m + DVec3::ZERO;
+                    }
+                    torque.fill(DVec3::ZERO);
+                } else {
+                    force.fill(DVec3::splat(7.0));
+                    torque.fill(DVec3::splat(-3.0));
+                }
                 let ctx = PairCtx {
                     law: &law,
                     params: &params,
@@ -391,16 +454,19 @@ mod tests {
                     overlap_limit: 0.5,
                 };
                 let (pairs, hist) = store.pairs_and_history_mut();
-                let (st, bad, ()) = fused_forces(
+                let (st, bad) = fused_forces(
                     &ctx,
                     &plan,
+                    started,
                     pairs,
                     hist,
                     &mut out,
                     &mut force,
                     &mut torque,
                     g,
-                    || (),
+                    0,
+                    &|_| (),
+                    &|_, _, _| (),
                 );
                 assert!(bad.is_none());
                 touching = st.touching;
@@ -425,5 +491,48 @@ mod tests {
             assert_eq!(store.history(), ref_store.history());
         }
         assert!(touching > 200, "only {touching} contacts");
+        // a non-finite spin far into the list: the lowest particle with a non-finite force or
+        // torque is reported, on 1 to 3 blocks (the 4-lane loop checks as it goes)
+        let mut q = p.clone();
+        let far = q.len() - 150;
+        q.omega[far] = DVec3::new(f64::NAN, 0.0, 0.0);
+        for t in 1..=3 {
+            let mut r = q.clone();
+            let mut store = ContactStore::new();
+            store.sync(nl.pairs(), &r.id);
+            let mut plan = BlockPlan::default();
+            plan.build_blocks(r.len(), store.pairs(), t);
+            let mut out = vec![PairForce::default(); plan.cross_pairs()];
+            let mut force = std::mem::take(&mut r.force);
+            let mut torque = std::mem::take(&mut r.torque);
+            let ctx = PairCtx {
+                law: &law,
+                params: &params,
+                n_materials: 1,
+                p: &r,
+                dt: 1e-5,
+                overlap_limit: 0.5,
+            };
+            let (pairs, hist) = store.pairs_and_history_mut();
+            let (_, bad) = fused_forces(
+                &ctx,
+                &plan,
+                false,
+                pairs,
+                hist,
+                &mut out,
+                &mut force,
+                &mut torque,
+                g,
+                0,
+                &|_| (),
+                &|_, _, _| (),
+            );
+            let lowest = (0..force.len())
+                .find(|&i| !(force[i].is_finite() && torque[i].is_finite()))
+                .expect("the spin makes a force non-finite");
+            assert!(lowest <= far, "{lowest}");
+            assert_eq!(bad.map(|b| b.0), Some(lowest), "{t} blocks");
+        }
     }
 }

@@ -2,10 +2,11 @@
 
 use crate::fused::{fused_forces, BlockPlan};
 use crate::kernels::{
-    gather, pair_forces, wall_stage, ContactStats, PairCtx, PairForce, WallContacts, WallForce,
-    PAIR_CHUNK,
+    gather, pair_forces, wall_forces, wall_stage, ContactStats, PairCtx, PairForce, WallContacts,
+    WallForce, PAIR_CHUNK,
 };
 use crate::machines::Machines;
+use crate::team::Shared;
 use crate::{ClumpSet, EnergyLedger, SimulationError, WorldConfig};
 use dem_broadphase::{ContactStore, NeighborList};
 use dem_contact::ContactLaw;
@@ -84,6 +85,13 @@ pub struct World<D: Dim, L: ContactLaw<D>> {
     /// A half kick (s) left by the last step for the next one's kick-drift pass; 0 outside
     /// [`World::run`].
     deferred_kick: f64,
+    /// The kick-drift pass of this step already set every force to `m g` and every torque to
+    /// zero (the start of the fused force evaluation), so the evaluation need not.
+    forces_started: bool,
+    /// Per wall, the fused path's sums of the last evaluation: force (N) and torque (N m) on
+    /// the wall, and the first candidate with a non-finite contact force.
+    #[allow(clippy::type_complexity)]
+    wall_sums: Vec<(D::Vector, D::AngVector, Option<usize>)>,
 }
 
 impl<D: Dim, L: ContactLaw<D>> World<D, L> {
@@ -137,6 +145,8 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             load_series: None,
             ledger_prev: ContactStats::default(),
             deferred_kick: 0.0,
+            forces_started: false,
+            wall_sums: Vec::new(),
         })
     }
 
@@ -663,43 +673,91 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             };
             let (pairs, hist) = self.contacts.pairs_and_history_mut();
             let (law, wall_params, walls) = (&self.law, &self.wall_params, &self.walls);
-            let (wall_contacts, wall_out) = (&mut self.wall_contacts, &mut self.wall_out);
-            let wall_stats = &mut self.wall_stats;
+            self.wall_sums
+                .resize(walls.len(), (D::Vector::ZERO, D::AngVector::ZERO, None));
+            let wall_contacts = Shared::new(&mut self.wall_contacts);
+            let wall_out = Shared::new(&mut self.wall_out);
+            let wall_stats = Shared::new(&mut self.wall_stats);
+            let wall_sums = Shared::new(&mut self.wall_sums);
             let particles = &self.particles;
             // the wall contacts read positions and velocities only: they run beside the
-            // cross-block pairs
-            let (stats, bad, ()) = fused_forces::<D, L, ()>(
+            // cross-block pairs, one part per wall (so the team shares them out); each part also
+            // sums its wall's load (force and torque on the wall, in candidate order, as the
+            // serial loop of the energy-tracking path does) and notes its first non-finite
+            // contact force
+            let wall_part = |w: usize| {
+                // SAFETY: one part per wall, each takes its own entries
+                let (wc, o, st, sum) = unsafe {
+                    (
+                        &mut wall_contacts.range(w, w + 1)[0],
+                        &mut wall_out.range(w, w + 1)[0],
+                        &mut wall_stats.range(w, w + 1)[0],
+                        &mut wall_sums.range(w, w + 1)[0],
+                    )
+                };
+                *st = ContactStats::default();
+                wall_forces::<D, L, TRACK>(
+                    law,
+                    &wall_params[w],
+                    &walls[w],
+                    wc,
+                    particles,
+                    dt,
+                    o,
+                    st,
+                );
+                let origin = walls[w].torque_origin;
+                let mut wf = D::Vector::ZERO;
+                let mut wt = D::AngVector::ZERO;
+                let mut first_bad = None;
+                for (k, f) in o.iter().enumerate() {
+                    if !f.touching {
+                        continue;
+                    }
+                    wf -= f.force;
+                    wt += D::cross(f.point - origin, -f.force);
+                    if !(f.force.is_finite_vec() && f.torque.is_finite_vec()) {
+                        first_bad = Some(k);
+                        break;
+                    }
+                }
+                *sum = (wf, wt, first_bad);
+            };
+            // pass 2 adds each block's wall forces after its pairs, walls in order: every
+            // particle's sum in the order of the serial loop
+            let wall_add = |p0: usize, force: &mut [D::Vector], torque: &mut [D::AngVector]| {
+                let phi = p0 + force.len();
+                for w in 0..walls.len() {
+                    // SAFETY: pass 1, which wrote these, is over; pass 2 only reads them
+                    let (wc, o) = unsafe { (&wall_contacts.all()[w], &wall_out.all()[w]) };
+                    for (f, &i) in o.iter().zip(&wc.particles) {
+                        let i = i as usize;
+                        if f.touching && (p0..phi).contains(&i) {
+                            force[i - p0] += f.force;
+                            torque[i - p0] += f.torque;
+                        }
+                    }
+                }
+            };
+            let started = std::mem::take(&mut self.forces_started);
+            let (stats, bad) = fused_forces::<D, L>(
                 &ctx,
                 &self.blocks,
+                started,
                 pairs,
                 hist,
                 &mut self.cross_out,
                 &mut force,
                 &mut torque,
                 gravity,
-                || {
-                    wall_stage::<D, L, TRACK>(
-                        law,
-                        wall_params,
-                        walls,
-                        wall_contacts,
-                        wall_out,
-                        wall_stats,
-                        particles,
-                        dt,
-                    )
-                },
+                walls.len(),
+                &wall_part,
+                &wall_add,
             );
             self.particles.force = force;
             self.particles.torque = torque;
-            let bad = bad.map(|i| {
-                let q = if self.particles.force[i].is_finite_vec() {
-                    "torque"
-                } else {
-                    "force"
-                };
-                (i, q)
-            });
+            let bad =
+                bad.map(|(i, force_finite)| (i, if force_finite { "torque" } else { "force" }));
             (stats, bad)
         };
         self.touching_pairs = stats.touching;
@@ -739,6 +797,25 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 });
             }
             let wall = &mut self.walls[w];
+            if !TRACK {
+                // the fused path added the wall forces onto the particles in pass 2 and summed
+                // the wall's load in its part of pass 1
+                let (wf, wt, first_bad) = self.wall_sums[w];
+                if let Some(k) = first_bad {
+                    let i = self.wall_contacts[w].particles[k] as usize;
+                    return Err(SimulationError::NonFinite {
+                        step: self.steps,
+                        particle: self.particles.id[i],
+                        quantity: "wall force",
+                    });
+                }
+                wall.force = wf;
+                wall.torque = wt;
+                wall.contacts = ws.touching;
+                self.touching_wall += ws.touching;
+                stats.merge(&ws);
+                continue;
+            }
             let mut wf = D::Vector::ZERO;
             let mut wt = D::AngVector::ZERO;
             for (k, f) in self.wall_out[w].iter().enumerate() {
@@ -874,7 +951,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     }
 
     /// Advances one time step. On error the state is left readable: positions are those of the
-    /// failed step (finite), velocities at the half step.
+    /// failed step (finite), velocities at the half step; the forces are those of the failed
+    /// evaluation, or (an error found in the kick-drift pass, before it) the `m g` that pass
+    /// starts them from.
     pub fn step(&mut self) -> Result<(), SimulationError> {
         self.step_impl(false)
     }
@@ -884,6 +963,13 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     /// nothing between the two reads the velocities (no energy ledger, no clumps, no machines).
     fn can_defer_kick(&self) -> bool {
         !self.config.track_energy && self.clumps.is_empty() && self.machines.is_none()
+    }
+
+    /// Whether the kick-drift pass may start the forces of the step's evaluation (`m g`, zero
+    /// torque): only when that evaluation is the fused one ([`crate::fused`]: no energy
+    /// ledger) and nothing between the two reads the forces (no machines).
+    fn can_start_forces(&self) -> bool {
+        !self.config.track_energy && self.machines.is_none()
     }
 
     /// One step; with `defer` the closing half kick is left in `deferred_kick` for the next
@@ -921,7 +1007,11 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 rotate,
             };
             let reference = self.neighbors.reference_positions();
-            let (bad, moved) = kick_drift_parts(&mut self.particles, step, reference);
+            // the fused force evaluation of this step starts from `m g`: set it in this pass
+            // (nothing between the two reads the forces)
+            let start = self.can_start_forces().then_some(self.config.gravity);
+            let (bad, moved) = kick_drift_parts(&mut self.particles, step, reference, start);
+            self.forces_started = start.is_some() && bad.is_none();
             (bad, Some(moved))
         } else {
             // clump members move again in `clump_kick_drift`: test after it
@@ -1006,10 +1096,11 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         if threads < 2 || n < 2 {
             return rayon::scope(|_| steps(self));
         }
-        let team = crate::team::Team::new();
+        let team = crate::team::Team::new(threads);
         rayon::scope(|s| {
-            for _ in 1..threads {
-                s.spawn(|_| team.help());
+            for m in 1..threads {
+                let team = &team;
+                s.spawn(move |_| team.help(m));
             }
             // stop the helpers even if a step panics
             struct Stop<'a>(&'a crate::team::Team);
@@ -1062,8 +1153,9 @@ fn kick_drift_parts<D: Dim>(
     p: &mut ParticleSet<D>,
     step: KickDrift,
     reference: Option<&[D::Vector]>,
+    start: Option<D::Vector>,
 ) -> (Option<usize>, bool) {
-    use crate::team::{for_parts, Shared};
+    use crate::team::for_parts;
     use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
     let n = p.position.len();
     let reference = reference.filter(|r| r.len() == n);
@@ -1081,6 +1173,7 @@ fn kick_drift_parts<D: Dim>(
         torque,
         inv_mass,
         inv_inertia,
+        mass,
         ..
     } = p;
     let (x, v, q, w) = (
@@ -1089,7 +1182,8 @@ fn kick_drift_parts<D: Dim>(
         Shared::new(orientation),
         Shared::new(omega),
     );
-    let (f, t, im, ii) = (&force[..n], &torque[..n], &inv_mass[..n], &inv_inertia[..n]);
+    let (f, t) = (Shared::new(force), Shared::new(torque));
+    let (im, ii, m) = (&inv_mass[..n], &inv_inertia[..n], &mass[..n]);
     for_parts(parts, &|k| {
         let (lo, hi) = (k * n / parts, (k + 1) * n / parts);
         // SAFETY: the parts are disjoint ranges of the particles
@@ -1097,12 +1191,13 @@ fn kick_drift_parts<D: Dim>(
             KickDriftArrays::<D> {
                 position: x.range(lo, hi),
                 velocity: v.range(lo, hi),
-                force: &f[lo..hi],
+                force: f.range(lo, hi),
                 inv_mass: &im[lo..hi],
                 orientation: q.range(lo, hi),
                 omega: w.range(lo, hi),
-                torque: &t[lo..hi],
+                torque: t.range(lo, hi),
                 inv_inertia: &ii[lo..hi],
+                reset: start.map(|g| (&m[lo..hi], g)),
             }
         };
         let (b, far) = step.run(arrays, reference.map(|r| &r[lo..hi]));
