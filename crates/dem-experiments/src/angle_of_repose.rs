@@ -107,6 +107,9 @@ pub struct ReposeParams {
 pub struct ReposeOutcome {
     /// The flank fit.
     pub fit: FlankFit,
+    /// 3D: the flank of the pooled radial profile ([`crate::heap::fit_radial`]), a second
+    /// measurement beside `fit`; `None` in 2D or when it has too few points.
+    pub radial: Option<crate::heap::FlankLine>,
     /// The surface profile `(s, height)`, m.
     pub profile: Vec<(f64, f64)>,
     /// Grains poured.
@@ -412,8 +415,14 @@ where
     };
     let profile = surface_profile(&pts, g);
     let fit = fit_flanks(&profile, 0.15, 0.85)?;
+    let radial = if D::N == 3 {
+        crate::heap::fit_radial(&pts, g, 0.15, 0.85).ok()
+    } else {
+        None
+    };
     let outcome = ReposeOutcome {
         fit,
+        radial,
         profile,
         grains: lab.world.clumps().len(),
         batches: st.batches,
@@ -497,15 +506,22 @@ fn program<D: LabDim>(exp: &mut Experiment, p: &ReposeParams) -> Result<Report> 
         let ys = [l.intercept + l.slope * xs[0], l.intercept + l.slope * xs[1]];
         (xs, ys)
     };
-    let (lx, ly) = line(&o.fit.left);
-    let (rx, ry) = line(&o.fit.right);
-    exp.write_plot(
-        "profile.png",
-        &LinePlot::new("Heap surface and flank fits", "s (m)", "height (m)")
-            .series_xy("surface (highest per bin)", &s, &h)
-            .series_xy(format!("left {:.1} deg", o.fit.left.angle_deg), &lx, &ly)
-            .series_xy(format!("right {:.1} deg", o.fit.right.angle_deg), &rx, &ry),
-    )?;
+    // the flanks fitted (a flank too short to fit is not drawn: crate::heap)
+    let flanks: Vec<(&str, crate::heap::FlankLine)> =
+        [("left", o.fit.left), ("right", o.fit.right)]
+            .into_iter()
+            .filter_map(|(side, l)| l.map(|l| (side, l)))
+            .collect();
+    let mut plot = LinePlot::new("Heap surface and flank fits", "s (m)", "height (m)").series_xy(
+        "surface (highest per bin)",
+        &s,
+        &h,
+    );
+    for (side, l) in &flanks {
+        let (x, y) = line(l);
+        plot = plot.series_xy(format!("{side} {:.1} deg", l.angle_deg), &x, &y);
+    }
+    exp.write_plot("profile.png", &plot)?;
     // the heap with the fitted lines, drawn to scale
     let pp = &lab.world.particles;
     let mut panel = CirclePanel {
@@ -518,7 +534,7 @@ fn program<D: LabDim>(exp: &mut Experiment, p: &ReposeParams) -> Result<Report> 
             .circles
             .push((s * 1e3, z * 1e3, pp.radius[i] * 1e3, 0));
     }
-    for (xs, ys) in [(lx, ly), (rx, ry)] {
+    for (xs, ys) in flanks.iter().map(|(_, l)| line(l)) {
         for k in 0..=30 {
             let f = k as f64 / 30.0;
             panel.circles.push((
@@ -553,14 +569,22 @@ fn program<D: LabDim>(exp: &mut Experiment, p: &ReposeParams) -> Result<Report> 
     r.particles(lab.world.particles.len())
         .stepping(o.steps, o.dt);
     r.simulated_s = o.simulated;
-    r.metric("angle_of_repose_deg", o.fit.angle_deg)
-        .metric("left_flank_angle_deg", o.fit.left.angle_deg)
-        .metric("right_flank_angle_deg", o.fit.right.angle_deg)
+    r.metric("angle_of_repose_deg", o.fit.angle_deg);
+    // a flank too short to fit has no angle: its metric is left out, `flanks_fitted` says so
+    for (name, l) in [
+        ("left_flank_angle_deg", o.fit.left),
+        ("right_flank_angle_deg", o.fit.right),
+    ] {
+        if let Some(l) = l {
+            r.metric(name, l.angle_deg);
+        }
+    }
+    if let Some(l) = o.radial {
+        r.metric("radial_angle_of_repose_deg", l.angle_deg);
+    }
+    r.metric("flanks_fitted", o.fit.flanks_fitted() as f64)
         .metric("heap_height_m", o.fit.height)
-        .metric(
-            "flank_points",
-            (o.fit.left.points + o.fit.right.points) as f64,
-        )
+        .metric("flank_points", o.fit.points_fitted() as f64)
         .metric("grains", o.grains as f64)
         .metric("batches", o.batches as f64)
         .metric("settled", o.settled as u8 as f64);

@@ -11,7 +11,21 @@
 //! (defaults 0.15 and 0.85: the toe, where grains roll out onto the base, and the rounded crest,
 //! where the last grains land, are not part of the slope). On each flank a least-squares line
 //! `height = a + b s` is fitted; its angle is `atan |b|`. The angle of repose is the mean of the
-//! two flanks' angles.
+//! angles of the flanks fitted.
+//!
+//! **A flank too short to fit.** A line needs at least 3 points. A small 3D heap (100 gravel
+//! grains binned by one grain size: 5-8 bins a flank) or a crest off the axis can leave one flank
+//! with fewer; that flank is then not fitted ([`FlankFit::left`] / [`FlankFit::right`] are
+//! `None`) and the angle is the other flank's, as an engineer measuring a lopsided heap reads the
+//! side that has a slope. Only a profile where neither flank has 3 points is an error. A heap
+//! where both flanks fit gives the same bits as before this rule (session 8).
+//!
+//! **Pooled radial profile (3D, a second measurement).** In 3D the two flanks are the two
+//! half-spaces `x < 0` and `x > 0`, each binned by its radial distance. [`fit_radial`] pools them
+//! (`|s|`): one profile from the axis outwards, twice the grains per bin, one line beyond its
+//! crest. It assumes the heap is centred on the axis (the funnel's); the two-flank fit does not,
+//! and it is the measurement the issue names ("fitted ... on both flanks"), so it stays the angle
+//! of repose and the radial angle is reported beside it (`radial_angle_of_repose_deg`).
 
 use crate::error::{ExperimentError, Result};
 
@@ -45,19 +59,33 @@ pub struct FlankLine {
     pub points: usize,
 }
 
-/// Both flanks' fits and the mean angle.
+/// The flanks' fits and the mean angle.
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct FlankFit {
-    /// The flank at s below the crest.
-    pub left: FlankLine,
-    /// The flank at s above the crest.
-    pub right: FlankLine,
+    /// The flank at s below the crest; `None` when it has fewer than 3 points in the band.
+    pub left: Option<FlankLine>,
+    /// The flank at s above the crest; `None` when it has fewer than 3 points in the band.
+    pub right: Option<FlankLine>,
+    /// Points in the band on the left and on the right of the crest, fitted or not.
+    pub band_points: (usize, usize),
     /// Height of the crest, m.
     pub height: f64,
     /// s of the crest, m.
     pub crest_s: f64,
-    /// The mean of the two flanks' angles, degrees.
+    /// The mean of the angles of the flanks fitted (one or two), degrees.
     pub angle_deg: f64,
+}
+
+impl FlankFit {
+    /// Flanks fitted: 1 or 2.
+    pub fn flanks_fitted(&self) -> usize {
+        self.left.is_some() as usize + self.right.is_some() as usize
+    }
+
+    /// Surface points fitted, over the flanks fitted.
+    pub fn points_fitted(&self) -> usize {
+        self.left.map_or(0, |l| l.points) + self.right.map_or(0, |r| r.points)
+    }
 }
 
 fn line(points: &[(f64, f64)]) -> Option<FlankLine> {
@@ -86,8 +114,9 @@ fn line(points: &[(f64, f64)]) -> Option<FlankLine> {
     })
 }
 
-/// Fits both flanks of `profile` (from [`surface_profile`]) between `toe` and `crest` fractions of
-/// the heap height (module docs). Fails (a run failure) when a flank has fewer than 3 points.
+/// Fits the flanks of `profile` (from [`surface_profile`]) between `toe` and `crest` fractions of
+/// the heap height (module docs). A flank with fewer than 3 points is not fitted; fails (a run
+/// failure) only when neither flank can be fitted.
 pub fn fit_flanks(profile: &[(f64, f64)], toe: f64, crest: f64) -> Result<FlankFit> {
     let (k, &(crest_s, height)) = profile
         .iter()
@@ -97,19 +126,39 @@ pub fn fit_flanks(profile: &[(f64, f64)], toe: f64, crest: f64) -> Result<FlankF
     let band = |p: &&(f64, f64)| p.1 >= toe * height && p.1 <= crest * height;
     let left: Vec<(f64, f64)> = profile[..k].iter().filter(band).copied().collect();
     let right: Vec<(f64, f64)> = profile[k + 1..].iter().filter(band).copied().collect();
-    let fail = |side: &str, n: usize| {
-        ExperimentError::run_failed(format!(
-            "heap: the {side} flank has {n} surface points between {toe} and {crest} of the height {height:.4} m; at least 3 are needed (a larger heap or a smaller bin)"
-        ))
+    let (l, r) = (line(&left), line(&right));
+    let angle_deg = match (l, r) {
+        (Some(l), Some(r)) => 0.5 * (l.angle_deg + r.angle_deg),
+        (Some(one), None) | (None, Some(one)) => one.angle_deg,
+        (None, None) => {
+            return Err(ExperimentError::run_failed(format!(
+                "heap: neither flank can be fitted: the left has {} and the right {} surface points between {toe} and {crest} of the height {height:.4} m, and a flank needs at least 3 (a larger heap or a smaller bin)",
+                left.len(),
+                right.len()
+            )))
+        }
     };
-    let l = line(&left).ok_or_else(|| fail("left", left.len()))?;
-    let r = line(&right).ok_or_else(|| fail("right", right.len()))?;
     Ok(FlankFit {
         left: l,
         right: r,
+        band_points: (left.len(), right.len()),
         height,
         crest_s,
-        angle_deg: 0.5 * (l.angle_deg + r.angle_deg),
+        angle_deg,
+    })
+}
+
+/// The flank of the pooled radial profile (module docs) of the surface points `(s, top)` binned
+/// by `bin` (m): the line through the profile's points beyond its crest whose heights lie between
+/// `toe` and `crest` of the crest's height. Fails when fewer than 3 points are in that band.
+pub fn fit_radial(points: &[(f64, f64)], bin: f64, toe: f64, crest: f64) -> Result<FlankLine> {
+    let pooled: Vec<(f64, f64)> = points.iter().map(|&(s, h)| (s.abs(), h)).collect();
+    let fit = fit_flanks(&surface_profile(&pooled, bin), toe, crest)?;
+    fit.right.ok_or_else(|| {
+        ExperimentError::run_failed(format!(
+            "heap: the pooled radial profile has {} surface points beyond its crest between {toe} and {crest} of the height {:.4} m; at least 3 are needed",
+            fit.band_points.1, fit.height
+        ))
     })
 }
 
@@ -139,11 +188,88 @@ mod tests {
         }
         let prof = surface_profile(&pts, 2.0 * r);
         let fit = fit_flanks(&prof, 0.15, 0.85).unwrap();
-        for a in [fit.left.angle_deg, fit.right.angle_deg, fit.angle_deg] {
+        let (l, r) = (fit.left.unwrap(), fit.right.unwrap());
+        for a in [l.angle_deg, r.angle_deg, fit.angle_deg] {
             assert!((a - 30.0).abs() < 0.5, "{fit:?}");
         }
-        assert!(fit.left.slope > 0.0 && fit.right.slope < 0.0);
+        assert!(l.slope > 0.0 && r.slope < 0.0);
         assert!(fit.crest_s.abs() < 0.1);
+        assert_eq!(fit.flanks_fitted(), 2);
+        // both flanks fitted: the mean of the two, as before flanks could be left out
+        assert_eq!(fit.angle_deg, 0.5 * (l.angle_deg + r.angle_deg));
+    }
+
+    /// A heap whose crest lies near its right edge (the right flank has 2 points in the band, as
+    /// the 100-grain gravel heap of the session 7 calibration had): the left flank, an exact line
+    /// at 40 deg, is fitted alone and the angle is its angle (to rounding, 1e-9 deg); the right
+    /// flank is `None` and its 2 band points are reported.
+    #[test]
+    fn one_short_flank_gives_the_other_flanks_angle() {
+        let t = 40f64.to_radians().tan();
+        let bin = 0.02;
+        // left flank: 8 bins rising at 40 deg to the crest at s = 0.17 (height 0.2 m)
+        let mut prof: Vec<(f64, f64)> = (0..9)
+            .map(|k| {
+                let s = 0.01 + k as f64 * bin;
+                (s, 0.2 - (0.17 - s) * t)
+            })
+            .collect();
+        // right: two points in the band, then the toe on the base
+        prof.extend([(0.19, 0.12), (0.21, 0.05), (0.23, 0.01), (0.25, 0.01)]);
+        let fit = fit_flanks(&prof, 0.15, 0.85).unwrap();
+        assert!(fit.right.is_none(), "{fit:?}");
+        assert_eq!(fit.band_points.1, 2);
+        assert_eq!(fit.flanks_fitted(), 1);
+        let l = fit.left.unwrap();
+        assert!(l.slope > 0.0);
+        assert!((fit.angle_deg - 40.0).abs() < 1e-9, "{fit:?}");
+        assert_eq!(fit.angle_deg, l.angle_deg);
+        assert_eq!(fit.points_fitted(), l.points);
+        // mirrored: the right flank alone
+        let mirrored: Vec<(f64, f64)> = prof.iter().rev().map(|&(s, h)| (-s, h)).collect();
+        let fit = fit_flanks(&mirrored, 0.15, 0.85).unwrap();
+        assert!(fit.left.is_none() && fit.right.is_some(), "{fit:?}");
+        assert!((fit.angle_deg - 40.0).abs() < 1e-9, "{fit:?}");
+    }
+
+    /// The pooled radial profile of a cone at 35 deg sampled on both sides of its axis: one line
+    /// beyond the crest at the cone's angle (within 0.5 deg: the columns' discretisation, as in
+    /// `synthetic_heap_gives_its_angle`), with the points of both sides in its bins.
+    #[test]
+    fn pooled_radial_profile_gives_the_cones_angle() {
+        let r: f64 = 0.005;
+        let t = 35f64.to_radians().tan();
+        let mut pts = Vec::new();
+        let mut s: f64 = -0.3;
+        while s <= 0.3 {
+            let surf = (0.15 - s.abs() * t).min(0.14).max(2.0 * r);
+            let n = (surf / (2.0 * r)).floor() as usize;
+            for k in 1..=n.max(1) {
+                pts.push((s, k as f64 * 2.0 * r));
+            }
+            s += 2.0 * r;
+        }
+        let l = fit_radial(&pts, 2.0 * r, 0.15, 0.85).unwrap();
+        assert!(l.slope < 0.0);
+        assert!((l.angle_deg - 35.0).abs() < 0.5, "{l:?}");
+        assert!(l.s_range.0 >= 0.0);
+    }
+
+    /// A crest with 2 band points on each side: neither flank fits, an error that names both
+    /// counts.
+    #[test]
+    fn no_flank_is_an_error() {
+        let prof = [
+            (0.0, 0.01),
+            (0.1, 0.05),
+            (0.2, 0.12),
+            (0.3, 0.2),
+            (0.4, 0.12),
+            (0.5, 0.05),
+            (0.6, 0.01),
+        ];
+        let e = fit_flanks(&prof, 0.15, 0.85).unwrap_err();
+        assert!(e.to_string().contains("left has 2 and the right 2"), "{e}");
     }
 
     /// Too few points on a flank is an error, not a number.
