@@ -14,9 +14,29 @@
 //! with a known diameter"): a steel cone (mesh wall; 2D: two segments) with outlet diameter
 //! `--outlet` (default 5 gravel sieve sizes, 95 mm), walls 60 deg from the horizontal, 3 outlet
 //! radii tall, its outlet `--drop-height` (default 150 mm) above the base; batches of 20 grains
-//! are generated inside the funnel's upper part (a cylinder of the outlet radius) and flow out. The next batch is released when every grain has left the funnel, or after 1 s (a heap
-//! reaching the outlet ends the pour: the batches left are not released). The paper gives neither
-//! the funnel's size nor its height: these are our choices.
+//! are generated in a cylinder of the outlet radius from the funnel's mid-height up to 0.3 m above
+//! its rim and flow out. The next batch is released as soon as every sphere is below that
+//! generation region (as the drop method does), so the funnel is topped up while it discharges;
+//! grains still in the region after 1 s, or a heap at the outlet with every grain below 5 cm/s,
+//! end the pour (the funnel no longer discharges; the batches left are not released). The paper
+//! gives neither the funnel's size nor its height: these are our choices.
+//!
+//! **The topped-up funnel (session 8).** Until session 8 the next batch waited until every grain
+//! had left the funnel (or 1 s). Measured at quick (100 grains, seeds 1, 2, 3, release, one
+//! thread, `nice`, the machine at load average 6-7): simulated time 5.87, 5.53, 5.14 s before and
+//! 4.97, 4.70, 4.84 s after (pour 2.97, 2.70, 2.83 s, then the settle's 2 s cap every time), steps
+//! -15, -14, -6 %, CPU 49.6, 49.6, 46.6 s before and 47.9, 47.5, 44.4 s after (more grains in
+//! contact at once: more CPU a step). The angle: 27.3, 27.2, 31.5 deg before (28.7 ± 2.5), 34.6,
+//! 12.4, 22.8 deg after (23.3 ± 11.1; Table 3: 41). The 12.4 deg heap has two crests 95 mm apart
+//! and a hollow on the axis, so the two-flank fit runs one flank over the hollow; its pooled radial
+//! angle ([`crate::heap::fit_radial`]) is 40.0 deg (the three: 36.0, 40.0, 22.3). No jam was seen
+//! and no heap reached the outlet at 100 grains. The pour is not the outlet's rate (mass / Beverloo
+//! flow, about 0.5 kg / 3 kg/s = 0.2 s for 100 grains): a batch takes about 0.55 s to fall out of
+//! its 0.37 m tall generation region (free fall at the 0.3 g that local damping 0.7 leaves), so the
+//! feed is 20 grains per 0.55 s (0.18 kg/s) and the funnel holds only the batch in flight. A
+//! generation region as wide as the funnel at its mid-height (70-grain batches, the same loose
+//! fraction) was tried: seeds 1 and 2 stopped after the first batch (still in the region after
+//! 1 s), seed 1 with 6 grains arched in the outlet (95 mm, 5 grain sizes), and it was dropped.
 //!
 //! After the last batch the heap settles. Drop: speed < 5 mm/s (at most 5 s). Funnel: a 3D gravel
 //! heap creeps at 1-2 cm/s for seconds (local damping does not act on a steady creep), and a
@@ -124,6 +144,10 @@ pub struct ReposeOutcome {
     pub dt: f64,
     /// Simulated time, s.
     pub simulated: f64,
+    /// Simulated time at the end of the pour (the start of the final settle), s.
+    pub pour_s: f64,
+    /// Grains left in the funnel at the end (centre above the outlet; 0 for the drop method).
+    pub in_funnel: usize,
 }
 
 fn funnel_wall<D: Dim>(
@@ -304,7 +328,9 @@ where
                         radius: 0.5 * p.outlet,
                         height: 0.5 * h + 0.3,
                     };
-                    (c, p.drop_height)
+                    // the next batch goes as soon as this one is below the generation region
+                    // (module docs): the funnel stays topped up
+                    (c, p.drop_height + 0.5 * h)
                 }
                 None => {
                     let z = top_of_heap(&lab) + p.drop_height;
@@ -342,21 +368,34 @@ where
                 hook(&mut lab.world, &st)?;
             }
             resumed_pour = false;
-            let above = lab
-                .world
-                .clumps()
-                .bodies()
-                .iter()
-                .any(|b| b.position.get(up) > st.clear);
+            let above = match funnel {
+                // the generation region must be clear of every sphere, not only of the clumps'
+                // centres: the funnel is full below it
+                Some(_) => {
+                    let pp = &lab.world.particles;
+                    (0..pp.len()).any(|i| pp.position[i].get(up) + pp.radius[i] > st.clear)
+                }
+                None => lab
+                    .world
+                    .clumps()
+                    .bodies()
+                    .iter()
+                    .any(|b| b.position.get(up) > st.clear),
+            };
             if !above || lab.world.time() - t0 > 1.0 {
                 break;
             }
         }
-        if funnel.is_some()
-            && top_of_heap(&lab) > p.drop_height - 0.5 * g
-            && max_speed(&lab.world) < 0.05
-        {
-            break; // the heap reached the outlet
+        if funnel.is_some() {
+            // grains still in the generation region after 1 s: the funnel does not discharge
+            // (the heap reached the outlet, or the funnel jammed); a new batch would overlap them
+            let pp = &lab.world.particles;
+            let blocked = (0..pp.len()).any(|i| pp.position[i].get(up) + pp.radius[i] > st.clear);
+            if blocked
+                || (top_of_heap(&lab) > p.drop_height - 0.5 * g && max_speed(&lab.world) < 0.05)
+            {
+                break; // the heap reached the outlet
+            }
         }
     }
     let crit = match funnel {
@@ -434,6 +473,17 @@ where
             .dt()
             .map_err(|e| ExperimentError::run_failed(e.to_string()))?,
         simulated: lab.world.time(),
+        pour_s: start.time,
+        in_funnel: match funnel {
+            Some(_) => lab
+                .world
+                .clumps()
+                .bodies()
+                .iter()
+                .filter(|b| b.position.get(up) > p.drop_height)
+                .count(),
+            None => 0,
+        },
     };
     Ok((outcome, lab))
 }
@@ -586,6 +636,9 @@ fn program<D: LabDim>(exp: &mut Experiment, p: &ReposeParams) -> Result<Report> 
         .metric("heap_height_m", o.fit.height)
         .metric("flank_points", o.fit.points_fitted() as f64)
         .metric("grains", o.grains as f64)
+        .metric("pour_s", o.pour_s)
+        .metric("settle_s", o.simulated - o.pour_s)
+        .metric("grains_in_funnel", o.in_funnel as f64)
         .metric("batches", o.batches as f64)
         .metric("settled", o.settled as u8 as f64);
     if let Some(t) = bulk.target("angle_of_repose_deg") {

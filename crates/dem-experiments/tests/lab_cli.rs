@@ -256,3 +256,55 @@ fn quick_gravel_heap_is_the_calibrations_hundred_grains() {
     let gravel = dem_experiments::calibrate_gravel::GravelSizes::for_fidelity(Fidelity::Quick);
     assert_eq!(gravel.repose_grains, 100);
 }
+
+/// The funnel stays topped up (session 8): the second 20-grain batch of a gravel pour through the
+/// 95 mm funnel is released as soon as the first has fallen below the generation region (the
+/// funnel's upper half), while grains of the first are still in the funnel, and before the 1 s
+/// wait of the old protocol, which released it only once every grain had left the funnel (seed 1:
+/// released at 0.50 s, 4 of the first 20 grains still in the funnel). The pour is stopped by the
+/// hook right after the second release (0.5 s simulated of 20 grains).
+#[test]
+fn funnel_releases_the_next_batch_while_the_funnel_still_holds_grains() {
+    use dem_experiments::angle_of_repose::{
+        run_angle_of_repose_resumable, Method, ReposeParams, ReposePhase,
+    };
+    use dem_experiments::lab::LabMaterial;
+    let p = ReposeParams {
+        material: LabMaterial::Gravel,
+        method: Method::Funnel,
+        grains: 40,
+        drop_height: 0.15,
+        outlet: 5.0 * <dem_core::D3 as dem_experiments::lab::LabDim>::grain_size(),
+        seed: 1,
+    };
+    let mut seen = None;
+    let r = run_angle_of_repose_resumable::<dem_core::D3, _>(
+        &LabMaterial::Gravel.bulk(),
+        &p,
+        None,
+        |w, st| {
+            if st.batches == 2 {
+                let ReposePhase::Pouring { t0 } = st.phase else {
+                    panic!("pouring")
+                };
+                let in_funnel = w.clumps().bodies()[..20]
+                    .iter()
+                    .filter(|b| b.position.z > p.drop_height)
+                    .count();
+                seen = Some((t0, in_funnel));
+                return Err(dem_experiments::ExperimentError::run_failed("stop"));
+            }
+            Ok(())
+        },
+    );
+    let Err(e) = r else {
+        panic!("the hook stops the pour")
+    };
+    assert!(e.to_string().contains("stop"), "{e}");
+    let (t0, in_funnel) = seen.expect("a second batch");
+    assert!(t0 < 1.0, "second batch at {t0} s");
+    assert!(
+        in_funnel > 0,
+        "{in_funnel} of the first batch in the funnel at {t0} s"
+    );
+}
