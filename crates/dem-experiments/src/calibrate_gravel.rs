@@ -17,12 +17,18 @@
 //!    ([`crate::angle_of_repose`], `--method funnel`) of 41 deg (Table 3), bracketed from Table 3's
 //!    0.53 and refined by Brent's method ([`find_root`] with [`GRAVEL_ROOT`]: within 1 deg or a
 //!    bracket of 0.02, at most 6 measurements; a heap's angle scatters by a few degrees between
-//!    seeds, so a finer tolerance would chase noise).
+//!    seeds, so a finer tolerance would chase noise). A heap whose one flank is too short to fit
+//!    is measured on the other ([`crate::heap`]); only a heap with no fittable flank fails.
 //! 3. **Check**: the angle of repose and the bulk density at the calibrated friction.
 //!
 //! The stiffness is not calibrated (no measured modulus): Table 3's value as we read it,
 //! 1.75e5 N/m ([`BulkMaterial::gravel`]), is used throughout and reported. The table written is
 //! Table 3: parameter, paper, ours, with the wall time of each step.
+//!
+//! **Quick** ([`GravelSizes::for_fidelity`], session 8) is a fast look, not a calibration to
+//! trust: one seed, 60-grain heaps, [`GRAVEL_ROOT_QUICK`] (3 heaps at most, 3 deg), one 120 mm
+//! fill (the check's; the density step records Table 3's particle density without a fill when
+//! no target bulk density is given). Standard and paper are as before.
 //!
 //! `--checkpoint-every` / `--resume` work as for the corn: every evaluation (a fill, a heap over the
 //! seeds) goes through a [`Journal`]; a checkpoint is the list of evaluations done, and a resumed
@@ -49,8 +55,8 @@ use dem_core::D3;
 /// Table 3's target angle of repose, deg.
 pub const TABLE3_REPOSE_DEG: f64 = 41.0;
 
-/// The friction root find of the gravel: mu in [0, 1.5], first step 0.1, bracket 0.02, 1 deg, 6
-/// measurements (module docs).
+/// The friction root find of the gravel at standard and paper: mu in [0, 1.5], first step 0.1,
+/// bracket 0.02, 1 deg, 6 measurements (module docs).
 pub const GRAVEL_ROOT: RootOptions = RootOptions {
     lo: 0.0,
     hi: 1.5,
@@ -60,7 +66,22 @@ pub const GRAVEL_ROOT: RootOptions = RootOptions {
     max_evals: 6,
 };
 
-/// The sizes of the gravel tests.
+/// The friction root find of the gravel at quick, a fast look (session 8): first step 0.2,
+/// bracket 0.05, 3 deg, 3 measurements. A quick heap (60 grains, one seed) scatters by many
+/// degrees between seeds (100-grain heaps at mu = 0.53, seeds 1-3: 34.6, 12.4 and 22.8 deg), so
+/// a 1 deg tolerance chases noise, and a step of 0.1 in mu moves the angle by less than that.
+pub const GRAVEL_ROOT_QUICK: RootOptions = RootOptions {
+    lo: 0.0,
+    hi: 1.5,
+    step: 0.2,
+    x_tol: 0.05,
+    f_tol: 3.0,
+    max_evals: 3,
+};
+
+/// The sizes of the gravel tests (and, since session 8, the root find and whether the density
+/// step fills a container: both are part of a calibration's journal key, so journals of earlier
+/// sessions do not resume).
 #[derive(Clone, Debug, PartialEq)]
 pub struct GravelSizes {
     /// Bulk-density container, m: width, depth, height.
@@ -74,20 +95,32 @@ pub struct GravelSizes {
     pub outlet: f64,
     /// Funnel outlet height above the base, m.
     pub drop_height: f64,
+    /// The friction root find ([`GRAVEL_ROOT`], quick [`GRAVEL_ROOT_QUICK`]).
+    pub root: RootOptions,
+    /// Whether the density step fills the container when no target bulk density is given
+    /// (standard, paper). Without a target the particle density is Table 3's and the fill only
+    /// measures a bulk density at the start's friction, which the check measures again at the
+    /// calibrated one; quick skips it (one fill, the check's, instead of two).
+    pub density_fill_without_target: bool,
 }
 
 impl GravelSizes {
     /// The sizes at fidelity `f`: the container and fill of `bulk_density --material gravel` (120,
-    /// 250, 400 mm cubes) and heaps of 100, 300 and 1000 grains through the funnel of
+    /// 250, 400 mm cubes) and heaps of 60, 300 and 1000 grains through the funnel of
     /// `angle_of_repose --method funnel` (outlet 5 grain sizes, 95 mm, 150 mm above the base).
+    /// Quick is a fast look (session 8): 60 grains instead of 100, [`GRAVEL_ROOT_QUICK`], no
+    /// density-step fill without a target. (A 100 mm quick fill was tried: the generator could not
+    /// place its 48 clumps.)
     pub fn for_fidelity(f: Fidelity) -> Self {
         let c = crate::bulk_density::default_container(LabMaterial::Gravel, f);
         Self {
             container: c,
             fill_fraction: crate::bulk_density::default_fill_fraction(LabMaterial::Gravel, f),
-            repose_grains: f.choose(100, 300, 1000),
+            repose_grains: f.choose(60, 300, 1000),
             outlet: 5.0 * D3::grain_size(),
             drop_height: 0.15,
+            root: f.choose(GRAVEL_ROOT_QUICK, GRAVEL_ROOT, GRAVEL_ROOT),
+            density_fill_without_target: f != Fidelity::Quick,
         }
     }
 }
@@ -189,7 +222,20 @@ pub fn calibrate_gravel_with(
     }
     let mut m = start.clone();
     let mut out = Vec::new();
-    if steps.0 {
+    if steps.0 && target_bulk.is_none() && !s.density_fill_without_target {
+        // the particle density is Table 3's; the check measures the bulk density (GravelSizes)
+        progress("density: Table 3's particle density, no fill (quick: the check fills)");
+        out.push(StepRecord {
+            name: "density",
+            value: m.particle_density,
+            uncertainty: None,
+            reached: Vec::new(),
+            evaluations: 0,
+            converged: true,
+            wall_seconds: 0.0,
+            history: Vec::new(),
+        });
+    } else if steps.0 {
         progress("density: settled fills");
         let clock = StepClock::start(journal);
         let k = key(&format!("density to {target_bulk:?}"), &m, s, seeds);
@@ -225,7 +271,7 @@ pub fn calibrate_gravel_with(
             },
             base.friction,
             target_repose_deg,
-            &GRAVEL_ROOT,
+            &s.root,
         )?;
         m.friction = r.x;
         out.push(StepRecord {
@@ -526,9 +572,14 @@ pub fn run_calibrate_gravel(exp: &mut Experiment, cli: &CalibrateCli) -> Result<
         .parameter("repose_grains", s.repose_grains as f64)
         .parameter("funnel_outlet_m", s.outlet)
         .parameter("funnel_height_m", s.drop_height)
-        .parameter("friction_root_x_tol", GRAVEL_ROOT.x_tol)
-        .parameter("friction_root_f_tol_deg", GRAVEL_ROOT.f_tol)
-        .parameter("friction_root_max_evals", GRAVEL_ROOT.max_evals as f64);
+        .parameter("friction_root_step", s.root.step)
+        .parameter("friction_root_x_tol", s.root.x_tol)
+        .parameter("friction_root_f_tol_deg", s.root.f_tol)
+        .parameter("friction_root_max_evals", s.root.max_evals as f64)
+        .parameter(
+            "density_fill_without_target",
+            s.density_fill_without_target as u8 as f64,
+        );
     Ok(r)
 }
 

@@ -239,10 +239,10 @@ fn quick_gravel_fill_is_sized_for_what_it_settles_at() {
     assert!(got >= want && got < want + 0.1, "{got} kg for {want} kg");
 }
 
-/// The quick gravel heap is the quick calibration's 100 grains (150 until session 7), through the column
-/// pour of every fidelity; corn keeps 200; standard pours 1000 of either.
+/// The quick gravel heap of `angle_of_repose` is 100 grains (150 until session 7); corn keeps 200;
+/// standard pours 1000 of either. The quick calibration pours 60 (a fast look, session 8).
 #[test]
-fn quick_gravel_heap_is_the_calibrations_hundred_grains() {
+fn quick_gravel_heap_sizes() {
     use dem_experiments::Fidelity;
     let grains = |args: &[&str], f: Fidelity| {
         let mut v = vec![REPOSE];
@@ -254,7 +254,7 @@ fn quick_gravel_heap_is_the_calibrations_hundred_grains() {
     assert_eq!(grains(&[], Fidelity::Quick), 200);
     assert_eq!(grains(&["--material", "gravel"], Fidelity::Standard), 1000);
     let gravel = dem_experiments::calibrate_gravel::GravelSizes::for_fidelity(Fidelity::Quick);
-    assert_eq!(gravel.repose_grains, 100);
+    assert_eq!(gravel.repose_grains, 60);
 }
 
 /// The funnel stays topped up (session 8): the second 20-grain batch of a gravel pour through the
