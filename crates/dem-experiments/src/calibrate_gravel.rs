@@ -597,6 +597,36 @@ mod tests {
         }
     }
 
+    /// Quick without a target bulk density (session 8): the density step records Table 3's
+    /// particle density and runs no fill (the journal stays empty, nothing is simulated); quick's
+    /// root find is the fast look's, standard's the full one, and standard still fills.
+    #[test]
+    fn quick_density_step_without_a_target_runs_no_fill() {
+        let m = BulkMaterial::gravel();
+        let s = GravelSizes::for_fidelity(Fidelity::Quick);
+        assert_eq!(s.root, GRAVEL_ROOT_QUICK);
+        assert!(!s.density_fill_without_target);
+        let standard = GravelSizes::for_fidelity(Fidelity::Standard);
+        assert_eq!(standard.root, GRAVEL_ROOT);
+        assert!(standard.density_fill_without_target);
+        let mut j = Journal::new(Vec::new(), None);
+        let c = calibrate_gravel_with(
+            &m,
+            41.0,
+            None,
+            &s,
+            &[1],
+            (true, false, false),
+            |_| {},
+            &mut j,
+        )
+        .unwrap();
+        assert!(j.evaluations().is_empty());
+        let d = c.step("density").unwrap();
+        assert_eq!((d.value, d.evaluations), (1518.0, 0));
+        assert!(c.reached("bulk_density_kg_per_m3").is_none());
+    }
+
     /// A resumed gravel calibration replays the journal's saved evaluations in order instead of
     /// running them (here the check's bulk density and heap, which would take minutes to simulate):
     /// it returns their values and runs nothing; a checkpoint of another calibration (other seeds)
