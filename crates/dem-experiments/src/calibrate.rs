@@ -399,7 +399,8 @@ pub struct Root {
     pub x: f64,
     /// The macro property there (the evaluation at `x`).
     pub at: Stats,
-    /// Whether the target was bracketed (false: `x` is the bound nearest to it).
+    /// Whether the target was bracketed (false: `x` is the evaluated point whose median came
+    /// nearest to the target: for an increasing property, the bound or the last point).
     pub bracketed: bool,
     /// Slope of the macro property with the parameter, from the last bracket's secant.
     pub slope: f64,
@@ -451,6 +452,8 @@ where
     }
     // bracket: step towards the target, doubling
     let dir = if fa0 < 0.0 { 1.0 } else { -1.0 };
+    // the evaluation nearest to the target so far (a noisy property need not be monotone)
+    let mut nearest = (x0, fa0.abs(), sa0.clone());
     let (mut a, mut fa, mut sa) = (x0, fa0, sa0);
     let mut step = o.step;
     let (mut b, mut fb, mut sb);
@@ -461,12 +464,15 @@ where
         if fa * fb <= 0.0 {
             break;
         }
+        if fb.abs() < nearest.1 {
+            nearest = (b, fb.abs(), sb.clone());
+        }
         let at_bound = b <= o.lo || b >= o.hi;
         if at_bound || history.len() >= o.max_evals {
             let slope = (fb - fa) / (b - a);
             return Ok(Root {
-                x: b,
-                at: sb,
+                x: nearest.0,
+                at: nearest.2,
                 bracketed: false,
                 slope,
                 history,
@@ -1728,6 +1734,28 @@ mod tests {
         assert!((r.slope - 13.0).abs() < 0.5, "slope {}", r.slope);
         let r = find_root(|x| Ok(stats(x)), 1.0, 100.0, &o).unwrap();
         assert!(!r.bracketed && r.x == 5.0);
+        // a noisy, non-monotone property that never reaches the target (the session 8 quick
+        // gravel heaps: mu 0.53, 0.73, 1.13 gave 32.2, 39.2, 33.7 deg against 41): the nearest
+        // evaluation, not the last, is returned, with its statistics
+        let heaps = |x: f64| {
+            Ok(stats(if x < 0.6 {
+                32.2
+            } else if x < 1.0 {
+                39.2
+            } else {
+                33.7
+            }))
+        };
+        let o3 = RootOptions {
+            lo: 0.0,
+            hi: 1.5,
+            step: 0.2,
+            max_evals: 3,
+            ..o
+        };
+        let r = find_root(heaps, 0.53, 41.0, &o3).unwrap();
+        assert!(!r.bracketed && (r.x - 0.73).abs() < 1e-12, "{r:?}");
+        assert_eq!((r.at.median, r.history.len()), (39.2, 3));
         // a decreasing start side: target below g(x0)
         let r = find_root(|x| Ok(stats(2.0 * x)), 4.0, 1.0, &o).unwrap();
         assert!((r.x - 0.5).abs() < 1e-6, "{r:?}");
