@@ -797,44 +797,37 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 });
             }
             let wall = &mut self.walls[w];
-            if !TRACK {
+            let non_finite = |i: usize| SimulationError::NonFinite {
+                step: self.steps,
+                particle: self.particles.id[i],
+                quantity: "wall force",
+            };
+            let (wf, wt) = if !TRACK {
                 // the fused path added the wall forces onto the particles in pass 2 and summed
                 // the wall's load in its part of pass 1
                 let (wf, wt, first_bad) = self.wall_sums[w];
                 if let Some(k) = first_bad {
+                    return Err(non_finite(self.wall_contacts[w].particles[k] as usize));
+                }
+                (wf, wt)
+            } else {
+                let mut wf = D::Vector::ZERO;
+                let mut wt = D::AngVector::ZERO;
+                for (k, f) in self.wall_out[w].iter().enumerate() {
+                    if !f.touching {
+                        continue;
+                    }
                     let i = self.wall_contacts[w].particles[k] as usize;
-                    return Err(SimulationError::NonFinite {
-                        step: self.steps,
-                        particle: self.particles.id[i],
-                        quantity: "wall force",
-                    });
+                    self.particles.force[i] += f.force;
+                    self.particles.torque[i] += f.torque;
+                    wf -= f.force;
+                    wt += D::cross(f.point - wall.torque_origin, -f.force);
+                    if !(f.force.is_finite_vec() && f.torque.is_finite_vec()) {
+                        return Err(non_finite(i));
+                    }
                 }
-                wall.force = wf;
-                wall.torque = wt;
-                wall.contacts = ws.touching;
-                self.touching_wall += ws.touching;
-                stats.merge(&ws);
-                continue;
-            }
-            let mut wf = D::Vector::ZERO;
-            let mut wt = D::AngVector::ZERO;
-            for (k, f) in self.wall_out[w].iter().enumerate() {
-                if !f.touching {
-                    continue;
-                }
-                let i = self.wall_contacts[w].particles[k] as usize;
-                self.particles.force[i] += f.force;
-                self.particles.torque[i] += f.torque;
-                wf -= f.force;
-                wt += D::cross(f.point - wall.torque_origin, -f.force);
-                if !(f.force.is_finite_vec() && f.torque.is_finite_vec()) {
-                    return Err(SimulationError::NonFinite {
-                        step: self.steps,
-                        particle: self.particles.id[i],
-                        quantity: "wall force",
-                    });
-                }
-            }
+                (wf, wt)
+            };
             wall.force = wf;
             wall.torque = wt;
             wall.contacts = ws.touching;
