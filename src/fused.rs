@@ -415,6 +415,38 @@ mod tests {
             let inc = store.incidence().to_vec();
             gather(p, g, &out, &offsets, &inc);
         };
+        // one fused evaluation of `q`'s pairs in `store` on `plan`, into `force` and `torque`
+        let run_fused = |q: &ParticleSet<D3>,
+                         store: &mut ContactStore<_>,
+                         plan: &BlockPlan,
+                         out: &mut Vec<PairForce<D3>>,
+                         started: bool,
+                         force: &mut Vec<DVec3>,
+                         torque: &mut Vec<DVec3>| {
+            let ctx = PairCtx {
+                law: &law,
+                params: &params,
+                n_materials: 1,
+                p: q,
+                dt: 1e-5,
+                overlap_limit: 0.5,
+            };
+            let (pairs, hist) = store.pairs_and_history_mut();
+            fused_forces(
+                &ctx,
+                plan,
+                started,
+                pairs,
+                hist,
+                out,
+                force,
+                torque,
+                g,
+                0,
+                &|_| (),
+                &|_, _, _| (),
+            )
+        };
         let mut reference = p.clone();
         let mut ref_store = ContactStore::new();
         ref_store.sync(nl.pairs(), &p.id);
@@ -445,28 +477,14 @@ mod tests {
                     force.fill(DVec3::splat(7.0));
                     torque.fill(DVec3::splat(-3.0));
                 }
-                let ctx = PairCtx {
-                    law: &law,
-                    params: &params,
-                    n_materials: 1,
-                    p: &q,
-                    dt: 1e-5,
-                    overlap_limit: 0.5,
-                };
-                let (pairs, hist) = store.pairs_and_history_mut();
-                let (st, bad) = fused_forces(
-                    &ctx,
+                let (st, bad) = run_fused(
+                    &q,
+                    &mut store,
                     &plan,
-                    started,
-                    pairs,
-                    hist,
                     &mut out,
+                    started,
                     &mut force,
                     &mut torque,
-                    g,
-                    0,
-                    &|_| (),
-                    &|_, _, _| (),
                 );
                 assert!(bad.is_none());
                 touching = st.touching;
@@ -505,28 +523,14 @@ mod tests {
             let mut out = vec![PairForce::default(); plan.cross_pairs()];
             let mut force = std::mem::take(&mut r.force);
             let mut torque = std::mem::take(&mut r.torque);
-            let ctx = PairCtx {
-                law: &law,
-                params: &params,
-                n_materials: 1,
-                p: &r,
-                dt: 1e-5,
-                overlap_limit: 0.5,
-            };
-            let (pairs, hist) = store.pairs_and_history_mut();
-            let (_, bad) = fused_forces(
-                &ctx,
+            let (_, bad) = run_fused(
+                &r,
+                &mut store,
                 &plan,
-                false,
-                pairs,
-                hist,
                 &mut out,
+                false,
                 &mut force,
                 &mut torque,
-                g,
-                0,
-                &|_| (),
-                &|_, _, _| (),
             );
             let lowest = (0..force.len())
                 .find(|&i| !(force[i].is_finite() && torque[i].is_finite()))
