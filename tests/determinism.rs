@@ -56,12 +56,17 @@ fn scene<D: Dim>() -> World<D, LinearSpringDashpot> {
     w
 }
 
-fn hash_on<D: Dim>(threads: usize) -> u64 {
-    let pool = rayon::ThreadPoolBuilder::new()
+/// Runs `f` on a pool of `threads` workers.
+fn on_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
+    rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .unwrap();
-    pool.install(|| {
+        .unwrap()
+        .install(f)
+}
+
+fn hash_on<D: Dim>(threads: usize) -> u64 {
+    on_threads(threads, || {
         let mut w = scene::<D>();
         w.run(1500).unwrap();
         assert!(w.neighbor_rebuilds() > 1);
@@ -180,11 +185,7 @@ fn clump_scene<D: dem::dem_clump::ClumpDim>() -> World<D, LinearSpringDashpot> {
 }
 
 fn clump_bits_on<D: dem::dem_clump::ClumpDim>(threads: usize) -> (u64, u64) {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
-    pool.install(|| {
+    on_threads(threads, || {
         let mut w = clump_scene::<D>();
         w.run(1500).unwrap();
         eprintln!(
