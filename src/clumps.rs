@@ -312,9 +312,12 @@ impl<D: Dim> ClumpSet<D> {
                 let mg = gravity * body.mass;
                 let mut f = D::Vector::ZERO;
                 let mut t = D::AngVector::ZERO;
+                // a member that touches nothing carries exactly the gather's start, M g, and no torque
+                let mut touches = false;
                 for &i in &index[lo..hi] {
                     let i = i as usize;
                     let (fi, ti) = unsafe { (pf.at(i), pt.at(i)) };
+                    touches |= *fi != mg + D::Vector::ZERO || *ti != D::AngVector::ZERO;
                     // the gather gave each member m_i g with m_i = M: keep one M g in total
                     f += *fi;
                     t += *ti + D::cross(position[i] - body.position, *fi - mg);
@@ -322,7 +325,7 @@ impl<D: Dim> ClumpSet<D> {
                     *ti = D::AngVector::ZERO;
                 }
                 f -= mg * (hi - lo - 1) as f64;
-                if let Some(d) = damping {
+                if let Some(d) = damping.filter(|d| touches || !d.contacts_only) {
                     let fd = d.force(f, body.velocity);
                     let td = d.force(t, omega[b]);
                     f += fd;

@@ -852,6 +852,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
 
     fn apply_local_damping<const TRACK: bool>(&mut self, d: LocalDamping) {
         use rayon::prelude::*;
+        if d.contacts_only {
+            return self.apply_contact_damping::<TRACK>(d);
+        }
         let ParticleSet {
             force,
             torque,
@@ -885,6 +888,58 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 .par_iter_mut()
                 .zip(omega.par_iter())
                 .for_each(|(t, w)| *t += d.force(*t, *w));
+        }
+    }
+
+    /// [`LocalDamping::contacts_only`]: a particle whose force is exactly its weight (the force
+    /// pass's start `m g`) and whose torque is zero touches nothing and is not damped. Clump
+    /// members were gathered into their bodies (force and torque zero): the damping of a zero
+    /// force is zero either way.
+    fn apply_contact_damping<const TRACK: bool>(&mut self, d: LocalDamping) {
+        use rayon::prelude::*;
+        let g = self.config.gravity;
+        let ParticleSet {
+            force,
+            torque,
+            velocity,
+            omega,
+            mass,
+            ..
+        } = &mut self.particles;
+        let damp = move |f: &mut D::Vector,
+                         t: &mut D::AngVector,
+                         v: D::Vector,
+                         w: D::AngVector,
+                         m: f64| {
+            let free = *f == g * m + D::Vector::ZERO && *t == D::AngVector::ZERO;
+            let (a, b) = if free {
+                (D::Vector::ZERO, D::AngVector::ZERO)
+            } else {
+                (d.force(*f, v), d.force(*t, w))
+            };
+            *f += a;
+            *t += b;
+            (a, b)
+        };
+        let state = force
+            .par_iter_mut()
+            .zip(torque.par_iter_mut())
+            .zip(velocity.par_iter().zip(omega.par_iter()))
+            .zip(mass.par_iter());
+        if TRACK {
+            state
+                .zip(
+                    self.damp_force
+                        .par_iter_mut()
+                        .zip(self.damp_torque.par_iter_mut()),
+                )
+                .for_each(|((((f, t), (v, w)), &m), (df, dt))| {
+                    (*df, *dt) = damp(f, t, *v, *w, m);
+                });
+        } else {
+            state.for_each(|(((f, t), (v, w)), &m)| {
+                damp(f, t, *v, *w, m);
+            });
         }
     }
 

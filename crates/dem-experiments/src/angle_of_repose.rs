@@ -127,8 +127,8 @@ pub struct ReposeParams {
 pub struct ReposeOutcome {
     /// The flank fit.
     pub fit: FlankFit,
-    /// 3D: the flank of the pooled radial profile ([`crate::heap::fit_radial`]), a second
-    /// measurement beside `fit`; `None` in 2D or when it has too few points.
+    /// 3D: the flank of the pooled radial profile ([`crate::heap::fit_radial`]), the 3D angle
+    /// of repose ([`ReposeOutcome::angle_deg`]); `None` in 2D or when it has too few points.
     pub radial: Option<crate::heap::FlankLine>,
     /// The surface profile `(s, height)`, m.
     pub profile: Vec<(f64, f64)>,
@@ -488,6 +488,24 @@ where
     Ok((outcome, lab))
 }
 
+/// The funnel outlet's default height above the base at fidelity `f`, m: 150 mm at quick (60-100
+/// grains), 250 mm at standard (300), 350 mm at paper (1000). The outlet stays above the heap: a
+/// cone of 45 deg holding 1000 gravel grains (about 15-22 kg, bulk volume at a solid fraction of
+/// 0.6) is 0.23-0.26 m tall. Until session 9 every fidelity had 150 mm, and the paper heap reached
+/// the outlet after 200 grains (the pour then ends: 161 grains on the base, 39 in the funnel).
+pub fn funnel_height(f: crate::Fidelity) -> f64 {
+    f.choose(0.15, 0.25, 0.35)
+}
+
+impl ReposeOutcome {
+    /// The angle of repose, degrees: in 3D the pooled radial fit (the whole conical surface,
+    /// independent of a split plane) when it has its 3 points, else the two-flank fit; in 2D the
+    /// two-flank fit ([`crate::heap`]).
+    pub fn angle_deg(&self) -> f64 {
+        self.radial.map_or(self.fit.angle_deg, |l| l.angle_deg)
+    }
+}
+
 impl AngleOfReposeCli {
     /// The resolved inputs.
     pub fn params(&self, f: crate::Fidelity, seed: u64) -> ReposeParams {
@@ -515,7 +533,7 @@ impl AngleOfReposeCli {
             grains: self.grains.unwrap_or_else(|| f.choose(quick, 1000, 1000)),
             drop_height: self.drop_height.unwrap_or(match method {
                 Method::Drop => 0.1,
-                Method::Funnel => 0.15,
+                Method::Funnel => funnel_height(f),
             }),
             outlet: self.outlet.unwrap_or(5.0 * g),
             seed,
@@ -575,7 +593,7 @@ fn program<D: LabDim>(exp: &mut Experiment, p: &ReposeParams) -> Result<Report> 
     // the heap with the fitted lines, drawn to scale
     let pp = &lab.world.particles;
     let mut panel = CirclePanel {
-        title: format!("heap (mm), angle {:.1} deg", o.fit.angle_deg),
+        title: format!("heap (mm), angle {:.1} deg", o.angle_deg()),
         ..Default::default()
     };
     for (i, (s, _)) in surface_points::<D>(pp).into_iter().enumerate() {
@@ -619,7 +637,11 @@ fn program<D: LabDim>(exp: &mut Experiment, p: &ReposeParams) -> Result<Report> 
     r.particles(lab.world.particles.len())
         .stepping(o.steps, o.dt);
     r.simulated_s = o.simulated;
-    r.metric("angle_of_repose_deg", o.fit.angle_deg);
+    r.metric("angle_of_repose_deg", o.angle_deg());
+    if D::N == 3 {
+        // the two-flank fit beside the radial one (module docs)
+        r.metric("two_flank_angle_of_repose_deg", o.fit.angle_deg);
+    }
     // a flank too short to fit has no angle: its metric is left out, `flanks_fitted` says so
     for (name, l) in [
         ("left_flank_angle_deg", o.fit.left),
@@ -631,6 +653,16 @@ fn program<D: LabDim>(exp: &mut Experiment, p: &ReposeParams) -> Result<Report> 
     }
     if let Some(l) = o.radial {
         r.metric("radial_angle_of_repose_deg", l.angle_deg);
+    }
+    if D::N == 3 {
+        r.parameter(
+            "angle_fit",
+            if o.radial.is_some() {
+                "radial"
+            } else {
+                "two flanks"
+            },
+        );
     }
     r.metric("flanks_fitted", o.fit.flanks_fitted() as f64)
         .metric("heap_height_m", o.fit.height)

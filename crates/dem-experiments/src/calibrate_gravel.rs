@@ -105,22 +105,26 @@ pub struct GravelSizes {
 }
 
 impl GravelSizes {
-    /// The sizes at fidelity `f`: the container and fill of `bulk_density --material gravel` (120,
-    /// 250, 400 mm cubes) and heaps of 60, 300 and 1000 grains through the funnel of
-    /// `angle_of_repose --method funnel` (outlet 5 grain sizes, 95 mm, 150 mm above the base).
-    /// Quick is a fast look (session 8): 60 grains instead of 100, [`GRAVEL_ROOT_QUICK`], no
-    /// density-step fill without a target. (A 100 mm quick fill was tried: the generator could not
-    /// place its 48 clumps.)
+    /// The sizes at fidelity `f`: heaps of 60, 300 and 1000 grains through the funnel of
+    /// `angle_of_repose --method funnel` (outlet 5 grain sizes, 95 mm, at
+    /// [`crate::angle_of_repose::funnel_height`]: 150, 250, 350 mm above the base), and the
+    /// container and fill of `bulk_density --material gravel` at quick and standard (120 and 250
+    /// mm cubes; paper takes standard's 250 mm cube, since the paper has no gravel bulk density to
+    /// compare with and `bulk_density`'s 400 mm paper cube holds about 60 kg of gravel). No
+    /// density-step fill without a target bulk density (it would calibrate nothing: the check
+    /// measures the bulk density at the calibrated friction; until session 9 standard and paper
+    /// filled twice). Quick is a fast look (session 8): 60 grains, [`GRAVEL_ROOT_QUICK`]. (A 100
+    /// mm quick fill was tried: the generator could not place its 48 clumps.)
     pub fn for_fidelity(f: Fidelity) -> Self {
-        let c = crate::bulk_density::default_container(LabMaterial::Gravel, f);
+        let fill = f.choose(f, Fidelity::Standard, Fidelity::Standard);
         Self {
-            container: c,
-            fill_fraction: crate::bulk_density::default_fill_fraction(LabMaterial::Gravel, f),
+            container: crate::bulk_density::default_container(LabMaterial::Gravel, fill),
+            fill_fraction: crate::bulk_density::default_fill_fraction(LabMaterial::Gravel, fill),
             repose_grains: f.choose(60, 300, 1000),
             outlet: 5.0 * D3::grain_size(),
-            drop_height: 0.15,
+            drop_height: crate::angle_of_repose::funnel_height(f),
             root: f.choose(GRAVEL_ROOT_QUICK, GRAVEL_ROOT, GRAVEL_ROOT),
-            density_fill_without_target: f != Fidelity::Quick,
+            density_fill_without_target: false,
         }
     }
 }
@@ -150,7 +154,7 @@ pub fn repose_angle_sim(
             seed,
         };
         let o = run_angle_of_repose_with::<D3, _>(m, &p, |_| Ok(()))?.0;
-        Ok((o.fit.angle_deg, o.simulated))
+        Ok((o.angle_deg(), o.simulated))
     })
 }
 

@@ -20,12 +20,16 @@
 //! side that has a slope. Only a profile where neither flank has 3 points is an error. A heap
 //! where both flanks fit gives the same bits as before this rule (session 8).
 //!
-//! **Pooled radial profile (3D, a second measurement).** In 3D the two flanks are the two
+//! **Pooled radial profile (the 3D angle of repose).** In 3D the two flanks are the two
 //! half-spaces `x < 0` and `x > 0`, each binned by its radial distance. [`fit_radial`] pools them
 //! (`|s|`): one profile from the axis outwards, twice the grains per bin, one line beyond its
-//! crest. It assumes the heap is centred on the axis (the funnel's); the two-flank fit does not,
-//! and it is the measurement the issue names ("fitted ... on both flanks"), so it stays the angle
-//! of repose and the radial angle is reported beside it (`radial_angle_of_repose_deg`).
+//! crest, so every flank of the conical heap is in the fit. It assumes the heap is centred on the
+//! axis (the funnel's). Since session 9 it is the 3D angle of repose
+//! (`ReposeOutcome::angle_deg` in `angle_of_repose`), with the two-flank fit reported beside it
+//! (`two_flank_angle_of_repose_deg`): the two-flank fit of a cone depends on the plane that splits
+//! it (three quick heaps signed by `x`: 27.3, 27.2, 31.5 deg; by `y`: 19.9, 22.7, 31.8) and on a
+//! heap with two crests it fits one flank across the hollow between them (12.4 deg two-flank,
+//! 40.0 deg radial); the radial fit of the same three heaps gave 33.9, 31.6, 34.6 deg.
 
 use crate::error::{ExperimentError, Result};
 

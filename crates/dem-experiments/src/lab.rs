@@ -83,6 +83,9 @@ pub trait LabDim: ClumpDim {
     fn shapes() -> Result<ShapeDistribution<Self>>;
     /// A length scale of one grain, m: corn 12 mm (its length), gravel 19 mm (the middle sieve).
     fn grain_size() -> f64;
+    /// Whether the scene's local damping spares grains in free flight
+    /// ([`LocalDamping::contacts_only`]): gravel (3D) yes, corn (2D) no. See [`Lab::new`].
+    const UNDAMPED_FREE_FLIGHT: bool;
 }
 
 fn clump_err(e: dem::dem_clump::ClumpError) -> ExperimentError {
@@ -94,6 +97,7 @@ fn sim_err(e: SimulationError) -> ExperimentError {
 }
 
 impl LabDim for D2 {
+    const UNDAMPED_FREE_FLIGHT: bool = false;
     fn shapes() -> Result<ShapeDistribution<D2>> {
         Ok(ShapeDistribution::single(
             builtin::corn(),
@@ -106,6 +110,7 @@ impl LabDim for D2 {
 }
 
 impl LabDim for D3 {
+    const UNDAMPED_FREE_FLIGHT: bool = true;
     fn shapes() -> Result<ShapeDistribution<D3>> {
         builtin::gravel_distribution().map_err(clump_err)
     }
@@ -180,6 +185,12 @@ pub struct Lab<D: LabDim> {
 impl<D: LabDim> Lab<D> {
     /// An empty scene of `material` with particle density `particle_density` (kg/m^3): gravity
     /// -9.81 m/s^2 along "up", the material's local damping and (2D) depth.
+    ///
+    /// Gravel (3D) grains in free flight are not damped ([`LocalDamping::contacts_only`]; session
+    /// 9): PFC's local damping of 0.7 brakes a falling grain to 0.3 g, so a funnel pour was fed at
+    /// 0.18 kg/s instead of the outlet's ~3 kg/s and a 1000-grain heap poured for ~28 s of
+    /// simulated time; a grain in air falls at g, and every grain in contact is damped as in PFC.
+    /// Corn (2D) keeps PFC's damping of every grain, with which Table 1 was calibrated.
     pub fn new(material: &BulkMaterial, particle_density: f64) -> Result<Self> {
         let e = |e: dem_core::CoreError| ExperimentError::impossible(e.to_string());
         let mut mats = MaterialTable::new();
@@ -207,11 +218,14 @@ impl<D: LabDim> Lab<D> {
             let pair = PairProperties::new(mu, 1.0, 0.0).map_err(e)?;
             mats.set_pair(particle, w, pair).map_err(e)?;
         }
+        let damping = LocalDamping::new(material.local_damping)
+            .map_err(|x| ExperimentError::impossible(x.to_string()))?;
         let cfg = WorldConfig::<D> {
-            local_damping: Some(
-                LocalDamping::new(material.local_damping)
-                    .map_err(|x| ExperimentError::impossible(x.to_string()))?,
-            ),
+            local_damping: Some(if D::UNDAMPED_FREE_FLIGHT {
+                damping.contacts_only()
+            } else {
+                damping
+            }),
             depth: material.depth,
             ..WorldConfig::default()
         };

@@ -10,10 +10,19 @@ use serde::{Deserialize, Serialize};
 /// unbalanced force where that work would accelerate, and brings quasi-static systems to rest
 /// quickly. It is not physical; the paper uses alpha = 0.7 (quasi-static tests), 0.2 (bucket),
 /// 0.1 (silo).
+///
+/// In free flight the unbalanced force is the weight, so PFC local damping brakes a falling body to
+/// `(1 - alpha) g` (0.3 g at 0.7). [`LocalDamping::contacts_only`] exempts bodies that touch nothing
+/// (their force is exactly the weight and their torque zero): they fall at g, as a grain poured in
+/// air does, while every body in contact is damped as in PFC. It is our option, not PFC's; the
+/// default ([`LocalDamping::new`]) damps every body, as PFC does.
 #[derive(Copy, Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LocalDamping {
     /// Damping coefficient, dimensionless, 0 <= alpha < 1.
     pub alpha: f64,
+    /// Damp only bodies with a contact (a force other than their weight, or a torque); default
+    /// false (PFC: every body).
+    pub contacts_only: bool,
 }
 
 impl LocalDamping {
@@ -31,7 +40,19 @@ impl LocalDamping {
             false,
             "must be in [0, 1)",
         )?;
-        Ok(Self { alpha })
+        Ok(Self {
+            alpha,
+            contacts_only: false,
+        })
+    }
+
+    /// The same damping on bodies in contact only: a body whose force is exactly its weight and
+    /// whose torque is zero (it touches nothing) is not damped.
+    pub fn contacts_only(self) -> Self {
+        Self {
+            contacts_only: true,
+            ..self
+        }
     }
 
     /// The damping force (or torque) for unbalanced force `f` and velocity `v`.
