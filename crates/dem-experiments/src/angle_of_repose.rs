@@ -21,6 +21,16 @@
 //! end the pour (the funnel no longer discharges; the batches left are not released). The paper
 //! gives neither the funnel's size nor its height: these are our choices.
 //!
+//! **Free fall at g (session 9).** The gravel lab damps grains in contact only
+//! ([`dem::dem_integrator::LocalDamping::contacts_only`], [`crate::lab::Lab::new`]): PFC's local
+//! damping of 0.7 on every grain braked the batches' free fall to 0.3 g, and that, not the outlet,
+//! set the pour's rate (the paragraph below). Quick, 100 grains, seed 1, one thread, the same
+//! binary but for this: pour 2.71 s before and 1.60 s after, settle 2 s (cap) both, 41.4 and 35.5
+//! s of CPU; angle two-flank 18.5 and 35.1 deg, radial 37.7 and 34.8 deg. The funnel's height now
+//! depends on the fidelity ([`funnel_height`]), so that the 1000-grain paper heap does not reach
+//! the outlet; and the 3D angle of repose is the radial fit ([`ReposeOutcome::angle_deg`],
+//! [`crate::heap`]), the two-flank fit reported beside it.
+//!
 //! **The topped-up funnel (session 8).** Until session 8 the next batch waited until every grain
 //! had left the funnel (or 1 s). Measured at quick (100 grains, seeds 1, 2, 3, release, one
 //! thread, `nice`, the machine at load average 6-7): simulated time 5.87, 5.53, 5.14 s before and

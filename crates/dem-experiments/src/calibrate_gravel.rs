@@ -97,10 +97,10 @@ pub struct GravelSizes {
     pub drop_height: f64,
     /// The friction root find ([`GRAVEL_ROOT`], quick [`GRAVEL_ROOT_QUICK`]).
     pub root: RootOptions,
-    /// Whether the density step fills the container when no target bulk density is given
-    /// (standard, paper). Without a target the particle density is Table 3's and the fill only
-    /// measures a bulk density at the start's friction, which the check measures again at the
-    /// calibrated one; quick skips it (one fill, the check's, instead of two).
+    /// Whether the density step fills the container when no target bulk density is given (false
+    /// at every fidelity since session 9; true runs the extra fill). Without a target the
+    /// particle density is Table 3's and the fill only measures a bulk density at the start's
+    /// friction, which the check measures again at the calibrated one.
     pub density_fill_without_target: bool,
 }
 
@@ -601,9 +601,10 @@ mod tests {
         }
     }
 
-    /// Quick without a target bulk density (session 8): the density step records Table 3's
-    /// particle density and runs no fill (the journal stays empty, nothing is simulated); quick's
-    /// root find is the fast look's, standard's the full one, and standard still fills.
+    /// Without a target bulk density (quick since session 8, every fidelity since session 9) the
+    /// density step records Table 3's particle density and runs no fill (the journal stays
+    /// empty, nothing is simulated); quick's root find is the fast look's, standard's the full
+    /// one.
     #[test]
     fn quick_density_step_without_a_target_runs_no_fill() {
         let m = BulkMaterial::gravel();
@@ -612,7 +613,7 @@ mod tests {
         assert!(!s.density_fill_without_target);
         let standard = GravelSizes::for_fidelity(Fidelity::Standard);
         assert_eq!(standard.root, GRAVEL_ROOT);
-        assert!(standard.density_fill_without_target);
+        assert!(!standard.density_fill_without_target);
         let mut j = Journal::new(Vec::new(), None);
         let c = calibrate_gravel_with(
             &m,
