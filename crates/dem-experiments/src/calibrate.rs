@@ -26,7 +26,8 @@
 //! 3. **Friction** (section 3.3): at that stiffness, the particle friction whose internal friction
 //!    angle is the target's: a root find on `mu` (the angle grows with `mu`, Figure 4), bracketed by
 //!    stepping from the start value (doubling steps, within [0, 1.5]), then Brent's method until the
-//!    angle is within 0.2 deg or the bracket narrower than 0.005.
+//!    angle is within 0.2 deg or the bracket narrower than 0.005. The shear box fills at the friction
+//!    tested, unless [`Sizes::shear_fill_friction`] fixes the fill's (the program does not).
 //! 4. **Wall frictions**: the same root find on the particle-steel and particle-glass friction
 //!    coefficients, with the shear box's lower half replaced by a steel or a glass plate.
 //! 5. **Check**: the calibrated material's bulk density (one fill, no iteration), confined modulus
@@ -60,7 +61,7 @@ use std::time::Instant;
 pub const NAME: &str = "calibrate";
 
 /// The sizes of the laboratory twins one calibration runs.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct Sizes {
     /// Bulk-density container, m: width, height.
     pub container: Vec<f64>,
@@ -74,6 +75,27 @@ pub struct Sizes {
     pub oedometer: OedometerParams,
     /// Grains of the repose heap.
     pub repose_grains: usize,
+    /// The particle friction the shear box is filled at ([`ShearParams::fill_friction`]); `None`
+    /// (every fidelity's default, the program's): the friction being tested.
+    pub shear_fill_friction: Option<f64>,
+}
+
+/// `Debug` as derived, except that `shear_fill_friction` is left out when it is `None`: the
+/// calibration journals of the default protocol keep the keys of the earlier sessions.
+impl std::fmt::Debug for Sizes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("Sizes");
+        d.field("container", &self.container)
+            .field("shear_length", &self.shear_length)
+            .field("shear_speed", &self.shear_speed)
+            .field("normal_stress", &self.normal_stress)
+            .field("oedometer", &self.oedometer)
+            .field("repose_grains", &self.repose_grains);
+        if let Some(ff) = self.shear_fill_friction {
+            d.field("shear_fill_friction", &ff);
+        }
+        d.finish()
+    }
 }
 
 impl Sizes {
@@ -95,6 +117,7 @@ impl Sizes {
                     ..o
                 },
                 repose_grains: 60,
+                shear_fill_friction: None,
             },
             Fidelity::Standard => Self {
                 container: vec![0.12, 0.12],
@@ -103,6 +126,7 @@ impl Sizes {
                 normal_stress: 2000.0,
                 oedometer: OedometerParams::for_fidelity(Fidelity::Quick),
                 repose_grains: 200,
+                shear_fill_friction: None,
             },
             Fidelity::Paper => Self {
                 container: vec![0.3, 0.3],
@@ -111,6 +135,7 @@ impl Sizes {
                 normal_stress: 2000.0,
                 oedometer: o,
                 repose_grains: 1000,
+                shear_fill_friction: None,
             },
         }
     }
@@ -131,6 +156,7 @@ impl Sizes {
                 speed: 0.02,
             },
             repose_grains: 40,
+            shear_fill_friction: None,
         }
     }
 
@@ -140,6 +166,7 @@ impl Sizes {
             normal_stress: self.normal_stress,
             length: self.shear_length,
             speed: self.shear_speed,
+            fill_friction: self.shear_fill_friction,
         }
     }
 }

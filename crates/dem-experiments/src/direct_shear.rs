@@ -20,6 +20,14 @@
 //! plane (the paper: "replacing the lower part of the shearbox with a steel/glass sheet") and
 //! only the upper half is filled.
 //!
+//! The grains fill and settle with the material's own friction (the programs, Table 1). A library
+//! caller may fill at another particle friction and set the material's before the consolidation
+//! ([`ShearParams::fill_friction`], PFC's "fill, then set the friction for the test"): filled
+//! frictionless, a seed's packing is the same for every friction tested, which a calibration of the
+//! friction needs to compare trial values on the same packings (`calibrate_cli.rs`,
+//! `synthetic_truth_recovers_the_particle_friction`). A frictionless fill is denser: at mu = 0.2
+//! (187.5 mm box, seeds 1..8) it raises the median angle from 25.4 to 29.6 deg.
+//!
 //! ## Measurement
 //! Shear force: the x component of the grains' load on the upper half's walls, sign reversed
 //! (the force that drives the upper half), averaged over each output interval; shear stress
@@ -36,8 +44,8 @@ use crate::error::{ExperimentError, Result, ResultExt};
 use crate::experiment::{start_protocol, CheckpointSchedule, Experiment};
 use crate::lab::unit;
 use crate::lab_scene::{
-    fill_bulk_density, fill_local, grain_width, lab_world, window_mean, CornWorld, FillOutcome,
-    LabWorld, SceneDim,
+    fill_bulk_density, fill_local, grain_width, lab_world, set_grain_friction, window_mean,
+    CornWorld, FillOutcome, LabWorld, SceneDim,
 };
 use crate::materials::BulkMaterial;
 use crate::output::LinePlot;
@@ -323,7 +331,7 @@ struct Shearing {
 }
 
 /// The inputs of one shear test (besides the material and the seed).
-#[derive(Copy, Clone, Debug, PartialEq)]
+#[derive(Copy, Clone, PartialEq)]
 pub struct ShearParams {
     /// What the lower half is.
     pub against: Against,
@@ -333,6 +341,30 @@ pub struct ShearParams {
     pub length: f64,
     /// Shear speed of the upper half, m/s.
     pub speed: f64,
+    /// The particle friction the sample is filled and settled at, a protocol choice. `None` (the
+    /// programs' default): the material's own friction throughout. `Some(f)`: the grains rain and
+    /// settle with the grain-grain friction `f`, then the material's friction is set before the
+    /// platen consolidates the sample (the PFC practice of filling, then setting the friction for
+    /// the test), so that the packing of a seed does not depend on the material's friction: a
+    /// calibration of the friction then shears the same packings at every trial value (common
+    /// random numbers). The wall frictions are the material's in both cases.
+    pub fill_friction: Option<f64>,
+}
+
+/// `Debug` as derived, except that `fill_friction` is left out when it is `None`: the checkpoint
+/// and calibration-journal keys of the default protocol are those of the earlier sessions.
+impl std::fmt::Debug for ShearParams {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("ShearParams");
+        d.field("against", &self.against)
+            .field("normal_stress", &self.normal_stress)
+            .field("length", &self.length)
+            .field("speed", &self.speed);
+        if let Some(ff) = self.fill_friction {
+            d.field("fill_friction", &ff);
+        }
+        d.finish()
+    }
 }
 
 impl ShearParams {
@@ -344,6 +376,7 @@ impl ShearParams {
             normal_stress,
             length: f.choose(0.1875, 0.375, 0.375),
             speed: f.choose(0.01, 0.005, 0.0025),
+            fill_friction: None,
         }
     }
 
@@ -455,7 +488,12 @@ fn shear_test_in<D: ShearDim>(
     let up = D::N - 1;
     let ux = unit::<D>(0);
     let down = unit::<D>(up) * -1.0;
-    let (mut w, mats) = lab_world::<D>(material, 0.2, 0.5)?;
+    // the fill's material: the test's, or the test's with the fill friction (`ShearParams`)
+    let mut fill_material = material.clone();
+    if let Some(f) = p.fill_friction {
+        fill_material.friction = f;
+    }
+    let (mut w, mats) = lab_world::<D>(&fill_material, 0.2, 0.5)?;
     let plate_mat = match p.against {
         Against::Glass => mats.glass,
         _ => mats.steel,
@@ -494,6 +532,10 @@ fn shear_test_in<D: ShearDim>(
             "the fill did not settle (every grain below 5 mm/s) within {} s",
             D::FILL_MAX_TIME
         )));
+    }
+    if p.fill_friction.is_some() {
+        // the test's friction from the consolidation on (a resumed world gets it here too)
+        set_grain_friction(&mut w, &mats, material, material.friction)?;
     }
     let dt = match &resumed {
         Some(r) => r.protocol.dt,

@@ -101,7 +101,11 @@ pub fn lab_world<D: LabDim>(
         LinearParams::direct(share * kn, share * ks, mu, DashpotSpec::None)
             .run_failed("contact parameters")
     };
-    w.set_pair_params(grain, grain, p(0.5, material.friction)?);
+    w.set_pair_params(
+        grain,
+        grain,
+        grain_pair_params(material, material.friction)?,
+    );
     w.set_wall_params(grain, steel, p(1.0, material.steel_friction)?);
     w.set_wall_params(grain, glass, p(1.0, material.glass_friction)?);
     w.set_wall_params(grain, smooth, p(1.0, 0.0)?);
@@ -114,6 +118,31 @@ pub fn lab_world<D: LabDim>(
             smooth,
         },
     ))
+}
+
+/// The grain-grain contact parameters of `material` with the particle friction `mu`: half the
+/// particle stiffnesses (two in series, module docs), no dashpot.
+pub fn grain_pair_params(material: &BulkMaterial, mu: f64) -> Result<LinearParams> {
+    LinearParams::direct(
+        0.5 * material.normal_stiffness,
+        0.5 * material.shear_stiffness,
+        mu,
+        DashpotSpec::None,
+    )
+    .run_failed("contact parameters")
+}
+
+/// Sets the particle friction of the grain-grain contacts of a [`lab_world`] of `material` to `mu`
+/// (the stiffnesses stay the material's), from the next step on: the contacts' tangential springs
+/// are kept, and one longer than `mu` x its normal force slips to that limit in the next step.
+pub fn set_grain_friction<D: Dim>(
+    world: &mut LabWorld<D>,
+    mats: &LabMaterials,
+    material: &BulkMaterial,
+    mu: f64,
+) -> Result<()> {
+    world.set_pair_params(mats.grain, mats.grain, grain_pair_params(material, mu)?);
+    Ok(())
 }
 
 /// Height of the loose sample of the shear box and the oedometer before it settles, as a multiple

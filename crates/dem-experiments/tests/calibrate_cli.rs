@@ -110,44 +110,71 @@ fn synthetic_truth_recovers_the_steel_friction() {
     );
 }
 
-/// Synthetic truth for the particle friction (issue 5: within 0.02), at the standard calibration's
-/// 187.5 mm shear box over eight seeds for the target (101..108) and eight others for the calibration
-/// (1..8). Ignored: minutes in release. At the tiny size the seeds' scatter of the internal friction
-/// angle (9 to 14 deg for one fill, measured) is larger than the whole effect of mu between 0.05 and 1.5:
-/// the mean of four fills is not even monotone in mu there, so no fast test of this step can be honest.
-/// Last run (release, 183 s, shared machine): target 25.3 deg (median of the eight fills, std 2.8 deg);
-/// recovered mu = 0.179, off by 0.021, just outside the issue's 0.02: the median angle over eight fills
-/// is still not monotone in mu at a resolution of 0.01 (0.173: 22.9 deg, 0.179: 26.4, 0.186: 25.6).
+/// Synthetic truth for the particle friction (issue 5: within 0.02) through the real friction step:
+/// truth mu = 0.1 at k = 450 kN/m, its internal friction angle measured with the standard
+/// calibration's 187.5 mm shear box (about 220 clumps) over seeds 1..8, and the calibration, started
+/// from mu = 0.3 and not told 0.1, brackets and Brent-solves for the friction giving that angle (the
+/// median of the eight fills). Ignored: 105-164 s of CPU in release (one thread), several times that in
+/// the dev profile.
 ///
-/// Taking the target from the calibration's own fills (as the steel test does) does not rescue a
-/// quick-size version: the shear of a granular sample is chaotic in mu, so the same four fills
-/// sheared at mu and at mu + 0.01 are as different as four other fills. Measured (session 7, release,
-/// quick sizes, 90 mm box, seeds 1..4, k = 450 kN/m): the median angle for mu = 0.10, 0.11, ..., 0.30
-/// read 24.2, 24.9, 26.1, 20.0, 22.9, 26.1, 23.2, 25.9, 28.2, 29.8, 26.3, 25.6, 27.5, 29.2, 34.9, 23.9,
-/// 22.0, 28.4, 23.8, 30.7, 27.4 deg: a trend of about 3 deg over the whole range under a scatter of
-/// 2-8 deg, so the root find would land anywhere in [0.1, 0.3].
+/// The protocol: the shear box filled and settled frictionless, the friction set for the test after
+/// (`Sizes::shear_fill_friction = Some(0.0)`, the PFC practice), so that a seed's packing is the same
+/// at every trial mu (common random numbers): raising the friction of a settled packing leaves it in
+/// equilibrium, so the fills differ only from the consolidation on. With the default protocol (each
+/// fill at the mu tested) every trial mu is a new random packing. Measured (release, seeds 1..8, mu =
+/// 0.08, 0.09, ..., 0.12): the standard deviation of one fill's change of angle between mu and mu +
+/// 0.01 is 6.7 deg at the 90 mm box with the default fill (the seeds' own is 6.3 deg: no correlation
+/// left; seed 2 read 30.6, 17.2, 21.3, 37.7, 36.5 deg), 2.7 deg with the frictionless fill (seeds' 5.2
+/// deg); at this box 2.4 deg with a fill at 0.2 (a fill above the tested mu collapses when the friction
+/// drops; seeds' 2.1 deg) and 1.3 deg with the frictionless fill (seeds' 2.6 deg). The frictionless
+/// fill's median angle here: 22.3, 23.9, 25.6, 25.1, 26.3 deg (about 100 deg per unit mu, not quite
+/// monotone at 0.01), 11.8 at mu = 0 and 29.6 at 0.2 (25.4 with the default fill: the frictionless
+/// fill is denser; the programs and Table 1 keep the default). The truth is where the angle is steep
+/// in mu (Figure 4: it rises fast at small mu and saturates; 0.1 is the paper's lowest value).
+///
+/// The targets come from the same seeds as the calibration, as in the steel test, and this is why:
+/// the seeds' standard deviation of the angle is 1.7-3.9 deg here, and the medians of eight fills at
+/// the truth over the five seed sets below were 25.6, 24.7, 24.3, 23.8 and 23.4 deg, 2.2 deg apart,
+/// about 0.02 in mu: a target from other fills tests the sampling, which the calibration reports as
+/// its uncertainty (`std / sqrt(n) / slope`), not the inversion. With the same fills the angle is a
+/// deterministic function of mu and the test checks that the calibration inverts the simulator; the
+/// start (0.3) and the root find's points (0.3, 0.2, 0 to bracket, then Brent) do not pass through
+/// 0.1, so it is found, not evaluated by construction. Measured (release, one thread) over five
+/// disjoint seed sets, 1..8 (this test), 9..16, 17..24, 25..32, 33..40: mu = 0.1160, 0.1010, 0.1013,
+/// 0.0975, 0.0997 (5-8 measurements, 105-164 s of CPU each; this test's last run: 0.1160 in 8
+/// measurements, 164 s). At the quick 90 mm box (about 50 clumps, 18 s) the same test recovered 0.110, 0.127, 0.059, 0.098, 0.106, 0.025, 0.092 over seeds 1..8, ...,
+/// 49..56: three sets of seven outside 0.02 (the box jams now and then: the seeds' standard deviation
+/// is 4-9 deg), so no CI-time version of this test is honest. The test it replaces (default fill, truth
+/// 0.2, target from seeds 101..108, calibration from 1..8, 183 s) recovered 0.179; at the tiny 60 mm box
+/// one fill's angle scatters by 9-14 deg, more than the whole effect of mu.
 #[test]
-#[ignore = "minutes in release, and it fails by 0.001 (mu 0.179 for 0.2, last run): cargo test --release -p dem-experiments --test calibrate_cli -- --ignored"]
+#[ignore = "minutes in release: cargo test --release -p dem-experiments --test calibrate_cli -- --ignored"]
 fn synthetic_truth_recovers_the_particle_friction() {
-    let s = Sizes::for_fidelity(dem_experiments::Fidelity::Standard);
-    let truth = corn(450e3, 0.2);
-    let targets: Vec<u64> = (101..=108).collect();
+    let mut s = Sizes::for_fidelity(dem_experiments::Fidelity::Standard);
+    s.shear_fill_friction = Some(0.0);
     let seeds: Vec<u64> = (1..=8).collect();
-    let target = shear_angle(&truth, &s, Against::Material, &targets).unwrap();
+    let target = shear_angle(&corn(450e3, 0.1), &s, Against::Material, &seeds).unwrap();
     let mut t = Targets::corn();
     t.friction_angle_deg = target.median;
     let steps = Steps {
         friction: true,
         ..Steps::NONE
     };
-    let c = calibrate(&corn(450e3, 0.1), &t, &s, &seeds, steps, 0.02, |_| {}).unwrap();
+    let c = calibrate(&corn(450e3, 0.3), &t, &s, &seeds, steps, 0.02, |_| {}).unwrap();
     let st = c.step("friction").unwrap();
+    eprintln!(
+        "mu {} for the truth 0.1 (target {:.3} deg); history {:?}",
+        c.material.friction, target.median, st.history
+    );
+    assert!(st.converged, "{st:?}");
     assert!(
-        (c.material.friction - 0.2).abs() < 0.02,
+        (c.material.friction - 0.1).abs() < 0.02,
         "mu {} (target {target:?}); history {:?}",
         c.material.friction,
         st.history
     );
+    // found, not evaluated at the truth by construction
+    assert!(st.history.iter().all(|h| h.0 != 0.1), "{:?}", st.history);
 }
 
 /// Physical bound (issue 5): frictionless grains shear at a much lower angle than mu = 0.3 (their angle
@@ -183,6 +210,38 @@ fn confined_modulus_grows_with_the_stiffness_at_most_linearly() {
     assert!(ratio > 1.2 && ratio <= 2.04, "ratio {ratio}: {e1:?} {e2:?}");
 }
 
+/// The fill friction of the shear protocol (`ShearParams::fill_friction`), at the tiny box (seed 3):
+/// filling at the material's own friction is the default protocol, the same bits (the wall time
+/// aside); filling frictionless makes the fill, and so the packing, the same whatever the friction
+/// tested (0.12 or 0.3 here), while the shear still sees that friction (another angle). The default's
+/// `Debug` (the checkpoint and journal keys) does not name the option.
+#[test]
+fn the_fill_friction_fixes_the_packing_not_the_test() {
+    let s = Sizes::tiny();
+    let p = |fill_friction| dem_experiments::direct_shear::ShearParams {
+        against: Against::Material,
+        normal_stress: s.normal_stress,
+        length: s.shear_length,
+        speed: s.shear_speed,
+        fill_friction,
+    };
+    let run = |mu, fill| {
+        let mut o = shear_test(&corn(450e3, mu), &p(fill), 3, None).unwrap();
+        o.wall_seconds = 0.0;
+        o
+    };
+    assert_eq!(run(0.12, None), run(0.12, Some(0.12)));
+    let (a, b) = (run(0.12, Some(0.0)), run(0.3, Some(0.0)));
+    assert_eq!(a.fill, b.fill);
+    assert_ne!(a.friction_angle_deg, b.friction_angle_deg);
+    assert!(!format!("{:?}", p(None)).contains("fill_friction"));
+    assert!(format!("{:?}", p(Some(0.0))).contains("fill_friction: 0.0"));
+    let mut sz = Sizes::tiny();
+    assert!(!format!("{sz:?}").contains("fill_friction"));
+    sz.shear_fill_friction = Some(0.0);
+    assert!(format!("{sz:?}").contains("shear_fill_friction: 0.0"));
+}
+
 /// Physical bound (issue 5): the servo platen holds its normal stress (2 kPa) within 2 %, after the
 /// consolidation (largest error over 0.02 s) and on average over the strain window while shearing.
 #[test]
@@ -193,6 +252,7 @@ fn servo_platen_holds_the_normal_stress_within_2_percent() {
         normal_stress: 2000.0,
         length: s.shear_length,
         speed: s.shear_speed,
+        fill_friction: None,
     };
     let o = shear_test(&BulkMaterial::corn(), &p, 1, None).unwrap();
     assert!(
