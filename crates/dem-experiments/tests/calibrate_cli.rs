@@ -136,7 +136,9 @@ fn synthetic_truth_recovers_the_steel_friction() {
 /// the seeds' standard deviation of the angle is 1.7-3.9 deg here, and the medians of eight fills at
 /// the truth over the five seed sets below were 25.6, 24.7, 24.3, 23.8 and 23.4 deg, 2.2 deg apart,
 /// about 0.02 in mu: a target from other fills tests the sampling, which the calibration reports as
-/// its uncertainty (`std / sqrt(n) / slope`), not the inversion. With the same fills the angle is a
+/// its uncertainty (`std / sqrt(n) / slope`), not the inversion (measured: with the targets from seeds
+/// 101..108, 109..116, 117..124 the calibrations over 1..8, 9..16, 17..24 found 0.0867, 0.1149 and
+/// 0.0965, inside 0.02 by margins of 0.005 to 0.016, 412 s of CPU for the three). With the same fills the angle is a
 /// deterministic function of mu and the test checks that the calibration inverts the simulator; the
 /// start (0.3) and the root find's points (0.3, 0.2, 0 to bracket, then Brent) do not pass through
 /// 0.1, so it is found, not evaluated by construction. Measured (release, one thread) over five
