@@ -150,7 +150,7 @@ fn synthetic_truth_recovers_the_steel_friction() {
 /// 0.2, target from seeds 101..108, calibration from 1..8, 183 s) recovered 0.179; at the tiny 60 mm box
 /// one fill's angle scatters by 9-14 deg, more than the whole effect of mu.
 #[test]
-#[ignore = "minutes in release: cargo test --release -p dem-experiments --test calibrate_cli -- --ignored"]
+#[ignore = "about 200 s of CPU in the dev profile (164 s in release); .ci/run runs it: cargo test -p dem-experiments --test calibrate_cli -- --ignored"]
 fn synthetic_truth_recovers_the_particle_friction() {
     let mut s = Sizes::for_fidelity(dem_experiments::Fidelity::Standard);
     s.shear_fill_friction = Some(0.0);
