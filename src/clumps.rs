@@ -68,6 +68,10 @@ pub struct ClumpSet<D: Dim> {
     /// whenever its length does not match the bodies' (after a load, a removal, a rescale).
     #[serde(skip)]
     omega: Vec<D::AngVector>,
+    /// Each body's inverse principal moments classified once ([`Dim::classify_inertia`]),
+    /// rebuilt with `omega` (the classification is fixed while the moments are).
+    #[serde(skip)]
+    inertia: Vec<D::Inertia>,
     /// Each body's local-damping work of the last kick, J (summed in body order, so the total
     /// is the same bits however the bodies were split between threads).
     #[serde(skip)]
@@ -98,13 +102,16 @@ impl<D: Dim> ClumpSet<D> {
             damp_force: Vec::new(),
             damp_torque: Vec::new(),
             omega: Vec::new(),
+            inertia: Vec::new(),
             work: Vec::new(),
         }
     }
 
-    /// Rebuilds the angular velocity cache when it does not belong to the current bodies.
+    /// Rebuilds the angular velocity and inertia caches when they do not belong to the current
+    /// bodies.
     fn ensure_omega(&mut self) {
-        if self.omega.len() != self.bodies.len() {
+        if self.omega.len() != self.bodies.len() || self.inertia.len() != self.bodies.len() {
+            self.inertia = self.bodies.iter().map(RigidBody::inertia_class).collect();
             self.omega = self.bodies.iter().map(RigidBody::omega).collect();
         }
     }
@@ -203,6 +210,7 @@ impl<D: Dim> ClumpSet<D> {
         self.contact_mass.push(props.min_contact_mass());
         self.ensure_omega();
         self.omega.push(body.omega());
+        self.inertia.push(body.inertia_class());
         self.bodies.push(body);
         self.damp_force.push(D::Vector::ZERO);
         self.damp_torque.push(D::AngVector::ZERO);
@@ -344,67 +352,101 @@ impl<D: Dim> ClumpSet<D> {
 
     /// Half kick of every body by `h` (s). Returns the work of local damping during the kick,
     /// J (exact for the discrete kick: `F_d . (v_0 + v_1)/2 h + T_d . (w_0 + w_1)/2 h`, the
-    /// orientation being fixed during a kick).
-    pub(crate) fn kick(&mut self, h: f64) -> f64 {
+    /// orientation being fixed during a kick), when `work` (else 0, not computed).
+    pub(crate) fn kick(&mut self, h: f64, work: bool) -> f64 {
         self.ensure_omega();
         let n = self.bodies.len();
         self.work.resize(n, 0.0);
         let parts = body_parts(n);
-        let (bodies, omega, work) = (
+        let (bodies, omega, work_of) = (
             Shared::new(&mut self.bodies),
             Shared::new(&mut self.omega),
             Shared::new(&mut self.work),
         );
-        let (df, dt) = (&self.damp_force, &self.damp_torque);
+        let (df, dt, inertia) = (&self.damp_force, &self.damp_torque, &self.inertia);
         for_parts(parts, &|k| {
             let (b0, b1) = (k * n / parts, (k + 1) * n / parts);
             // SAFETY: the parts are disjoint ranges of the bodies
-            let (bodies, omega, work) = unsafe {
+            let (bodies, omega, work_of) = unsafe {
                 (
                     bodies.range(b0, b1),
                     omega.range(b0, b1),
-                    work.range(b0, b1),
+                    work_of.range(b0, b1),
                 )
             };
-            let (df, dt) = (&df[b0..b1], &dt[b0..b1]);
-            for ((((body, w), work), df), dt) in
-                bodies.iter_mut().zip(omega).zip(work).zip(df).zip(dt)
-            {
+            let (df, dt, inertia) = (&df[b0..b1], &dt[b0..b1], &inertia[b0..b1]);
+            for (j, ((body, w), &class)) in bodies.iter_mut().zip(omega).zip(inertia).enumerate() {
                 let (v0, w0) = (body.velocity, *w);
                 body.kick(h);
-                let w1 = body.omega();
+                let w1 = body.omega_of(class);
                 *w = w1;
-                *work = df.dot(v0 + body.velocity) * (0.5 * h) + dt.dot(w0 + w1) * (0.5 * h);
+                if work {
+                    work_of[j] =
+                        df[j].dot(v0 + body.velocity) * (0.5 * h) + dt[j].dot(w0 + w1) * (0.5 * h);
+                }
             }
         });
+        if !work {
+            return 0.0;
+        }
         // in body order from zero: the serial loop's sum
         self.work.iter().fold(0.0, |a, w| a + w)
     }
 
-    /// Drift of every body by `dt` (s). Returns the index of a body whose position went
-    /// non-finite (the first).
-    pub(crate) fn drift(&mut self, dt: f64) -> Option<usize> {
+    /// Half kick of every body by `h` (s), then its drift by `dt` (s): [`ClumpSet::kick`] and
+    /// the drift in one pass (each body is updated on its own, so the same bits). Returns the
+    /// work of local damping during the kick (J, when `work`, else 0) and the index of a body
+    /// whose position went non-finite (the first). Without `work` the angular velocity
+    /// between the kick and the drift is not computed (nothing reads it).
+    pub(crate) fn kick_drift(&mut self, h: f64, dt: f64, work: bool) -> (f64, Option<usize>) {
         self.ensure_omega();
         let n = self.bodies.len();
+        self.work.resize(n, 0.0);
         let parts = body_parts(n);
-        let (bodies, omega) = (Shared::new(&mut self.bodies), Shared::new(&mut self.omega));
+        let (bodies, omega, work_of) = (
+            Shared::new(&mut self.bodies),
+            Shared::new(&mut self.omega),
+            Shared::new(&mut self.work),
+        );
+        let (df, dtq, inertia) = (&self.damp_force, &self.damp_torque, &self.inertia);
         let bad = AtomicUsize::new(usize::MAX);
         for_parts(parts, &|k| {
             let (b0, b1) = (k * n / parts, (k + 1) * n / parts);
             // SAFETY: the parts are disjoint ranges of the bodies
-            let (bodies, omega) = unsafe { (bodies.range(b0, b1), omega.range(b0, b1)) };
-            for (j, (body, w)) in bodies.iter_mut().zip(omega).enumerate() {
-                body.drift(dt);
-                *w = body.omega();
+            let (bodies, omega, work_of) = unsafe {
+                (
+                    bodies.range(b0, b1),
+                    omega.range(b0, b1),
+                    work_of.range(b0, b1),
+                )
+            };
+            let (df, dtq, inertia) = (&df[b0..b1], &dtq[b0..b1], &inertia[b0..b1]);
+            for (j, ((body, w), &class)) in bodies.iter_mut().zip(omega).zip(inertia).enumerate() {
+                if work {
+                    let (v0, w0) = (body.velocity, *w);
+                    body.kick(h);
+                    let w1 = body.omega_of(class);
+                    work_of[j] =
+                        df[j].dot(v0 + body.velocity) * (0.5 * h) + dtq[j].dot(w0 + w1) * (0.5 * h);
+                } else {
+                    body.kick(h);
+                }
+                body.drift_of(dt, class);
+                *w = body.omega_of(class);
                 if !body.position.is_finite_vec() {
                     bad.fetch_min(b0 + j, Ordering::Relaxed);
                 }
             }
         });
-        match bad.into_inner() {
+        let bad = match bad.into_inner() {
             usize::MAX => None,
             b => Some(b),
+        };
+        if !work {
+            return (0.0, bad);
         }
+        // in body order from zero: the serial loop's sum
+        (self.work.iter().fold(0.0, |a, w| a + w), bad)
     }
 
     /// Sets the members' positions (when `pose`), velocities, orientations and spins from the

@@ -126,11 +126,12 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
 
     /// First half kick and drift of the bodies, then the members follow.
     pub(super) fn clump_kick_drift(&mut self, h: f64, dt: f64) -> Result<(), SimulationError> {
-        let w = self.clumps.kick(h);
-        if self.config.track_energy && self.config.local_damping.is_some() {
+        let track = self.config.track_energy && self.config.local_damping.is_some();
+        let (w, bad) = self.clumps.kick_drift(h, dt, track);
+        if track {
             self.ledger.dissipated_local_damping -= w;
         }
-        if let Some(b) = self.clumps.drift(dt) {
+        if let Some(b) = bad {
             let i = self.clumps.members(b)[0] as usize;
             return Err(SimulationError::NonFinite {
                 step: self.steps,
@@ -144,8 +145,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
 
     /// Second half kick of the bodies, then the members' velocities follow.
     pub(super) fn clump_kick(&mut self, h: f64) {
-        let w = self.clumps.kick(h);
-        if self.config.track_energy && self.config.local_damping.is_some() {
+        let track = self.config.track_energy && self.config.local_damping.is_some();
+        let w = self.clumps.kick(h, track);
+        if track {
             self.ledger.dissipated_local_damping -= w;
         }
         self.clumps.sync(&mut self.particles, false);

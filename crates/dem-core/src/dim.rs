@@ -238,6 +238,28 @@ pub trait Dim: Copy + Clone + Debug + Default + PartialEq + Send + Sync + 'stati
         l_world: Self::AngVector,
         inv_principal: Self::AngVector,
     ) -> Self::AngVector;
+    /// A body's inverse principal moments classified once, for [`Dim::free_rotation_of`] and
+    /// [`Dim::body_omega_of`] (the classification never changes while the moments do not):
+    /// 2D the inverse moment itself, 3D a [`Rotor`].
+    type Inertia: Copy + Send + Sync + std::fmt::Debug + PartialEq;
+    /// Classifies inverse principal moments `inv_principal` (1/(kg m^2)) for
+    /// [`Dim::free_rotation_of`] and [`Dim::body_omega_of`].
+    fn classify_inertia(inv_principal: Self::AngVector) -> Self::Inertia;
+    /// [`Dim::free_rotation`] with the inverse moments classified by [`Dim::classify_inertia`]
+    /// (the same bits).
+    fn free_rotation_of(
+        q: Self::Rotation,
+        l_world: Self::AngVector,
+        inertia: Self::Inertia,
+        dt: f64,
+    ) -> Self::Rotation;
+    /// [`Dim::body_omega`] with the inverse moments classified by [`Dim::classify_inertia`]
+    /// (the same bits).
+    fn body_omega_of(
+        q: Self::Rotation,
+        l_world: Self::AngVector,
+        inertia: Self::Inertia,
+    ) -> Self::AngVector;
     /// World angular momentum (kg m^2/s) of a body with orientation `q`, principal moments
     /// `principal` and world angular velocity `omega`: `q (I (q^-1 w))`.
     fn body_angular_momentum(
@@ -312,6 +334,19 @@ impl Dim for D2 {
     fn body_omega(_q: f64, l_world: f64, inv_principal: f64) -> f64 {
         l_world * inv_principal
     }
+    type Inertia = f64;
+    #[inline]
+    fn classify_inertia(inv_principal: f64) -> f64 {
+        inv_principal
+    }
+    #[inline]
+    fn free_rotation_of(q: f64, l_world: f64, inv_principal: f64, dt: f64) -> f64 {
+        q + l_world * inv_principal * dt
+    }
+    #[inline]
+    fn body_omega_of(_q: f64, l_world: f64, inv_principal: f64) -> f64 {
+        l_world * inv_principal
+    }
     fn body_angular_momentum(_q: f64, omega: f64, principal: f64) -> f64 {
         omega * principal
     }
@@ -347,6 +382,16 @@ pub enum Top {
         /// The inverse moment about the symmetry axis, 1/(kg m^2).
         c: f64,
     },
+}
+
+/// The inverse principal moments of a 3D body classified once ([`Dim::classify_inertia`]):
+/// a spherical or symmetric top ([`D3::symmetric_top`]), or an asymmetric body.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub enum Rotor {
+    /// A spherical or symmetric top: the closed-form free rotation.
+    Top(Top),
+    /// Asymmetric inverse principal moments (1/(kg m^2)): the NO_SQUISH splitting.
+    Asymmetric(DVec3),
 }
 
 impl D3 {
@@ -533,28 +578,43 @@ impl Dim for D3 {
         (D3::quat_exp(w * dt) * q).normalize()
     }
     fn free_rotation(q: DQuat, l_world: DVec3, inv_principal: DVec3, dt: f64) -> DQuat {
+        D3::free_rotation_of(q, l_world, D3::classify_inertia(inv_principal), dt)
+    }
+    fn body_omega(q: DQuat, l_world: DVec3, inv_principal: DVec3) -> DVec3 {
+        D3::body_omega_of(q, l_world, D3::classify_inertia(inv_principal))
+    }
+    type Inertia = Rotor;
+    #[inline]
+    fn classify_inertia(inv_principal: DVec3) -> Rotor {
         match D3::symmetric_top(inv_principal) {
-            Some(Top::Spherical(a)) => return (D3::quat_exp(l_world * (a * dt)) * q).normalize(),
-            Some(Top::Symmetric { axis, a, c }) => {
+            Some(top) => Rotor::Top(top),
+            None => Rotor::Asymmetric(inv_principal),
+        }
+    }
+    #[inline]
+    fn free_rotation_of(q: DQuat, l_world: DVec3, inertia: Rotor, dt: f64) -> DQuat {
+        match inertia {
+            Rotor::Top(Top::Spherical(a)) => (D3::quat_exp(l_world * (a * dt)) * q).normalize(),
+            Rotor::Top(Top::Symmetric { axis, a, c }) => {
                 let n = D3::body_axis(q, axis);
                 let spin = (c - a) * l_world.dot(n) * dt;
                 let mut e = DVec3::ZERO;
                 e[axis] = spin;
-                return (D3::quat_exp(l_world * (a * dt)) * q * D3::quat_exp(e)).normalize();
+                (D3::quat_exp(l_world * (a * dt)) * q * D3::quat_exp(e)).normalize()
             }
-            None => {}
+            Rotor::Asymmetric(inv_principal) => D3::no_squish(q, l_world, inv_principal, dt),
         }
-        D3::no_squish(q, l_world, inv_principal, dt)
     }
-    fn body_omega(q: DQuat, l_world: DVec3, inv_principal: DVec3) -> DVec3 {
-        match D3::symmetric_top(inv_principal) {
-            Some(Top::Spherical(a)) => l_world * a,
+    #[inline]
+    fn body_omega_of(q: DQuat, l_world: DVec3, inertia: Rotor) -> DVec3 {
+        match inertia {
+            Rotor::Top(Top::Spherical(a)) => l_world * a,
             // w = a L + (c - a) (L . n) n, n the symmetry axis in the world
-            Some(Top::Symmetric { axis, a, c }) => {
+            Rotor::Top(Top::Symmetric { axis, a, c }) => {
                 let n = D3::body_axis(q, axis);
                 l_world * a + n * ((c - a) * l_world.dot(n))
             }
-            None => q * ((q.inverse() * l_world) * inv_principal),
+            Rotor::Asymmetric(inv_principal) => q * ((q.inverse() * l_world) * inv_principal),
         }
     }
     fn body_angular_momentum(q: DQuat, omega: DVec3, principal: DVec3) -> DVec3 {

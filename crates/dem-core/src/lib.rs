@@ -36,7 +36,7 @@ mod material;
 mod particles;
 mod validate;
 
-pub use dim::{Dim, Rotation, Top, VecOps, D2, D3};
+pub use dim::{Dim, Rotation, Rotor, Top, VecOps, D2, D3};
 pub use error::CoreError;
 pub use glam::{DQuat, DVec2, DVec3};
 pub use material::{Material, MaterialId, MaterialTable, PairProperties};

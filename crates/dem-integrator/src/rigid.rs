@@ -79,6 +79,18 @@ impl<D: Dim> RigidBody<D> {
         )
     }
 
+    /// The inverse principal moments classified for [`RigidBody::omega_of`] and
+    /// [`RigidBody::drift_of`] (valid until `inv_principal_inertia` changes).
+    pub fn inertia_class(&self) -> D::Inertia {
+        D::classify_inertia(self.inv_principal_inertia)
+    }
+
+    /// [`RigidBody::omega`] with the body's [`RigidBody::inertia_class`] (the same bits).
+    #[inline]
+    pub fn omega_of(&self, inertia: D::Inertia) -> D::AngVector {
+        D::body_omega_of(self.orientation, self.angular_momentum, inertia)
+    }
+
     /// Sets the world angular velocity (rad/s), i.e. `L = q I q^-1 w`.
     pub fn set_omega(&mut self, w: D::AngVector) {
         self.angular_momentum =
@@ -105,6 +117,14 @@ impl<D: Dim> RigidBody<D> {
             self.inv_principal_inertia,
             dt,
         );
+    }
+
+    /// [`RigidBody::drift`] with the body's [`RigidBody::inertia_class`] (the same bits).
+    #[inline]
+    pub fn drift_of(&mut self, dt: f64, inertia: D::Inertia) {
+        self.position += self.velocity * dt;
+        self.orientation =
+            D::free_rotation_of(self.orientation, self.angular_momentum, inertia, dt);
     }
 
     /// Translational plus rotational kinetic energy, J: `m v^2 / 2 + L . w / 2`.
