@@ -122,6 +122,12 @@ impl<D: Dim> ClumpSet<D> {
         self.bodies.len()
     }
 
+    /// Number of member particles of all clumps.
+    #[inline]
+    pub fn member_slots(&self) -> usize {
+        self.index.len()
+    }
+
     /// True when there are no clumps.
     #[inline]
     pub fn is_empty(&self) -> bool {

@@ -952,9 +952,18 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 &self.damp_torque,
             );
             self.ledger.dissipated_local_damping -= w;
-        } else {
+        } else if !self.members_only() {
             VelocityVerlet::kick(&mut self.particles, h);
         }
+    }
+
+    /// Whether every particle is a clump member: then the particles' own kicks and drift are
+    /// skipped outside the energy-ledger path, as the clump stages overwrite all they write
+    /// (the members' force and torque are zero after the gather, and `ClumpSet::sync` sets
+    /// their velocities and spins after each body kick, and their positions and orientations
+    /// after the drift).
+    fn members_only(&self) -> bool {
+        !self.clumps.is_empty() && self.clumps.member_slots() == self.particles.len()
     }
 
     fn update_ledger(&mut self, stats: &ContactStats) {
@@ -1061,6 +1070,10 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             let (bad, moved) = kick_drift_parts(&mut self.particles, step, reference, start);
             self.forces_started = start.is_some() && bad.is_none();
             (bad, Some(moved))
+        } else if self.members_only() {
+            // every particle is a clump member: `clump_kick_drift` sets all that the particle
+            // pass would write (positions, velocities, orientations, spins), so it is skipped
+            (None, None)
         } else {
             // clump members move again in `clump_kick_drift`: test after it
             let p = &mut self.particles;
