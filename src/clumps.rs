@@ -72,6 +72,13 @@ pub struct ClumpSet<D: Dim> {
     /// rebuilt with `omega` (the classification is fixed while the moments are).
     #[serde(skip)]
     inertia: Vec<D::Inertia>,
+    /// World lever `q b_i` of each member slot (m) as the last posing [`ClumpSet::sync`] computed
+    /// it; valid while `levers_fresh` (no orientation changed since), so that the velocity sync
+    /// after the closing kick reuses the same bits instead of rotating the offsets again.
+    #[serde(skip)]
+    levers: Vec<D::Vector>,
+    #[serde(skip)]
+    levers_fresh: bool,
     /// Each body's local-damping work of the last kick, J (summed in body order, so the total
     /// is the same bits however the bodies were split between threads).
     #[serde(skip)]
@@ -103,6 +110,8 @@ impl<D: Dim> ClumpSet<D> {
             damp_torque: Vec::new(),
             omega: Vec::new(),
             inertia: Vec::new(),
+            levers: Vec::new(),
+            levers_fresh: false,
             work: Vec::new(),
         }
     }
@@ -217,6 +226,7 @@ impl<D: Dim> ClumpSet<D> {
         self.ensure_omega();
         self.omega.push(body.omega());
         self.inertia.push(body.inertia_class());
+        self.levers_fresh = false;
         self.bodies.push(body);
         self.damp_force.push(D::Vector::ZERO);
         self.damp_torque.push(D::AngVector::ZERO);
@@ -257,6 +267,7 @@ impl<D: Dim> ClumpSet<D> {
         }
         self.bodies.truncate(k);
         self.omega.clear();
+        self.levers_fresh = false;
         self.first_id.truncate(k);
         self.contact_mass.truncate(k);
         self.damp_force.truncate(k);
@@ -406,6 +417,7 @@ impl<D: Dim> ClumpSet<D> {
     /// between the kick and the drift is not computed (nothing reads it).
     pub(crate) fn kick_drift(&mut self, h: f64, dt: f64, work: bool) -> (f64, Option<usize>) {
         self.ensure_omega();
+        self.levers_fresh = false;
         let n = self.bodies.len();
         self.work.resize(n, 0.0);
         let parts = body_parts(n);
@@ -456,11 +468,17 @@ impl<D: Dim> ClumpSet<D> {
     }
 
     /// Sets the members' positions (when `pose`), velocities, orientations and spins from the
-    /// bodies.
+    /// bodies. A posing sync keeps the members' world levers; a velocity-only sync while no
+    /// orientation changed since reuses them (the same bits as rotating the offsets again).
     pub(crate) fn sync(&mut self, p: &mut ParticleSet<D>, pose: bool) {
         self.ensure_omega();
         let n = self.bodies.len();
         let parts = body_parts(n);
+        let reuse = !pose && self.levers_fresh && self.levers.len() == self.offsets.len();
+        if pose {
+            self.levers.resize(self.offsets.len(), D::Vector::ZERO);
+        }
+        let levers = Shared::new(&mut self.levers);
         let (bodies, start, index, offsets, omega) = (
             &self.bodies,
             &self.start,
@@ -479,16 +497,31 @@ impl<D: Dim> ClumpSet<D> {
             for (j, (body, &w)) in bodies[b0..b1].iter().zip(&omega[b0..b1]).enumerate() {
                 let b = b0 + j;
                 let (lo, hi) = (start[b] as usize, start[b + 1] as usize);
+                if reuse {
+                    // SAFETY: the parts are disjoint ranges of the bodies and so of the slots
+                    let levers = unsafe { levers.range(lo, hi) };
+                    for (&i, &lever) in index[lo..hi].iter().zip(levers.iter()) {
+                        let i = i as usize;
+                        // SAFETY: a member particle belongs to one body, and the index map
+                        // holds valid particle indices
+                        unsafe {
+                            *pv.at(i) = body.velocity + D::ang_cross(w, lever);
+                            *pw.at(i) = w;
+                        }
+                    }
+                    continue;
+                }
                 let frame = D::frame(body.orientation);
-                for (&i, &offset) in index[lo..hi].iter().zip(&offsets[lo..hi]) {
+                for (s, (&i, &offset)) in index[lo..hi].iter().zip(&offsets[lo..hi]).enumerate() {
                     let i = i as usize;
                     let lever = D::rotate_in(&frame, offset);
                     // SAFETY: a member particle belongs to one body, and the index map holds
-                    // valid particle indices
+                    // valid particle indices; the slots of a body are its own
                     unsafe {
                         if pose {
                             *px.at(i) = body.position + lever;
                             *pq.at(i) = body.orientation;
+                            *levers.at(lo + s) = lever;
                         }
                         *pv.at(i) = body.velocity + D::ang_cross(w, lever);
                         *pw.at(i) = w;
@@ -496,6 +529,9 @@ impl<D: Dim> ClumpSet<D> {
                 }
             }
         });
+        if pose {
+            self.levers_fresh = true;
+        }
     }
 
     /// What the particle sums of the ledger must add for the clumps, J: (translational kinetic,

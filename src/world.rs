@@ -844,7 +844,11 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             let d = self.config.local_damping;
             self.clumps.gather(&mut self.particles, gravity, d);
         }
-        if let Some(d) = self.config.local_damping {
+        // members only (and no ledger): the gather left every particle's force and torque at
+        // zero, which local damping keeps zero (|0| sign(v) (-alpha) added to +0 is +0), and the
+        // particles' own kicks, the only readers, are skipped (`members_only`)
+        let skip_damping = !TRACK && self.members_only();
+        if let Some(d) = self.config.local_damping.filter(|_| !skip_damping) {
             self.apply_local_damping::<TRACK>(d);
         }
         Ok(stats)
