@@ -14,7 +14,14 @@
 //! * velocity Verlet of the bodies ([`RigidBody::kick`] / [`RigidBody::drift`]: NO_SQUISH
 //!   free rotation, or the closed form of a symmetric top, [`dem_core::Dim::free_rotation`]),
 //!   then the members' positions, velocities, orientations and spins set from the body pose
-//!   every step (`x_i = X + q b_i`, `v_i = V + w x (q b_i)`, `w_i = w`).
+//!   every step (`x_i = X + q b_i`, `v_i = V + w x (q b_i)`, `w_i = w`). When every particle
+//!   is a member and no energy ledger is kept, the particles' own kicks, drift and local
+//!   damping are skipped: the clump stages overwrite all they would write (the same bits).
+//!
+//! **Per-body caches** (not saved, rebuilt when their length does not match the bodies'): the
+//! world angular velocity, the classified inertia ([`dem_core::Dim::classify_inertia`]: a
+//! spherical, symmetric or asymmetric top, fixed while the moments are), and the members' world
+//! levers of the last posing sync (reused by the velocity sync after the closing kick).
 //!
 //! **Threads.** The body stages (gather, the two half kicks, the drift, the members' sync) run
 //! in parts of at least 256 bodies, one per thread; each body is updated on its own and the
@@ -494,37 +501,54 @@ impl<D: Dim> ClumpSet<D> {
         );
         for_parts(parts, &|k| {
             let (b0, b1) = (k * n / parts, (k + 1) * n / parts);
-            for (j, (body, &w)) in bodies[b0..b1].iter().zip(&omega[b0..b1]).enumerate() {
-                let b = b0 + j;
-                let (lo, hi) = (start[b] as usize, start[b + 1] as usize);
-                if reuse {
-                    // SAFETY: the parts are disjoint ranges of the bodies and so of the slots
-                    let levers = unsafe { levers.range(lo, hi) };
-                    for (&i, &lever) in index[lo..hi].iter().zip(levers.iter()) {
+            let (s0, s1) = (start[b0] as usize, start[b1] as usize);
+            // SAFETY (all three loops): the parts are disjoint ranges of the bodies and so of
+            // the slots; a member particle belongs to one body, and the index map holds valid
+            // particle indices
+            if reuse {
+                let levers = unsafe { levers.range(s0, s1) };
+                for b in b0..b1 {
+                    let (body, w) = (&bodies[b], omega[b]);
+                    let (lo, hi) = (start[b] as usize, start[b + 1] as usize);
+                    for (&i, &lever) in index[lo..hi].iter().zip(&levers[lo - s0..hi - s0]) {
                         let i = i as usize;
-                        // SAFETY: a member particle belongs to one body, and the index map
-                        // holds valid particle indices
                         unsafe {
                             *pv.at(i) = body.velocity + D::ang_cross(w, lever);
                             *pw.at(i) = w;
                         }
                     }
-                    continue;
                 }
-                let frame = D::frame(body.orientation);
-                for (s, (&i, &offset)) in index[lo..hi].iter().zip(&offsets[lo..hi]).enumerate() {
-                    let i = i as usize;
-                    let lever = D::rotate_in(&frame, offset);
-                    // SAFETY: a member particle belongs to one body, and the index map holds
-                    // valid particle indices; the slots of a body are its own
-                    unsafe {
-                        if pose {
+            } else if pose {
+                let levers = unsafe { levers.range(s0, s1) };
+                for b in b0..b1 {
+                    let (body, w) = (&bodies[b], omega[b]);
+                    let (lo, hi) = (start[b] as usize, start[b + 1] as usize);
+                    let frame = D::frame(body.orientation);
+                    let slots = index[lo..hi].iter().zip(&offsets[lo..hi]);
+                    for ((&i, &offset), kept) in slots.zip(&mut levers[lo - s0..hi - s0]) {
+                        let i = i as usize;
+                        let lever = D::rotate_in(&frame, offset);
+                        *kept = lever;
+                        unsafe {
                             *px.at(i) = body.position + lever;
                             *pq.at(i) = body.orientation;
-                            *levers.at(lo + s) = lever;
+                            *pv.at(i) = body.velocity + D::ang_cross(w, lever);
+                            *pw.at(i) = w;
                         }
-                        *pv.at(i) = body.velocity + D::ang_cross(w, lever);
-                        *pw.at(i) = w;
+                    }
+                }
+            } else {
+                for b in b0..b1 {
+                    let (body, w) = (&bodies[b], omega[b]);
+                    let (lo, hi) = (start[b] as usize, start[b + 1] as usize);
+                    let frame = D::frame(body.orientation);
+                    for (&i, &offset) in index[lo..hi].iter().zip(&offsets[lo..hi]) {
+                        let i = i as usize;
+                        let lever = D::rotate_in(&frame, offset);
+                        unsafe {
+                            *pv.at(i) = body.velocity + D::ang_cross(w, lever);
+                            *pw.at(i) = w;
+                        }
                     }
                 }
             }
