@@ -800,6 +800,43 @@ mod tests {
     }
 
     #[test]
+    fn classified_inertia_gives_the_same_bits_and_kind() {
+        let q = DQuat::from_axis_angle(DVec3::new(0.3, -1.0, 0.5).normalize(), 0.7);
+        let l = DVec3::new(0.02, -0.05, 0.03);
+        let dt = 1e-3;
+        for (inv, kind) in [
+            (DVec3::splat(2.0), "spherical"),
+            (DVec3::new(3.0, 1.5, 1.5), "symmetric"),
+            (DVec3::new(1.0, 2.0, 4.0), "asymmetric"),
+        ] {
+            let class = D3::classify_inertia(inv);
+            let found = match class {
+                Rotor::Top(Top::Spherical(_)) => "spherical",
+                Rotor::Top(Top::Symmetric { .. }) => "symmetric",
+                Rotor::Asymmetric(_) => "asymmetric",
+            };
+            assert_eq!(found, kind);
+            let (a, b) = (
+                D3::free_rotation(q, l, inv, dt),
+                D3::free_rotation_of(q, l, class, dt),
+            );
+            assert_eq!(
+                a.to_array().map(f64::to_bits),
+                b.to_array().map(f64::to_bits)
+            );
+            let (a, b) = (D3::body_omega(q, l, inv), D3::body_omega_of(q, l, class));
+            assert_eq!(
+                a.to_array().map(f64::to_bits),
+                b.to_array().map(f64::to_bits)
+            );
+        }
+        assert_eq!(
+            D2::free_rotation_of(0.5, 2.0, D2::classify_inertia(0.25), dt),
+            0.5005
+        );
+    }
+
+    #[test]
     fn free_rotation_conserves_world_momentum_and_bounds_energy() {
         // asymmetric body tumbling: L_world is invariant of every sub-rotation
         let inv = DVec3::new(1.0, 0.5, 0.25);
