@@ -14,7 +14,14 @@
 //! * velocity Verlet of the bodies ([`RigidBody::kick`] / [`RigidBody::drift`]: NO_SQUISH
 //!   free rotation, or the closed form of a symmetric top, [`dem_core::Dim::free_rotation`]),
 //!   then the members' positions, velocities, orientations and spins set from the body pose
-//!   every step (`x_i = X + q b_i`, `v_i = V + w x (q b_i)`, `w_i = w`).
+//!   every step (`x_i = X + q b_i`, `v_i = V + w x (q b_i)`, `w_i = w`). When every particle
+//!   is a member and no energy ledger is kept, the particles' own kicks, drift and local
+//!   damping are skipped: the clump stages overwrite all they would write (the same bits).
+//!
+//! **Per-body caches** (not saved, rebuilt when their length does not match the bodies'): the
+//! world angular velocity, the classified inertia ([`dem_core::Dim::classify_inertia`]: a
+//! spherical, symmetric or asymmetric top, fixed while the moments are), and the members' world
+//! levers of the last posing sync (reused by the velocity sync after the closing kick).
 //!
 //! **Threads.** The body stages (gather, the two half kicks, the drift, the members' sync) run
 //! in parts of at least 256 bodies, one per thread; each body is updated on its own and the
@@ -68,6 +75,17 @@ pub struct ClumpSet<D: Dim> {
     /// whenever its length does not match the bodies' (after a load, a removal, a rescale).
     #[serde(skip)]
     omega: Vec<D::AngVector>,
+    /// Each body's inverse principal moments classified once ([`Dim::classify_inertia`]),
+    /// rebuilt with `omega` (the classification is fixed while the moments are).
+    #[serde(skip)]
+    inertia: Vec<D::Inertia>,
+    /// World lever `q b_i` of each member slot (m) as the last posing [`ClumpSet::sync`] computed
+    /// it; valid while `levers_fresh` (no orientation changed since), so that the velocity sync
+    /// after the closing kick reuses the same bits instead of rotating the offsets again.
+    #[serde(skip)]
+    levers: Vec<D::Vector>,
+    #[serde(skip)]
+    levers_fresh: bool,
     /// Each body's local-damping work of the last kick, J (summed in body order, so the total
     /// is the same bits however the bodies were split between threads).
     #[serde(skip)]
@@ -98,13 +116,18 @@ impl<D: Dim> ClumpSet<D> {
             damp_force: Vec::new(),
             damp_torque: Vec::new(),
             omega: Vec::new(),
+            inertia: Vec::new(),
+            levers: Vec::new(),
+            levers_fresh: false,
             work: Vec::new(),
         }
     }
 
-    /// Rebuilds the angular velocity cache when it does not belong to the current bodies.
+    /// Rebuilds the angular velocity and inertia caches when they do not belong to the current
+    /// bodies.
     fn ensure_omega(&mut self) {
-        if self.omega.len() != self.bodies.len() {
+        if self.omega.len() != self.bodies.len() || self.inertia.len() != self.bodies.len() {
+            self.inertia = self.bodies.iter().map(RigidBody::inertia_class).collect();
             self.omega = self.bodies.iter().map(RigidBody::omega).collect();
         }
     }
@@ -113,6 +136,12 @@ impl<D: Dim> ClumpSet<D> {
     #[inline]
     pub fn len(&self) -> usize {
         self.bodies.len()
+    }
+
+    /// Number of member particles of all clumps.
+    #[inline]
+    pub fn member_slots(&self) -> usize {
+        self.index.len()
     }
 
     /// True when there are no clumps.
@@ -203,6 +232,8 @@ impl<D: Dim> ClumpSet<D> {
         self.contact_mass.push(props.min_contact_mass());
         self.ensure_omega();
         self.omega.push(body.omega());
+        self.inertia.push(body.inertia_class());
+        self.levers_fresh = false;
         self.bodies.push(body);
         self.damp_force.push(D::Vector::ZERO);
         self.damp_torque.push(D::AngVector::ZERO);
@@ -243,6 +274,7 @@ impl<D: Dim> ClumpSet<D> {
         }
         self.bodies.truncate(k);
         self.omega.clear();
+        self.levers_fresh = false;
         self.first_id.truncate(k);
         self.contact_mass.truncate(k);
         self.damp_force.truncate(k);
@@ -344,75 +376,116 @@ impl<D: Dim> ClumpSet<D> {
 
     /// Half kick of every body by `h` (s). Returns the work of local damping during the kick,
     /// J (exact for the discrete kick: `F_d . (v_0 + v_1)/2 h + T_d . (w_0 + w_1)/2 h`, the
-    /// orientation being fixed during a kick).
-    pub(crate) fn kick(&mut self, h: f64) -> f64 {
+    /// orientation being fixed during a kick), when `work` (else 0, not computed).
+    pub(crate) fn kick(&mut self, h: f64, work: bool) -> f64 {
         self.ensure_omega();
         let n = self.bodies.len();
         self.work.resize(n, 0.0);
         let parts = body_parts(n);
-        let (bodies, omega, work) = (
+        let (bodies, omega, work_of) = (
             Shared::new(&mut self.bodies),
             Shared::new(&mut self.omega),
             Shared::new(&mut self.work),
         );
-        let (df, dt) = (&self.damp_force, &self.damp_torque);
+        let (df, dt, inertia) = (&self.damp_force, &self.damp_torque, &self.inertia);
         for_parts(parts, &|k| {
             let (b0, b1) = (k * n / parts, (k + 1) * n / parts);
             // SAFETY: the parts are disjoint ranges of the bodies
-            let (bodies, omega, work) = unsafe {
+            let (bodies, omega, work_of) = unsafe {
                 (
                     bodies.range(b0, b1),
                     omega.range(b0, b1),
-                    work.range(b0, b1),
+                    work_of.range(b0, b1),
                 )
             };
-            let (df, dt) = (&df[b0..b1], &dt[b0..b1]);
-            for ((((body, w), work), df), dt) in
-                bodies.iter_mut().zip(omega).zip(work).zip(df).zip(dt)
-            {
+            let (df, dt, inertia) = (&df[b0..b1], &dt[b0..b1], &inertia[b0..b1]);
+            for (j, ((body, w), &class)) in bodies.iter_mut().zip(omega).zip(inertia).enumerate() {
                 let (v0, w0) = (body.velocity, *w);
                 body.kick(h);
-                let w1 = body.omega();
+                let w1 = body.omega_of(class);
                 *w = w1;
-                *work = df.dot(v0 + body.velocity) * (0.5 * h) + dt.dot(w0 + w1) * (0.5 * h);
+                if work {
+                    work_of[j] =
+                        df[j].dot(v0 + body.velocity) * (0.5 * h) + dt[j].dot(w0 + w1) * (0.5 * h);
+                }
             }
         });
+        if !work {
+            return 0.0;
+        }
         // in body order from zero: the serial loop's sum
         self.work.iter().fold(0.0, |a, w| a + w)
     }
 
-    /// Drift of every body by `dt` (s). Returns the index of a body whose position went
-    /// non-finite (the first).
-    pub(crate) fn drift(&mut self, dt: f64) -> Option<usize> {
+    /// Half kick of every body by `h` (s), then its drift by `dt` (s): [`ClumpSet::kick`] and
+    /// the drift in one pass (each body is updated on its own, so the same bits). Returns the
+    /// work of local damping during the kick (J, when `work`, else 0) and the index of a body
+    /// whose position went non-finite (the first). Without `work` the angular velocity
+    /// between the kick and the drift is not computed (nothing reads it).
+    pub(crate) fn kick_drift(&mut self, h: f64, dt: f64, work: bool) -> (f64, Option<usize>) {
         self.ensure_omega();
+        self.levers_fresh = false;
         let n = self.bodies.len();
+        self.work.resize(n, 0.0);
         let parts = body_parts(n);
-        let (bodies, omega) = (Shared::new(&mut self.bodies), Shared::new(&mut self.omega));
+        let (bodies, omega, work_of) = (
+            Shared::new(&mut self.bodies),
+            Shared::new(&mut self.omega),
+            Shared::new(&mut self.work),
+        );
+        let (df, dtq, inertia) = (&self.damp_force, &self.damp_torque, &self.inertia);
         let bad = AtomicUsize::new(usize::MAX);
         for_parts(parts, &|k| {
             let (b0, b1) = (k * n / parts, (k + 1) * n / parts);
             // SAFETY: the parts are disjoint ranges of the bodies
-            let (bodies, omega) = unsafe { (bodies.range(b0, b1), omega.range(b0, b1)) };
-            for (j, (body, w)) in bodies.iter_mut().zip(omega).enumerate() {
-                body.drift(dt);
-                *w = body.omega();
+            let (bodies, omega, work_of) = unsafe {
+                (
+                    bodies.range(b0, b1),
+                    omega.range(b0, b1),
+                    work_of.range(b0, b1),
+                )
+            };
+            let (df, dtq, inertia) = (&df[b0..b1], &dtq[b0..b1], &inertia[b0..b1]);
+            for (j, ((body, w), &class)) in bodies.iter_mut().zip(omega).zip(inertia).enumerate() {
+                if work {
+                    let (v0, w0) = (body.velocity, *w);
+                    body.kick(h);
+                    let w1 = body.omega_of(class);
+                    work_of[j] =
+                        df[j].dot(v0 + body.velocity) * (0.5 * h) + dtq[j].dot(w0 + w1) * (0.5 * h);
+                } else {
+                    body.kick(h);
+                }
+                body.drift_of(dt, class);
+                *w = body.omega_of(class);
                 if !body.position.is_finite_vec() {
                     bad.fetch_min(b0 + j, Ordering::Relaxed);
                 }
             }
         });
-        match bad.into_inner() {
+        let bad = match bad.into_inner() {
             usize::MAX => None,
             b => Some(b),
+        };
+        if !work {
+            return (0.0, bad);
         }
+        // in body order from zero: the serial loop's sum
+        (self.work.iter().fold(0.0, |a, w| a + w), bad)
     }
 
     /// Sets the members' positions (when `pose`), velocities, orientations and spins from the
-    /// bodies.
+    /// bodies. A posing sync keeps the members' world levers; a velocity-only sync while no
+    /// orientation changed since reuses them (the same bits as rotating the offsets again).
     pub(crate) fn sync(&mut self, p: &mut ParticleSet<D>, pose: bool) {
         self.ensure_omega();
         let n = self.bodies.len();
         let parts = body_parts(n);
+        let reuse = !pose && self.levers_fresh && self.levers.len() == self.offsets.len();
+        if pose {
+            self.levers.resize(self.offsets.len(), D::Vector::ZERO);
+        }
+        let levers = Shared::new(&mut self.levers);
         let (bodies, start, index, offsets, omega) = (
             &self.bodies,
             &self.start,
@@ -428,26 +501,61 @@ impl<D: Dim> ClumpSet<D> {
         );
         for_parts(parts, &|k| {
             let (b0, b1) = (k * n / parts, (k + 1) * n / parts);
-            for (j, (body, &w)) in bodies[b0..b1].iter().zip(&omega[b0..b1]).enumerate() {
-                let b = b0 + j;
-                let (lo, hi) = (start[b] as usize, start[b + 1] as usize);
-                let frame = D::frame(body.orientation);
-                for (&i, &offset) in index[lo..hi].iter().zip(&offsets[lo..hi]) {
-                    let i = i as usize;
-                    let lever = D::rotate_in(&frame, offset);
-                    // SAFETY: a member particle belongs to one body, and the index map holds
-                    // valid particle indices
-                    unsafe {
-                        if pose {
+            let (s0, s1) = (start[b0] as usize, start[b1] as usize);
+            // SAFETY (all three loops): the parts are disjoint ranges of the bodies and so of
+            // the slots; a member particle belongs to one body, and the index map holds valid
+            // particle indices
+            if reuse {
+                let levers = unsafe { levers.range(s0, s1) };
+                for b in b0..b1 {
+                    let (body, w) = (&bodies[b], omega[b]);
+                    let (lo, hi) = (start[b] as usize, start[b + 1] as usize);
+                    for (&i, &lever) in index[lo..hi].iter().zip(&levers[lo - s0..hi - s0]) {
+                        let i = i as usize;
+                        unsafe {
+                            *pv.at(i) = body.velocity + D::ang_cross(w, lever);
+                            *pw.at(i) = w;
+                        }
+                    }
+                }
+            } else if pose {
+                let levers = unsafe { levers.range(s0, s1) };
+                for b in b0..b1 {
+                    let (body, w) = (&bodies[b], omega[b]);
+                    let (lo, hi) = (start[b] as usize, start[b + 1] as usize);
+                    let frame = D::frame(body.orientation);
+                    let slots = index[lo..hi].iter().zip(&offsets[lo..hi]);
+                    for ((&i, &offset), kept) in slots.zip(&mut levers[lo - s0..hi - s0]) {
+                        let i = i as usize;
+                        let lever = D::rotate_in(&frame, offset);
+                        *kept = lever;
+                        unsafe {
                             *px.at(i) = body.position + lever;
                             *pq.at(i) = body.orientation;
+                            *pv.at(i) = body.velocity + D::ang_cross(w, lever);
+                            *pw.at(i) = w;
                         }
-                        *pv.at(i) = body.velocity + D::ang_cross(w, lever);
-                        *pw.at(i) = w;
+                    }
+                }
+            } else {
+                for b in b0..b1 {
+                    let (body, w) = (&bodies[b], omega[b]);
+                    let (lo, hi) = (start[b] as usize, start[b + 1] as usize);
+                    let frame = D::frame(body.orientation);
+                    for (&i, &offset) in index[lo..hi].iter().zip(&offsets[lo..hi]) {
+                        let i = i as usize;
+                        let lever = D::rotate_in(&frame, offset);
+                        unsafe {
+                            *pv.at(i) = body.velocity + D::ang_cross(w, lever);
+                            *pw.at(i) = w;
+                        }
                     }
                 }
             }
         });
+        if pose {
+            self.levers_fresh = true;
+        }
     }
 
     /// What the particle sums of the ledger must add for the clumps, J: (translational kinetic,
