@@ -21,8 +21,8 @@
 //! end the pour (the funnel no longer discharges; the batches left are not released). The paper
 //! gives neither the funnel's size nor its height: these are our choices.
 //!
-//! **Free fall at g (session 9).** The gravel lab damps grains in contact only
-//! ([`dem::dem_integrator::LocalDamping::contacts_only`], [`crate::lab::Lab::new`]): PFC's local
+//! **Free fall at g (session 9).** The funnel pour damps grains in contact only
+//! ([`dem::dem_integrator::LocalDamping::contacts_only`], [`crate::lab::Lab::damp_contacts_only`]): PFC's local
 //! damping of 0.7 on every grain braked the batches' free fall to 0.3 g, and that, not the outlet,
 //! set the pour's rate (the paragraph below). Quick, 100 grains, seed 1, one thread, the same
 //! binary but for this: pour 2.71 s before and 1.60 s after, settle 2 s (cap) both, 41.4 and 35.5
@@ -303,6 +303,8 @@ where
     let batch = 20;
     let funnel = match p.method {
         Method::Funnel => {
+            // the batches fall at g (module docs)
+            lab.damp_contacts_only();
             let (w, h) = funnel_wall::<D>(0.5 * p.outlet, p.drop_height, steel)?;
             lab.world
                 .add_mesh_wall(w)

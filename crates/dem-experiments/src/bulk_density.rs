@@ -259,6 +259,11 @@ where
         }
         None => {
             let mut lab = Lab::<D>::new(&bulk, p.start_density)?;
+            if D::N == 3 {
+                // gravel falls into the container at g ([`Lab::damp_contacts_only`]); corn (2D,
+                // Table 1) keeps PFC's damping of every grain
+                lab.damp_contacts_only();
+            }
             let steel = lab.steel;
             lab.add_box_walls(lo, hi, steel)?;
             // loose sample from the floor up: 1.3 x the mass the container holds at the target

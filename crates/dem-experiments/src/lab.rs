@@ -83,9 +83,6 @@ pub trait LabDim: ClumpDim {
     fn shapes() -> Result<ShapeDistribution<Self>>;
     /// A length scale of one grain, m: corn 12 mm (its length), gravel 19 mm (the middle sieve).
     fn grain_size() -> f64;
-    /// Whether the scene's local damping spares grains in free flight
-    /// ([`LocalDamping::contacts_only`]): gravel (3D) yes, corn (2D) no. See [`Lab::new`].
-    const UNDAMPED_FREE_FLIGHT: bool;
 }
 
 fn clump_err(e: dem::dem_clump::ClumpError) -> ExperimentError {
@@ -97,7 +94,6 @@ fn sim_err(e: SimulationError) -> ExperimentError {
 }
 
 impl LabDim for D2 {
-    const UNDAMPED_FREE_FLIGHT: bool = false;
     fn shapes() -> Result<ShapeDistribution<D2>> {
         Ok(ShapeDistribution::single(
             builtin::corn(),
@@ -110,7 +106,6 @@ impl LabDim for D2 {
 }
 
 impl LabDim for D3 {
-    const UNDAMPED_FREE_FLIGHT: bool = true;
     fn shapes() -> Result<ShapeDistribution<D3>> {
         builtin::gravel_distribution().map_err(clump_err)
     }
@@ -184,13 +179,8 @@ pub struct Lab<D: LabDim> {
 
 impl<D: LabDim> Lab<D> {
     /// An empty scene of `material` with particle density `particle_density` (kg/m^3): gravity
-    /// -9.81 m/s^2 along "up", the material's local damping and (2D) depth.
-    ///
-    /// Gravel (3D) grains in free flight are not damped ([`LocalDamping::contacts_only`]; session
-    /// 9): PFC's local damping of 0.7 brakes a falling grain to 0.3 g, so a funnel pour was fed at
-    /// 0.18 kg/s instead of the outlet's ~3 kg/s and a 1000-grain heap poured for ~28 s of
-    /// simulated time; a grain in air falls at g, and every grain in contact is damped as in PFC.
-    /// Corn (2D) keeps PFC's damping of every grain, with which Table 1 was calibrated.
+    /// -9.81 m/s^2 along "up", the material's local damping (PFC's, on every grain: see
+    /// [`Lab::damp_contacts_only`]) and (2D) depth.
     pub fn new(material: &BulkMaterial, particle_density: f64) -> Result<Self> {
         let e = |e: dem_core::CoreError| ExperimentError::impossible(e.to_string());
         let mut mats = MaterialTable::new();
@@ -218,14 +208,11 @@ impl<D: LabDim> Lab<D> {
             let pair = PairProperties::new(mu, 1.0, 0.0).map_err(e)?;
             mats.set_pair(particle, w, pair).map_err(e)?;
         }
-        let damping = LocalDamping::new(material.local_damping)
-            .map_err(|x| ExperimentError::impossible(x.to_string()))?;
         let cfg = WorldConfig::<D> {
-            local_damping: Some(if D::UNDAMPED_FREE_FLIGHT {
-                damping.contacts_only()
-            } else {
-                damping
-            }),
+            local_damping: Some(
+                LocalDamping::new(material.local_damping)
+                    .map_err(|x| ExperimentError::impossible(x.to_string()))?,
+            ),
             depth: material.depth,
             ..WorldConfig::default()
         };
@@ -239,6 +226,21 @@ impl<D: LabDim> Lab<D> {
             density: particle_density,
             props: Vec::new(),
         })
+    }
+
+    /// From now on local damping acts on grains in contact only ([`LocalDamping::contacts_only`],
+    /// the same coefficient): grains in free flight fall at g. PFC's local damping of 0.7 on every
+    /// grain brakes a falling grain to 0.3 g; the gravel funnel pour (`angle_of_repose --method
+    /// funnel`, session 9) and the 3D gravel fill of `bulk_density` use this, so that their grains
+    /// fall at g (the quick gravel fill: 18.6 s of CPU instead of 43.5). Tried for every 3D gravel
+    /// fill and dropped for the shear box and the oedometer: the quick gravel shear box's fill
+    /// then settled at 3.70 s instead of about 2.4 s (72.9 s of CPU instead of 55, 52.8 deg
+    /// instead of 44.5): grains that lose their contacts rattle undamped in a confined pack. A
+    /// scene rebuilt from this one ([`Lab::with_density`], [`Lab::keep_clumps`]) keeps it.
+    pub fn damp_contacts_only(&mut self) {
+        if let Some(d) = self.world.config().local_damping {
+            self.world.set_local_damping(Some(d.contacts_only()));
+        }
     }
 
     /// The grains' solid density in this scene, kg/m^3.
@@ -468,6 +470,11 @@ impl<D: LabDim> Lab<D> {
     ) -> Result<Self> {
         let f = density / self.density;
         let mut lab = Self::new(&self.material, density)?;
+        // the damping as this scene has it ([`Lab::damp_contacts_only`])
+        let d = self.world.config().local_damping;
+        if lab.world.config().local_damping != d {
+            lab.world.set_local_damping(d);
+        }
         for w in &self.world.walls {
             lab.world.add_wall(w.clone()).map_err(sim_err)?;
         }
