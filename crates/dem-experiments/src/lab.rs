@@ -232,11 +232,10 @@ impl<D: LabDim> Lab<D> {
     /// the same coefficient): grains in free flight fall at g. PFC's local damping of 0.7 on every
     /// grain brakes a falling grain to 0.3 g; the gravel funnel pour (`angle_of_repose --method
     /// funnel`, session 9) and the 3D gravel fill of `bulk_density` use this, so that their grains
-    /// fall at g (the quick gravel fill: 18.6 s of CPU instead of 43.5). Tried for every 3D gravel
-    /// fill and dropped for the shear box and the oedometer: the quick gravel shear box's fill
-    /// then settled at 3.70 s instead of about 2.4 s (72.9 s of CPU instead of 55, 52.8 deg
-    /// instead of 44.5): grains that lose their contacts rattle undamped in a confined pack. A
-    /// scene rebuilt from this one ([`Lab::with_density`], [`Lab::keep_clumps`]) keeps it.
+    /// fall at g (the quick gravel fill: 18.6 s of CPU instead of 43.5, on a loaded machine). The
+    /// shear box and the oedometer fill through [`crate::lab_scene`], not this lab, and keep
+    /// PFC's damping. A scene rebuilt from this one ([`Lab::with_density`],
+    /// [`Lab::keep_clumps`]) keeps it.
     pub fn damp_contacts_only(&mut self) {
         if let Some(d) = self.world.config().local_damping {
             self.world.set_local_damping(Some(d.contacts_only()));
