@@ -150,6 +150,12 @@ impl<D: Dim> ClumpSet<D> {
         self.bodies.is_empty()
     }
 
+    /// The linear velocity of body `b` (m/s), mutable; `None` if there is no body `b`. No cache
+    /// depends on it (the angular caches do not change).
+    pub(crate) fn body_velocity_mut(&mut self, b: usize) -> Option<&mut D::Vector> {
+        self.bodies.get_mut(b).map(|body| &mut body.velocity)
+    }
+
     /// The bodies (centre of mass, velocity, orientation of the principal frame, world angular
     /// momentum, and the force and torque of the last evaluation).
     pub fn bodies(&self) -> &[RigidBody<D>] {

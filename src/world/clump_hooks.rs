@@ -14,6 +14,16 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         &self.clumps
     }
 
+    /// The centre-of-mass velocity of clump `b` (m/s), to set between steps (as PFC's
+    /// `clump.vel`); `None` if there is no clump `b`. The value is not checked here: the next
+    /// step's drift stops on a non-finite one ([`crate::SimulationError::NonFinite`], "clump
+    /// position"). A clump's members carry no state of their own (the clump stages set their
+    /// positions and velocities from the body every step), so this, not a member's velocity,
+    /// is what moves a clump.
+    pub fn clump_velocity_mut(&mut self, b: usize) -> Option<&mut D::Vector> {
+        self.clumps.body_velocity_mut(b)
+    }
+
     /// Adds a clump built from `template` with the material `material` (its density sets the
     /// mass; the union of the members, [`MassMethod::Union`], with the world's 2D depth). The
     /// clump's centre of mass is put at `position` (m), its template frame turned to

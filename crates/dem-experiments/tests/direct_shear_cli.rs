@@ -87,9 +87,10 @@ fn resumed_shear_gives_the_same_bits() {
     assert_eq!(csv("ckpt-full"), csv("ckpt-resumed"));
 }
 
-/// A failed run keeps its data: a NaN velocity injected into particle 0 after shear step 2000 (through the
-/// library hook [`run_direct_shear_with`]; no flag) stops the run at the next step with exit status 1 naming
-/// the non-finite state; `report.json` says `status: "failed"` and lists `shear_stress.csv`, which holds the
+/// A failed run keeps its data: a NaN velocity injected into clump 0 after shear step 2000 (through the
+/// library hook [`run_direct_shear_with`] and `World::clump_velocity_mut`; no flag; until session 9 into
+/// particle 0's velocity, which the clump stages now overwrite, a member carrying no state of its own)
+/// stops the run at the next step with exit status 1 naming the non-finite state; `report.json` says `status: "failed"` and lists `shear_stress.csv`, which holds the
 /// samples up to the failure (18 with seed 1, at least 5 asserted; all finite, the displacement growing).
 #[test]
 fn a_failed_shear_keeps_the_samples_so_far() {
@@ -103,7 +104,7 @@ fn a_failed_shear_keeps_the_samples_so_far() {
     let e = run(NAME, &cli.common, |exp| {
         run_direct_shear_with(exp, &cli, &mut |w, step| {
             if step == 2000 {
-                w.particles.velocity[0].x = f64::NAN;
+                w.clump_velocity_mut(0).expect("a clump").x = f64::NAN;
             }
         })
     })
