@@ -228,6 +228,23 @@ impl Team {
 thread_local! {
     /// The team this thread leads, if any (null otherwise, and while it runs a stage).
     static CURRENT: Cell<*const Team> = const { Cell::new(std::ptr::null()) };
+    /// Whether [`for_parts`] runs its parts in order on this thread (see [`serially`]).
+    static SERIAL: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Runs `f` with [`for_parts`] called from this thread running every part in order on it:
+/// for a scene too small to gain from a second thread, where handing a stage of a few
+/// microseconds to the pool costs more than the stage. The parts, and so the bits, are those
+/// of the parallel run.
+pub(crate) fn serially<R>(f: impl FnOnce() -> R) -> R {
+    struct Restore(bool);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            SERIAL.with(|c| c.set(self.0));
+        }
+    }
+    let _restore = Restore(SERIAL.with(|c| c.replace(true)));
+    f()
 }
 
 /// Runs `f` with this thread as the leader of `team`: [`for_parts`] called from this thread
@@ -246,6 +263,10 @@ pub(crate) fn with_team<R>(team: &Team, f: impl FnOnce() -> R) -> R {
 /// Runs `f(k)` for every `k` in `0..parts`, in parallel: on the team this thread leads, or
 /// else on the rayon pool. The parts must not depend on each other.
 pub(crate) fn for_parts(parts: usize, f: &(dyn Fn(usize) + Sync)) {
+    if SERIAL.with(|c| c.get()) {
+        (0..parts).for_each(f);
+        return;
+    }
     let team = CURRENT.with(|c| c.get());
     if team.is_null() {
         use rayon::prelude::*;

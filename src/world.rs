@@ -871,6 +871,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 .par_iter_mut()
                 .zip(velocity.par_iter())
                 .zip(self.damp_force.par_iter_mut())
+                .with_min_len(KICK_PART)
                 .for_each(|((f, v), df)| {
                     *df = d.force(*f, *v);
                     *f += *df;
@@ -879,6 +880,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 .par_iter_mut()
                 .zip(omega.par_iter())
                 .zip(self.damp_torque.par_iter_mut())
+                .with_min_len(KICK_PART)
                 .for_each(|((t, w), dt)| {
                     *dt = d.force(*t, *w);
                     *t += *dt;
@@ -887,10 +889,12 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             force
                 .par_iter_mut()
                 .zip(velocity.par_iter())
+                .with_min_len(KICK_PART)
                 .for_each(|(f, v)| *f += d.force(*f, *v));
             torque
                 .par_iter_mut()
                 .zip(omega.par_iter())
+                .with_min_len(KICK_PART)
                 .for_each(|(t, w)| *t += d.force(*t, *w));
         }
     }
@@ -929,7 +933,8 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             .par_iter_mut()
             .zip(torque.par_iter_mut())
             .zip(velocity.par_iter().zip(omega.par_iter()))
-            .zip(mass.par_iter());
+            .zip(mass.par_iter())
+            .with_min_len(KICK_PART);
         if TRACK {
             state
                 .zip(
@@ -1016,7 +1021,20 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     /// evaluation, or (an error found in the kick-drift pass, before it) the `m g` that pass
     /// starts them from.
     pub fn step(&mut self) -> Result<(), SimulationError> {
-        self.step_impl(false)
+        if self.serial_scene() {
+            crate::team::serially(|| self.step_impl(false))
+        } else {
+            self.step_impl(false)
+        }
+    }
+
+    /// Whether the step runs on the calling thread alone: on one thread, or when the scene has
+    /// fewer than [`SERIAL_BELOW`] particles. A step of such a scene takes tens of microseconds;
+    /// handing its stages (the kick-drift pass, the clump bodies, the walls) to other threads
+    /// costs wake-ups and cache traffic of the same order, and a spinning team helper takes a
+    /// core (measured: BENCHMARKS.md, "Small scenes"). The bits are the same either way.
+    fn serial_scene(&self) -> bool {
+        rayon::current_num_threads() < 2 || self.particles.len() < SERIAL_BELOW
     }
 
     /// Whether a step's closing half kick may be left to the next step's kick-drift pass
@@ -1158,7 +1176,10 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             }
             Ok(())
         };
-        if threads < 2 || n < 2 {
+        if threads < 2 || self.serial_scene() {
+            return rayon::scope(|_| crate::team::serially(|| steps(self)));
+        }
+        if n < 2 {
             return rayon::scope(|_| steps(self));
         }
         let team = crate::team::Team::new(threads);
@@ -1209,6 +1230,11 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
 
 /// Particles per part of the kick-drift stage, at least.
 const KICK_PART: usize = 1024;
+
+/// Scenes with fewer particles step on one thread ([`World::serial_scene`]): below it the pair
+/// forces, most of a step, are one block of the fused pass (`fused::MIN_BLOCK`), so a second
+/// thread could share only the short stages.
+const SERIAL_BELOW: usize = 2048;
 
 /// The kick-drift pass of [`World::step_impl`] in one stage of [`crate::team::for_parts`]:
 /// contiguous parts, one per thread (each particle is updated on its own, so the cut does not

@@ -40,9 +40,11 @@ fn scene<D: Dim>() -> World<D, LinearSpringDashpot> {
             .wrapping_add(1442695040888963407);
         (s >> 11) as f64 / (1u64 << 53) as f64
     };
-    let nz = if D::N == 3 { 6 } else { 1 };
+    // 4500 balls in 3D, 2250 discs in 2D: above the size below which a world steps on one
+    // thread (2048 particles), so that two threads do share the stages
+    let (nz, nj) = if D::N == 3 { (6, 30) } else { (1, 90) };
     for i in 0..25 {
-        for j in 0..30 {
+        for j in 0..nj {
             for k in 0..nz {
                 let r = 0.002 + 0.0015 * rnd();
                 let p = x * (0.006 + 0.0075 * i as f64 + 0.001 * rnd())

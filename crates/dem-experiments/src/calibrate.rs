@@ -436,7 +436,7 @@ pub struct Root {
 }
 
 /// Options of [`find_root`].
-#[derive(Copy, Clone, Debug, PartialEq)]
+#[derive(Copy, Clone, PartialEq)]
 pub struct RootOptions {
     /// Smallest parameter allowed.
     pub lo: f64,
@@ -450,6 +450,31 @@ pub struct RootOptions {
     pub f_tol: f64,
     /// Largest number of evaluations.
     pub max_evals: usize,
+    /// Whether the bracketing evaluates two of its points at once ([`find_root_batch`]): from
+    /// `a`, both `a + step` and `a + 3 step` (the next point if the first does not bracket), so
+    /// that two tests run side by side on two cores. The points, and so the result, are those of
+    /// the one-at-a-time search, except that the second point is spent even when the first
+    /// brackets the target (it then counts against `max_evals` and is not used). Off: one point
+    /// at a time.
+    pub lookahead: bool,
+}
+
+impl std::fmt::Debug for RootOptions {
+    /// The derived layout, with `lookahead` only when on: a calibration journal's key holds the
+    /// options, and journals written before the field existed must still resume.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("RootOptions");
+        d.field("lo", &self.lo)
+            .field("hi", &self.hi)
+            .field("step", &self.step)
+            .field("x_tol", &self.x_tol)
+            .field("f_tol", &self.f_tol)
+            .field("max_evals", &self.max_evals);
+        if self.lookahead {
+            d.field("lookahead", &self.lookahead);
+        }
+        d.finish()
+    }
 }
 
 /// The parameter `x` in `[lo, hi]` where `g(x) = target`, for `g` increasing: bracketing from `x0`
@@ -460,14 +485,37 @@ pub fn find_root<G>(mut g: G, x0: f64, target: f64, o: &RootOptions) -> Result<R
 where
     G: FnMut(f64) -> Result<Stats>,
 {
+    find_root_batch(|xs| xs.iter().map(|&x| g(x)).collect(), x0, target, o)
+}
+
+/// [`find_root`] with `g` measuring several parameters at once (in order, one result each), so
+/// that it may run them in parallel: with [`RootOptions::lookahead`] the bracketing asks for two
+/// points at a time; otherwise every call has one.
+pub fn find_root_batch<G>(mut g: G, x0: f64, target: f64, o: &RootOptions) -> Result<Root>
+where
+    G: FnMut(&[f64]) -> Result<Vec<Stats>>,
+{
     let mut history = Vec::new();
-    let mut eval = |x: f64, history: &mut Vec<(f64, f64, f64)>| -> Result<(f64, Stats)> {
-        let s = g(x)?;
-        history.push((x, s.median, s.std));
-        Ok((s.median - target, s))
+    let mut many = |xs: &[f64], history: &mut Vec<(f64, f64, f64)>| -> Result<Vec<(f64, Stats)>> {
+        let v = g(xs)?;
+        if v.len() != xs.len() {
+            return Err(ExperimentError::impossible(format!(
+                "find_root_batch: {} results for {} parameters",
+                v.len(),
+                xs.len()
+            )));
+        }
+        Ok(xs
+            .iter()
+            .zip(v)
+            .map(|(&x, s)| {
+                history.push((x, s.median, s.std));
+                (s.median - target, s)
+            })
+            .collect())
     };
     let x0 = x0.clamp(o.lo, o.hi);
-    let (fa0, sa0) = eval(x0, &mut history)?;
+    let (fa0, sa0) = many(&[x0], &mut history)?.remove(0);
     if fa0.abs() <= o.f_tol {
         return Ok(Root {
             x: x0,
@@ -484,9 +532,30 @@ where
     let (mut a, mut fa, mut sa) = (x0, fa0, sa0);
     let mut step = o.step;
     let (mut b, mut fb, mut sb);
+    // a lookahead point measured with the one before it: (parameter, f, statistics)
+    let mut ahead: Option<(f64, f64, Stats)> = None;
     loop {
         b = (a + dir * step).clamp(o.lo, o.hi);
-        let (f, s) = eval(b, &mut history)?;
+        let (f, s) = match ahead.take() {
+            Some((x, f, s)) if x == b => (f, s),
+            Some(_) => {
+                return Err(ExperimentError::impossible(
+                    "find_root_batch: the lookahead point is not the next one",
+                ))
+            }
+            None => {
+                let b2 = (b + dir * 2.0 * step).clamp(o.lo, o.hi);
+                let inside = b > o.lo && b < o.hi;
+                if o.lookahead && inside && history.len() + 2 <= o.max_evals {
+                    let mut v = many(&[b, b2], &mut history)?;
+                    let (f2, s2) = v.pop().expect("two results");
+                    ahead = Some((b2, f2, s2));
+                    v.pop().expect("two results")
+                } else {
+                    many(&[b], &mut history)?.remove(0)
+                }
+            }
+        };
         (fb, sb) = (f, s);
         if fa * fb <= 0.0 {
             break;
@@ -495,7 +564,9 @@ where
             nearest = (b, fb.abs(), sb.clone());
         }
         let at_bound = b <= o.lo || b >= o.hi;
-        if at_bound || history.len() >= o.max_evals {
+        // a lookahead point not looked at yet is still to come
+        let used = history.len() - usize::from(ahead.is_some());
+        if at_bound || used >= o.max_evals {
             let slope = (fb - fa) / (b - a);
             return Ok(Root {
                 x: nearest.0,
@@ -568,7 +639,7 @@ where
         } else {
             o.x_tol.copysign(xm)
         };
-        let (f, s) = eval(b, &mut history)?;
+        let (f, s) = many(&[b], &mut history)?.remove(0);
         (fb, sb) = (f, s);
     }
 }
@@ -802,6 +873,7 @@ pub const FRICTION_ROOT: RootOptions = RootOptions {
     x_tol: 0.005,
     f_tol: 0.2,
     max_evals: 10,
+    lookahead: false,
 };
 
 /// Runs the calibration (module docs) of the start material `start` against `t`, with the tests at
@@ -1753,6 +1825,7 @@ mod tests {
             x_tol: 1e-7,
             f_tol: 1e-9,
             max_evals: 30,
+            lookahead: false,
         };
         let r = find_root(|x| Ok(stats(x * x * x + x)), 0.1, 10.0, &o).unwrap();
         assert!(r.bracketed && (r.x - 2.0).abs() < 1e-6, "{r:?}");
@@ -1786,6 +1859,90 @@ mod tests {
         // a decreasing start side: target below g(x0)
         let r = find_root(|x| Ok(stats(2.0 * x)), 4.0, 1.0, &o).unwrap();
         assert!((r.x - 0.5).abs() < 1e-6, "{r:?}");
+    }
+
+    /// With the lookahead the bracketing asks for its points two at a time and reaches the same
+    /// points and result as one at a time: the quick gravel heaps above (mu 0.53, then 0.73 and
+    /// 1.13 together: 3 measurements in 2 calls), and the closed form (same root to the bits when
+    /// the first point of a pair does not bracket; when it does, the pair's second point is spent).
+    #[test]
+    fn root_find_lookahead_batches_the_same_points() {
+        let o3 = RootOptions {
+            lo: 0.0,
+            hi: 1.5,
+            step: 0.2,
+            x_tol: 0.05,
+            f_tol: 3.0,
+            max_evals: 3,
+            lookahead: false,
+        };
+        let heaps = |x: f64| {
+            if x < 0.6 {
+                32.2
+            } else if x < 1.0 {
+                39.2
+            } else {
+                33.7
+            }
+        };
+        let serial = find_root(|x| Ok(stats(heaps(x))), 0.53, 41.0, &o3).unwrap();
+        let mut calls = Vec::new();
+        let on = RootOptions {
+            lookahead: true,
+            ..o3
+        };
+        let batched = find_root_batch(
+            |xs| {
+                calls.push(xs.to_vec());
+                Ok(xs.iter().map(|&x| stats(heaps(x))).collect())
+            },
+            0.53,
+            41.0,
+            &on,
+        )
+        .unwrap();
+        assert_eq!(serial, batched);
+        assert_eq!(calls, vec![vec![0.53], vec![0.73, 0.53 + 0.2 + 0.4]]);
+        // g(x) = x^3 + x to 10 from 0.1, step 0.1: 0.2, 0.4, 0.8, 1.6 do not bracket, 3.2 does
+        let o = RootOptions {
+            lo: 0.0,
+            hi: 5.0,
+            step: 0.1,
+            x_tol: 1e-7,
+            f_tol: 1e-9,
+            max_evals: 30,
+            lookahead: false,
+        };
+        let g = |x: f64| stats(x * x * x + x);
+        let one = find_root(|x| Ok(g(x)), 0.1, 10.0, &o).unwrap();
+        let mut sizes = Vec::new();
+        let two = find_root_batch(
+            |xs| {
+                sizes.push(xs.len());
+                Ok(xs.iter().map(|&x| g(x)).collect())
+            },
+            0.1,
+            10.0,
+            &RootOptions {
+                lookahead: true,
+                ..o
+            },
+        )
+        .unwrap();
+        assert!(sizes.iter().filter(|&&n| n == 2).count() >= 2, "{sizes:?}");
+        assert!(two.bracketed && (two.x - 2.0).abs() < 1e-6, "{two:?}");
+        // the pairs' points are the serial search's (to the bits), in its order
+        let k = one.history.iter().position(|h| h.0 > 2.0).unwrap();
+        assert_eq!(one.history[..=k], two.history[..=k]);
+        // the journal keys of calibrations without the lookahead are those of the derived Debug
+        assert_eq!(
+            format!("{FRICTION_ROOT:?}"),
+            "RootOptions { lo: 0.0, hi: 1.5, step: 0.1, x_tol: 0.005, f_tol: 0.2, max_evals: 10 }"
+        );
+        assert!(format!("{on:?}").ends_with("max_evals: 3, lookahead: true }"));
+        // a batch that answers with the wrong count is an error, not a panic
+        let e = find_root_batch(|_| Ok(Vec::new()), 0.1, 10.0, &o);
+        assert!(e.is_err());
     }
 
     /// The least-squares line through exact points of y = 3 + 2 x is (3, 2) to round-off; one

@@ -37,9 +37,9 @@
 use crate::angle_of_repose::{run_angle_of_repose_with, Method, ReposeParams};
 use crate::bulk_density::{run_bulk_density_with, BulkDensityParams};
 use crate::calibrate::{
-    add_table_references, density_runs, find_root, over_seeds_sim, record_steps, sem_over_slope,
-    table_csv, table_markdown, write_history, write_text, CalibrateCli, Calibration, RootOptions,
-    StepRecord, TableRow,
+    add_table_references, density_runs, find_root_batch, over_seeds_sim, record_steps,
+    sem_over_slope, table_csv, table_markdown, write_history, write_text, CalibrateCli,
+    Calibration, RootOptions, StepRecord, TableRow,
 };
 use crate::calibration_journal::{Journal, StepClock};
 use crate::cli::CommonArgs;
@@ -64,10 +64,13 @@ pub const GRAVEL_ROOT: RootOptions = RootOptions {
     x_tol: 0.02,
     f_tol: 1.0,
     max_evals: 6,
+    lookahead: false,
 };
 
 /// The friction root find of the gravel at quick, a fast look (session 8): first step 0.2,
-/// bracket 0.05, 3 deg, 3 measurements. A quick heap (60 grains, one seed) scatters by many
+/// bracket 0.05, 3 deg, 3 measurements, the bracketing's points two at a time (session 10:
+/// [`RootOptions::lookahead`], two heaps side by side on two cores: 75 -> 53 s of wall for the
+/// quick calibration, the same points and result). A quick heap (60 grains, one seed) scatters by many
 /// degrees between seeds (100-grain heaps at mu = 0.53, seeds 1-3: 34.6, 12.4 and 22.8 deg), so
 /// a 1 deg tolerance chases noise, and a step of 0.1 in mu moves the angle by less than that.
 pub const GRAVEL_ROOT_QUICK: RootOptions = RootOptions {
@@ -77,6 +80,7 @@ pub const GRAVEL_ROOT_QUICK: RootOptions = RootOptions {
     x_tol: 0.05,
     f_tol: 3.0,
     max_evals: 3,
+    lookahead: true,
 };
 
 /// The sizes of the gravel tests (and, since session 8, the root find and whether the density
@@ -265,13 +269,17 @@ pub fn calibrate_gravel_with(
         progress("friction: root find on the funnel angle of repose");
         let clock = StepClock::start(journal);
         let base = m.clone();
-        let r = find_root(
-            |mu| {
-                let mut mm = base.clone();
-                mm.friction = mu;
-                journal.stats(key("repose", &mm, s, seeds), || {
-                    repose_angle_sim(&mm, s, seeds)
-                })
+        let r = find_root_batch(
+            |mus| {
+                let mats: Vec<BulkMaterial> = mus
+                    .iter()
+                    .map(|&mu| BulkMaterial {
+                        friction: mu,
+                        ..base.clone()
+                    })
+                    .collect();
+                let keys = mats.iter().map(|mm| key("repose", mm, s, seeds)).collect();
+                journal.stats_par(keys, |k| repose_angle_sim(&mats[k], s, seeds))
             },
             base.friction,
             target_repose_deg,

@@ -151,6 +151,37 @@ impl<'a> Journal<'a> {
         result.map_err(ExperimentError::RunFailed)
     }
 
+    /// [`Journal::stats`] of several evaluations at once: `keys[k]` measured by `run(k)`. The
+    /// saved ones are replayed in order; the rest run in parallel (on the rayon pool) and are then
+    /// recorded in the order of `keys`, so the journal, and a checkpoint of it, is the one the
+    /// one-at-a-time calls would write. The parallel runs' wall times overlap: a resumed step's
+    /// clock ([`StepClock`]) adds each replayed one's, so it reads longer than the step took.
+    pub fn stats_par(
+        &mut self,
+        keys: Vec<String>,
+        run: impl Fn(usize) -> Result<(Stats, f64)> + Sync,
+    ) -> Result<Vec<Stats>> {
+        use rayon::prelude::*;
+        let saved = self
+            .saved
+            .len()
+            .saturating_sub(self.done.len())
+            .min(keys.len());
+        let mut keys = keys.into_iter().enumerate();
+        let mut out = Vec::new();
+        for (k, key) in keys.by_ref().take(saved) {
+            out.push(self.stats(key, || run(k))?);
+        }
+        let rest: Vec<(usize, String)> = keys.collect();
+        let mut runs: Vec<Option<Result<(Stats, f64)>>> =
+            rest.par_iter().map(|(k, _)| Some(run(*k))).collect();
+        for ((_, key), r) in rest.into_iter().zip(runs.iter_mut()) {
+            let r = r.take().expect("one result per run");
+            out.push(self.stats(key, || r)?);
+        }
+        Ok(out)
+    }
+
     /// [`Journal::measure`] of an evaluation that gives statistics.
     pub fn stats(
         &mut self,
@@ -258,6 +289,41 @@ mod tests {
 
     fn stats(v: f64) -> (Stats, f64) {
         (Stats::of(vec![v, v + 1.0], 0.0), 0.5)
+    }
+
+    /// `stats_par` replays the saved prefix without running it, runs the rest, and leaves the
+    /// journal the one-at-a-time calls write (same keys, results and order), so a checkpoint
+    /// resumes either way; a saved evaluation of another key is refused naming `--resume`.
+    #[test]
+    fn parallel_evaluations_journal_as_one_at_a_time() {
+        let run = |k: usize| Ok(stats(10.0 * k as f64));
+        let keys = || vec!["a".to_string(), "b".to_string(), "c".to_string()];
+        let mut one = Journal::default();
+        for (k, key) in keys().into_iter().enumerate() {
+            one.stats(key, || run(k)).unwrap();
+        }
+        let mut par = Journal::default();
+        let v = par.stats_par(keys(), run).unwrap();
+        assert_eq!(par.evaluations(), one.evaluations());
+        assert_eq!(
+            v.iter().map(|s| s.median).collect::<Vec<_>>(),
+            [0.5, 10.5, 20.5]
+        );
+        let saved = one.evaluations()[..1].to_vec();
+        let mut resumed = Journal::new(saved.clone(), None);
+        let v = resumed
+            .stats_par(keys(), |k| {
+                assert!(k > 0, "the saved evaluation ran");
+                run(k)
+            })
+            .unwrap();
+        assert_eq!((resumed.replayed(), v.len()), (1, 3));
+        assert_eq!(resumed.evaluations(), one.evaluations());
+        let mut other = Journal::new(saved, None);
+        let e = other
+            .stats_par(vec!["x".into(), "b".into()], run)
+            .unwrap_err();
+        assert!(e.to_string().contains("--resume"), "{e}");
     }
 
     /// A step's clock counts the wall time a replayed evaluation took when it was measured (its
