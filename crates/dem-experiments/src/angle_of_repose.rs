@@ -4,7 +4,8 @@
 //!
 //! **`--method drop`** (corn, 2D, section 3.5: "approximately one thousand grains were dropped
 //! from a fixed height of 100 mm"): the grains are released in batches from a source region one
-//! grain layer wide... precisely: a box 5 grain sizes wide and 100 mm tall, centred over the heap
+//! grain layer wide... precisely: a box 5 grain sizes wide and 100 mm tall (3D: 400 mm, so that a
+//! batch of gravel clumps fits), centred over the heap
 //! axis, whose bottom lies `--drop-height` (100 mm) above the current top of the heap (a 2D heap
 //! of 1000 corn grains is about 200 mm tall, higher than a release point fixed above the base,
 //! so the height is kept above the heap). The next batch is released when every grain has fallen
@@ -82,6 +83,11 @@ pub enum Method {
     /// Poured through a funnel (gravel, section 6.1).
     Funnel,
 }
+
+/// Height of the drop method's source box (m), 2D and 3D: 100 mm, and 400 mm in 3D, where a
+/// batch of 20 clumps does not place in a box 5 grain sizes wide and 100 mm tall (gravel: 3 of
+/// 20; its three-sphere grains are up to 75 mm long).
+const DROP_SOURCE_HEIGHT: [f64; 2] = [0.1, 0.4];
 
 /// The flags of `angle_of_repose`.
 #[derive(Debug, Clone, clap::Parser)]
@@ -350,7 +356,7 @@ where
                     let mut a = [-half; 3];
                     let mut b = [half; 3];
                     a[up] = z;
-                    b[up] = z + 0.1;
+                    b[up] = z + DROP_SOURCE_HEIGHT[D::N - 2];
                     let lo = D::Vector::from_components(&a[..D::N]).expect("D::N components");
                     let hi = D::Vector::from_components(&b[..D::N]).expect("D::N components");
                     (Container::Box { min: lo, max: hi }, z)
