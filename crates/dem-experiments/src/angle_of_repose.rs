@@ -204,6 +204,23 @@ fn funnel_wall<D: Dim>(
     Ok((MeshWall::new(Arc::new(g), mat).map_err(err)?.rigid(), h))
 }
 
+/// The top of the heap without the last `in_flight` clumps (the batch still falling), m: the
+/// drop method's release height is measured from it. (Until session 10 the falling batch was
+/// counted: the next batch, released once the last had fallen out of its source box, started
+/// 100 mm above that box, so the release point climbed 100 mm a batch: a 1000-grain corn heap
+/// was dropped from up to 5 m, and its batch 20 fell at 3.3 m/s and overlapped past the limit.)
+fn top_of_landed<D: LabDim>(lab: &Lab<D>, in_flight: usize) -> f64 {
+    let c = lab.world.clumps();
+    if c.is_empty() {
+        return top_of_heap(lab);
+    }
+    let p = &lab.world.particles;
+    (0..c.len().saturating_sub(in_flight))
+        .flat_map(|b| c.members(b).iter())
+        .map(|&i| p.position[i as usize].get(D::N - 1) + p.radius[i as usize])
+        .fold(0.0, f64::max)
+}
+
 fn top_of_heap<D: LabDim>(lab: &Lab<D>) -> f64 {
     let p = &lab.world.particles;
     (0..p.len())
@@ -351,7 +368,15 @@ where
                     (c, p.drop_height + 0.5 * h)
                 }
                 None => {
-                    let z = top_of_heap(&lab) + p.drop_height;
+                    // the batch before this one (every batch but the last is full) may still fall
+                    let in_flight = if st.batches == 0 {
+                        0
+                    } else {
+                        st.poured - batch * (st.batches - 1)
+                    };
+                    // never below the last box: every sphere is below that one (the release
+                    // waits for it), so the new batch overlaps nothing
+                    let z = (top_of_landed(&lab, in_flight) + p.drop_height).max(st.clear);
                     let half = 2.5 * g;
                     let mut a = [-half; 3];
                     let mut b = [half; 3];
@@ -386,19 +411,11 @@ where
                 hook(&mut lab.world, &st)?;
             }
             resumed_pour = false;
-            let above = match funnel {
-                // the generation region must be clear of every sphere, not only of the clumps'
-                // centres: the funnel is full below it
-                Some(_) => {
-                    let pp = &lab.world.particles;
-                    (0..pp.len()).any(|i| pp.position[i].get(up) + pp.radius[i] > st.clear)
-                }
-                None => lab
-                    .world
-                    .clumps()
-                    .bodies()
-                    .iter()
-                    .any(|b| b.position.get(up) > st.clear),
+            // the generation region must be clear of every sphere, not only of the clumps'
+            // centres (the funnel is full below it; a drop batch starts right above the last)
+            let above = {
+                let pp = &lab.world.particles;
+                (0..pp.len()).any(|i| pp.position[i].get(up) + pp.radius[i] > st.clear)
             };
             if !above || lab.world.time() - t0 > 1.0 {
                 break;
@@ -716,4 +733,72 @@ fn program<D: LabDim>(exp: &mut Experiment, p: &ReposeParams) -> Result<Report> 
         .parameter("toe_fraction", 0.15)
         .parameter("crest_fraction", 0.85);
     Ok(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dem::prelude::D2;
+
+    /// The drop method releases every batch `drop_height` above the heap's landed grains (the
+    /// paper's fixed 100 mm), not above the batch still falling: over four 20-grain corn batches
+    /// each new batch's lowest sphere starts between 100 and 200 mm (the source box's height)
+    /// above the top of the grains released two batches or more before it. Until session 10
+    /// the release climbed by about 100 mm a batch (batch 4 started about 400 mm up). The run is
+    /// stopped by the hook after the fourth release (the settle is not needed).
+    #[test]
+    fn drop_batches_start_a_fixed_height_above_the_landed_heap() {
+        let p = ReposeParams {
+            material: LabMaterial::Corn,
+            method: Method::Drop,
+            grains: 100,
+            drop_height: 0.1,
+            outlet: 0.0,
+            seed: 3,
+        };
+        let mut seen = vec![0usize];
+        let mut gaps = Vec::new();
+        let r =
+            run_angle_of_repose_with::<D2, _>(&crate::materials::BulkMaterial::corn(), &p, |w| {
+                let c = w.clumps();
+                if c.len() > *seen.last().expect("one") {
+                    let before = seen[seen.len().saturating_sub(2)];
+                    let top_of = |b: usize| {
+                        c.members(b)
+                            .iter()
+                            .map(|&i| {
+                                w.particles.position[i as usize].y + w.particles.radius[i as usize]
+                            })
+                            .fold(f64::MIN, f64::max)
+                    };
+                    let low_of = |b: usize| {
+                        c.members(b)
+                            .iter()
+                            .map(|&i| {
+                                w.particles.position[i as usize].y - w.particles.radius[i as usize]
+                            })
+                            .fold(f64::MAX, f64::min)
+                    };
+                    let landed = (0..before).map(top_of).fold(0.0, f64::max);
+                    let low = (*seen.last().expect("one")..c.len())
+                        .map(low_of)
+                        .fold(f64::MAX, f64::min);
+                    gaps.push(low - landed);
+                    seen.push(c.len());
+                    if seen.len() > 4 {
+                        return Err(ExperimentError::run_failed("enough batches"));
+                    }
+                }
+                Ok(())
+            });
+        assert!(r.is_err(), "stopped by the hook");
+        assert_eq!(gaps.len(), 4, "{gaps:?}");
+        for (k, g) in gaps.iter().enumerate() {
+            assert!(
+                (0.095..0.2).contains(g),
+                "batch {}: starts {g} m above the landed heap",
+                k + 1
+            );
+        }
+    }
 }
