@@ -235,6 +235,49 @@ pub fn fill_corn_local(
     fill_local(world, grain, material, &container, mass, seed, max_time)
 }
 
+/// Taller loose regions tried, as multiples of the given one's height, when the random placement
+/// jams before the last grain ([`place_loose`]).
+const LOOSE_RETRY: [f64; 2] = [1.25, 1.5];
+
+/// The loose sample of `mass` kg in `container`; if the random placement jams (a large gravel
+/// grain finds no free place in 100 000 draws: the 250 mm oedometer at paper, seed 1, placed 277
+/// of 278), the same draw again in a region 1.25 and then 1.5 x as tall, upwards (the grains
+/// above the vessel's walls fall into it). A placement that fits the first time is unchanged.
+fn place_loose<D: LabDim>(
+    shapes: &dem::dem_clump::generate::ShapeDistribution<D>,
+    container: &Container<D>,
+    mass: f64,
+    set: &SampleSettings,
+) -> Result<dem::dem_clump::generate::Sample<D>> {
+    let mut r = generate(shapes, container, SampleTarget::Mass(mass), set);
+    for f in LOOSE_RETRY {
+        if !matches!(r, Err(dem::dem_clump::ClumpError::ContainerTooSmall { .. })) {
+            break;
+        }
+        let taller = match container.clone() {
+            Container::Box { min, max } => {
+                let up = D::up();
+                let h = (max - min).dot(up);
+                Container::Box {
+                    min,
+                    max: max + up * ((f - 1.0) * h),
+                }
+            }
+            Container::Cylinder {
+                base,
+                radius,
+                height,
+            } => Container::Cylinder {
+                base,
+                radius,
+                height: f * height,
+            },
+        };
+        r = generate(shapes, &taller, SampleTarget::Mass(mass), set);
+    }
+    r.impossible("placing the loose sample")
+}
+
 /// The local fill of these programs (to be replaced by the shared laboratory primitive):
 /// grains of the material's dimension ([`LabDim::shapes`]: corn clumps in 2D, the four gravel
 /// shapes in 3D) of `mass` kg, seeded by `seed`, placed loose in `container`, added to `world`
@@ -257,8 +300,7 @@ pub fn fill_local<D: LabDim>(
     // sample is at about 15 % solids; more draws change nothing where 1000 were enough (the same
     // random sequence up to the first success)
     set.max_attempts = 100_000;
-    let sample = generate(&shapes, container, SampleTarget::Mass(mass), &set)
-        .impossible("placing the loose sample")?;
+    let sample = place_loose(&shapes, container, mass, &set)?;
     world
         .add_sample(&sample, grain)
         .run_failed("adding the sample")?;
@@ -293,4 +335,38 @@ pub fn window_mean(x: &[f64], y: &[f64], lo: f64, hi: f64) -> Option<f64> {
         .filter(|(a, _)| **a >= lo && **a <= hi)
         .fold((0.0, 0usize), |(s, n), (_, b)| (s + b, n + 1));
     (n > 0).then(|| s / n as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Where the random placement of a loose sample jams, [`place_loose`] places it in a taller
+    /// region instead (every grain's centre inside that one), and where it fits it is the same sample:
+    /// the corn in a 60 x 40 mm 2D box, the mass raised until the box alone refuses it.
+    #[test]
+    fn a_jammed_loose_placement_is_retried_taller() {
+        let shapes = D2::shapes().unwrap();
+        let mut set = SampleSettings::new(855.0);
+        set.seed = 7;
+        set.max_attempts = 2000;
+        let (min, max) = (DVec2::ZERO, DVec2::new(0.06, 0.04));
+        let c = Container::Box { min, max };
+        let solid = 0.06 * 0.04 * 855.0;
+        let jam = (1..40)
+            .map(|k| 0.02 * k as f64 * solid)
+            .find(|&m| generate(&shapes, &c, SampleTarget::Mass(m), &set).is_err())
+            .expect("the box jams below 80 % of its volume");
+        let below = jam - 0.02 * solid;
+        let a = place_loose(&shapes, &c, below, &set).unwrap();
+        let b = generate(&shapes, &c, SampleTarget::Mass(below), &set).unwrap();
+        assert_eq!(a.clumps.len(), b.clumps.len());
+        let s = place_loose(&shapes, &c, jam, &set).expect("placed in a taller box");
+        let top = 0.04 * LOOSE_RETRY[LOOSE_RETRY.len() - 1];
+        assert!(s.clumps.iter().all(|k| (0.0..=top).contains(&k.position.y)));
+        assert!(
+            s.clumps.iter().any(|k| k.position.y > 0.04),
+            "none above the first box"
+        );
+    }
 }
