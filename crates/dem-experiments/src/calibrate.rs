@@ -1868,13 +1868,8 @@ mod tests {
     #[test]
     fn root_find_lookahead_batches_the_same_points() {
         let o3 = RootOptions {
-            lo: 0.0,
-            hi: 1.5,
-            step: 0.2,
-            x_tol: 0.05,
-            f_tol: 3.0,
-            max_evals: 3,
             lookahead: false,
+            ..crate::calibrate_gravel::GRAVEL_ROOT_QUICK
         };
         let heaps = |x: f64| {
             if x < 0.6 {
