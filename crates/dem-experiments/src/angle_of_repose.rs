@@ -8,8 +8,10 @@
 //! batch of gravel clumps fits), centred over the heap
 //! axis, whose bottom lies `--drop-height` (100 mm) above the current top of the heap (a 2D heap
 //! of 1000 corn grains is about 200 mm tall, higher than a release point fixed above the base,
-//! so the height is kept above the heap). The next batch is released when every grain has fallen
-//! below the source region.
+//! so the height is kept above the heap). The heap's top is that of the landed grains: every
+//! batch but the one still falling (session 10; before, the falling batch counted and the
+//! release climbed about 100 mm a batch). The next batch is released when every sphere has fallen
+//! below the last source box, and its box is never below that one.
 //!
 //! **`--method funnel`** (gravel, 3D, section 6.1: "dropped from a given height through a funnel
 //! with a known diameter"): a steel cone (mesh wall; 2D: two segments) with outlet diameter
