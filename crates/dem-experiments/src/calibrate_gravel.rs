@@ -15,7 +15,7 @@
 //!    measured bulk density to iterate to; `--target-bulk-density` turns on the ratio iteration).
 //! 2. **Friction**: a root find on the particle friction for the funnel angle of repose
 //!    ([`crate::angle_of_repose`], `--method funnel`) of 41 deg (Table 3), bracketed from Table 3's
-//!    0.53 and refined by Brent's method ([`find_root`] with [`GRAVEL_ROOT`]: within 1 deg or a
+//!    0.53 and refined by Brent's method ([`find_root`](crate::calibrate::find_root) with [`GRAVEL_ROOT`]: within 1 deg or a
 //!    bracket of 0.02, at most 6 measurements; a heap's angle scatters by a few degrees between
 //!    seeds, so a finer tolerance would chase noise). A heap whose one flank is too short to fit
 //!    is measured on the other ([`crate::heap`]); only a heap with no fittable flank fails.

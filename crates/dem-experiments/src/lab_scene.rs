@@ -254,7 +254,7 @@ fn place_loose<D: LabDim>(
         if !matches!(r, Err(dem::dem_clump::ClumpError::ContainerTooSmall { .. })) {
             break;
         }
-        let taller = match container.clone() {
+        let taller = match *container {
             Container::Box { min, max } => {
                 let up = D::up();
                 let h = (max - min).dot(up);
