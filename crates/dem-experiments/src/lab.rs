@@ -32,11 +32,11 @@
 //! damping of the material (0.7). Walls are steel and glass plates with the particle stiffness
 //! and the material-wall frictions of [`BulkMaterial`].
 
-use crate::error::{ExperimentError, Result};
+use crate::error::{ExperimentError, Result, ResultExt};
 use crate::materials::BulkMaterial;
 use dem::dem_clump::builtin;
 use dem::dem_clump::generate::{
-    generate, Container, SampleSettings, SampleTarget, ShapeDistribution,
+    generate, Container, Sample, SampleSettings, SampleTarget, ShapeDistribution,
 };
 use dem::dem_clump::{ClumpDim, MassProperties};
 use dem::prelude::*;
@@ -83,6 +83,50 @@ pub trait LabDim: ClumpDim {
     fn shapes() -> Result<ShapeDistribution<Self>>;
     /// A length scale of one grain, m: corn 12 mm (its length), gravel 19 mm (the middle sieve).
     fn grain_size() -> f64;
+}
+
+/// Taller loose regions tried, as multiples of the given one's height, when the random placement
+/// jams before the last grain ([`place_loose`]).
+pub const LOOSE_RETRY: [f64; 2] = [1.25, 1.5];
+
+/// A loose sample of `target` in `container`; if the random placement jams (a large gravel grain
+/// finds no free place in `set.max_attempts` draws: the 250 mm oedometer at paper, seed 1, placed
+/// 277 of 278; the paper drag bed of `dragline_3d` 10078 of 10079), the same draw again in a region
+/// 1.25 and then 1.5 x as tall, upwards (grains placed above a vessel's walls fall into it). A
+/// placement that fits the first time is unchanged.
+pub fn place_loose<D: ClumpDim>(
+    shapes: &ShapeDistribution<D>,
+    container: &Container<D>,
+    target: SampleTarget,
+    set: &SampleSettings,
+) -> Result<Sample<D>> {
+    let mut r = generate(shapes, container, target, set);
+    for f in LOOSE_RETRY {
+        if !matches!(r, Err(dem::dem_clump::ClumpError::ContainerTooSmall { .. })) {
+            break;
+        }
+        let taller = match *container {
+            Container::Box { min, max } => {
+                let up = D::up();
+                let h = (max - min).dot(up);
+                Container::Box {
+                    min,
+                    max: max + up * ((f - 1.0) * h),
+                }
+            }
+            Container::Cylinder {
+                base,
+                radius,
+                height,
+            } => Container::Cylinder {
+                base,
+                radius,
+                height: f * height,
+            },
+        };
+        r = generate(shapes, &taller, target, set);
+    }
+    r.impossible("placing the loose sample")
 }
 
 fn clump_err(e: dem::dem_clump::ClumpError) -> ExperimentError {
@@ -324,7 +368,11 @@ impl<D: LabDim> Lab<D> {
         let mut set = SampleSettings::new(self.density);
         set.depth = self.material.depth;
         set.seed = seed;
-        let sample = generate(shapes, region, target, &set).map_err(clump_err)?;
+        // the largest gravel grains find no free place in 1000 draws in a loose sample of some
+        // thousand grains; more draws change nothing where 1000 were enough (the same random
+        // sequence up to the first success), and a jam is retried taller ([`place_loose`])
+        set.max_attempts = 100_000;
+        let sample = place_loose(shapes, region, target, &set)?;
         self.world
             .add_sample(&sample, self.particle)
             .map_err(sim_err)?;

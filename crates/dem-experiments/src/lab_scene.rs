@@ -13,10 +13,10 @@
 //! friction against walls. No viscous dashpot: the paper used PFC's local damping (0.7) only.
 
 use crate::error::{ExperimentError, Result, ResultExt};
-use crate::lab::LabDim;
+use crate::lab::{place_loose, LabDim};
 use crate::materials::BulkMaterial;
 use dem::dem_clump::builtin;
-use dem::dem_clump::generate::{generate, Container, SampleSettings, SampleTarget};
+use dem::dem_clump::generate::{Container, SampleSettings, SampleTarget};
 use dem::dem_contact::{DashpotSpec, LinearParams, LinearSpringDashpot};
 use dem::prelude::*;
 use dem_core::DVec2;
@@ -235,49 +235,6 @@ pub fn fill_corn_local(
     fill_local(world, grain, material, &container, mass, seed, max_time)
 }
 
-/// Taller loose regions tried, as multiples of the given one's height, when the random placement
-/// jams before the last grain ([`place_loose`]).
-const LOOSE_RETRY: [f64; 2] = [1.25, 1.5];
-
-/// The loose sample of `mass` kg in `container`; if the random placement jams (a large gravel
-/// grain finds no free place in 100 000 draws: the 250 mm oedometer at paper, seed 1, placed 277
-/// of 278), the same draw again in a region 1.25 and then 1.5 x as tall, upwards (the grains
-/// above the vessel's walls fall into it). A placement that fits the first time is unchanged.
-fn place_loose<D: LabDim>(
-    shapes: &dem::dem_clump::generate::ShapeDistribution<D>,
-    container: &Container<D>,
-    mass: f64,
-    set: &SampleSettings,
-) -> Result<dem::dem_clump::generate::Sample<D>> {
-    let mut r = generate(shapes, container, SampleTarget::Mass(mass), set);
-    for f in LOOSE_RETRY {
-        if !matches!(r, Err(dem::dem_clump::ClumpError::ContainerTooSmall { .. })) {
-            break;
-        }
-        let taller = match *container {
-            Container::Box { min, max } => {
-                let up = D::up();
-                let h = (max - min).dot(up);
-                Container::Box {
-                    min,
-                    max: max + up * ((f - 1.0) * h),
-                }
-            }
-            Container::Cylinder {
-                base,
-                radius,
-                height,
-            } => Container::Cylinder {
-                base,
-                radius,
-                height: f * height,
-            },
-        };
-        r = generate(shapes, &taller, SampleTarget::Mass(mass), set);
-    }
-    r.impossible("placing the loose sample")
-}
-
 /// The local fill of these programs (to be replaced by the shared laboratory primitive):
 /// grains of the material's dimension ([`LabDim::shapes`]: corn clumps in 2D, the four gravel
 /// shapes in 3D) of `mass` kg, seeded by `seed`, placed loose in `container`, added to `world`
@@ -300,7 +257,7 @@ pub fn fill_local<D: LabDim>(
     // sample is at about 15 % solids; more draws change nothing where 1000 were enough (the same
     // random sequence up to the first success)
     set.max_attempts = 100_000;
-    let sample = place_loose(&shapes, container, mass, &set)?;
+    let sample = place_loose(&shapes, container, SampleTarget::Mass(mass), &set)?;
     world
         .add_sample(&sample, grain)
         .run_failed("adding the sample")?;
@@ -340,6 +297,7 @@ pub fn window_mean(x: &[f64], y: &[f64], lo: f64, hi: f64) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dem::dem_clump::generate::generate;
 
     /// Where the random placement of a loose sample jams, [`place_loose`] places it in a taller
     /// region instead (every grain's centre inside that one), and where it fits it is the same sample:
@@ -358,11 +316,12 @@ mod tests {
             .find(|&m| generate(&shapes, &c, SampleTarget::Mass(m), &set).is_err())
             .expect("the box jams below 80 % of its volume");
         let below = jam - 0.02 * solid;
-        let a = place_loose(&shapes, &c, below, &set).unwrap();
+        let a = place_loose(&shapes, &c, SampleTarget::Mass(below), &set).unwrap();
         let b = generate(&shapes, &c, SampleTarget::Mass(below), &set).unwrap();
         assert_eq!(a.clumps.len(), b.clumps.len());
-        let s = place_loose(&shapes, &c, jam, &set).expect("placed in a taller box");
-        let top = 0.04 * LOOSE_RETRY[LOOSE_RETRY.len() - 1];
+        let s = place_loose(&shapes, &c, SampleTarget::Mass(jam), &set)
+            .expect("placed in a taller box");
+        let top = 0.04 * crate::lab::LOOSE_RETRY[crate::lab::LOOSE_RETRY.len() - 1];
         assert!(s.clumps.iter().all(|k| (0.0..=top).contains(&k.position.y)));
         assert!(
             s.clumps.iter().any(|k| k.position.y > 0.04),
