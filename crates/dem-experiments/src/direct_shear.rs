@@ -529,8 +529,9 @@ fn shear_test_in<D: ShearDim>(
     };
     if !fill.settled {
         return Err(ExperimentError::run_failed(format!(
-            "the fill did not settle (every grain below 5 mm/s) within {} s",
-            D::FILL_MAX_TIME
+            "the fill did not settle (every grain below 5 mm/s) within {} s: {}",
+            D::FILL_MAX_TIME,
+            crate::lab_scene::unsettled_grains(&w, 5e-3)
         )));
     }
     if p.fill_friction.is_some() {

@@ -19,7 +19,7 @@ use dem::dem_clump::builtin;
 use dem::dem_clump::generate::{Container, SampleSettings, SampleTarget};
 use dem::dem_contact::{DashpotSpec, LinearParams, LinearSpringDashpot};
 use dem::prelude::*;
-use dem_core::DVec2;
+use dem_core::{DVec2, DVec3};
 
 /// The world of the lab scenes: linear spring (no dashpot), gravity, local damping.
 pub type LabWorld<D> = World<D, LinearSpringDashpot>;
@@ -233,6 +233,39 @@ pub fn fill_corn_local(
         max: DVec2::new(x.1, y0 + loose_height),
     };
     fill_local(world, grain, material, &container, mass, seed, max_time)
+}
+
+/// Why a settle did not end: how many grains (clumps by their centre of mass, free particles)
+/// move faster than `speed` m/s, and the fastest one's id (its first member's for a clump),
+/// speed (m/s) and position (m), as one line for an error message.
+pub fn unsettled_grains<D: LabDim>(world: &LabWorld<D>, speed: f64) -> String {
+    let mut fast = 0usize;
+    let mut worst: Option<(f64, dem::dem_core::ParticleId, DVec3)> = None;
+    let mut note = |v: f64, id, x: DVec3| {
+        if v > speed {
+            fast += 1;
+        }
+        if worst.is_none_or(|(w, _, _)| v > w) {
+            worst = Some((v, id, x));
+        }
+    };
+    let p = &world.particles;
+    for i in 0..p.len() {
+        if p.body[i] == dem::dem_core::NO_BODY {
+            note(p.velocity[i].length(), p.id[i], D::to_3d(p.position[i]));
+        }
+    }
+    for (b, body) in world.clumps().bodies().iter().enumerate() {
+        let id = world.clumps().first_member_id(b);
+        note(body.velocity.length(), id, D::to_3d(body.position));
+    }
+    match worst {
+        None => "no grains".to_string(),
+        Some((v, id, x)) => format!(
+            "{fast} grains faster than {speed} m/s; the fastest, particle {}, at {v:.3e} m/s at ({:.4}, {:.4}, {:.4}) m",
+            id.0, x.x, x.y, x.z
+        ),
+    }
 }
 
 /// The local fill of these programs (to be replaced by the shared laboratory primitive):

@@ -414,8 +414,9 @@ fn oedometer_in<D: OedometerDim>(
     };
     if !fill.settled {
         return Err(ExperimentError::run_failed(format!(
-            "the fill did not settle (every grain below 5 mm/s) within {} s",
-            D::FILL_MAX_TIME
+            "the fill did not settle (every grain below 5 mm/s) within {} s: {}",
+            D::FILL_MAX_TIME,
+            crate::lab_scene::unsettled_grains(&w, 5e-3)
         )));
     }
     let dt = match &resumed {
