@@ -173,10 +173,8 @@ impl<'a> Journal<'a> {
             out.push(self.stats(key, || run(k))?);
         }
         let rest: Vec<(usize, String)> = keys.collect();
-        let mut runs: Vec<Option<Result<(Stats, f64)>>> =
-            rest.par_iter().map(|(k, _)| Some(run(*k))).collect();
-        for ((_, key), r) in rest.into_iter().zip(runs.iter_mut()) {
-            let r = r.take().expect("one result per run");
+        let runs: Vec<Result<(Stats, f64)>> = rest.par_iter().map(|(k, _)| run(*k)).collect();
+        for ((_, key), r) in rest.into_iter().zip(runs) {
             out.push(self.stats(key, || r)?);
         }
         Ok(out)

@@ -527,12 +527,15 @@ fn shear_test_in<D: ShearDim>(
             D::FILL_MAX_TIME,
         )?,
     };
-    if !fill.settled {
-        return Err(ExperimentError::run_failed(format!(
-            "the fill did not settle (every grain below 5 mm/s) within {} s: {}",
+    if !fill.settled && resumed.is_none() && exp.is_some() {
+        // a fill at its time cap goes on to the consolidation under the platen (reported as
+        // `fill_settled` 0): at paper size a few rattlers keep it from the every-grain criterion
+        // (gravel, 375 mm box: 2 of about 2400 grains above 5 mm/s at 5 s, the fastest 44 mm/s)
+        eprintln!(
+            "direct_shear: the fill did not settle (every grain below 5 mm/s) within {} s ({}); the test goes on from it",
             D::FILL_MAX_TIME,
             crate::lab_scene::unsettled_grains(&w, 5e-3)
-        )));
+        );
     }
     if p.fill_friction.is_some() {
         // the test's friction from the consolidation on (a resumed world gets it here too)
@@ -800,6 +803,7 @@ pub fn run_direct_shear_with(
         .metric("fill_clumps", fill.clumps as f64)
         .metric("fill_mass_kg", fill.mass)
         .metric("fill_time_s", fill.time)
+        .metric("fill_settled", fill.settled as u8 as f64)
         .metric("specimen_height_m", o.specimen_height)
         .metric("dilation_m", dilation.last().copied().unwrap_or(0.0));
     if let Some(a) = o.plate_friction_angle_deg {

@@ -201,6 +201,11 @@ fn gravel_against_the_material_runs() {
     assert_eq!(speed, Some(0.03));
     let fill = r.metric_number("fill_time_s").unwrap();
     assert!(fill > 0.0 && fill <= 5.0 + 1e-3, "fill {fill} s");
+    assert_eq!(
+        r.metric_number("fill_settled"),
+        Some(1.0),
+        "the fill settled"
+    );
     let held = r.metric_number("normal_stress_pa").unwrap();
     assert!((held / 2000.0 - 1.0).abs() < 0.02, "held {held}");
     let angle = r.metric_number("friction_angle_deg").unwrap();
