@@ -237,7 +237,8 @@ pub fn fill_corn_local(
 
 /// Why a settle did not end: how many grains (clumps by their centre of mass, free particles)
 /// move faster than `speed` m/s, and the fastest one's id (its first member's for a clump),
-/// speed (m/s) and position (m), as one line for an error message.
+/// speed (m/s) and position (m), as one line for a message (the fill warnings of `direct_shear`
+/// and `oedometer`).
 pub fn unsettled_grains<D: LabDim>(world: &LabWorld<D>, speed: f64) -> String {
     let mut fast = 0usize;
     let mut worst: Option<(f64, dem::dem_core::ParticleId, DVec3)> = None;
