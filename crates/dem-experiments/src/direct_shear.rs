@@ -527,15 +527,8 @@ fn shear_test_in<D: ShearDim>(
             D::FILL_MAX_TIME,
         )?,
     };
-    if !fill.settled && resumed.is_none() && exp.is_some() {
-        // a fill at its time cap goes on to the consolidation under the platen (reported as
-        // `fill_settled` 0): at paper size a few rattlers keep it from the every-grain criterion
-        // (gravel, 375 mm box: 2 of about 2400 grains above 5 mm/s at 5 s, the fastest 44 mm/s)
-        eprintln!(
-            "direct_shear: the fill did not settle (every grain below 5 mm/s) within {} s ({}); the test goes on from it",
-            D::FILL_MAX_TIME,
-            crate::lab_scene::unsettled_grains(&w, 5e-3)
-        );
+    if resumed.is_none() && exp.is_some() {
+        crate::lab_scene::warn_unsettled_fill("direct_shear", &w, &fill, D::FILL_MAX_TIME);
     }
     if p.fill_friction.is_some() {
         // the test's friction from the consolidation on (a resumed world gets it here too)

@@ -89,6 +89,12 @@ pub trait LabDim: ClumpDim {
 /// jams before the last grain ([`place_loose`]).
 pub const LOOSE_RETRY: [f64; 2] = [1.25, 1.5];
 
+/// Draws per grain of the loose placements of the programs (the generator's default is 1000): the
+/// largest gravel grains find no free place in 1000 draws in a loose sample of some thousand grains;
+/// more draws change nothing where 1000 were enough (the same random sequence up to the first
+/// success).
+pub const LOOSE_MAX_ATTEMPTS: usize = 100_000;
+
 /// A loose sample of `target` in `container`; if the random placement jams (a large gravel grain
 /// finds no free place in `set.max_attempts` draws: the 250 mm oedometer at paper, seed 1, placed
 /// 277 of 278; the paper drag bed of `dragline_3d` 10078 of 10079), the same draw again in a region
@@ -368,10 +374,8 @@ impl<D: LabDim> Lab<D> {
         let mut set = SampleSettings::new(self.density);
         set.depth = self.material.depth;
         set.seed = seed;
-        // the largest gravel grains find no free place in 1000 draws in a loose sample of some
-        // thousand grains; more draws change nothing where 1000 were enough (the same random
-        // sequence up to the first success), and a jam is retried taller ([`place_loose`])
-        set.max_attempts = 100_000;
+        // a jam is retried taller ([`place_loose`])
+        set.max_attempts = LOOSE_MAX_ATTEMPTS;
         let sample = place_loose(shapes, region, target, &set)?;
         self.world
             .add_sample(&sample, self.particle)

@@ -269,6 +269,25 @@ pub fn unsettled_grains<D: LabDim>(world: &LabWorld<D>, speed: f64) -> String {
     }
 }
 
+/// Where `fill` did not settle (it ran to its `max_time` s cap), says so on stderr with
+/// [`unsettled_grains`]: the programs go on from such a fill to the consolidation under the platen
+/// (reported as `fill_settled` 0), since at paper size a few rattlers keep a large fill from the
+/// every-grain criterion (gravel, 375 mm shear box: 2 of 1981 grains above 5 mm/s at 5 s, the
+/// fastest at 44 mm/s). `program` names the program in the message.
+pub fn warn_unsettled_fill<D: LabDim>(
+    program: &str,
+    world: &LabWorld<D>,
+    fill: &FillOutcome,
+    max_time: f64,
+) {
+    if !fill.settled {
+        eprintln!(
+            "{program}: the fill did not settle (every grain below 5 mm/s) within {max_time} s ({}); the test goes on from it",
+            unsettled_grains(world, 5e-3)
+        );
+    }
+}
+
 /// The local fill of these programs (to be replaced by the shared laboratory primitive):
 /// grains of the material's dimension ([`LabDim::shapes`]: corn clumps in 2D, the four gravel
 /// shapes in 3D) of `mass` kg, seeded by `seed`, placed loose in `container`, added to `world`
@@ -288,9 +307,8 @@ pub fn fill_local<D: LabDim>(
     set.depth = material.depth;
     set.seed = seed;
     // the largest gravel grains (up to 82 mm long) find no free place in 1000 draws once the loose
-    // sample is at about 15 % solids; more draws change nothing where 1000 were enough (the same
-    // random sequence up to the first success)
-    set.max_attempts = 100_000;
+    // sample is at about 15 % solids
+    set.max_attempts = crate::lab::LOOSE_MAX_ATTEMPTS;
     let sample = place_loose(&shapes, container, SampleTarget::Mass(mass), &set)?;
     world
         .add_sample(&sample, grain)

@@ -351,9 +351,7 @@ impl SiloDim for D2 {
         let mut settings = SampleSettings::new(m.particle_density);
         settings.depth = spec.depth;
         settings.seed = spec.seed;
-        // more draws than the default 1000 change nothing where 1000 were enough (the same random
-        // sequence up to the first success); a large fill may need them for its last grains
-        settings.max_attempts = 100_000;
+        settings.max_attempts = crate::lab::LOOSE_MAX_ATTEMPTS;
         let (half, bottom, box_height, top) = fill_box(spec);
         let container = Container::<D2>::Box {
             min: DVec2::new(-half, bottom),

@@ -129,9 +129,7 @@ impl SiloDim for D3 {
         let shapes = ShapeDistribution::single(corn_3d()?, builtin::corn_size());
         let mut settings = SampleSettings::new(m.particle_density);
         settings.seed = spec.seed;
-        // more draws than the default 1000 change nothing where 1000 were enough (the same random
-        // sequence up to the first success); a large fill may need them for its last grains
-        settings.max_attempts = 100_000;
+        settings.max_attempts = crate::lab::LOOSE_MAX_ATTEMPTS;
         let half = 0.5 * spec.width;
         let solid = spec.packing_fraction * spec.width * spec.fill_height * spec.depth;
         let box_height = solid / (spec.loose_fraction * spec.width * spec.depth);
