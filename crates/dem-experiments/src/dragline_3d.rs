@@ -60,7 +60,11 @@
 //! came to the bed's floor.
 //!
 //! **Measured** every `--sample-mm` of rope at full speed (the same time interval through the
-//! ramp; the drag lasts the ramp's half time longer): the drag distance (the lip's travel along x),
+//! ramp), until the lip has travelled the drag distance `--drag-mm` (the winch stops at the first
+//! sample past it; a bucket held back stops after [`ROPE_CAP`] times that of rope, with
+//! `drag_distance_reached` 0): `drag_distance_m` (the lip's travel along x, the bucket's displacement:
+//! the paper's 1 m is "three bucket lengths"; `rope_in_m` is the rope reeled in, which runs ahead of it
+//! by the ropes' stretch and the pitching: 1 m of rope moved the paper run's lip 0.90 m),
 //! `pitch_deg` (the angle of the bucket's forward axis above the horizontal: positive nose (lip) up,
 //! negative when it digs in), `drag_force_n` (the sum of both rope tensions, averaged over the sample),
 //! `payload_kg` (clumps whose centre of mass is inside the bucket's 300 x 300 x 175 mm box, in its
@@ -73,9 +77,8 @@
 //! **Fidelity.** `paper`: grains at their sieve sizes, a 200 mm deep bed, 1 m of drag at 100 mm/s (our
 //! choice: the paper's rope speed is not in our copy). `standard`: grains x1.25, 150 mm bed, 1 m at
 //! 250 mm/s. `quick`: grains x2 (19-75 mm), 120 mm flat bed, 400 mm wide, 350 mm at 500 mm/s. The drag
-//! damping is 0.2 (section 2.3, bucket modelling) at every fidelity. Standard and paper have not been
-//! run yet (estimated from the quick runs' cost per step: about 30 min of one idle core for standard,
-//! 3.5 h for paper; the README has the estimate).
+//! damping is 0.2 (section 2.3, bucket modelling) at every fidelity. Standard ran in session 7 (about
+//! 30 min of CPU) and paper in sessions 11-13 (about 4 h of CPU); the README has both.
 //!
 //! **What the quick runs gave** (release, 2026-12-16, 2 cores shared with other jobs: CPU time is the
 //! measure; the README has the table). The flat-floored bucket on the shaped bed rides up (pitch +2.8
@@ -89,7 +92,8 @@
 //! 500 mm/s shortcut (earlier, flat-floored bucket): 100 mm/s gives a mean drag force of 20.9 N instead
 //! of 32.7 N and a pitch at 0.3 m of 2.8 deg instead of 3.0 deg. The drag reaches 0.28 m, not 0.3 m, of
 //! lip travel for 0.3 m of rope (the ropes' stretch and the pitching), so `pitch_at_0_3m_deg` is null:
-//! quick's default drag is now 350 mm of rope. On that (longer, so differently filled) default bed seeds 1
+//! quick's default drag is now 350 mm (of rope until session 13, of lip travel since: about 440 mm of
+//! rope with seed 1, the bucket tipping forward to -60 deg). On that (longer, so differently filled) default bed seeds 1
 //! and 3 dig (-3.7 and -7.6 deg at 0.2 m) and then tip over forward about the teeth once the drag force
 //! reaches 300-400 N (-42 and -69 deg by 0.29 and 0.26 m; payload 0.06 and 1.14 kg): the ropes pull
 //! 105 mm above the teeth's tips. A 40 mm hitch rides up with seeds 1 and 2 (+8, +13 deg at 0.3 m) and
@@ -180,8 +184,8 @@ pub struct Dragline3dCli {
     /// Rope (winch) speed, mm/s [default: 500 quick, 250 standard, 100 paper].
     #[arg(long, value_name = "MM_PER_S", value_parser = parse_positive)]
     pub rope_speed_mm_s: Option<f64>,
-    /// Drag length (rope reeled in), mm [default: 350 quick (the lip then passes 0.3 m), 1000 standard
-    /// and paper].
+    /// Drag distance: the lip's travel at which the winch stops, mm [default: 350 quick, 1000 standard
+    /// and paper]; a drag that has not got there after 1.5 times this of rope stops there.
     #[arg(long, value_name = "MM", value_parser = parse_positive)]
     pub drag_mm: Option<f64>,
     /// Bed length, mm [default: 50 + 300 (bucket) + drag + 200].
@@ -250,7 +254,7 @@ pub struct Dragline3dCli {
 pub struct DraglineSpec {
     /// Rope speed, m/s.
     pub speed: f64,
-    /// Drag length (rope reeled in), m.
+    /// Drag distance: the lip's travel along x at which the drag stops, m.
     pub drag: f64,
     /// Bed length, width and depth, m.
     pub bed: DVec3,
@@ -647,6 +651,25 @@ struct DraglineState {
 /// The lip's travel (m) within which the start's peak rope force is taken.
 pub const START_TRAVEL: f64 = 0.02;
 
+/// The most rope a drag reels in, as a multiple of its drag distance: a bucket whose lip has not
+/// travelled the drag distance by then (held back, or turned over) stops there, and the report says so.
+pub const ROPE_CAP: f64 = 1.5;
+
+/// Whether the drag stops after sample `k` (0 is the start), the lip having travelled `travel` (m) of
+/// the drag distance `drag` (m), with at most `cap` samples: `Some(true)` when the lip got there,
+/// `Some(false)` at the rope cap, `None` to go on.
+pub fn drag_stop(k: u64, travel: f64, drag: f64, cap: u64) -> Option<bool> {
+    if k == 0 {
+        None
+    } else if travel >= drag {
+        Some(true)
+    } else if k >= cap {
+        Some(false)
+    } else {
+        None
+    }
+}
+
 /// The winch's rope speed (m/s) at time `t` (s) after the start of the drag: rising linearly from 0
 /// to `speed` over `ramp` seconds, then constant (`ramp = 0`: full speed at once).
 pub fn winch_speed_at(speed: f64, ramp: f64, t: f64) -> f64 {
@@ -911,8 +934,10 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
     let (dt, drag_t0, lip_start) = (st.dt, st.drag_t0, st.lip_start);
     // a sample every `sample` of rope at full speed; the ramp takes half its time longer
     let per = ((spec.sample / spec.speed / dt).round() as u64).max(1);
-    let duration = spec.drag / spec.speed + 0.5 * spec.winch_ramp;
-    let samples = (duration / (per as f64 * dt)).ceil() as u64;
+    // samples for the drag distance's length of rope (the progress bar's length) and for the rope cap
+    let samples_for =
+        |rope: f64| ((rope / spec.speed + 0.5 * spec.winch_ramp) / (per as f64 * dt)).ceil() as u64;
+    let (samples, cap) = (samples_for(spec.drag), samples_for(ROPE_CAP * spec.drag));
     let mut vtk = continued_vtk_series(exp, "dragline", &st.frames)?;
     let vtk_every = (spec.drag / 40.0).max(spec.sample);
     let mut checkpoints = exp.checkpoint_schedule(drag_t0, lab.world.time());
@@ -928,7 +953,16 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
             .fold(f64::INFINITY, f64::min)
     };
     let progress = exp.progress(samples, "dragging the bucket");
-    for k in st.next_sample..=samples {
+    // a sample past the drag distance or at the rope cap is the last (a checkpoint written there
+    // resumes to the end at once)
+    while st.next_sample == 0
+        || st
+            .series
+            .distance
+            .last()
+            .is_some_and(|&d| drag_stop(st.next_sample - 1, d, spec.drag, cap).is_none())
+    {
+        let k = st.next_sample;
         st.next_sample = k + 1;
         let mut tension = 0.0;
         if k > 0 {
@@ -948,7 +982,7 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
                     *i += f;
                 }
             }
-            progress.set_position(k);
+            progress.set_position(k.min(samples));
         } else {
             tension = lab.world.bodies()[b]
                 .ropes
@@ -982,7 +1016,7 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         series.lip_height.push(lip.z - lip_start.z);
         st.min_clearance = st.min_clearance.min(floor_clearance(&lab));
         let d = lip.x - lip_start.x;
-        let last = k == samples;
+        let last = drag_stop(k, d, spec.drag, cap).is_some();
         if d >= st.next_frame || last {
             let mut pm = PolyMesh::new();
             let n_plain = lab.world.walls.len();
@@ -1041,6 +1075,21 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
     } = fill;
     exp.record_file("vtk/dragline.pvd");
     exp.record_file("vtk/dragline_walls.pvd");
+    // rope reeled in at each sample, m, and why the drag stopped
+    let rope_in: Vec<f64> = series
+        .time
+        .iter()
+        .map(|&t| reeled_at(spec.speed, spec.winch_ramp, t))
+        .collect();
+    let travel = series.distance.last().copied().unwrap_or(0.0);
+    let reached = travel >= spec.drag;
+    if !reached {
+        eprintln!(
+            "{NAME}: the lip travelled {travel:.3} m of the {:.3} m drag distance when the rope cap ({ROPE_CAP} x) \
+             was reeled in: the metrics at 1 m are read only if it got there",
+            spec.drag
+        );
+    }
 
     // outputs
     exp.write_csv_columns(
@@ -1054,6 +1103,7 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
             "drag_force_n",
             "payload_kg",
             "lip_height_m",
+            "rope_in_m",
         ],
         &[
             &series.time,
@@ -1064,6 +1114,7 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
             &series.force,
             &series.payload,
             &series.lip_height,
+            &rope_in,
         ],
     )?;
     let dist = &series.distance;
@@ -1128,6 +1179,13 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
              quick 0.5 and standard 0.25 m/s are shortcuts",
         )
         .parameter("drag_length_m", spec.drag)
+        .parameter(
+            "drag_distance_note",
+            "drag_distance_m is the lip's travel along x (the bucket's displacement: the paper's 1 m \
+             is three bucket lengths); the winch stops at the first sample where it reaches \
+             drag_length_m, or after rope_cap times drag_length_m of rope",
+        )
+        .parameter("rope_cap", ROPE_CAP)
         .parameter("bed_length_m", l)
         .parameter("bed_width_m", w)
         .parameter("bed_depth_m", h)
@@ -1196,7 +1254,10 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         .metric_opt("pitch_at_0_3m_deg", pitch_03)
         .metric_opt("drag_force_at_1m_n", force_1)
         .metric_opt("payload_at_1m_kg", payload_1)
-        .metric("drag_distance_final_m", dist.last().copied().unwrap_or(0.0))
+        .metric("drag_distance_final_m", travel)
+        .metric("drag_distance_reached", if reached { 1.0 } else { 0.0 })
+        .metric_array("rope_in_m", &rope_in)
+        .metric("rope_in_final_m", rope_in.last().copied().unwrap_or(0.0))
         .metric(
             "drag_force_final_n",
             series.force.last().copied().unwrap_or(0.0),
@@ -1352,6 +1413,18 @@ mod tests {
         let ml = mass * 0.04 * w / plate_area(Some(&lip));
         let expect = (c * (mass - ml) + lip.direction() * 0.02 * ml) / mass;
         assert!((cl - expect).length() < 1e-12, "{cl} vs {expect}");
+    }
+
+    /// The stop rule: never at the start, at the first sample whose travel reaches the drag distance,
+    /// else at the rope cap's sample.
+    #[test]
+    fn the_drag_stops_at_the_distance_or_the_cap() {
+        assert_eq!(drag_stop(0, 2.0, 1.0, 10), None);
+        assert_eq!(drag_stop(3, 0.99, 1.0, 10), None);
+        assert_eq!(drag_stop(3, 1.0, 1.0, 10), Some(true));
+        assert_eq!(drag_stop(10, 1.2, 1.0, 10), Some(true));
+        assert_eq!(drag_stop(10, 0.5, 1.0, 10), Some(false));
+        assert_eq!(drag_stop(11, 0.5, 1.0, 10), Some(false));
     }
 
     #[test]

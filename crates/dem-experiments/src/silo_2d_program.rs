@@ -103,6 +103,11 @@ pub struct Silo2dCli {
     /// PFC local damping during the discharge, 0 <= alpha < 1.
     #[arg(long, value_name = "ALPHA", default_value_t = 0.1)]
     pub discharge_damping: f64,
+    /// Factor on the particle stiffness, normal and shear, grains and glass (0 < f <= 1): a shortcut
+    /// for a time step 1 / sqrt(f) times longer, stated in the report. Not a default anywhere: 1/9
+    /// raised the quick 24 mm slab's 45 mm flow rate by 35 % (README).
+    #[arg(long, value_name = "FACTOR", default_value_t = 1.0, value_parser = parse_positive)]
+    pub stiffness_scale: f64,
 }
 
 /// One discharge: the series and the flow rates.
@@ -353,10 +358,40 @@ fn spec_for(exp: &Experiment, cli: &Silo2dCli, dim: u8) -> Result<SiloSpec> {
         ));
     }
     spec.discharge_damping = cli.discharge_damping;
+    let stiffness_scale = stiffness_scale(cli)?;
+    spec.material.normal_stiffness *= stiffness_scale;
+    spec.material.shear_stiffness *= stiffness_scale;
     if cli.no_density_step {
         spec.bulk_density_target = None;
     }
     Ok(spec)
+}
+
+/// The factor on the particle stiffness, `--stiffness-scale`; above 1 is refused.
+fn stiffness_scale(cli: &Silo2dCli) -> Result<f64> {
+    let scale = cli.stiffness_scale;
+    if scale > 1.0 {
+        return Err(ExperimentError::bad_flag(
+            "--stiffness-scale",
+            scale,
+            "must be in (0, 1]: a shortcut softens, it does not stiffen",
+        ));
+    }
+    Ok(scale)
+}
+
+/// The report's note on the stiffness factor `scale`.
+fn stiffness_scale_parameter(r: &mut Report, scale: f64) {
+    r.parameter("stiffness_scale", scale).parameter(
+        "stiffness_scale_note",
+        if scale == 1.0 {
+            "the particle stiffness as calibrated"
+        } else {
+            "a shortcut: the particle stiffness (grains and glass, normal and shear) times this \
+             factor, for a time step 1 / sqrt(factor) times longer (its effect on the quick slab \
+             is measured in the README)"
+        },
+    );
 }
 
 fn parse_openings(s: &str) -> Result<Vec<f64>> {
@@ -517,7 +552,9 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
     if dim == 3 {
         let resumed = exp.resume::<D3, _, SiloState>(&inputs)?;
         let run = run_opening(exp, &spec, &protocol, opening, true, resumed, &inputs)?;
-        return slab_report(exp, &spec, &protocol, &run);
+        let mut r = slab_report(exp, &spec, &protocol, &run)?;
+        stiffness_scale_parameter(&mut r, stiffness_scale(cli)?);
+        return Ok(r);
     }
     let mut resumed = exp.resume::<D2, _, SiloState>(&inputs)?;
     let mut runs = Vec::new();
@@ -561,8 +598,9 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
             spec.material.particle_density,
         )
         .parameter("normal_stiffness_n_per_m", spec.material.normal_stiffness)
-        .parameter("shear_stiffness_n_per_m", spec.material.shear_stiffness)
-        .parameter("friction", spec.material.friction)
+        .parameter("shear_stiffness_n_per_m", spec.material.shear_stiffness);
+    stiffness_scale_parameter(&mut r, stiffness_scale(cli)?);
+    r.parameter("friction", spec.material.friction)
         .parameter("glass_friction", spec.material.glass_friction)
         .parameter(
             "walls",
@@ -1032,7 +1070,47 @@ fn slab_report(
 
 #[cfg(test)]
 mod tests {
-    use super::jam;
+    use super::{jam, spec_for, Silo2dCli};
+    use crate::experiment::Experiment;
+    use crate::materials::BulkMaterial;
+    use crate::silo_2d::SiloDim;
+    use clap::Parser;
+    use dem_core::D3;
+
+    /// `--stiffness-scale 0.25` multiplies the corn's normal and shear stiffness by 0.25 in 2D and in the
+    /// slab (whose rule scales the 2D stiffness by 2 r / 0.73 m after it); the default keeps them.
+    #[test]
+    fn the_stiffness_scale_softens_the_grains() {
+        let dir = std::env::temp_dir().join(format!("silo-stiffness-{}", std::process::id()));
+        let out = dir.to_str().unwrap();
+        let corn = BulkMaterial::corn();
+        for (args, f) in [
+            (vec!["silo_2d", "--quiet", "--out", out], 1.0),
+            (
+                vec![
+                    "silo_2d",
+                    "--quiet",
+                    "--out",
+                    out,
+                    "--stiffness-scale",
+                    "0.25",
+                ],
+                0.25,
+            ),
+        ] {
+            let cli = Silo2dCli::try_parse_from(args).unwrap();
+            let exp = Experiment::new("silo_2d", &cli.common).unwrap();
+            let s2 = spec_for(&exp, &cli, 2).unwrap();
+            assert_eq!(s2.material.normal_stiffness, corn.normal_stiffness * f);
+            assert_eq!(s2.material.shear_stiffness, corn.shear_stiffness * f);
+            let s3 = spec_for(&exp, &cli, 3).unwrap();
+            let (kn3, _) = D3::stiffness(&s3);
+            let rule =
+                2.0 * 0.5 * dem::dem_clump::builtin::CORN_WIDTH / crate::silo_slab::PAPER_DEPTH;
+            assert!((kn3 - corn.normal_stiffness * f * rule).abs() < 1e-9 * kn3);
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     /// A discharge at 10 kg/s from 80 kg that stops at 45 kg (above the 40 kg end of the window) and
     /// stays there 1.5 s is a jam at 45 kg with the slope from 60 kg to the stop, 10 kg/s (1e-9); the

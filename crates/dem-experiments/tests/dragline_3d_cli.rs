@@ -55,8 +55,9 @@ fn num(r: &Report, m: &str) -> f64 {
 ///   the digging bucket starts to tip forward over its teeth, which lifts its centre of mass);
 /// - the payload stays 0 in this 40 mm drag (the quick runs gather grains only after 0.2 m), so its
 ///   growth is not asserted here;
-/// - the bucket never goes through the bed's floor (the lowest vertex stays above it) and the drag reaches
-///   the rope reeled in less the ropes' stretch, T / (2 k) < 5 mm for T < 200 N at 2e4 N/m, within 10 mm;
+/// - the bucket never goes through the bed's floor (the lowest vertex stays above it); the drag stops at
+///   the first sample past the 40 mm of lip travel, with the rope reeled in within 10 mm of the travel
+///   (the ropes' stretch, T / (2 k) < 5 mm for T < 200 N at 2e4 N/m, and one 4 mm sample);
 /// - the payload is between 0 and the bucket's volume of solid grains (0.3 x 0.3 x 0.175 m x 1518 kg/m^3).
 #[test]
 fn tiny_drag_writes_the_contract_and_balances_momentum() {
@@ -106,10 +107,28 @@ fn tiny_drag_writes_the_contract_and_balances_momentum() {
         "support {contact_z} vs weight {w}, rate {rate_z}"
     );
     assert!(num(&r, "min_floor_clearance_m") > 0.0);
+    // the drag stops at the first sample where the lip has travelled the 40 mm; the rope reeled in by
+    // then is that travel plus the two ropes' stretch, T / (2 k) with T the last sample's tension
+    // (the start's 30 N, 0.75 mm, and the last sample's rise in T are within 2 mm), plus the hitch's
+    // move against the lip as the bucket pitches, at most hitch height x |sin pitch|
+    let n = d.len();
     assert!(
-        (d.last().unwrap() - 0.04).abs() < 0.01,
+        d[n - 1] >= 0.04 && d[n - 2] < 0.04 && num(&r, "drag_distance_reached") == 1.0,
         "drag {:?}",
-        d.last()
+        &d[n - 2..]
+    );
+    let rope = arr(&r, "rope_in_m");
+    assert_eq!(rope.len(), n);
+    assert_eq!(rope[n - 1], num(&r, "rope_in_final_m"));
+    let param = |k: &str| r.parameters.get(k).and_then(|v| v.as_f64()).unwrap();
+    let stretch = f[n - 1] / (2.0 * param("rope_stiffness_n_per_m"));
+    let hitch = param("hitch_height_m");
+    let slack = hitch * p[n - 1].to_radians().sin().abs() + 0.002;
+    assert!(
+        (rope[n - 1] - d[n - 1] - stretch).abs() < slack,
+        "rope {} for travel {} and stretch {stretch} (slack {slack})",
+        rope[n - 1],
+        d[n - 1]
     );
     let solid = 0.3 * 0.3 * 0.175 * 1518.0;
     assert!(
@@ -200,4 +219,20 @@ fn resumed_drag_gives_the_same_bits() {
     .unwrap_err();
     assert_eq!(e.exit_code(), 2, "{e}");
     assert!(e.to_string().contains("--resume"), "{e}");
+}
+
+/// Ropes of 1 N/m cannot pull the 8 kg bucket through the bed (60 mm of rope is 0.06 N of tension):
+/// the lip does not travel the 40 mm, so the drag stops at the rope cap, 1.5 x 40 = 60 mm of rope
+/// (within one 4 mm sample), reports `drag_distance_reached` 0, and still writes the report.
+#[test]
+fn a_bucket_held_back_stops_at_the_rope_cap() {
+    let r = go("held", &["--rope-stiffness-n-per-m", "1"]).expect("the run succeeds");
+    let d = arr(&r, "drag_distance_m");
+    assert!(d.iter().all(|&x| x < 0.04), "travel {d:?}");
+    assert_eq!(num(&r, "drag_distance_reached"), 0.0);
+    let rope = num(&r, "rope_in_final_m");
+    assert!(
+        rope >= 0.06 && rope < 0.06 + 0.004 + 1e-9,
+        "rope reeled in {rope}"
+    );
 }
