@@ -70,7 +70,9 @@
 //! `payload_kg` (clumps whose centre of mass is inside the bucket's 300 x 300 x 175 mm box, in its
 //! frame), the lip's height over its start, roll and yaw. The momentum balance of the body over the
 //! drag (rope, contact and weight impulse against its momentum change, as mean forces) is reported,
-//! and so are `start_peak_force_n` (the largest step's total tension while the lip has moved less
+//! and so are `end_wall_force_final_n` (the grains' push on the bed's end wall over the last sample:
+//! the paper run's 1139 N at 1 m says its bulldozed heap was pressed against it) and
+//! `start_peak_force_n` (the largest step's total tension while the lip has moved less
 //! than 20 mm: the start's jerk) and `tipping_rope_force_n` ([`tipping_rope_force`]: the pull above
 //! which the ropes' moment about the teeth's tips exceeds the empty bucket's weight's).
 //!
@@ -648,6 +650,9 @@ struct DraglineState {
     frames: Vec<SavedFrame>,
 }
 
+/// Index of the bed's end wall (the plane at x = bed length, ahead of the bucket) among the walls.
+const END_WALL: usize = 2;
+
 /// The lip's travel (m) within which the start's peak rope force is taken.
 pub const START_TRAVEL: f64 = 0.02;
 
@@ -953,6 +958,7 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
             .fold(f64::INFINITY, f64::min)
     };
     let progress = exp.progress(samples, "dragging the bucket");
+    let mut end_push = None;
     // a sample past the drag distance or at the rope cap is the last (a checkpoint written there
     // resumes to the end at once)
     while st.next_sample == 0
@@ -966,6 +972,7 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         st.next_sample = k + 1;
         let mut tension = 0.0;
         if k > 0 {
+            let mut push = 0.0;
             for _ in 0..per {
                 let t = lab.world.time();
                 let u = winch_speed_at(spec.speed, spec.winch_ramp, t + 0.5 * dt - drag_t0);
@@ -981,7 +988,9 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
                 for (i, f) in st.impulse.iter_mut().zip(st.last) {
                     *i += f;
                 }
+                push += lab.world.walls[END_WALL].force.x;
             }
+            end_push = Some(push / per as f64);
             progress.set_position(k.min(samples));
         } else {
             tension = lab.world.bodies()[b]
@@ -1054,6 +1063,9 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
     for (i, f) in impulse.iter_mut().zip(last) {
         *i -= 0.5 * f;
     }
+    // the grains' push on the bed's end wall over the last sample (the last step's if the run
+    // resumed past it), N, + outward: a bulldozed heap pressed against it loads the bucket too
+    let end_wall_force = end_push.unwrap_or(lab.world.walls[END_WALL].force.x);
     let drag_steps = lab.world.steps() - drag_s0;
     let duration = drag_steps as f64 * dt;
     let v1 = lab.world.bodies()[b].state.velocity;
@@ -1256,6 +1268,7 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         .metric_opt("payload_at_1m_kg", payload_1)
         .metric("drag_distance_final_m", travel)
         .metric("drag_distance_reached", if reached { 1.0 } else { 0.0 })
+        .metric("end_wall_force_final_n", end_wall_force)
         .metric_array("rope_in_m", &rope_in)
         .metric("rope_in_final_m", rope_in.last().copied().unwrap_or(0.0))
         .metric(

@@ -107,6 +107,9 @@ fn tiny_drag_writes_the_contract_and_balances_momentum() {
         "support {contact_z} vs weight {w}, rate {rate_z}"
     );
     assert!(num(&r, "min_floor_clearance_m") > 0.0);
+    // the grains' contacts (springs, no dashpot) only push: the end wall's load is outward, and finite
+    let end = num(&r, "end_wall_force_final_n");
+    assert!(end.is_finite() && end >= 0.0, "end wall {end}");
     // the drag stops at the first sample where the lip has travelled the 40 mm; the rope reeled in by
     // then is that travel plus the two ropes' stretch, T / (2 k) with T the last sample's tension
     // (the start's 30 N, 0.75 mm, and the last sample's rise in T are within 2 mm), plus the hitch's
