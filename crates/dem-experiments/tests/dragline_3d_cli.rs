@@ -235,7 +235,7 @@ fn a_bucket_held_back_stops_at_the_rope_cap() {
     assert_eq!(num(&r, "drag_distance_reached"), 0.0);
     let rope = num(&r, "rope_in_final_m");
     assert!(
-        rope >= 0.06 && rope < 0.06 + 0.004 + 1e-9,
+        (0.06..0.06 + 0.004 + 1e-9).contains(&rope),
         "rope reeled in {rope}"
     );
 }
