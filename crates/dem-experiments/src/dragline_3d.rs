@@ -71,7 +71,7 @@
 //! frame), the lip's height over its start, roll and yaw. The momentum balance of the body over the
 //! drag (rope, contact and weight impulse against its momentum change, as mean forces) is reported,
 //! and so are `end_wall_force_final_n` (the grains' push on the bed's end wall over the last sample:
-//! the paper run's 1139 N at 1 m says its bulldozed heap was pressed against it) and
+//! the paper run's 1106 N at 1 m says its bulldozed heap was pressed against it) and
 //! `start_peak_force_n` (the largest step's total tension while the lip has moved less
 //! than 20 mm: the start's jerk) and `tipping_rope_force_n` ([`tipping_rope_force`]: the pull above
 //! which the ropes' moment about the teeth's tips exceeds the empty bucket's weight's).
