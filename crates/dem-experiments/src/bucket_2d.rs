@@ -417,10 +417,12 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
     lab.add_plane(DVec2::ZERO, DVec2::X, steel)?;
     lab.add_plane(DVec2::new(l, 0.0), -DVec2::X, steel)?;
 
+    // the key: the flags (less the common ones that do not change the results) and the scene they
+    // resolve to, so that a binary whose defaults differ does not resume another scene's checkpoint
     let inputs = {
         let mut key = cli.clone();
         key.common = CommonArgs::default();
-        crate::experiment::run_inputs(exp.common(), &key)
+        crate::experiment::run_inputs(exp.common(), &(key, &spec, &material))
     };
     let resumed = exp.resume::<D2, _, BucketState>(&inputs)?;
     let a = spec.rig_angle;

@@ -840,10 +840,12 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
         lab.world.add_mesh_wall(ramp).run_failed("raised floor")?;
     }
 
+    // the key: the flags (less the common ones that do not change the results) and the scene they
+    // resolve to, so that a binary whose defaults differ does not resume another scene's checkpoint
     let inputs = {
         let mut key = cli.clone();
         key.common = CommonArgs::default();
-        crate::experiment::run_inputs(exp.common(), &key)
+        crate::experiment::run_inputs(exp.common(), &(key, &spec, &material))
     };
     let resumed = exp.resume::<D3, _, DraglineState>(&inputs)?;
     // a resumed drag rebuilds the scene (walls, raised floor, bucket, ropes, drag damping) without the

@@ -422,8 +422,10 @@ where
 }
 
 /// The inputs that determine a run, as text, for [`Experiment::save_checkpoint`] and
-/// [`Experiment::resume`]: `program` (a program's own flags, `Debug`-formatted) with the common flags that
-/// do not change the results (`--out`, `--threads`, `--quiet`, `--checkpoint-every`, `--resume`) left out.
+/// [`Experiment::resume`]: `program` (a program's own flags, `Debug`-formatted, with the scene they
+/// resolve to where the program passes it, so that changed defaults refuse an old checkpoint) with the
+/// common flags that do not change the results (`--out`, `--threads`, `--quiet`, `--checkpoint-every`,
+/// `--resume`) left out.
 pub fn run_inputs(common: &CommonArgs, program: &impl std::fmt::Debug) -> String {
     format!(
         "fidelity {:?}, seed {}, dim {:?}; {program:?}",

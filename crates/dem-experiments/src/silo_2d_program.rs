@@ -522,10 +522,12 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         }
     }
     let spec = spec_for(exp, cli, dim)?;
+    // the key: the flags (less the common ones that do not change the results) and the scene they
+    // resolve to, so that a binary whose defaults differ does not resume another scene's checkpoint
     let inputs = {
         let mut key = cli.clone();
         key.common = CommonArgs::default();
-        crate::experiment::run_inputs(exp.common(), &key)
+        crate::experiment::run_inputs(exp.common(), &(key, &spec))
     };
     let opening = cli.opening_mm * 1e-3;
     let openings = if cli.sweep_openings {

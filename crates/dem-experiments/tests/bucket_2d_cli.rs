@@ -135,6 +135,11 @@ fn resumed_drag_gives_the_same_bits() {
     };
     let full = with("ckpt-full", &["--checkpoint-every", "0.1"]);
     let middle = common::out_dir("bucket_2d", "ckpt-full").join(common::middle_checkpoint(&full));
+    // the checkpoint's key holds the scene and material the flags resolved to, not only the flags
+    let bytes = std::fs::read(&middle).unwrap();
+    assert!(
+        common::contains(&bytes, b"BucketSpec {") && common::contains(&bytes, b"BulkMaterial {")
+    );
     let resumed = with("ckpt-resumed", &["--resume", middle.to_str().unwrap()]);
     assert_eq!(full.metrics, resumed.metrics);
     assert_eq!(full.steps, resumed.steps);

@@ -200,6 +200,11 @@ fn bad_flags_exit_2_and_impossible_inputs_exit_1() {
 fn resumed_drag_gives_the_same_bits() {
     let full = go("ckpt-full", &["--checkpoint-every", "0.05"]).expect("the run succeeds");
     let middle = common::out_dir("dragline_3d", "ckpt-full").join(common::middle_checkpoint(&full));
+    // the checkpoint's key holds the scene and material the flags resolved to, not only the flags
+    let bytes = std::fs::read(&middle).unwrap();
+    assert!(
+        common::contains(&bytes, b"DraglineSpec {") && common::contains(&bytes, b"BulkMaterial {")
+    );
     let resumed =
         go("ckpt-resumed", &["--resume", middle.to_str().unwrap()]).expect("the resume succeeds");
     assert_eq!(full.metrics, resumed.metrics);

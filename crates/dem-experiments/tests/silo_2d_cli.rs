@@ -132,6 +132,11 @@ fn resumed_discharge_gives_the_same_bits() {
     ckpts.sort();
     assert_eq!(ckpts.len(), 2, "{:?}", full.files);
     let first = dir("ckpt-full").join(ckpts[0]);
+    // the checkpoint's key holds the scene the flags resolved to, not only the flags
+    assert!(common::contains(
+        &std::fs::read(&first).unwrap(),
+        b"SiloSpec {"
+    ));
     let mut res = TINY.to_vec();
     let f = first.display().to_string();
     res.extend(["--resume", &f]);

@@ -81,3 +81,8 @@ pub fn assert_pvd_frames_on_disk(dir: &std::path::Path, name: &str) {
         assert!(dir.join("vtk").join(f).is_file(), "{f}");
     }
 }
+
+/// Whether `needle` occurs in `haystack` (a checkpoint's bytes, say).
+pub fn contains(haystack: &[u8], needle: &[u8]) -> bool {
+    haystack.windows(needle.len()).any(|w| w == needle)
+}
