@@ -512,7 +512,7 @@ pub(crate) struct StepEnergy {
 /// Mesh walls, bodies and servos of a world.
 pub(crate) struct Machines<D: Dim, L: ContactLaw<D>> {
     pub meshes: Vec<MeshWall<D>>,
-    pub contacts: Vec<MeshContacts<L::History>>,
+    pub contacts: Vec<MeshContacts<D, L::History>>,
     pub params: Vec<Vec<L::Params>>,
     pub bodies: Vec<Body<D>>,
     pub servos: Vec<Servo<D>>,

@@ -4,13 +4,14 @@
 //! follows a contact across edges.
 
 use crate::kernels::ContactStats;
+use crate::team::{for_parts, Shared};
 use dem_contact::{ContactInput, ContactLaw};
 use dem_core::{Dim, ParticleId, ParticleSet, VecOps};
 use dem_walls::{MeshContact, MeshScratch, MeshWall};
 
 /// Candidates and contact histories of one mesh wall.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct MeshContacts<H> {
+#[derive(Clone, Debug)]
+pub(crate) struct MeshContacts<D: Dim, H> {
     /// Candidate particles (local indices), sorted by global id.
     particles: Vec<u32>,
     ids: Vec<ParticleId>,
@@ -22,13 +23,58 @@ pub(crate) struct MeshContacts<H> {
     next: Vec<(ParticleId, u32, H)>,
     /// Upper bound of the surface displacement since the candidates were built, m.
     pub moved: f64,
-    scratch: MeshScratch,
-    found: Vec<MeshContact>,
+    /// One per [`MESH_PART`] candidates: the contact pass's scratch and results.
+    parts: Vec<MeshPart<D, H>>,
 }
 
-impl<H: Copy + Default> MeshContacts<H> {
+impl<D: Dim, H> Default for MeshContacts<D, H> {
+    fn default() -> Self {
+        Self {
+            particles: Vec::new(),
+            ids: Vec::new(),
+            starts: Vec::new(),
+            elems: Vec::new(),
+            history: Vec::new(),
+            next: Vec::new(),
+            moved: 0.0,
+            parts: Vec::new(),
+        }
+    }
+}
+
+/// Candidates per part of a mesh wall's contact pass. Fixed, so the parts, and the order in which
+/// their sums are added, do not depend on the thread count: the same bits on any.
+pub(crate) const MESH_PART: usize = 256;
+
+/// What one part of the contact pass finds and sums.
+#[derive(Clone, Debug)]
+struct MeshPart<D: Dim, H> {
+    next: Vec<(ParticleId, u32, H)>,
+    scratch: MeshScratch,
+    found: Vec<MeshContact>,
+    stats: ContactStats,
+    force: D::Vector,
+    torque: D::AngVector,
+    contacts: usize,
+}
+
+impl<D: Dim, H> Default for MeshPart<D, H> {
+    fn default() -> Self {
+        Self {
+            next: Vec::new(),
+            scratch: MeshScratch::default(),
+            found: Vec::new(),
+            stats: ContactStats::default(),
+            force: D::Vector::ZERO,
+            torque: D::AngVector::ZERO,
+            contacts: 0,
+        }
+    }
+}
+
+impl<D: Dim, H: Copy + Default> MeshContacts<D, H> {
     /// Rebuilds the candidates: elements within `r + skin` of each particle.
-    pub fn rebuild<D: Dim>(&mut self, wall: &MeshWall<D>, p: &ParticleSet<D>, skin: f64) {
+    pub fn rebuild(&mut self, wall: &MeshWall<D>, p: &ParticleSet<D>, skin: f64) {
         let mut order: Vec<(ParticleId, u32)> = (0..p.len()).map(|i| (p.id[i], i as u32)).collect();
         order.sort_unstable();
         self.particles.clear();
@@ -59,51 +105,116 @@ pub(crate) struct MeshLoad<D: Dim> {
     pub contacts: usize,
 }
 
-/// Contacts of one mesh wall with its candidates; forces are added to the particles directly
-/// (sequential, in candidate order, so the result is the same on any thread count).
+/// Contacts of one mesh wall with its candidates; forces are added to the particles directly.
+/// The candidates are split into parts of [`MESH_PART`], run in parallel (a particle is a candidate
+/// once per mesh, so the parts write disjoint particles); each part finds its histories from its
+/// first id on, and the parts' sums (load, energies, worst overlap) and new histories are taken in
+/// part order: the same result on any thread count.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn mesh_forces<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
     law: &L,
     params: &[L::Params],
     wall: &MeshWall<D>,
-    mc: &mut MeshContacts<L::History>,
+    mc: &mut MeshContacts<D, L::History>,
     p: &mut ParticleSet<D>,
     dt: f64,
     stats: &mut ContactStats,
 ) -> MeshLoad<D> {
+    let n = mc.particles.len();
+    let nparts = n.div_ceil(MESH_PART);
+    if mc.parts.len() < nparts {
+        mc.parts.resize_with(nparts, MeshPart::default);
+    }
+    {
+        let parts = Shared::new(&mut mc.parts[..nparts]);
+        let (force, torque) = (Shared::new(&mut p.force), Shared::new(&mut p.torque));
+        let (cand, ids, starts, elems, history) =
+            (&mc.particles, &mc.ids, &mc.starts, &mc.elems, &mc.history);
+        let p = &*p;
+        let part = |q: usize| {
+            // SAFETY: one part per q
+            let part = unsafe { &mut parts.range(q, q + 1)[0] };
+            let (k0, k1) = (q * MESH_PART, ((q + 1) * MESH_PART).min(n));
+            // SAFETY: the parts' candidates are distinct particles (each once per mesh)
+            unsafe {
+                mesh_part::<D, L, TRACK>(
+                    law, params, wall, p, dt, cand, ids, starts, elems, history, k0, k1, part,
+                    &force, &torque,
+                )
+            };
+        };
+        if nparts == 1 {
+            part(0);
+        } else {
+            for_parts(nparts, &part);
+        }
+    }
     let mut load = MeshLoad {
         force: D::Vector::ZERO,
         torque: D::AngVector::ZERO,
         contacts: 0,
     };
     mc.next.clear();
-    let mut j = 0;
-    for k in 0..mc.particles.len() {
-        let i = mc.particles[k] as usize;
-        let id = mc.ids[k];
+    for part in &mc.parts[..nparts] {
+        stats.merge(&part.stats);
+        load.force += part.force;
+        load.torque += part.torque;
+        load.contacts += part.contacts;
+        mc.next.extend_from_slice(&part.next);
+    }
+    std::mem::swap(&mut mc.history, &mut mc.next);
+    load
+}
+
+/// Candidates `k0..k1` of a mesh wall's contact pass into `part` (reset first).
+///
+/// # Safety
+/// No other thread writes the force or torque of these candidates' particles.
+#[allow(clippy::too_many_arguments)]
+unsafe fn mesh_part<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
+    law: &L,
+    params: &[L::Params],
+    wall: &MeshWall<D>,
+    p: &ParticleSet<D>,
+    dt: f64,
+    cand: &[u32],
+    ids: &[ParticleId],
+    starts: &[u32],
+    elems: &[u32],
+    history: &[(ParticleId, u32, L::History)],
+    k0: usize,
+    k1: usize,
+    part: &mut MeshPart<D, L::History>,
+    force: &Shared<D::Vector>,
+    torque: &Shared<D::AngVector>,
+) {
+    part.next.clear();
+    part.stats = ContactStats::default();
+    let (mut lf, mut lt) = (D::Vector::ZERO, D::AngVector::ZERO);
+    part.contacts = 0;
+    // the histories from this part's first id on (sorted by (id, key))
+    let mut j = history.partition_point(|h| h.0 < ids[k0]);
+    for k in k0..k1 {
+        let i = cand[k] as usize;
+        let id = ids[k];
         let x = p.position[i];
         let r = p.radius[i];
         let xl = wall.to_local(x);
-        let cand = &mc.elems[mc.starts[k] as usize..mc.starts[k + 1] as usize];
-        mc.found.clear();
+        let es = &elems[starts[k] as usize..starts[k + 1] as usize];
+        part.found.clear();
         wall.geometry
-            .contacts(xl, r, cand, &mut mc.scratch, &mut mc.found);
-        for c in &mc.found {
+            .contacts(xl, r, es, &mut part.scratch, &mut part.found);
+        for c in &part.found {
             let overlap = r - c.distance;
             let ratio = overlap / r;
-            if ratio > stats.worst_ratio {
-                stats.worst_ratio = ratio;
-                stats.worst_index = i;
-                stats.worst_overlap = overlap;
-            }
+            part.stats.note_overlap(ratio, i, overlap);
             // history of this (particle, region): carried from the last step if it was open
-            while j < mc.history.len() && (mc.history[j].0, mc.history[j].1) < (id, c.key) {
+            while j < history.len() && (history[j].0, history[j].1) < (id, c.key) {
                 j += 1;
             }
-            let mut h = if j < mc.history.len() && (mc.history[j].0, mc.history[j].1) == (id, c.key)
-            {
+            let mut h = if j < history.len() && (history[j].0, history[j].1) == (id, c.key) {
                 j += 1;
-                mc.history[j - 1].2
+                history[j - 1].2
             } else {
                 L::History::default()
             };
@@ -124,22 +235,25 @@ pub(crate) fn mesh_forces<D: Dim, L: ContactLaw<D>, const TRACK: bool>(
                 dt,
             };
             let res = law.compute(&params[p.material[i].0 as usize], &input, &mut h);
-            mc.next.push((id, c.key, h));
-            stats.touching += 1;
-            load.contacts += 1;
+            part.next.push((id, c.key, h));
+            part.stats.touching += 1;
+            part.contacts += 1;
             if TRACK {
-                stats.elastic += res.elastic_energy;
-                stats.dashpot += res.damping_dissipation;
-                stats.slip += res.slip_dissipation;
-                stats.rolling += res.rolling_dissipation;
-                stats.wall_work += res.force.dot(vw) * dt;
+                part.stats.elastic += res.elastic_energy;
+                part.stats.dashpot += res.damping_dissipation;
+                part.stats.slip += res.slip_dissipation;
+                part.stats.rolling += res.rolling_dissipation;
+                part.stats.wall_work += res.force.dot(vw) * dt;
             }
-            p.force[i] += res.force;
-            p.torque[i] += D::cross(lever, res.force) + res.rolling_torque;
-            load.force -= res.force;
-            load.torque += D::cross(x + lever - wall.position(), -res.force);
+            // SAFETY: the caller's: particle i is this part's alone
+            unsafe {
+                *force.at(i) += res.force;
+                *torque.at(i) += D::cross(lever, res.force) + res.rolling_torque;
+            }
+            lf -= res.force;
+            lt += D::cross(x + lever - wall.position(), -res.force);
         }
     }
-    std::mem::swap(&mut mc.history, &mut mc.next);
-    load
+    part.force = lf;
+    part.torque = lt;
 }

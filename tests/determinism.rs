@@ -4,6 +4,7 @@
 
 mod common;
 use common::material;
+use dem::dem_walls::{MeshGeometry, MeshWall};
 use dem::prelude::*;
 
 fn scene<D: Dim>() -> World<D, LinearSpringDashpot> {
@@ -215,4 +216,83 @@ fn clumps_give_the_same_bits_on_any_thread_count() {
     let one = clump_bits_on::<D2>(1);
     assert_eq!(one, clump_bits_on::<D2>(2));
     assert_eq!(one, clump_bits_on::<D2>(3));
+}
+
+/// 3000 balls in two layers on a triangle-mesh floor under gravity (the lower layer, 1500 balls,
+/// starts on the mesh: several parts of the mesh contact pass, `MESH_PART` = 256 candidates each), with the
+/// energy ledger on.
+fn mesh_scene() -> World<D3, LinearSpringDashpot> {
+    let mut mats = MaterialTable::new();
+    let m = mats.add(material(1e5, 0.5, 0.5)).unwrap();
+    let cfg = WorldConfig::<D3> {
+        local_damping: Some(LocalDamping::new(0.1).unwrap()),
+        track_energy: true,
+        gravity: DVec3::new(0.0, 0.0, -9.81),
+        ..WorldConfig::<D3>::default()
+    };
+    let mut w = World::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
+    let (lx, ly) = (0.38, 0.23);
+    let v = vec![
+        DVec3::ZERO,
+        DVec3::new(lx, 0.0, 0.0),
+        DVec3::new(lx, ly, 0.0),
+        DVec3::new(0.0, ly, 0.0),
+    ];
+    let floor = MeshGeometry::triangles(v, vec![[0, 1, 2], [0, 2, 3]]).unwrap();
+    w.add_mesh_wall(MeshWall::new(std::sync::Arc::new(floor), m).unwrap())
+        .unwrap();
+    for (p, n) in [
+        (DVec3::ZERO, DVec3::X),
+        (DVec3::new(lx, 0.0, 0.0), -DVec3::X),
+        (DVec3::ZERO, DVec3::Y),
+        (DVec3::new(0.0, ly, 0.0), -DVec3::Y),
+    ] {
+        w.add_wall(Wall::new(WallShape::plane(p, n).unwrap(), m))
+            .unwrap();
+    }
+    let mut s: u64 = 777;
+    let mut rnd = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for i in 0..50 {
+        for j in 0..30 {
+            for k in 0..2 {
+                let r = 0.002 + 0.0015 * rnd();
+                let p = DVec3::new(
+                    0.006 + 0.0075 * i as f64 + 0.001 * rnd(),
+                    0.006 + 0.0075 * j as f64,
+                    // the lower layer just touching the mesh
+                    r + 0.0075 * k as f64,
+                );
+                let v = DVec3::new(rnd() - 0.5, rnd() - 0.5, 0.0) * 0.02;
+                w.add_ball(p, v, r, m).unwrap();
+            }
+        }
+    }
+    w
+}
+
+/// A mesh wall's contact pass runs in parts: the state, the ledger and the mesh's load are the same
+/// bits on 1, 2 and 3 threads.
+#[test]
+fn mesh_contacts_give_the_same_bits_on_any_thread_count() {
+    let run = |threads: usize| {
+        on_threads(threads, || {
+            let mut w = mesh_scene();
+            w.run(1500).unwrap();
+            let mesh = &w.mesh_walls()[0];
+            assert!(mesh.contacts > 2 * 256, "{} on the mesh", mesh.contacts);
+            (
+                w.state_hash(),
+                format!("{:?}", w.ledger()),
+                mesh.force.to_array().map(f64::to_bits),
+            )
+        })
+    };
+    let one = run(1);
+    assert_eq!(one, run(2));
+    assert_eq!(one, run(3));
 }
