@@ -101,7 +101,7 @@ impl<D: Dim, H: Copy + Default> MeshContacts<D, H> {
 pub(crate) struct MeshLoad<D: Dim> {
     pub force: D::Vector,
     pub torque: D::AngVector,
-    /// Sum of the contacts' normal stiffness, N/m (for a servo's gain).
+    /// Number of touching contacts.
     pub contacts: usize,
 }
 
