@@ -29,13 +29,7 @@ fn scene<D: Dim>(track: bool) -> World<D, LinearSpringDashpot> {
         .with_velocity(x * -0.05)
         .unwrap();
     w.add_wall(closing).unwrap();
-    let mut s: u64 = 99;
-    let mut rnd = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rnd = common::uniform(99);
     let nz = if D::N == 3 { 3 } else { 1 };
     // in 3D "up" is z, so the lattice spans x, z (up) and y as depth
     let depth = if D::N == 3 {

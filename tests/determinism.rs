@@ -34,13 +34,7 @@ fn scene<D: Dim>() -> World<D, LinearSpringDashpot> {
             .unwrap();
     }
     // a jittered lattice, sizes 2-3.5 mm
-    let mut s: u64 = 12345;
-    let mut rnd = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rnd = common::uniform(12345);
     // 4500 balls in 3D, 2250 discs in 2D: above the size below which a world steps on one
     // thread (2048 particles), so that two threads do share the stages
     let (nz, nj) = if D::N == 3 { (6, 30) } else { (1, 90) };
@@ -250,13 +244,7 @@ fn mesh_scene() -> World<D3, LinearSpringDashpot> {
         w.add_wall(Wall::new(WallShape::plane(p, n).unwrap(), m))
             .unwrap();
     }
-    let mut s: u64 = 777;
-    let mut rnd = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rnd = common::uniform(777);
     for i in 0..50 {
         for j in 0..30 {
             for k in 0..2 {

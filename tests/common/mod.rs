@@ -88,3 +88,15 @@ pub fn impact<D: Dim, L: ContactLaw<D>>(
         dt,
     }
 }
+
+/// A seeded uniform generator on [0, 1) (a 64-bit LCG, the top 53 bits): the tests' jitter, the same
+/// numbers on every platform.
+pub fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut s = seed;
+    move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
