@@ -35,9 +35,12 @@ use dem_core::{Dim, VecOps};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-/// Particles per block below which one block is used (splitting a small scene costs more in
-/// hand-offs than it gains).
-const MIN_BLOCK: usize = 2048;
+/// Particles per block, at least (splitting a small scene costs more in hand-offs than it
+/// gains). Half of `SERIAL_BELOW` in `src/world.rs`: a scene that steps on a team has at least
+/// two blocks (at 2048 it was one block up to 4095 particles on two threads, so the quick 3D silo
+/// slab's 2958 spheres shared every stage but the pair forces, and ran slower on two threads than
+/// on one: BENCHMARKS.md, "Small scenes").
+pub(crate) const MIN_BLOCK: usize = 1024;
 
 /// The block partition of the particles and their pairs, rebuilt with the neighbour list.
 #[derive(Clone, Debug, Default)]

@@ -1232,9 +1232,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
 const KICK_PART: usize = 1024;
 
 /// Scenes with fewer particles step on one thread ([`World::serial_scene`]): below it the pair
-/// forces, most of a step, are one block of the fused pass (`fused::MIN_BLOCK`), so a second
-/// thread could share only the short stages.
-const SERIAL_BELOW: usize = 2048;
+/// forces, most of a step, are one block of the fused pass (it has two blocks of at least
+/// `fused::MIN_BLOCK` from here on), so a second thread could share only the short stages.
+const SERIAL_BELOW: usize = 2 * crate::fused::MIN_BLOCK;
 
 /// The kick-drift pass of [`World::step_impl`] in one stage of [`crate::team::for_parts`]:
 /// contiguous parts, one per thread (each particle is updated on its own, so the cut does not

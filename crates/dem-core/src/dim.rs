@@ -472,31 +472,53 @@ impl D3 {
             let (la, lb) = (l[a], l[b]);
             l[a] = c * la + s * lb;
             l[b] = -s * la + c * lb;
-            // q (sh e_axis + ch): the Hamilton product with a quaternion about a body axis
-            let (v, w) = (DVec3::new(q.x, q.y, q.z), q.w);
-            let (x, y, z, w) = match axis {
-                0 => (
-                    ch * v.x + sh * w,
-                    ch * v.y + sh * v.z,
-                    ch * v.z - sh * v.y,
-                    ch * w - sh * v.x,
-                ),
-                1 => (
-                    ch * v.x - sh * v.z,
-                    ch * v.y + sh * w,
-                    ch * v.z + sh * v.x,
-                    ch * w - sh * v.y,
-                ),
-                _ => (
-                    ch * v.x + sh * v.y,
-                    ch * v.y - sh * v.x,
-                    ch * v.z + sh * w,
-                    ch * w - sh * v.z,
-                ),
-            };
-            q = DQuat::from_xyzw(x, y, z, w);
+            q = D3::mul_axis(q, axis, sh, ch);
         }
-        q.normalize()
+        D3::unit(q)
+    }
+
+    /// `q (sh e_axis + ch)`: the Hamilton product of `q` with the quaternion of a rotation about
+    /// its body axis `axis` (0, 1, 2) whose half angle has sine `sh` and cosine `ch`.
+    #[inline]
+    pub fn mul_axis(q: DQuat, axis: usize, sh: f64, ch: f64) -> DQuat {
+        let (v, w) = (DVec3::new(q.x, q.y, q.z), q.w);
+        let (x, y, z, w) = match axis {
+            0 => (
+                ch * v.x + sh * w,
+                ch * v.y + sh * v.z,
+                ch * v.z - sh * v.y,
+                ch * w - sh * v.x,
+            ),
+            1 => (
+                ch * v.x - sh * v.z,
+                ch * v.y + sh * w,
+                ch * v.z + sh * v.x,
+                ch * w - sh * v.y,
+            ),
+            _ => (
+                ch * v.x + sh * v.y,
+                ch * v.y - sh * v.x,
+                ch * v.z + sh * w,
+                ch * w - sh * v.z,
+            ),
+        };
+        DQuat::from_xyzw(x, y, z, w)
+    }
+
+    /// `q` brought back to unit length. A rotation step leaves a unit quaternion's squared
+    /// length within a few units of the last place of 1 (`n2 = 1 + e`); there one Newton step
+    /// of the inverse square root from 1, `1 - e/2`, is exact to `3 e^2 / 8` (below 4e-19 for
+    /// `|e| < 1e-9`, far under the last place) and needs neither the square root nor the
+    /// division of [`DQuat::normalize`], whose latency led the clump drift's profile. Farther
+    /// from unit length, `normalize`.
+    #[inline]
+    pub fn unit(q: DQuat) -> DQuat {
+        let e = q.length_squared() - 1.0;
+        if e.abs() < 1e-9 {
+            q * (1.0 - 0.5 * e)
+        } else {
+            q.normalize()
+        }
     }
 
     /// The exponential map of a rotation vector `theta` (rad) as a unit quaternion.
@@ -509,8 +531,9 @@ impl D3 {
         let a2 = theta.length_squared();
         if a2 < 1e-4 {
             // cos(a/2) = 1 - a^2/8 + a^4/384; sin(a/2)/a = 1/2 - a^2/48 + a^4/3840
-            let c = 1.0 - a2 / 8.0 + a2 * a2 / 384.0;
-            let s = 0.5 - a2 / 48.0 + a2 * a2 / 3840.0;
+            // (Horner with the reciprocal factorials: multiplications, no divisions)
+            let c = 1.0 + a2 * (-1.0 / 8.0 + a2 * (1.0 / 384.0));
+            let s = 0.5 + a2 * (-1.0 / 48.0 + a2 * (1.0 / 3840.0));
             DQuat::from_xyzw(theta.x * s, theta.y * s, theta.z * s, c)
         } else {
             let angle = a2.sqrt();
@@ -575,7 +598,7 @@ impl Dim for D3 {
     }
     #[inline]
     fn integrate_rotation(q: DQuat, w: DVec3, dt: f64) -> DQuat {
-        (D3::quat_exp(w * dt) * q).normalize()
+        D3::unit(D3::quat_exp(w * dt) * q)
     }
     fn free_rotation(q: DQuat, l_world: DVec3, inv_principal: DVec3, dt: f64) -> DQuat {
         D3::free_rotation_of(q, l_world, D3::classify_inertia(inv_principal), dt)
@@ -594,18 +617,24 @@ impl Dim for D3 {
     #[inline]
     fn free_rotation_of(q: DQuat, l_world: DVec3, inertia: Rotor, dt: f64) -> DQuat {
         match inertia {
-            Rotor::Top(Top::Spherical(a)) => (D3::quat_exp(l_world * (a * dt)) * q).normalize(),
+            Rotor::Top(Top::Spherical(a)) => D3::unit(D3::quat_exp(l_world * (a * dt)) * q),
             Rotor::Top(Top::Symmetric { axis, a, c }) => {
                 let n = D3::body_axis(q, axis);
                 let spin = (c - a) * l_world.dot(n) * dt;
-                let mut e = DVec3::ZERO;
-                e[axis] = spin;
-                (D3::quat_exp(l_world * (a * dt)) * q * D3::quat_exp(e)).normalize()
+                let (sh, ch) = D3::small_sin_cos(0.5 * spin);
+                D3::unit(D3::mul_axis(
+                    D3::quat_exp(l_world * (a * dt)) * q,
+                    axis,
+                    sh,
+                    ch,
+                ))
             }
             Rotor::Asymmetric(inv_principal) => D3::no_squish(q, l_world, inv_principal, dt),
         }
     }
-    #[inline]
+    // always: the clump stages call it once per body and stage, and a call (with the
+    // classified inertia passed through memory) took 11 % of a clump scene's step (perf)
+    #[inline(always)]
     fn body_omega_of(q: DQuat, l_world: DVec3, inertia: Rotor) -> DVec3 {
         match inertia {
             Rotor::Top(Top::Spherical(a)) => l_world * a,
