@@ -24,7 +24,7 @@ use dem::dem_clump::generate::{
 };
 use dem::dem_clump::ClumpDim;
 use dem::dem_contact::{DashpotSpec, LinearSpringDashpot};
-use dem::dem_integrator::LocalDamping;
+use dem::dem_integrator::{LocalDamping, TimeStep};
 use dem::dem_walls::{Wall, WallShape};
 use dem::{World, WorldConfig};
 use dem_core::{DVec2, Dim, Material, MaterialId, MaterialTable, PairProperties, D2};
@@ -91,6 +91,10 @@ pub struct SiloSpec {
     /// after the fill settles, the particle density is multiplied by target over measured bulk density
     /// ([`World::scale_density`]) and the fill settles again. `None` keeps `material.particle_density`.
     pub bulk_density_target: Option<f64>,
+    /// Time step as a fraction of the stable limit, in (0, 1] (the world's `safety_factor`;
+    /// default [`TimeStep::DEFAULT_SAFETY`], 0.1: about 16 steps per contact). Larger is a
+    /// shortcut (fewer steps per contact), stated in the report.
+    pub time_step_safety: f64,
     /// Seed of the sample.
     pub seed: u64,
 }
@@ -113,6 +117,7 @@ impl SiloSpec {
             loose_fraction: 0.3,
             layers: 6,
             bulk_density_target: Some(CORN_BULK_DENSITY),
+            time_step_safety: TimeStep::DEFAULT_SAFETY,
             seed,
         }
     }
@@ -320,6 +325,7 @@ impl SiloDim for D2 {
         WorldConfig::<D2> {
             depth: spec.depth,
             local_damping: Some(damping),
+            safety_factor: spec.time_step_safety,
             ..WorldConfig::default()
         }
     }

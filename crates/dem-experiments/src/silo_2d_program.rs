@@ -35,6 +35,7 @@ use crate::error::{ExperimentError, Result, ResultExt};
 use crate::experiment::{
     copy_resumed_frames, saved_frames, vtk_series_after, Experiment, Resumed, SavedFrames,
 };
+use crate::fidelity::Fidelity;
 use crate::output::{CirclePanel, CirclePlot, LinePlot};
 use crate::report::Report;
 use crate::silo_2d::{
@@ -45,6 +46,7 @@ use crate::silo_flow::{beverloo_2d, centred_moving_average, fit_beverloo_2d, win
 use crate::validate::{parse_positive, positive};
 use dem::dem_clump::builtin::CORN_WIDTH;
 use dem::dem_contact::LinearHistory;
+use dem::dem_integrator::TimeStep;
 use dem_core::{D2, D3};
 
 /// Name of the experiment, as in `report.json`.
@@ -108,6 +110,11 @@ pub struct Silo2dCli {
     /// raised the quick 24 mm slab's 45 mm flow rate by 35 % (README).
     #[arg(long, value_name = "FACTOR", default_value_t = 1.0, value_parser = parse_positive)]
     pub stiffness_scale: f64,
+    /// Time step as a fraction of the stable limit, fill and discharge (0 < f <= 1) [default: 0.2
+    /// for `--dim 3 --fidelity quick` (a shortcut to fit the quick budget: about 8 steps per
+    /// contact; its effect is measured in the README), else 0.1, the world's default].
+    #[arg(long, value_name = "FACTOR", value_parser = parse_positive)]
+    pub time_step_safety: Option<f64>,
 }
 
 /// One discharge: the series and the flow rates.
@@ -364,7 +371,42 @@ fn spec_for(exp: &Experiment, cli: &Silo2dCli, dim: u8) -> Result<SiloSpec> {
     if cli.no_density_step {
         spec.bulk_density_target = None;
     }
+    spec.time_step_safety = time_step_safety(exp, cli, dim)?;
     Ok(spec)
+}
+
+/// The quick slab's time step safety factor (a shortcut: `--time-step-safety`).
+pub const QUICK_SLAB_SAFETY: f64 = 0.2;
+
+/// The time step safety factor, `--time-step-safety`: [`QUICK_SLAB_SAFETY`] for the quick slab,
+/// else the world's default; above 1 is refused.
+fn time_step_safety(exp: &Experiment, cli: &Silo2dCli, dim: u8) -> Result<f64> {
+    let default = if dim == 3 && exp.fidelity() == Fidelity::Quick {
+        QUICK_SLAB_SAFETY
+    } else {
+        TimeStep::DEFAULT_SAFETY
+    };
+    let safety = cli.time_step_safety.unwrap_or(default);
+    if safety > 1.0 {
+        return Err(ExperimentError::bad_flag(
+            "--time-step-safety",
+            safety,
+            "must be in (0, 1]: a fraction of the stable time step",
+        ));
+    }
+    Ok(safety)
+}
+
+/// The report's note on the time step safety factor `safety`.
+fn time_step_safety_parameter(r: &mut Report, safety: f64) {
+    r.parameter("time_step_safety", safety).parameter(
+        "time_step_safety_note",
+        if safety == TimeStep::DEFAULT_SAFETY {
+            "the world's default: 0.1 x the stable limit, about 16 steps per contact"
+        } else {
+            "a shortcut: the time step is this fraction of the stable limit (0.1 is the default,              about 16 steps per contact), fill and discharge (its effect on the quick slab is              measured in the README)"
+        },
+    );
 }
 
 /// The factor on the particle stiffness, `--stiffness-scale`; above 1 is refused.
@@ -556,6 +598,8 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         let run = run_opening(exp, &spec, &protocol, opening, true, resumed, &inputs)?;
         let mut r = slab_report(exp, &spec, &protocol, &run)?;
         stiffness_scale_parameter(&mut r, stiffness_scale(cli)?);
+        time_step_safety_parameter(&mut r, spec.time_step_safety);
+        time_step_safety_parameter(&mut r, spec.time_step_safety);
         return Ok(r);
     }
     let mut resumed = exp.resume::<D2, _, SiloState>(&inputs)?;
@@ -1111,6 +1155,42 @@ mod tests {
                 2.0 * 0.5 * dem::dem_clump::builtin::CORN_WIDTH / crate::silo_slab::PAPER_DEPTH;
             assert!((kn3 - corn.normal_stiffness * f * rule).abs() < 1e-9 * kn3);
         }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// The time step safety factor: 0.2 for the quick slab only (the stated shortcut), 0.1 (the
+    /// world's default) in 2D and for the slab at standard and paper, `--time-step-safety`
+    /// overrides it; the worlds of both dimensions take it as their `safety_factor`.
+    #[test]
+    fn only_the_quick_slab_takes_the_longer_time_step() {
+        use super::QUICK_SLAB_SAFETY as Q;
+        use dem::dem_integrator::{LocalDamping, TimeStep};
+        use dem_core::D2;
+        let dir = std::env::temp_dir().join(format!("silo-safety-{}", std::process::id()));
+        let out = dir.to_str().unwrap();
+        let damping = LocalDamping::new(0.7).unwrap();
+        let d = TimeStep::DEFAULT_SAFETY;
+        for (fidelity, flag, want2, want3) in [
+            ("quick", None, d, Q),
+            ("standard", None, d, d),
+            ("paper", None, d, d),
+            ("quick", Some("0.1"), 0.1, 0.1),
+            ("paper", Some("0.3"), 0.3, 0.3),
+        ] {
+            let mut args = vec!["silo_2d", "--quiet", "--out", out, "--fidelity", fidelity];
+            if let Some(f) = flag {
+                args.extend(["--time-step-safety", f]);
+            }
+            let cli = Silo2dCli::try_parse_from(args).unwrap();
+            let exp = Experiment::new("silo_2d", &cli.common).unwrap();
+            let s2 = spec_for(&exp, &cli, 2).unwrap();
+            let s3 = spec_for(&exp, &cli, 3).unwrap();
+            assert_eq!(s2.time_step_safety, want2, "{fidelity} {flag:?}");
+            assert_eq!(s3.time_step_safety, want3, "{fidelity} {flag:?}");
+            assert_eq!(D2::config(&s2, damping).safety_factor, want2);
+            assert_eq!(D3::config(&s3, damping).safety_factor, want3);
+        }
+        assert_eq!(Q, 0.2);
         let _ = std::fs::remove_dir_all(&dir);
     }
 

@@ -96,10 +96,11 @@ impl SiloDim for D3 {
         )
     }
 
-    fn config(_: &SiloSpec, damping: LocalDamping) -> WorldConfig<D3> {
+    fn config(spec: &SiloSpec, damping: LocalDamping) -> WorldConfig<D3> {
         WorldConfig::<D3> {
             gravity: DVec3::new(0.0, -G, 0.0),
             local_damping: Some(damping),
+            safety_factor: spec.time_step_safety,
             ..WorldConfig::default()
         }
     }

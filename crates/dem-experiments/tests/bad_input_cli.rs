@@ -606,6 +606,11 @@ fn every_programs_tested_bad_flags_give_the_documented_message() {
             "invalid value '2' for '--stiffness-scale': must be in (0, 1]: a shortcut softens, it does not stiffen",
         ),
         (
+            &["silo_2d", "--time-step-safety", "1.5"],
+            2,
+            "invalid value '1.5' for '--time-step-safety': must be in (0, 1]: a fraction of the stable time step",
+        ),
+        (
             &["silo_2d", "--width-mm", "100", "--opening-mm", "150"],
             1,
             "impossible inputs: opening 150 mm is not smaller than the silo width 100 mm",
