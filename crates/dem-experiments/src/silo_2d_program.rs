@@ -386,54 +386,75 @@ fn time_step_safety(exp: &Experiment, cli: &Silo2dCli, dim: u8) -> Result<f64> {
     } else {
         TimeStep::DEFAULT_SAFETY
     };
-    let safety = cli.time_step_safety.unwrap_or(default);
-    if safety > 1.0 {
-        return Err(ExperimentError::bad_flag(
-            "--time-step-safety",
-            safety,
-            "must be in (0, 1]: a fraction of the stable time step",
-        ));
-    }
-    Ok(safety)
+    at_most_one(
+        "--time-step-safety",
+        cli.time_step_safety.unwrap_or(default),
+        "must be in (0, 1]: a fraction of the stable time step",
+    )
 }
 
 /// The report's note on the time step safety factor `safety`.
 fn time_step_safety_parameter(r: &mut Report, safety: f64) {
-    r.parameter("time_step_safety", safety).parameter(
-        "time_step_safety_note",
-        if safety == TimeStep::DEFAULT_SAFETY {
-            "the world's default: 0.1 x the stable limit, about 16 steps per contact"
-        } else {
-            "a shortcut: the time step is this fraction of the stable limit (0.1 is the default,              about 16 steps per contact), fill and discharge (its effect on the quick slab is              measured in the README)"
-        },
+    shortcut_parameter(
+        r,
+        "time_step_safety",
+        safety,
+        TimeStep::DEFAULT_SAFETY,
+        "the world's default: 0.1 x the stable limit, about 16 steps per contact",
+        "a shortcut: the time step is this fraction of the stable limit (0.1 is the default, \
+         about 16 steps per contact), fill and discharge (its effect on the quick slab is \
+         measured in the README)",
     );
 }
 
 /// The factor on the particle stiffness, `--stiffness-scale`; above 1 is refused.
 fn stiffness_scale(cli: &Silo2dCli) -> Result<f64> {
-    let scale = cli.stiffness_scale;
-    if scale > 1.0 {
-        return Err(ExperimentError::bad_flag(
-            "--stiffness-scale",
-            scale,
-            "must be in (0, 1]: a shortcut softens, it does not stiffen",
-        ));
-    }
-    Ok(scale)
+    at_most_one(
+        "--stiffness-scale",
+        cli.stiffness_scale,
+        "must be in (0, 1]: a shortcut softens, it does not stiffen",
+    )
 }
 
 /// The report's note on the stiffness factor `scale`.
 fn stiffness_scale_parameter(r: &mut Report, scale: f64) {
-    r.parameter("stiffness_scale", scale).parameter(
-        "stiffness_scale_note",
-        if scale == 1.0 {
-            "the particle stiffness as calibrated"
-        } else {
-            "a shortcut: the particle stiffness (grains and glass, normal and shear) times this \
-             factor, for a time step 1 / sqrt(factor) times longer (its effect on the quick slab \
-             is measured in the README)"
-        },
+    shortcut_parameter(
+        r,
+        "stiffness_scale",
+        scale,
+        1.0,
+        "the particle stiffness as calibrated",
+        "a shortcut: the particle stiffness (grains and glass, normal and shear) times this \
+         factor, for a time step 1 / sqrt(factor) times longer (its effect on the quick slab \
+         is measured in the README)",
     );
+}
+
+/// A shortcut flag's value (already > 0 by its parser), refused above 1 with `why`.
+fn at_most_one(flag: &str, value: f64, why: &str) -> Result<f64> {
+    if value > 1.0 {
+        return Err(ExperimentError::bad_flag(flag, value, why));
+    }
+    Ok(value)
+}
+
+/// A shortcut's two report parameters: `key` = `value` and `key_note`, which says whether
+/// `value` is the `default` (`as_default`) or a shortcut (`as_shortcut`).
+fn shortcut_parameter(
+    r: &mut Report,
+    key: &str,
+    value: f64,
+    default: f64,
+    as_default: &str,
+    as_shortcut: &str,
+) {
+    let note = if value == default {
+        as_default
+    } else {
+        as_shortcut
+    };
+    r.parameter(key, value)
+        .parameter(&format!("{key}_note"), note);
 }
 
 fn parse_openings(s: &str) -> Result<Vec<f64>> {
