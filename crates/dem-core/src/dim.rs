@@ -770,6 +770,31 @@ mod tests {
         }
     }
 
+    /// `D3::unit` agrees with `normalize` within 2 units of the last place for quaternions a
+    /// few units of the last place off unit length (the Newton branch), equals it farther off,
+    /// and keeps a NaN (so the drift's non-finite check still fires).
+    #[test]
+    fn unit_renormalises_like_normalize() {
+        let base = DQuat::from_axis_angle(DVec3::new(0.3, -1.0, 0.5).normalize(), 0.7);
+        for k in -8i32..=8 {
+            let q = base * (1.0 + k as f64 * f64::EPSILON);
+            let (a, b) = (D3::unit(q), q.normalize());
+            assert!(
+                (a - b).length() <= 2.0 * f64::EPSILON,
+                "{k}: {a:?} vs {b:?}"
+            );
+            assert!(
+                (a.length_squared() - 1.0).abs() <= 4.0 * f64::EPSILON,
+                "{k}"
+            );
+        }
+        let far = base * 1.5;
+        assert_eq!(D3::unit(far), far.normalize());
+        assert!(D3::unit(DQuat::from_xyzw(f64::NAN, 0.0, 0.0, 1.0))
+            .x
+            .is_nan());
+    }
+
     #[test]
     fn small_sin_cos_matches_the_library_to_rounding() {
         // relative error within 2 units of the last place across the Taylor branch, and the
