@@ -237,10 +237,35 @@ pub(crate) fn run_block<D: Dim, H: 'static>(
 /// or above its owner), every `FINAL_RUN` particles or more, after flushing the queue.
 const FINAL_RUN: usize = 256;
 
+// `first_non_finite` reads a DVec3 as three f64
+const _: () = assert!(std::mem::size_of::<DVec3>() == 24);
+
 /// The lowest `k` in `lo..hi` with a non-finite `force[k]` or `torque[k]`.
 #[inline]
 fn first_non_finite(force: &[DVec3], torque: &[DVec3], lo: usize, hi: usize) -> Option<usize> {
     let (f, t) = (&force[lo..hi], &torque[lo..hi]);
+    // first whether all are finite, as flat f64 without an early exit (`x * 0` is zero for a
+    // finite `x`, else NaN, and a NaN stays in a sum: eight sums, which LLVM keeps in two
+    // vector registers), then, only if not, which
+    let flat = |v: &[DVec3]| -> bool {
+        // SAFETY: a DVec3 is three f64 in a row (repr(C))
+        let x = unsafe { std::slice::from_raw_parts(v.as_ptr().cast::<f64>(), 3 * v.len()) };
+        let mut acc = [0.0f64; 8];
+        let chunks = x.chunks_exact(8);
+        let rest = chunks.remainder();
+        for c in chunks {
+            for l in 0..8 {
+                acc[l] += c[l] * 0.0;
+            }
+        }
+        for (l, &r) in rest.iter().enumerate() {
+            acc[l] += r * 0.0;
+        }
+        acc.iter().all(|&a| a == 0.0)
+    };
+    if flat(f) & flat(t) {
+        return None;
+    }
     (0..f.len())
         .find(|&k| !(f[k].is_finite() && t[k].is_finite()))
         .map(|k| lo + k)

@@ -47,6 +47,7 @@
 
 mod damping;
 mod error;
+mod kick_simd;
 mod rigid;
 mod timestep;
 mod verlet;

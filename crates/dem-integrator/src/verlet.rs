@@ -301,6 +301,17 @@ impl KickDrift {
         a: KickDriftArrays<'_, D>,
         reference: Option<&[D::Vector]>,
     ) -> (Option<usize>, bool) {
+        self.run_with(a, reference, true)
+    }
+
+    /// [`KickDrift::run`]; `simd = false` keeps to the scalar loop (for the tests).
+    #[inline]
+    fn run_with<D: Dim>(
+        &self,
+        a: KickDriftArrays<'_, D>,
+        reference: Option<&[D::Vector]>,
+        simd: bool,
+    ) -> (Option<usize>, bool) {
         let KickDriftArrays {
             position: x,
             velocity: v,
@@ -334,7 +345,31 @@ impl KickDrift {
         let reference = reference.map(|r| &r[..n]);
         let mut ok = true;
         let mut far = false;
-        for k in 0..n {
+        // 3D without orientations: the first multiple of four particles in AVX2 lanes, the
+        // same operations (`kick_simd`'s module docs); the rest below
+        let mut start = 0;
+        if simd && crate::kick_simd::applies::<D>(self.rotate) {
+            if let Some(a) = crate::kick_simd::flat_arrays::<D>(
+                x,
+                v,
+                f,
+                w,
+                t,
+                im,
+                ii,
+                reset.then_some((mass, g)),
+                reference,
+            ) {
+                let steps = crate::kick_simd::Steps {
+                    pre,
+                    h,
+                    dt,
+                    limit_sq: self.limit_sq,
+                };
+                (start, ok, far) = crate::kick_simd::run(steps, a);
+            }
+        }
+        for k in start..n {
             if pre != 0.0 {
                 v[k] += f[k] * (im[k] * pre);
                 w[k] += t[k] * (ii[k] * pre);
@@ -423,6 +458,113 @@ mod tests {
         assert_eq!(a, b);
         b.velocity[4000].x = f64::NAN;
         assert_eq!(VelocityVerlet::kick_drift(&mut b, 5e-4, 1e-3), Some(4000));
+    }
+
+    /// The AVX2 body of `KickDrift::run` (3D, no orientations: `kick_simd`) against the scalar
+    /// loop, bit for bit: every array, the first non-finite particle and the far flag, with and
+    /// without the leftover kick, the gravity start and the reference positions, on values
+    /// that include -0, NaN, infinities and a far particle, and a length that leaves a
+    /// remainder for the scalar loop.
+    #[test]
+    fn simd_kick_drift_matches_the_scalar_loop() {
+        let n = 4 * 50 + 3;
+        // a fixed pseudo-random sequence (splitmix64) mapped to [-1, 1)
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut r = move || {
+            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        };
+        let mut vecs = |scale: f64| -> Vec<DVec3> {
+            (0..n)
+                .map(|_| DVec3::new(r() * scale, r() * scale, r() * scale))
+                .collect()
+        };
+        let x0 = vecs(1.0);
+        let mut v0 = vecs(0.01);
+        let mut f0 = vecs(10.0);
+        let w0 = vecs(5.0);
+        let t0 = vecs(1e-3);
+        // every particle a little off its reference (below the 1e-4 m limit)
+        let near: Vec<DVec3> = x0
+            .iter()
+            .enumerate()
+            .map(|(k, x)| *x + DVec3::splat(1e-6 * (k % 7) as f64))
+            .collect();
+        v0[13] = DVec3::new(-0.0, 0.0, -0.0);
+        f0[14] = DVec3::new(f64::NAN, 1.0, 0.0);
+        v0[90] = DVec3::new(0.0, f64::INFINITY, 0.0);
+        let im: Vec<f64> = (0..n).map(|k| 1.0 + (k % 5) as f64).collect();
+        let ii: Vec<f64> = (0..n).map(|k| 10.0 + (k % 3) as f64).collect();
+        let mass: Vec<f64> = im.iter().map(|m| 1.0 / m).collect();
+        let g = DVec3::new(0.0, -0.0, -9.81);
+        let bits = |a: &[DVec3]| -> Vec<[u64; 3]> {
+            a.iter()
+                .map(|v| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()])
+                .collect()
+        };
+        // one particle far in one component: each lane of a group of four, each component,
+        // and the scalar remainder; or none
+        let mut far_cases = vec![None];
+        for k in [76, 77, 78, 79, n - 1] {
+            far_cases.extend((0..3).map(|c| Some((k, c))));
+        }
+        for pre in [0.0, 5e-4] {
+            for with_reset in [false, true] {
+                for (with_reference, far_at) in [(false, None)]
+                    .into_iter()
+                    .chain(far_cases.iter().map(|&c| (true, c)))
+                {
+                    let mut reference = near.clone();
+                    if let Some((k, c)) = far_at {
+                        reference[k][c] += 2e-4;
+                    }
+                    for bad in [false, true] {
+                        let run = |simd: bool| {
+                            let (mut x, mut v, mut f) = (x0.clone(), v0.clone(), f0.clone());
+                            if !bad {
+                                v[90] = DVec3::ZERO;
+                                f[14] = DVec3::ONE;
+                            }
+                            let (mut w, mut t) = (w0.clone(), t0.clone());
+                            let mut q = vec![glam::DQuat::IDENTITY; n];
+                            let kd = KickDrift {
+                                pre,
+                                h: 5e-4,
+                                dt: 1e-3,
+                                limit_sq: 1e-8,
+                                rotate: false,
+                            };
+                            let out = kd.run_with::<D3>(
+                                KickDriftArrays {
+                                    position: &mut x,
+                                    velocity: &mut v,
+                                    force: &mut f,
+                                    inv_mass: &im,
+                                    orientation: &mut q,
+                                    omega: &mut w,
+                                    torque: &mut t,
+                                    inv_inertia: &ii,
+                                    reset: with_reset.then_some((&mass[..], g)),
+                                },
+                                with_reference.then_some(&reference[..]),
+                                simd,
+                            );
+                            (out, bits(&x), bits(&v), bits(&f), bits(&w), bits(&t))
+                        };
+                        let (a, b) = (run(true), run(false));
+                        let case = format!("pre {pre} reset {with_reset} far {far_at:?} bad {bad}");
+                        assert_eq!(a, b, "{case}");
+                        // a non-finite position counts as far
+                        let far = far_at.is_some() || (bad && with_reference);
+                        assert_eq!(a.0 .1, far, "{case}: the far flag");
+                        assert_eq!(a.0 .0.is_some(), bad, "a non-finite position is found");
+                    }
+                }
+            }
+        }
     }
 
     #[test]
