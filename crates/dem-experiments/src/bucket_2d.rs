@@ -88,7 +88,7 @@ pub const PDR_BANDS: [f64; 4] = [0.10, 0.25, 0.40, 0.65];
     name = "bucket_2d",
     version,
     about = "2D bucket filling: corn bed, bucket dragged at constant speed (Coetzee & Els 2009, section 5)",
-    after_help = "Checkpoints: --checkpoint-every S saves the drag (the series, pictures, PDR marks, VTK frames) every S s of simulated time; --resume FILE continues it with the same bits. The fill is not checkpointed (a kill there restarts the run)."
+    after_help = "Checkpoints: --checkpoint-every S saves the drag (the series, pictures, PDR marks, VTK frames) every S s of simulated time; --resume FILE continues it with the same bits. The fill is not checkpointed (a kill there restarts the run), but the first checkpoint comes with the drag's first sample, so a finished fill is kept."
 )]
 pub struct Bucket2dCli {
     /// The flags every program takes.
@@ -481,6 +481,7 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
     lab.world.set_local_damping(Some(damping));
 
     // the drag
+    let resumed_run = resumed.is_some();
     let mut st = match resumed {
         Some(r) => {
             lab.world.restore(r.world).run_failed("--resume")?;
@@ -516,7 +517,13 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
     let samples = (spec.drag / (per as f64 * dt * spec.speed)).ceil() as u64;
     let mut vtk = continued_vtk_series(exp, "bucket", &st.frames)?;
     let vtk_every = (spec.drag / 40.0).max(spec.sample);
-    let mut checkpoints = exp.checkpoint_schedule(drag_t0, lab.world.time());
+    // a fresh run's first checkpoint comes with the drag's first sample: the fill (not checkpointed)
+    // is kept once done; a resumed run's after its checkpoint
+    let mut checkpoints = if resumed_run {
+        exp.checkpoint_schedule(drag_t0, lab.world.time())
+    } else {
+        exp.checkpoint_schedule_from_origin(drag_t0)
+    };
     let progress = exp.progress(samples, "dragging the bucket");
     let first = st.next_sample;
     for k in first..=samples {

@@ -122,7 +122,8 @@
 //! bucket, ropes, drag damping) without filling, restores the state and continues: the report's
 //! metrics and `dragline.csv` are the same bits as the uninterrupted run's
 //! (`dragline_3d_cli::resumed_drag_gives_the_same_bits`). The fill is not checkpointed (a kill
-//! there starts again).
+//! there starts again), but a fresh run's first checkpoint comes with the drag's first sample, so a
+//! finished fill is kept.
 
 use crate::cli::CommonArgs;
 use crate::drag::{check_drag_damping, highest_top, mm_or, value_at};
@@ -177,7 +178,7 @@ pub const START_DEPTH_FRACTION: f64 = 0.5;
     name = "dragline_3d",
     version,
     about = "3D dragline bucket: a dynamic bucket pulled by two ropes through gravel (Coetzee & Els 2009, section 6)",
-    after_help = "Checkpoints: --checkpoint-every S saves the drag (the series, momentum sums, extremes, the bucket with its ropes and winch, VTK frames) every S s of simulated time; --resume FILE continues it with the same bits. The fill is not checkpointed (a kill there restarts the run)."
+    after_help = "Checkpoints: --checkpoint-every S saves the drag (the series, momentum sums, extremes, the bucket with its ropes and winch, VTK frames) every S s of simulated time; --resume FILE continues it with the same bits. The fill is not checkpointed (a kill there restarts the run), but the first checkpoint comes with the drag's first sample, so a finished fill is kept."
 )]
 pub struct Dragline3dCli {
     /// The flags every program takes.
@@ -908,6 +909,7 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
     let total_force = |bd: &Body<D3>| bd.contact_force + rope_force(bd) + weight;
 
     // the drag
+    let resumed_run = resumed.is_some();
     let mut st = match resumed {
         Some(r) => {
             lab.world.restore(r.world).run_failed("--resume")?;
@@ -947,7 +949,13 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
     let (samples, cap) = (samples_for(spec.drag), samples_for(ROPE_CAP * spec.drag));
     let mut vtk = continued_vtk_series(exp, "dragline", &st.frames)?;
     let vtk_every = (spec.drag / 40.0).max(spec.sample);
-    let mut checkpoints = exp.checkpoint_schedule(drag_t0, lab.world.time());
+    // a fresh run's first checkpoint comes with the drag's first sample: the fill (not checkpointed)
+    // is kept once done; a resumed run's after its checkpoint
+    let mut checkpoints = if resumed_run {
+        exp.checkpoint_schedule(drag_t0, lab.world.time())
+    } else {
+        exp.checkpoint_schedule_from_origin(drag_t0)
+    };
     let floor_clearance = |lab: &Lab<D3>| -> f64 {
         let wall = &lab.world.mesh_walls()[mesh];
         wall.geometry

@@ -289,6 +289,12 @@ impl Experiment {
         CheckpointSchedule::new(self.common.checkpoint_every, origin, now)
     }
 
+    /// [`CheckpointSchedule::from_origin`] with `--checkpoint-every`: a fresh run's schedule whose first
+    /// checkpoint is due at `origin` (the end of a fill that is not checkpointed itself).
+    pub fn checkpoint_schedule_from_origin(&self, origin: f64) -> CheckpointSchedule {
+        CheckpointSchedule::from_origin(self.common.checkpoint_every, origin)
+    }
+
     /// Lists the recorded files in `report`, sets its `wall_seconds` from the program's clock, and writes
     /// `out_dir/report.json`. Returns its path.
     pub fn finish(&self, mut report: Report) -> Result<PathBuf> {
@@ -452,6 +458,14 @@ impl CheckpointSchedule {
         Self { every, next }
     }
 
+    /// The schedule `origin + k every` (k = 0, 1, 2, ...): the first one is due at `origin` itself. For
+    /// a fresh run whose phase before `origin` (a fill) is not checkpointed: its first checkpoint keeps
+    /// that phase's result as soon as it is done. `every = None`: never due.
+    pub fn from_origin(every: Option<f64>, origin: f64) -> Self {
+        let next = every.map_or(f64::INFINITY, |_| origin);
+        Self { every, next }
+    }
+
     /// Whether a checkpoint is due at simulated time `t` (s); if so, the next one is scheduled after `t`.
     pub fn due(&mut self, t: f64) -> bool {
         match self.every {
@@ -564,6 +578,21 @@ mod tests {
             .unwrap();
         let w = World::new(LinearSpringDashpot::new(), mats, WorldConfig::default()).unwrap();
         (w, m)
+    }
+
+    /// `new` is first due one period after the origin (after `now` on a resume); `from_origin` at the
+    /// origin itself, then every period; without a period neither is ever due.
+    #[test]
+    fn checkpoint_schedules_start_where_they_say() {
+        let mut fresh = CheckpointSchedule::new(Some(0.5), 2.0, 2.0);
+        assert!(!fresh.due(2.0) && !fresh.due(2.4) && fresh.due(2.5) && !fresh.due(2.6));
+        let mut resumed = CheckpointSchedule::new(Some(0.5), 2.0, 3.0);
+        assert!(!resumed.due(3.0) && !resumed.due(3.4) && resumed.due(3.5));
+        let mut origin = CheckpointSchedule::from_origin(Some(0.5), 2.0);
+        assert!(!origin.due(1.9) && origin.due(2.0) && !origin.due(2.0) && !origin.due(2.4));
+        assert!(origin.due(2.5));
+        let mut never = CheckpointSchedule::from_origin(None, 2.0);
+        assert!(!never.due(2.0) && !never.due(1e9));
     }
 
     #[test]

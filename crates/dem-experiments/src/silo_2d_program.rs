@@ -24,8 +24,9 @@
 //! ([`crate::silo_slab`]): the same fill, discharge, outputs and checkpoints over [`SiloDim`] (the layer
 //! pictures show the slab through its front glass), one opening.
 //!
-//! Checkpoints: `--checkpoint-every S` saves, every S s of discharge, the world and the program's state (the
-//! fill as measured, the series, pictures and VTK frames so far) through the harness
+//! Checkpoints: `--checkpoint-every S` saves, at the gate's opening (the filled silo: the fill is not
+//! checkpointed itself, so this keeps it once done) and then every S s of discharge, the world and the
+//! program's state (the fill as measured, the series, pictures and VTK frames so far) through the harness
 //! ([`Experiment::save_checkpoint`]); `--resume FILE` rebuilds the empty silo, opens the gate, restores the
 //! state and continues: the same bits as the uninterrupted run, in 2D and in 3D (the slab reopens its slot,
 //! the floor meshes, before the restore). Not with `--sweep-openings` (exit 2).
@@ -61,7 +62,7 @@ const PAPER_AREA: f64 = 0.31 * 0.5;
     name = "silo_2d",
     version,
     about = "2D silo discharge of corn (Coetzee & Els 2009, section 4)",
-    after_help = "Checkpoints: --checkpoint-every S saves the discharge (the series, pictures, VTK frames) every S s of simulated time, in 2D and with --dim 3; --resume FILE continues it with the same bits. Not with --sweep-openings (exit status 2); the fill is not checkpointed (a kill there restarts the run)."
+    after_help = "Checkpoints: --checkpoint-every S saves the discharge (the series, pictures, VTK frames) every S s of simulated time, in 2D and with --dim 3; --resume FILE continues it with the same bits. Not with --sweep-openings (exit status 2); the fill is not checkpointed (a kill there restarts the run), but the first checkpoint is the filled silo at the gate's opening, so a finished fill is kept."
 )]
 pub struct Silo2dCli {
     /// The flags every program takes.
@@ -620,7 +621,6 @@ pub fn run_silo_2d(exp: &mut Experiment, cli: &Silo2dCli) -> Result<Report> {
         let mut r = slab_report(exp, &spec, &protocol, &run)?;
         stiffness_scale_parameter(&mut r, stiffness_scale(cli)?);
         time_step_safety_parameter(&mut r, spec.time_step_safety);
-        time_step_safety_parameter(&mut r, spec.time_step_safety);
         return Ok(r);
     }
     let mut resumed = exp.resume::<D2, _, SiloState>(&inputs)?;
@@ -941,8 +941,9 @@ fn run_opening<D: SiloDim>(
             }
         }
         if t == 0.0 && !resumed_run {
-            // the schedule counts from the gate's opening
-            checkpoints = exp.checkpoint_schedule(d.start_time, d.start_time);
+            // the schedule counts from the gate's opening, and its first checkpoint is the filled
+            // silo with the gate open: the fill, not checkpointed itself, is kept once done
+            checkpoints = exp.checkpoint_schedule_from_origin(d.start_time);
         }
         if main_run && checkpoints.due(silo.world.time()) {
             st.frames = vtk.as_ref().map_or(Vec::new(), saved_frames);

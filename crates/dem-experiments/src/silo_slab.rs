@@ -20,7 +20,7 @@
 //! - masses and flow rates are scaled to the experiment's 730 mm depth by `0.73 / depth` (the slab is a
 //!   slice of the long slot: front and back walls included, their friction is the 3D effect measured).
 //!
-//! Checkpoints as in 2D: `--checkpoint-every S` during the discharge, `--resume FILE` rebuilds the empty
+//! Checkpoints as in 2D: `--checkpoint-every S` at the gate's opening and during the discharge, `--resume FILE` rebuilds the empty
 //! slab, opens the slot (the floor meshes) and restores the world and the program's state.
 
 use crate::error::{Result, ResultExt};

@@ -117,7 +117,9 @@ fn bad_flags_exit_2_and_impossible_opening_exits_1() {
 /// `--checkpoint-every 0.1` during the discharge, then `--resume` from the first checkpoint into another
 /// directory: the metrics, `mass_vs_time.csv`, `layers.csv` and the VTK collection are the same bits as
 /// the run that wrote the checkpoints (the frames before the checkpoint are copied over, so none is lost).
-/// With `--sweep-openings` both flags are refused (exit 2, naming the flag).
+/// The first checkpoint is the filled silo at the gate's opening (so a fill, which is not checkpointed
+/// itself, is kept once done), then one every 0.1 s of the 0.25 s discharge: three. (The slab's test below
+/// resumes from the middle one.) With `--sweep-openings` both flags are refused (exit 2, naming the flag).
 #[test]
 fn resumed_discharge_gives_the_same_bits() {
     let mut with = TINY.to_vec();
@@ -130,7 +132,7 @@ fn resumed_discharge_gives_the_same_bits() {
         .filter(|f| f.contains("checkpoint"))
         .collect();
     ckpts.sort();
-    assert_eq!(ckpts.len(), 2, "{:?}", full.files);
+    assert_eq!(ckpts.len(), 3, "{:?}", full.files);
     let first = dir("ckpt-full").join(ckpts[0]);
     // the checkpoint's key holds the scene the flags resolved to, not only the flags
     assert!(common::contains(
