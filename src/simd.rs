@@ -245,8 +245,9 @@ const _: () = assert!(std::mem::size_of::<DVec3>() == 24);
 fn first_non_finite(force: &[DVec3], torque: &[DVec3], lo: usize, hi: usize) -> Option<usize> {
     let (f, t) = (&force[lo..hi], &torque[lo..hi]);
     // first whether all are finite, as flat f64 without an early exit (`x * 0` is zero for a
-    // finite `x`, else NaN, and a NaN stays in a sum: eight sums, which LLVM keeps in two
-    // vector registers), then, only if not, which
+    // finite `x`, else NaN, and a NaN stays in a sum: eight independent sums; callgrind, 5k
+    // bed: 15.6 -> 12.5 instructions per particle-step against `find` alone), then, only if
+    // not, which
     let flat = |v: &[DVec3]| -> bool {
         // SAFETY: a DVec3 is three f64 in a row (repr(C))
         let x = unsafe { std::slice::from_raw_parts(v.as_ptr().cast::<f64>(), 3 * v.len()) };
