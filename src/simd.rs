@@ -71,12 +71,6 @@ fn has_avx2() -> bool {
     }
 }
 
-/// Whether `DEM_SIMD` is not `off` (read once).
-fn allowed() -> bool {
-    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *ON.get_or_init(|| std::env::var("DEM_SIMD").map_or(true, |v| v != "off"))
-}
-
 /// `s` as a slice of `U`, when `T` is `U`.
 fn same_mut<T: 'static, U: 'static>(s: &mut [T]) -> Option<&mut [U]> {
     // SAFETY: T and U are the same type
@@ -130,7 +124,7 @@ pub(crate) struct Lanes {
 impl<'a> LinearD3<'a> {
     /// The kernel for `ctx`, when it applies (see the module docs).
     pub fn new<D: Dim, L: ContactLaw<D>>(ctx: &PairCtx<'a, D, L>) -> Option<Self> {
-        if allowed() {
+        if dem_integrator::simd_allowed() {
             Self::for_scene(ctx)
         } else {
             None

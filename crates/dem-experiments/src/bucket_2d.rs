@@ -517,13 +517,9 @@ pub fn run_bucket_2d(exp: &mut Experiment, cli: &Bucket2dCli) -> Result<Report> 
     let samples = (spec.drag / (per as f64 * dt * spec.speed)).ceil() as u64;
     let mut vtk = continued_vtk_series(exp, "bucket", &st.frames)?;
     let vtk_every = (spec.drag / 40.0).max(spec.sample);
-    // a fresh run's first checkpoint comes with the drag's first sample: the fill (not checkpointed)
-    // is kept once done; a resumed run's after its checkpoint
-    let mut checkpoints = if resumed_run {
-        exp.checkpoint_schedule(drag_t0, lab.world.time())
-    } else {
-        exp.checkpoint_schedule_from_origin(drag_t0)
-    };
+    // a fresh run's first checkpoint comes with the drag's first sample: the fill is kept once done
+    let mut checkpoints =
+        exp.checkpoint_schedule_after_fill(drag_t0, resumed_run.then(|| lab.world.time()));
     let progress = exp.progress(samples, "dragging the bucket");
     let first = st.next_sample;
     for k in first..=samples {

@@ -949,13 +949,9 @@ pub fn run_dragline_3d(exp: &mut Experiment, cli: &Dragline3dCli) -> Result<Repo
     let (samples, cap) = (samples_for(spec.drag), samples_for(ROPE_CAP * spec.drag));
     let mut vtk = continued_vtk_series(exp, "dragline", &st.frames)?;
     let vtk_every = (spec.drag / 40.0).max(spec.sample);
-    // a fresh run's first checkpoint comes with the drag's first sample: the fill (not checkpointed)
-    // is kept once done; a resumed run's after its checkpoint
-    let mut checkpoints = if resumed_run {
-        exp.checkpoint_schedule(drag_t0, lab.world.time())
-    } else {
-        exp.checkpoint_schedule_from_origin(drag_t0)
-    };
+    // a fresh run's first checkpoint comes with the drag's first sample: the fill is kept once done
+    let mut checkpoints =
+        exp.checkpoint_schedule_after_fill(drag_t0, resumed_run.then(|| lab.world.time()));
     let floor_clearance = |lab: &Lab<D3>| -> f64 {
         let wall = &lab.world.mesh_walls()[mesh];
         wall.geometry

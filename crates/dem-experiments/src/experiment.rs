@@ -289,10 +289,20 @@ impl Experiment {
         CheckpointSchedule::new(self.common.checkpoint_every, origin, now)
     }
 
-    /// [`CheckpointSchedule::from_origin`] with `--checkpoint-every`: a fresh run's schedule whose first
-    /// checkpoint is due at `origin` (the end of a fill that is not checkpointed itself).
-    pub fn checkpoint_schedule_from_origin(&self, origin: f64) -> CheckpointSchedule {
-        CheckpointSchedule::from_origin(self.common.checkpoint_every, origin)
+    /// The schedule of a phase that follows a fill which is not checkpointed itself (`origin`, s: the
+    /// phase's start): a fresh run (`resumed_at = None`) is first due at `origin`, so its first checkpoint
+    /// keeps the finished fill ([`CheckpointSchedule::from_origin`]); a run resumed from a checkpoint at
+    /// `resumed_at` (s) one period after that ([`CheckpointSchedule::new`]).
+    pub fn checkpoint_schedule_after_fill(
+        &self,
+        origin: f64,
+        resumed_at: Option<f64>,
+    ) -> CheckpointSchedule {
+        let every = self.common.checkpoint_every;
+        match resumed_at {
+            None => CheckpointSchedule::from_origin(every, origin),
+            Some(now) => CheckpointSchedule::new(every, origin, now),
+        }
     }
 
     /// Lists the recorded files in `report`, sets its `wall_seconds` from the program's clock, and writes

@@ -943,7 +943,7 @@ fn run_opening<D: SiloDim>(
         if t == 0.0 && !resumed_run {
             // the schedule counts from the gate's opening, and its first checkpoint is the filled
             // silo with the gate open: the fill, not checkpointed itself, is kept once done
-            checkpoints = exp.checkpoint_schedule_from_origin(d.start_time);
+            checkpoints = exp.checkpoint_schedule_after_fill(d.start_time, None);
         }
         if main_run && checkpoints.due(silo.world.time()) {
             st.frames = vtk.as_ref().map_or(Vec::new(), saved_frames);

@@ -32,8 +32,10 @@ use std::any::TypeId;
 // the flat view below reads a DVec3 as three f64 in a row
 const _: () = assert!(std::mem::size_of::<DVec3>() == 24 && std::mem::align_of::<DVec3>() == 8);
 
-/// Whether `DEM_SIMD` is not `off` (read once).
-fn allowed() -> bool {
+/// Whether the AVX2 paths may run: the environment variable `DEM_SIMD` is not `off` (read once per
+/// process). The switch of this crate's kick-drift and of the pair kernel in `dem`, for A/B comparisons
+/// in one binary; either path gives the same bits.
+pub fn simd_allowed() -> bool {
     static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *ON.get_or_init(|| std::env::var("DEM_SIMD").map_or(true, |v| v != "off"))
 }
@@ -45,7 +47,7 @@ pub(crate) fn applies<D: Dim>(rotate: bool) -> bool {
         !rotate
             && TypeId::of::<D>() == TypeId::of::<D3>()
             && std::is_x86_feature_detected!("avx2")
-            && allowed()
+            && simd_allowed()
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
