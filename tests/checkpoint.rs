@@ -60,7 +60,7 @@ fn scene<D: Dim>(track: bool) -> World<D, LinearSpringDashpot> {
 }
 
 fn dir() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dem-checkpoint-{}", std::process::id()));
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("dem-checkpoint");
     std::fs::create_dir_all(&d).unwrap();
     d
 }

@@ -607,7 +607,8 @@ mod tests {
 
     #[test]
     fn run_writes_report_with_files_and_common_fields() {
-        let dir = test_dir::fresh("run").join("out");
+        let scratch = test_dir::fresh("run");
+        let dir = scratch.join("out");
         let path = run("free_rotation", &common(&dir), |exp| {
             let mut r = exp.report(3);
             r.stepping(10, 1e-3).particles(1);
@@ -674,7 +675,8 @@ mod tests {
     #[test]
     fn a_blow_up_stops_naming_step_and_particle_and_keeps_what_was_written() {
         use dem::prelude::*;
-        let dir = test_dir::fresh("run-blowup").join("out");
+        let scratch = test_dir::fresh("run-blowup");
+        let dir = scratch.join("out");
         let e = run("impact", &common(&dir), |exp| {
             let (mut w, m) = glass_world();
             for k in 0..3 {

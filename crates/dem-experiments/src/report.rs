@@ -410,7 +410,8 @@ mod tests {
 
     #[test]
     fn write_creates_dir_and_round_trips() {
-        let dir = test_dir::fresh("report").join("silo_2d");
+        let scratch = test_dir::fresh("report");
+        let dir = scratch.join("silo_2d");
         let mut r = silo();
         r.parameter("model", "hertz")
             .parameter("spin_rad_per_s", vec![1.0, 2.0, 3.0]);

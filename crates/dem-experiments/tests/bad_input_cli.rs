@@ -6,6 +6,11 @@
 use dem_experiments::cli::{clap_exit_code, try_parse_from};
 use dem_experiments::impact::ImpactCli;
 
+/// Scratch path `name` under cargo's `CARGO_TARGET_TMPDIR` (the target directory's `tmp/`).
+fn tmp(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(name)
+}
+
 /// (flag, value, exit status, first line of the message)
 fn outcome(flag: &str, value: &str) -> (i32, String) {
     match try_parse_from::<ImpactCli, _, _>(["impact", flag, value]) {
@@ -192,7 +197,7 @@ fn lab_program_flags_exit_2_with_the_documented_message() {
 #[test]
 fn clump_gallery_refuses_checkpoint_flags() {
     use dem_experiments::clump_gallery::{run_clump_gallery, ClumpGalleryCli};
-    let out = std::env::temp_dir().join(format!("clump-gallery-ckpt-{}", std::process::id()));
+    let out = tmp("clump-gallery-ckpt");
     let o = out.display().to_string();
     let cli: ClumpGalleryCli = try_parse_from([
         "clump_gallery",
@@ -214,6 +219,7 @@ fn clump_gallery_refuses_checkpoint_flags() {
         e.to_string(),
         "invalid value '1' for '--checkpoint-every': clump_gallery generates samples and draws them: no time loop to checkpoint"
     );
+    let _ = std::fs::remove_dir_all(&out);
 }
 
 /// `error_vs_runtime` times whole runs of another program: its own checkpoint flags are refused with exit
@@ -221,9 +227,9 @@ fn clump_gallery_refuses_checkpoint_flags() {
 #[test]
 fn error_vs_runtime_refuses_checkpoint_flags() {
     use dem_experiments::error_vs_runtime::{run_error_vs_runtime, ErrorVsRuntimeCli};
-    let out = std::env::temp_dir().join(format!("evr-ckpt-{}", std::process::id()));
+    let out = tmp("evr-ckpt");
     let o = out.display().to_string();
-    let resume = std::env::temp_dir().join(format!("evr-ckpt-{}.ckpt", std::process::id()));
+    let resume = tmp("evr-ckpt.ckpt");
     std::fs::write(&resume, b"x").unwrap();
     let r = resume.display().to_string();
     for (flag, value) in [("--checkpoint-every", "1"), ("--resume", r.as_str())] {
@@ -251,6 +257,8 @@ fn error_vs_runtime_refuses_checkpoint_flags() {
             )
         );
     }
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_file(&resume);
 }
 
 /// `clump_gallery` draws the paper's Figures 20 and 21 from its sample: `figure20_shapes.png` and
@@ -260,7 +268,7 @@ fn error_vs_runtime_refuses_checkpoint_flags() {
 #[test]
 fn clump_gallery_draws_figures_20_and_21() {
     use dem_experiments::clump_gallery::{run_clump_gallery, ClumpGalleryCli};
-    let out = std::env::temp_dir().join(format!("clump-gallery-figs-{}", std::process::id()));
+    let out = tmp("clump-gallery-figs");
     let o = out.display().to_string();
     let cli: ClumpGalleryCli =
         try_parse_from(["clump_gallery", "--quiet", "--count", "400", "--out", &o]).unwrap();
@@ -299,9 +307,8 @@ fn program_outcome(args: &[&str]) -> (i32, String) {
         common: impl Fn(&P) -> &CommonArgs,
         body: impl Fn(&mut Experiment, &P) -> Result<Report> + Send + Sync,
     ) -> (i32, String) {
-        let out = std::env::temp_dir().join(format!(
-            "bad-input-cli-{}-{}",
-            std::process::id(),
+        let out = tmp(&format!(
+            "bad-input-cli-{}",
             args.join("_").replace(['/', ' '], "-")
         ));
         let o = out.display().to_string();

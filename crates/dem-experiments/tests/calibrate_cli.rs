@@ -303,7 +303,7 @@ fn tiny_program(name: &str, stiffness: &str, extra: &[&str]) -> dem_experiments:
 }
 
 fn tiny_dir(name: &str) -> std::path::PathBuf {
-    std::env::temp_dir().join(format!("calibrate-cli-{name}-{}", std::process::id()))
+    common::scratch(&format!("calibrate-cli-{name}"))
 }
 
 /// The program at tiny sizes, density step and check only (the steps that do not search), two seeds,
@@ -400,7 +400,8 @@ fn bad_flags_exit_2() {
     assert_eq!(e.exit_code(), 2);
     assert!(e.to_string().contains("density,magic"));
     // valid on their own, refused together: checkpoints cover the calibration, not the sweep (exit 2)
-    let out = std::env::temp_dir().join(format!("calibrate-cli-ckpt-{}", std::process::id()));
+    let out = common::scratch("calibrate-cli-ckpt");
+    let _ = std::fs::remove_dir_all(&out);
     let o = out.display().to_string();
     let cli: CalibrateCli = try_parse_from([
         NAME,
@@ -428,7 +429,7 @@ fn bad_flags_exit_2() {
 /// corn's flags it has no test for with exit 2 naming the flag, and wants a 3D container.
 #[test]
 fn gravel_refuses_the_corns_flags_with_exit_2() {
-    let out = std::env::temp_dir().join(format!("calibrate-cli-gravel-{}", std::process::id()));
+    let out = common::scratch("calibrate-cli-gravel");
     let o = out.display().to_string();
     for extra in [
         &["--sweep"][..],

@@ -183,7 +183,7 @@ fn bad_flags_exit_2_and_impossible_inputs_exit_1() {
     let e = go("past", &["--drag-mm", "200"]).unwrap_err();
     assert_eq!(e.exit_code(), 1, "{e}");
     assert!(e.to_string().contains("bed length"), "{e}");
-    let ckpt = std::env::temp_dir().join(format!("dragline_3d-cli-{}.ckpt", std::process::id()));
+    let ckpt = common::scratch("dragline_3d-cli-bad.ckpt");
     std::fs::write(&ckpt, b"not a checkpoint").unwrap();
     let e = go("resume", &["--resume", ckpt.to_str().unwrap()]).unwrap_err();
     let _ = std::fs::remove_file(&ckpt);

@@ -11,7 +11,7 @@ use dem_experiments::{run, Metric, Report};
 /// contact duration against the closed form (the resolution grows 100, 200, ... steps per contact).
 #[test]
 fn impact_over_the_fidelities() {
-    let out = std::env::temp_dir().join(format!("error-vs-runtime-cli-{}", std::process::id()));
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("error-vs-runtime-cli");
     let _ = std::fs::remove_dir_all(&out);
     let o = out.display().to_string();
     let cli: ErrorVsRuntimeCli = try_parse_from([

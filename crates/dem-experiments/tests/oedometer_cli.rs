@@ -115,7 +115,7 @@ fn bad_flags_exit_2() {
 /// written with other inputs is refused (exit 2, naming `--resume`).
 #[test]
 fn resumed_run_gives_the_same_bits() {
-    let base = std::env::temp_dir().join(format!("oedometer-resume-{}", std::process::id()));
+    let base = common::scratch("oedometer-resume");
     let _ = std::fs::remove_dir_all(&base);
     let go = |name: &str, extra: &[&str]| {
         let out = base.join(name).display().to_string();

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use vtkio::model::{Attribute, DataSet, IOBuffer, PolyDataPiece, UnstructuredGridPiece, Vtk};
 
 fn fresh(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dem-io-test-{}-{name}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("dem-io-test-{name}"));
     let _ = std::fs::remove_dir_all(&dir);
     dir
 }

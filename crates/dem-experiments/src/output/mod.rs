@@ -75,17 +75,44 @@ pub fn write_atomic(
 
 #[cfg(test)]
 pub(crate) mod test_dir {
-    use std::path::PathBuf;
+    use std::path::{Path, PathBuf};
+
+    /// A test's scratch directory: removed when the test that holds it ends, unless the test
+    /// failed (then it stays for a look). Derefs to its path; hold it in a binding for the
+    /// whole test (`let scratch = fresh(..); let dir = scratch.join(..)`), since a temporary
+    /// removes the directory at the end of its statement.
+    pub struct Fresh(PathBuf);
+
+    impl std::ops::Deref for Fresh {
+        type Target = Path;
+        fn deref(&self) -> &Path {
+            &self.0
+        }
+    }
+
+    impl AsRef<Path> for Fresh {
+        fn as_ref(&self) -> &Path {
+            &self.0
+        }
+    }
+
+    impl Drop for Fresh {
+        fn drop(&mut self) {
+            if !std::thread::panicking() {
+                let _ = std::fs::remove_dir_all(&self.0);
+            }
+        }
+    }
 
     /// A fresh empty directory under the system temp dir, unique per test name and process.
-    pub fn fresh(name: &str) -> PathBuf {
+    pub fn fresh(name: &str) -> Fresh {
         let dir = std::env::temp_dir().join(format!(
             "dem-experiments-test-{}-{name}",
             std::process::id()
         ));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
-        dir
+        Fresh(dir)
     }
 }
 
@@ -95,7 +122,8 @@ mod tests {
 
     #[test]
     fn atomic_write_replaces_and_leaves_no_temp() {
-        let dir = test_dir::fresh("atomic").join("nested");
+        let scratch = test_dir::fresh("atomic");
+        let dir = scratch.join("nested");
         let path = dir.join("a.txt");
         write_atomic(&path, |w| w.write_all(b"one")).unwrap();
         write_atomic(&path, |w| w.write_all(b"two")).unwrap();

@@ -6,9 +6,17 @@
 
 use std::path::PathBuf;
 
-/// The output directory of test `name` of `program`, unique to this test process.
+/// The scratch path `name` of these tests: under cargo's `CARGO_TARGET_TMPDIR` (the target
+/// directory's `tmp/`, which `cargo clean` removes), not the system temp dir, and without the
+/// process id, so a rerun reuses the same paths instead of leaving one more set behind. Each test
+/// clears its own path before it writes there.
+pub fn scratch(name: &str) -> PathBuf {
+    std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(name)
+}
+
+/// The output directory of test `name` of `program` ([`scratch`]).
 pub fn out_dir(program: &str, name: &str) -> PathBuf {
-    std::env::temp_dir().join(format!("{program}-cli-test-{}-{name}", std::process::id()))
+    scratch(&format!("{program}-cli-test-{name}"))
 }
 
 /// The command line `program --quiet --fidelity quick --threads 1 --out DIR EXTRA...` of test `name`,
