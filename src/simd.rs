@@ -266,11 +266,20 @@ fn first_non_finite(force: &[DVec3], torque: &[DVec3], lo: usize, hi: usize) -> 
         .map(|k| lo + k)
 }
 
+/// Touching pairs the queue collects before it evaluates them, four at a time
+/// ([`drain`]). Evaluating every four as soon as they are queued put a branch on "four are
+/// queued" after every four candidates, taken about every other time with no pattern:
+/// cachegrind's branch model counted 0.64 of its mispredictions per particle-step (5k bed), 60 %
+/// of the step's. Evaluating in batches takes that branch once per batch (about 32 groups of
+/// four candidates), and the batch's loop runs a fixed `BATCH / 4` times. The pairs are
+/// evaluated in the same order, so the sums are the same bits.
+const BATCH: usize = 64;
+
 /// Touching pairs waiting for a 4-lane evaluation: indices into the block's pairs, in pair
-/// order. Up to 7 are held: four are pushed at once ([`avx2::push4`]) onto at most three, and
-/// every four are evaluated at once.
+/// order. Fewer than [`BATCH`] are held between pushes; four slots are written at once
+/// ([`avx2::push4`]), so the array has room for four past `BATCH - 1`.
 struct Queue {
-    dk: [u32; 8],
+    dk: [u32; BATCH + 4],
     len: usize,
 }
 
@@ -312,7 +321,10 @@ unsafe fn block_pairs(
     // queue holds pair indices as u32
     assert!(phi <= pos.len() && p0 + nb == phi, "block out of range");
     assert!(u32::try_from(np).is_ok(), "too many pairs in a block");
-    let mut q = Queue { dk: [0; 8], len: 0 };
+    let mut q = Queue {
+        dk: [0; BATCH + 4],
+        len: 0,
+    };
     let mut blk = Lists {
         pairs,
         k_lo,
@@ -344,11 +356,12 @@ unsafe fn block_pairs(
             // SAFETY: AVX2 (this function's precondition); touching4 reads the particles
             // only when all eight indices are below phi <= pos.len() = rad.len()
             if let Some(touch) = avx2::touching4(k, four, phi) {
-                // SAFETY: histories dk..dk + 4 < np are the block's; q.len <= 3 (below)
+                // SAFETY: histories dk..dk + 4 < np are the block's; q.len < BATCH (below),
+                // so the four slots from q.len are in the array
                 avx2::zero_apart(blk.history.as_mut_ptr().add(dk), touch);
                 q.len += avx2::push4(q.dk.as_mut_ptr().add(q.len), dk as u32, touch);
-                if q.len >= 4 {
-                    flush(k, &mut q, &mut blk, st);
+                if q.len >= BATCH {
+                    drain(k, &mut q, &mut blk, st, false);
                 }
                 dk += 4;
                 continue;
@@ -360,9 +373,7 @@ unsafe fn block_pairs(
             let (i, j) = (i as usize, j as usize);
             if i.max(j) >= phi {
                 // cross pair: evaluated in pass 1; earlier pairs first, then our (owner) side
-                while q.len > 0 {
-                    flush(k, &mut q, &mut blk, st);
-                }
+                drain(k, &mut q, &mut blk, st, true);
                 let pf = &cross[c];
                 c += 1;
                 if i < j {
@@ -386,15 +397,13 @@ unsafe fn block_pairs(
             }
             q.dk[q.len] = dk as u32;
             q.len += 1;
-            if q.len == 4 {
-                flush(k, &mut q, &mut blk, st);
+            if q.len >= BATCH {
+                drain(k, &mut q, &mut blk, st, false);
             }
         }
         dk = end;
     }
-    while q.len > 0 {
-        flush(k, &mut q, &mut blk, st);
-    }
+    drain(k, &mut q, &mut blk, st, true);
     if bad.is_none() {
         bad = first_non_finite(blk.force, blk.torque, checked, nb);
     }
@@ -419,9 +428,7 @@ unsafe fn check_run(
     checked: usize,
     upto: usize,
 ) {
-    while q.len > 0 {
-        flush(k, q, blk, st);
-    }
+    drain(k, q, blk, st, true);
     if bad.is_none() {
         *bad = first_non_finite(blk.force, blk.torque, checked, upto);
     }
@@ -438,24 +445,57 @@ struct Lists<'b> {
     torque: &'b mut [DVec3],
 }
 
-/// Evaluates the first (up to) four queued pairs, adds them onto the particles in queue (=
-/// pair) order, and moves the rest of the queue to its front.
+/// Evaluates the queued pairs four at a time in queue (= pair) order, adding them onto the
+/// particles; with `all`, also the last one to three, else those stay queued (moved to the
+/// front). Called with `all` unset only when `q.len` is `BATCH..BATCH + 4`, so its loop runs
+/// `BATCH / 4` times.
 ///
-/// Safety: the CPU has AVX2; the queued pairs are internal pairs of the block (`block_pairs`
-/// checked the range) and index its histories.
+/// Safety: as [`flush`].
+#[inline]
+#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
+unsafe fn drain(
+    k: &LinearD3<'_>,
+    q: &mut Queue,
+    blk: &mut Lists<'_>,
+    st: &mut ContactStats,
+    all: bool,
+) {
+    let mut s = 0;
+    while q.len - s >= 4 {
+        let four: [u32; 4] = q.dk[s..s + 4].try_into().unwrap();
+        flush(k, &four, 4, blk, st);
+        s += 4;
+    }
+    let rest = q.len - s;
+    if all {
+        if rest > 0 {
+            let four: [u32; 4] = q.dk[s..s + 4].try_into().unwrap();
+            flush(k, &four, rest, blk, st);
+        }
+        q.len = 0;
+    } else {
+        // the rest (up to three) to the front: s + 4 <= BATCH + 4
+        q.dk.copy_within(s..s + 4, 0);
+        q.len = rest;
+    }
+}
+
+/// Evaluates the queued pairs `dk[..len]` (`1 <= len <= 4`) and adds them onto the particles
+/// in order.
+///
+/// Safety: the CPU has AVX2; the pairs are internal pairs of the block (`block_pairs` checked
+/// the range) and index its histories.
 #[allow(clippy::needless_range_loop)]
 #[inline]
 #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
-unsafe fn flush(k: &LinearD3<'_>, q: &mut Queue, blk: &mut Lists<'_>, st: &mut ContactStats) {
-    let len = q.len.min(4);
-    if len == 0 {
-        return;
-    }
-    let dk0 = q.dk;
+unsafe fn flush(
+    k: &LinearD3<'_>,
+    dk0: &[u32; 4],
+    len: usize,
+    blk: &mut Lists<'_>,
+    st: &mut ContactStats,
+) {
     let dk = [0, 1, 2, 3].map(|l| dk0[if l < len { l } else { 0 }] as usize);
-    // the rest (up to three) to the front
-    q.dk.copy_within(4..8, 0);
-    q.len -= len;
     #[cfg(target_arch = "x86_64")]
     {
         // SAFETY: dk < pairs.len() = the histories' length (queued from their enumeration)

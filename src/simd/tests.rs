@@ -204,65 +204,115 @@ proptest! {
 
     /// A whole block (pair counts not multiples of 4, cross pairs among them) through the
     /// queued 4-lane loop against the scalar block loop: forces, torques, histories, stats.
+    /// Up to 240 pairs; blocks of several batches ([`BATCH`]) of touching pairs are in
+    /// `blocks_of_several_batches_match_the_scalar_block`.
     #[test]
     fn block_matches_scalar_block(
         seed in any::<u64>(),
         n in 2usize..40,
-        m in 0usize..60,
+        m in 0usize..240,
         dt in 1e-7f64..1e-4,
     ) {
-        let mut r = Lcg(seed);
-        let p = particles(&mut r, n);
-        let prm = [params(&mut r)];
-        let law = LinearSpringDashpot::new();
-        let c = ctx(&law, &prm, &p, dt, r.range(0.01, 1.0));
-        let Some(kern) = LinearD3::for_scene(&c) else {
-            prop_assert!(!has_avx2(), "no kernel on an AVX2 machine");
-            return Ok(());
-        };
-        // the block holds particles 0..phi; pairs reaching past phi are cross pairs
-        let phi = if r.unit() < 0.5 { n } else { 1 + r.below(n) };
-        let pl: Vec<[u32; 2]> =
-            pairs(&mut r, n, m).into_iter().filter(|q| (q[0].min(q[1]) as usize) < phi).collect();
-        let h0: Vec<LinearHistory<D3>> = pl.iter().map(|&q| history(&mut r, &p, q)).collect();
-        let n_cross = pl.iter().filter(|q| q[0].max(q[1]) as usize >= phi).count();
-        let cross: Vec<PairForce<D3>> = (0..n_cross)
-            .map(|_| PairForce { force: r.vec(1.0), torque_a: r.vec(1e-3), torque_b: r.vec(1e-3) })
-            .collect();
-        let start_f: Vec<DVec3> = (0..phi).map(|_| r.vec(1e-2)).collect();
-        let run = |simd: bool| {
-            let mut h = h0.clone();
-            let mut f = start_f.clone();
-            let mut t = vec![DVec3::ZERO; phi];
-            let mut st = ContactStats::default();
-            let blk = Block {
-                pairs: &pl,
-                k_lo: 3,
-                p0: 0,
-                phi,
-                history: &mut h,
-                cross: &cross,
-                force: &mut f,
-                torque: &mut t,
-            };
-            if simd {
-                run_block(&kern, blk, &mut st);
-            } else {
-                scalar_block(&c, blk, &mut st);
-            }
-            (h, f, t, st)
-        };
-        let (hs, fs, ts, ss) = run(false);
-        let (hv, fv, tv, sv) = run(true);
-        for k in 0..pl.len() {
-            prop_assert_eq!(bits(hs[k].shear_force), bits(hv[k].shear_force), "history {}", k);
-        }
-        for i in 0..phi {
-            prop_assert_eq!(bits(fs[i]), bits(fv[i]), "force {}", i);
-            prop_assert_eq!(bits(ts[i]), bits(tv[i]), "torque {}", i);
-        }
-        prop_assert_eq!(stat_bits(&ss), stat_bits(&sv));
+        let (s, v) = both_blocks(seed, n, m, dt, None);
+        same_block(&s, &v)?;
     }
+}
+
+/// What a block loop leaves: the histories, forces, torques and stats.
+type BlockOut = (Vec<LinearHistory<D3>>, Vec<DVec3>, Vec<DVec3>, ContactStats);
+
+/// The block of a random scene of `n` particles and `m` pairs (seeded by `seed`) through the
+/// scalar block loop and the 4-lane one; `phi` the block's end (random when `None`: pairs
+/// reaching past it are cross pairs).
+fn both_blocks(seed: u64, n: usize, m: usize, dt: f64, phi: Option<usize>) -> (BlockOut, BlockOut) {
+    let mut r = Lcg(seed);
+    let p = particles(&mut r, n);
+    let prm = [params(&mut r)];
+    let law = LinearSpringDashpot::new();
+    let c = ctx(&law, &prm, &p, dt, r.range(0.01, 1.0));
+    let Some(kern) = LinearD3::for_scene(&c) else {
+        assert!(!has_avx2(), "no kernel on an AVX2 machine");
+        let none = || (vec![], vec![], vec![], ContactStats::default());
+        return (none(), none());
+    };
+    // the block holds particles 0..phi; pairs reaching past phi are cross pairs
+    let phi = phi.unwrap_or_else(|| if r.unit() < 0.5 { n } else { 1 + r.below(n) });
+    let pl: Vec<[u32; 2]> = pairs(&mut r, n, m)
+        .into_iter()
+        .filter(|q| (q[0].min(q[1]) as usize) < phi)
+        .collect();
+    let h0: Vec<LinearHistory<D3>> = pl.iter().map(|&q| history(&mut r, &p, q)).collect();
+    let n_cross = pl.iter().filter(|q| q[0].max(q[1]) as usize >= phi).count();
+    let cross: Vec<PairForce<D3>> = (0..n_cross)
+        .map(|_| PairForce {
+            force: r.vec(1.0),
+            torque_a: r.vec(1e-3),
+            torque_b: r.vec(1e-3),
+        })
+        .collect();
+    let start_f: Vec<DVec3> = (0..phi).map(|_| r.vec(1e-2)).collect();
+    let run = |simd: bool| {
+        let mut h = h0.clone();
+        let mut f = start_f.clone();
+        let mut t = vec![DVec3::ZERO; phi];
+        let mut st = ContactStats::default();
+        let blk = Block {
+            pairs: &pl,
+            k_lo: 3,
+            p0: 0,
+            phi,
+            history: &mut h,
+            cross: &cross,
+            force: &mut f,
+            torque: &mut t,
+        };
+        if simd {
+            run_block(&kern, blk, &mut st);
+        } else {
+            scalar_block(&c, blk, &mut st);
+        }
+        (h, f, t, st)
+    };
+    (run(false), run(true))
+}
+
+/// Every history, force and torque and the stats of `s` and `v` have the same bits.
+fn same_block(s: &BlockOut, v: &BlockOut) -> Result<(), TestCaseError> {
+    let ((hs, fs, ts, ss), (hv, fv, tv, sv)) = (s, v);
+    prop_assert_eq!(hs.len(), hv.len());
+    for k in 0..hs.len() {
+        prop_assert_eq!(
+            bits(hs[k].shear_force),
+            bits(hv[k].shear_force),
+            "history {}",
+            k
+        );
+    }
+    for i in 0..fs.len() {
+        prop_assert_eq!(bits(fs[i]), bits(fv[i]), "force {}", i);
+        prop_assert_eq!(bits(ts[i]), bits(tv[i]), "torque {}", i);
+    }
+    prop_assert_eq!(stat_bits(ss), stat_bits(sv));
+    Ok(())
+}
+
+/// Blocks with several batches ([`BATCH`]) of touching pairs, with and without cross pairs
+/// between them, against the scalar block loop bit for bit; the seeds are fixed and the test
+/// fails unless most of them queue more than two batches (so that the batched evaluation,
+/// the part of the queue kept for the next batch and the last part are all exercised).
+#[test]
+fn blocks_of_several_batches_match_the_scalar_block() {
+    let mut long = 0;
+    for seed in 0..60u64 {
+        let phi = if seed % 2 == 0 { None } else { Some(40) };
+        let (s, v) = both_blocks(seed, 40, 1200, 1e-5, phi);
+        if !has_avx2() {
+            return;
+        }
+        same_block(&s, &v).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        long += usize::from(s.3.touching > 2 * BATCH);
+    }
+    assert!(long >= 40, "{long} of 60 blocks with more than two batches");
 }
 
 /// `[T; 4]` lanes from the first four elements of a slice.
