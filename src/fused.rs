@@ -101,14 +101,27 @@ impl BlockPlan {
     /// one, against about 9 per particle: callgrind, BENCHMARKS.md "Threads"), and a settled
     /// bed has more pairs per particle at the bottom than at the top, so blocks of equal
     /// particle counts are unequal in work (5k bed, 2 blocks: 277 against 236 instructions per
-    /// particle-step). The cut balances `PAIR_WEIGHT x owned pairs + particles`. Any cut gives
-    /// the same bits (module docs); this one only evens the threads' shares.
+    /// particle-step). The cut balances `PAIR_WEIGHT x owned pairs + particles`, plus, since
+    /// session 16, the cross pairs it makes (all in the lower block's owner range, where each
+    /// sends its group of four candidates through the scalar test and drains the queue: cut by
+    /// pairs alone, block 0's pair loop was 249.5 against block 1's 236.5 instructions per
+    /// particle-step at 5k; with `CROSS_HALF_WEIGHT` 243.2 against 241.8). Any cut gives the
+    /// same bits (module docs); this one only evens the threads' shares.
     fn build_blocks(&mut self, n: usize, pairs: &[[u32; 2]], t: usize) {
         let t = t.clamp(1, n.max(1));
         let owner = |p: &[u32; 2]| p[0].min(p[1]) as usize;
         debug_assert!(pairs.windows(2).all(|w| owner(&w[0]) <= owner(&w[1])));
-        // cost of the particles 0..i and the pairs they own
-        let cost = |i: usize| PAIR_WEIGHT * pairs.partition_point(|p| owner(p) < i) + i;
+        // cost of the particles 0..i and the pairs they own, plus half the extra cost of the
+        // pairs a cut at i would make cross pairs (owned below i, reaching i or above): all
+        // of them are in the lower block's range (see `CROSS_HALF_WEIGHT`)
+        let cost = |i: usize| {
+            let owned = pairs.partition_point(|p| owner(p) < i);
+            let straddling = pairs[..owned]
+                .iter()
+                .filter(|p| p[0].max(p[1]) as usize >= i)
+                .count();
+            PAIR_WEIGHT * owned + i + CROSS_HALF_WEIGHT * straddling
+        };
         let total = cost(n);
         self.particles.clear();
         self.particles.push(0);
@@ -168,6 +181,13 @@ impl BlockPlan {
 /// The weight of an owned pair against a particle in the block cut (see
 /// `BlockPlan::build_blocks`).
 const PAIR_WEIGHT: usize = 16;
+
+/// Half the extra cost, in the units of [`PAIR_WEIGHT`], of a cross pair to the block that owns
+/// it in pass 2: its group of four candidates takes the scalar test and the touching pairs
+/// queued before it are drained with a part-filled last batch. Half, because the cut puts the
+/// extra on the lower block: the cut that evens `cost + extra` against `total - cost` is where
+/// `cost + extra / 2` reaches half the total.
+const CROSS_HALF_WEIGHT: usize = 5;
 
 /// Blocks for `n` particles on `workers` threads.
 fn block_count(n: usize, workers: usize) -> usize {
@@ -373,6 +393,36 @@ mod tests {
     use glam::DVec3;
 
     /// The fused kernel on 1 to 5 blocks gives the bits of the buffered kernel plus gather.
+    /// The cut weighs the pairs it makes cross pairs (their extra pass-2 cost falls on the lower
+    /// block). 4096 particles, a chain of neighbour pairs `[i, i + 1]`, and in the lower half a
+    /// second pair per particle reaching 2048 up, `[i, i + 2048]`: by pair counts alone (16 per
+    /// pair + 1 per particle: 33 per particle below 2048, 17 above) the cut would be at 51 200 / 33
+    /// = 1551; every long pair owned below a cut there straddles it, and with half their extra
+    /// (5 each) the cost below `c` is about 38 c, so the cut comes near 51 200 / 38 = 1347.
+    #[test]
+    fn the_cut_weighs_the_cross_pairs_it_makes() {
+        let n = 4096u32;
+        let mut pairs: Vec<[u32; 2]> = Vec::new();
+        for i in 0..n - 1 {
+            pairs.push([i, i + 1]);
+            if i < n / 2 {
+                pairs.push([i, i + n / 2]);
+            }
+        }
+        pairs.sort_by_key(|p| p[0].min(p[1]));
+        let mut plan = BlockPlan::default();
+        plan.build(n as usize, &pairs, 2);
+        assert_eq!(plan.blocks(), 2);
+        let cut = plan.particles[1];
+        assert!((1300..1400).contains(&cut), "cut at {cut}");
+        // the cross pairs are those the cut made: owned below it, reaching it or above
+        let want = pairs
+            .iter()
+            .filter(|p| (p[0].min(p[1]) as usize) < cut && p[0].max(p[1]) as usize >= cut)
+            .count();
+        assert_eq!(plan.cross_pairs(), want);
+    }
+
     #[test]
     fn fused_matches_buffered_for_any_block_count() {
         let mat = Material::new("m", 2500.0).unwrap();
