@@ -116,6 +116,15 @@ fn history(r: &mut Lcg, p: &ParticleSet<D3>, [a, b]: [u32; 2]) -> LinearHistory<
     LinearHistory { shear_force }
 }
 
+/// The generator of `seed` and the `n` particles and the parameter set it draws first (in that
+/// order), as every random scene below starts.
+fn scene(seed: u64, n: usize) -> (Lcg, ParticleSet<D3>, [LinearParams; 1]) {
+    let mut r = Lcg(seed);
+    let p = particles(&mut r, n);
+    let prm = [params(&mut r)];
+    (r, p, prm)
+}
+
 /// `m` random pairs of distinct particles below `n`, sorted by owner.
 fn pairs(r: &mut Lcg, n: usize, m: usize) -> Vec<[u32; 2]> {
     let mut v: Vec<[u32; 2]> = (0..m)
@@ -166,9 +175,7 @@ proptest! {
     /// `eval_pair` one pair at a time.
     #[test]
     fn lanes_match_eval_pair(seed in any::<u64>(), n in 2usize..16, dt in 1e-7f64..1e-4) {
-        let mut r = Lcg(seed);
-        let p = particles(&mut r, n);
-        let prm = [params(&mut r)];
+        let (mut r, p, prm) = scene(seed, n);
         let law = LinearSpringDashpot::new();
         let c = ctx(&law, &prm, &p, dt, r.range(0.01, 1.0));
         let Some(kern) = LinearD3::for_scene(&c) else {
@@ -225,9 +232,7 @@ type BlockOut = (Vec<LinearHistory<D3>>, Vec<DVec3>, Vec<DVec3>, ContactStats);
 /// scalar block loop and the 4-lane one; `phi` the block's end (random when `None`: pairs
 /// reaching past it are cross pairs).
 fn both_blocks(seed: u64, n: usize, m: usize, dt: f64, phi: Option<usize>) -> (BlockOut, BlockOut) {
-    let mut r = Lcg(seed);
-    let p = particles(&mut r, n);
-    let prm = [params(&mut r)];
+    let (mut r, p, prm) = scene(seed, n);
     let law = LinearSpringDashpot::new();
     let c = ctx(&law, &prm, &p, dt, r.range(0.01, 1.0));
     let Some(kern) = LinearD3::for_scene(&c) else {
