@@ -122,7 +122,8 @@ impl BlockPlan {
                 .count();
             PAIR_WEIGHT * owned + i + CROSS_HALF_WEIGHT * straddling
         };
-        let total = cost(n);
+        // no pair reaches past the last particle: the total has nothing straddling
+        let total = PAIR_WEIGHT * pairs.len() + n;
         self.particles.clear();
         self.particles.push(0);
         for b in 1..t {
@@ -392,7 +393,6 @@ mod tests {
     use dem_core::{Material, MaterialId, ParticleSet, D3};
     use glam::DVec3;
 
-    /// The fused kernel on 1 to 5 blocks gives the bits of the buffered kernel plus gather.
     /// The cut weighs the pairs it makes cross pairs (their extra pass-2 cost falls on the lower
     /// block). 4096 particles, a chain of neighbour pairs `[i, i + 1]`, and in the lower half a
     /// second pair per particle reaching 2048 up, `[i, i + 2048]`: by pair counts alone (16 per
@@ -423,6 +423,7 @@ mod tests {
         assert_eq!(plan.cross_pairs(), want);
     }
 
+    /// The fused kernel on 1 to 5 blocks gives the bits of the buffered kernel plus gather.
     #[test]
     fn fused_matches_buffered_for_any_block_count() {
         let mat = Material::new("m", 2500.0).unwrap();

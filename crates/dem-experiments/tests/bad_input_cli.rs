@@ -6,10 +6,8 @@
 use dem_experiments::cli::{clap_exit_code, try_parse_from};
 use dem_experiments::impact::ImpactCli;
 
-/// Scratch path `name` under cargo's `CARGO_TARGET_TMPDIR` (the target directory's `tmp/`).
-fn tmp(name: &str) -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(name)
-}
+mod common;
+use common::scratch as tmp;
 
 /// (flag, value, exit status, first line of the message)
 fn outcome(flag: &str, value: &str) -> (i32, String) {

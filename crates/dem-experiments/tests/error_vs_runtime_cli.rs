@@ -5,13 +5,15 @@ use dem_experiments::cli::{clap_exit_code, try_parse_from};
 use dem_experiments::error_vs_runtime::{run_error_vs_runtime, ErrorVsRuntimeCli, NAME};
 use dem_experiments::{run, Metric, Report};
 
+mod common;
+
 /// impact at quick, standard and paper: one table row per fidelity, the wall times positive, every
 /// reference of impact's own report tabulated with its relative error (the values in the CSV equal those
 /// of the per-fidelity `report.json` files); the finer the time step, the smaller the error of the
 /// contact duration against the closed form (the resolution grows 100, 200, ... steps per contact).
 #[test]
 fn impact_over_the_fidelities() {
-    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("error-vs-runtime-cli");
+    let out = common::scratch("error-vs-runtime-cli");
     let _ = std::fs::remove_dir_all(&out);
     let o = out.display().to_string();
     let cli: ErrorVsRuntimeCli = try_parse_from([
