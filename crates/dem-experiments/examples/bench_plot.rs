@@ -1,5 +1,6 @@
 //! `bench_plot`: the plot of throughput against particle count for us and the peers, from the
-//! CSV table `benches/peer_comparison.sh` writes (`dem_experiments::bench_plot`; header
+//! CSV table `benches/peer_comparison.sh` writes, or the `.throughput.csv` of `benches/peer_repeats.sh`
+//! (`dem_experiments::bench_plot`; header
 //! `code,n,threads,particle_steps_per_s,contacts_per_particle`). Writes DIR/throughput.png
 //! and a report of the table's rows.
 

@@ -1,6 +1,6 @@
-//! The throughput table written by `benches/peer_comparison.sh` (`--csv`) and its plot of
-//! particle-steps per second against the particle count, one line per code and thread count
-//! (the `bench_plot` program).
+//! The throughput table written by `benches/peer_comparison.sh` (`--csv`; `benches/peer_repeats.sh`
+//! writes the same table beside its repeats) and its plot of particle-steps per second against the
+//! particle count, one line per code and thread count (the `bench_plot` program).
 //!
 //! The table is CSV with the header [`THROUGHPUT_HEADER`]:
 //! `code,n,threads,particle_steps_per_s,contacts_per_particle`, one row per run; `code` is a name
@@ -138,18 +138,19 @@ pub fn parse_throughput(text: &str) -> Result<Vec<ThroughputRow>, TableError> {
 }
 
 /// The plot of the table: x = log10 of the particle count, y = million particle-steps per
-/// second from 0, one line per (code, threads), its points in increasing N (the mean where a size was
-/// run more than once).
+/// second from 0, one line per (code, threads), its points in increasing N (the median where a size
+/// was run more than once: on a shared VM a repeat now and then loses a core or its cache to another
+/// tenant, and the median ignores such a repeat where the mean would not; an even count takes the
+/// mean of the middle two).
 pub fn throughput_plot(rows: &[ThroughputRow], title: &str) -> LinePlot {
-    let mut lines: BTreeMap<(String, usize), BTreeMap<usize, (f64, usize)>> = BTreeMap::new();
+    let mut lines: BTreeMap<(String, usize), BTreeMap<usize, Vec<f64>>> = BTreeMap::new();
     for r in rows {
-        let e = lines
+        lines
             .entry((r.code.clone(), r.threads))
             .or_default()
             .entry(r.n)
-            .or_insert((0.0, 0));
-        e.0 += r.particle_steps_per_s;
-        e.1 += 1;
+            .or_default()
+            .push(r.particle_steps_per_s);
     }
     let mut plot = LinePlot::new(
         title,
@@ -173,10 +174,21 @@ pub fn throughput_plot(rows: &[ThroughputRow], title: &str) -> LinePlot {
         plot = plot.series(
             format!("{code} {t} {unit}"),
             pts.into_iter()
-                .map(|(n, (sum, k))| ((n as f64).log10(), sum / k as f64 / 1e6)),
+                .map(|(n, runs)| ((n as f64).log10(), median(runs) / 1e6)),
         );
     }
     plot
+}
+
+/// The median of `v` (not empty; the values are finite, as the parser checks).
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let k = v.len() / 2;
+    if v.len() % 2 == 1 {
+        v[k]
+    } else {
+        0.5 * (v[k - 1] + v[k])
+    }
 }
 
 #[cfg(test)]
@@ -189,16 +201,18 @@ dem,5000,1,8.8e6,4.18
 lammps,5000,1,6.7e6,4.21
 dem,20000,1,7.3e6,4.34
 dem,20000,1,7.5e6,4.34
+dem,20000,1,2.0e6,4.34
 lammps,20000,1,6.5e6,4.37
 dem,5000,2,9.1e6,4.18
 ";
 
     /// A made-up table: the rows parse, the plot has one line per code and thread count with the
-    /// repeated size averaged, and the PNG is written (a PNG signature at the start).
+    /// median of a repeated size (7.3 of 7.3, 7.5 and 2.0, where the mean would be 5.6), and the PNG
+    /// is written (a PNG signature at the start).
     #[test]
     fn plot_of_a_small_table_is_written() {
         let rows = parse_throughput(TABLE).unwrap();
-        assert_eq!(rows.len(), 6);
+        assert_eq!(rows.len(), 7);
         assert_eq!(rows[2].n, 20000);
         let plot = throughput_plot(&rows, "test");
         let labels: Vec<&str> = plot.series.iter().map(|s| s.label.as_str()).collect();
@@ -206,7 +220,9 @@ dem,5000,2,9.1e6,4.18
         let dem1 = &plot.series[0].points;
         assert_eq!(dem1.len(), 2);
         assert!((dem1[1].0 - 20000f64.log10()).abs() < 1e-12);
-        assert!((dem1[1].1 - 7.4).abs() < 1e-12);
+        assert!((dem1[1].1 - 7.3).abs() < 1e-12);
+        assert!((dem1[0].1 - 8.8).abs() < 1e-12);
+        assert_eq!(median(vec![4.0, 1.0, 3.0, 2.0]), 2.5);
         assert_eq!(plot.y_range, Some((0.0, 1.3 * 9.1)));
         let dir = crate::output::test_dir::fresh("bench_plot");
         let path = plot.write_png(dir.join("throughput.png")).unwrap();
