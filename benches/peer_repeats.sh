@@ -8,7 +8,8 @@
 # usage: [PEERS="lammps liggghts"] benches/peer_repeats.sh [SIZES] [REPEATS] [WARMUP STEPS] [CSV] [BIN]
 #   e.g. benches/peer_repeats.sh "5000 20000 80000" 3 500 3000 repeats.csv
 # BIN: a bench_settled_bed binary (default: built here, release). PEERS: the peers timed after ours in each
-# repeat (default lammps; the ratio columns are against LAMMPS, the others get median columns of their own).
+# repeat (default lammps, which must be among them: the ratio columns are against LAMMPS; the others get median
+# columns of their own).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 sizes=${1:-"5000 20000 80000"}; reps=${2:-3}; warm=${3:-500}; steps=${4:-3000}
