@@ -273,10 +273,7 @@ pub fn read_checkpoint(path: &Path, inputs: &str) -> Result<Vec<Evaluation>> {
         )));
     }
     if file.inputs != inputs {
-        return Err(bad(format!(
-            "the checkpoint was written with other inputs: it has {}, the flags give {inputs}",
-            file.inputs
-        )));
+        return Err(bad(crate::experiment::other_inputs(&file.inputs, inputs)));
     }
     Ok(file.evaluations)
 }

@@ -266,10 +266,7 @@ impl Experiment {
             )));
         }
         if file.inputs != inputs {
-            return Err(bad(format!(
-                "the checkpoint was written with other inputs: it has {}, the flags give {inputs}",
-                file.inputs
-            )));
+            return Err(bad(other_inputs(&file.inputs, inputs)));
         }
         let world = postcard::from_bytes(&file.world)
             .map_err(|e| bad(format!("world state unreadable: {e}")))?;
@@ -313,6 +310,60 @@ impl Experiment {
         }
         report.finish(&self.out_dir)
     }
+}
+
+/// Why a `--resume` checkpoint written with the inputs `has` does not fit the flags' inputs `gives`: the
+/// first field that differs (when the inputs are a `Debug` rendering with fields), then both in full.
+pub(crate) fn other_inputs(has: &str, gives: &str) -> String {
+    let which = first_field_difference(has, gives)
+        .map(|(field, h, g)| format!("`{field}` is {h} in the checkpoint and {g} from the flags; "))
+        .unwrap_or_default();
+    format!(
+        "the checkpoint was written with other inputs: {which}it has {has}, the flags give {gives}"
+    )
+}
+
+/// The first field whose value differs between two `Debug` renderings of the same type (`Name { a: 1, b:
+/// Some(2.0) }`): its name and the two values, or `None` when the difference is not inside a `field: value`
+/// (two unstructured strings). For the `--resume` refusal, so that it names the flag that differs before the
+/// whole inputs of both runs.
+pub fn first_field_difference(has: &str, gives: &str) -> Option<(String, String, String)> {
+    let mut at = has
+        .bytes()
+        .zip(gives.bytes())
+        .position(|(a, b)| a != b)
+        .unwrap_or(has.len().min(gives.len()));
+    // back to a character boundary (the strings agree up to `at`, so it is one in both)
+    while !has.is_char_boundary(at) {
+        at -= 1;
+    }
+    // the field: the identifier before the last `: ` that starts at or before the difference
+    let colon = has[..at].rfind(": ")?;
+    let name_start = has[..colon]
+        .rfind(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .map_or(0, |k| k + 1);
+    let field = &has[name_start..colon];
+    if field.is_empty() {
+        return None;
+    }
+    // the value: from after `: ` to the `,` or closing bracket that ends it at its own depth
+    let value = |s: &str| -> String {
+        let v = &s[colon + 2..];
+        let mut depth = 0i32;
+        let end = v
+            .char_indices()
+            .find(|&(_, c)| {
+                match c {
+                    '(' | '[' | '{' => depth += 1,
+                    ')' | ']' | '}' => depth -= 1,
+                    _ => {}
+                }
+                depth < 0 || (depth == 0 && c == ',')
+            })
+            .map_or(v.len(), |(k, _)| k);
+        v[..end].trim().to_string()
+    };
+    Some((field.to_string(), value(has), value(gives)))
 }
 
 /// Copies the VTK files of `frames` (time, particle file, wall file; under `vtk/`) written before the
@@ -557,6 +608,45 @@ pub fn exit_with(outcome: Result<PathBuf>) -> ! {
 }
 
 #[cfg(test)]
+mod field_difference_tests {
+    use super::first_field_difference;
+
+    /// The field and both values, for a difference inside a nested value, at the end, and in a
+    /// field whose value is a struct; `None` where no `field: value` holds the difference.
+    #[test]
+    fn the_first_differing_field_is_named_with_both_values() {
+        let has = "Cli { common: Common { seed: 1 }, bed_length_mm: Some(1850.0), teeth: true }, Spec { bed: DVec3(1.85, 0.45) }";
+        let gives = "Cli { common: Common { seed: 1 }, bed_length_mm: Some(1800.0), teeth: true }, Spec { bed: DVec3(1.8, 0.45) }";
+        assert_eq!(
+            first_field_difference(has, gives),
+            Some((
+                "bed_length_mm".into(),
+                "Some(1850.0)".into(),
+                "Some(1800.0)".into()
+            ))
+        );
+        assert_eq!(
+            first_field_difference("A { x: 1, y: 2 }", "A { x: 1, y: 3 }"),
+            Some(("y".into(), "2".into(), "3".into()))
+        );
+        assert_eq!(
+            first_field_difference("A { p: P { q: 1 } }", "A { p: P { q: 2 } }"),
+            Some(("q".into(), "1".into(), "2".into()))
+        );
+        assert_eq!(
+            first_field_difference("A { p: [1, 2], z: 0 }", "A { p: [1, 3], z: 0 }"),
+            Some(("p".into(), "[1, 2]".into(), "[1, 3]".into()))
+        );
+        assert_eq!(first_field_difference("inputs A", "inputs B"), None);
+        // a difference inside a multi-byte character
+        assert_eq!(
+            first_field_difference("A { unit: \"°C\" }", "A { unit: \"±C\" }"),
+            Some(("unit".into(), "\"°C\"".into(), "\"±C\"".into()))
+        );
+    }
+}
+
+#[cfg(test)]
 mod tests {
     use super::*;
     use crate::output::test_dir;
@@ -768,6 +858,17 @@ mod tests {
             assert_eq!(e.exit_code(), 2, "{e}");
             assert_eq!(e.to_string(), want);
         }
+        // structured inputs: the refusal names the field that differs first
+        let e = resume(
+            "impact",
+            &ckpt,
+            "Cli { speed: Some(1.0), bed: Some(1850.0) }",
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string().contains("other inputs: it has inputs A"),
+            "unstructured inputs keep the plain message: {e}"
+        );
         let r = resume("impact", &ckpt, "inputs A").unwrap().unwrap();
         assert_eq!((r.step, r.protocol), (3, 7));
         assert_eq!(r.time_s, w.time());
