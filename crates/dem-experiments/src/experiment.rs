@@ -325,9 +325,9 @@ pub(crate) fn other_inputs(has: &str, gives: &str) -> String {
 
 /// The first field whose value differs between two `Debug` renderings of the same type (`Name { a: 1, b:
 /// Some(2.0) }`): its name and the two values, or `None` when the difference is not inside a `field: value`
-/// (two unstructured strings). For the `--resume` refusal, so that it names the flag that differs before the
-/// whole inputs of both runs.
-pub fn first_field_difference(has: &str, gives: &str) -> Option<(String, String, String)> {
+/// (two unstructured strings) or when that field's values agree (the difference lies after it). For the
+/// `--resume` refusal, so that it names the flag that differs before the whole inputs of both runs.
+pub(crate) fn first_field_difference(has: &str, gives: &str) -> Option<(String, String, String)> {
     let mut at = has
         .bytes()
         .zip(gives.bytes())
@@ -363,7 +363,8 @@ pub fn first_field_difference(has: &str, gives: &str) -> Option<(String, String,
             .map_or(v.len(), |(k, _)| k);
         v[..end].trim().to_string()
     };
-    Some((field.to_string(), value(has), value(gives)))
+    let (h, g) = (value(has), value(gives));
+    (h != g).then(|| (field.to_string(), h, g))
 }
 
 /// Copies the VTK files of `frames` (time, particle file, wall file; under `vtk/`) written before the
@@ -638,6 +639,11 @@ mod field_difference_tests {
             Some(("p".into(), "[1, 2]".into(), "[1, 3]".into()))
         );
         assert_eq!(first_field_difference("inputs A", "inputs B"), None);
+        // past the last field's value: no field to name
+        assert_eq!(
+            first_field_difference("A { x: 1 }, Spec(2)", "A { x: 1 }, Spec(3)"),
+            None
+        );
         // a difference inside a multi-byte character
         assert_eq!(
             first_field_difference("A { unit: \"°C\" }", "A { unit: \"±C\" }"),
@@ -858,7 +864,7 @@ mod tests {
             assert_eq!(e.exit_code(), 2, "{e}");
             assert_eq!(e.to_string(), want);
         }
-        // structured inputs: the refusal names the field that differs first
+        // a checkpoint of unstructured inputs against structured flags: no field to name, the plain message
         let e = resume(
             "impact",
             &ckpt,
