@@ -277,6 +277,9 @@ unsafe fn core(k: &LinearD3<'_>, a: &[usize; 4], b: &[usize; 4], hs: V) -> Out {
     let note = _mm256_andnot_pd(apart, _mm256_or_pd(at_zero, deep));
     let ims = _mm256_add_pd(load1(k.inv_mass.as_ptr(), a), load1(k.inv_mass.as_ptr(), b));
     let fixed = _mm256_or_pd(at_zero, _mm256_cmp_pd::<_CMP_EQ_OQ>(ims, zero));
+    // lanes whose tangential force is not used (apart, or skipped as fixed): when every other
+    // lane sticks, the slip arithmetic below would only be blended away
+    let skip = _mm256_or_pd(apart, fixed);
     let n = V {
         x: _mm256_div_pd(d.x, dist),
         y: _mm256_div_pd(d.y, dist),
@@ -329,6 +332,23 @@ unsafe fn core(k: &LinearD3<'_>, a: &[usize; 4], b: &[usize; 4], hs: V) -> Out {
             let capped = stick_force;
             let c2 = dot(capped, capped);
             let stick = _mm256_cmp_pd::<_CMP_LE_OQ>(c2, cap2);
+            if all_lanes(_mm256_or_pd(stick, skip)) {
+                return finish(
+                    n,
+                    f_n,
+                    stick_force,
+                    trial,
+                    hs,
+                    ca,
+                    cb,
+                    apart,
+                    fixed,
+                    overlap,
+                    dist,
+                    r_min,
+                    note,
+                );
+            }
             let d2 = dot(dash, dash);
             let sat = _mm256_cmp_pd::<_CMP_GE_OQ>(d2, cap2);
             let some = _mm256_cmp_pd::<_CMP_GT_OQ>(d2, zero);
@@ -351,10 +371,60 @@ unsafe fn core(k: &LinearD3<'_>, a: &[usize; 4], b: &[usize; 4], hs: V) -> Out {
             let cap = _mm256_mul_pd(splat(prm.friction), _mm256_max_pd(f_el, zero));
             let c2 = dot(trial, trial);
             let stick = _mm256_cmp_pd::<_CMP_LE_OQ>(c2, _mm256_mul_pd(cap, cap));
+            if all_lanes(_mm256_or_pd(stick, skip)) {
+                return finish(
+                    n,
+                    f_n,
+                    stick_force,
+                    trial,
+                    hs,
+                    ca,
+                    cb,
+                    apart,
+                    fixed,
+                    overlap,
+                    dist,
+                    r_min,
+                    note,
+                );
+            }
             let scaled = scale(trial, _mm256_div_pd(cap, _mm256_sqrt_pd(c2)));
             (pick(stick, stick_force, scaled), pick(stick, trial, scaled))
         }
     };
+    finish(
+        n, f_n, force_t, spring, hs, ca, cb, apart, fixed, overlap, dist, r_min, note,
+    )
+}
+
+/// Whether every lane of the mask `m` is set.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn all_lanes(m: __m256d) -> bool {
+    _mm256_movemask_pd(m) == 0xF
+}
+
+/// The end of [`core`] once the tangential force and the new spring are known: the pair force,
+/// the torques, the history and the flags.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn finish(
+    n: V,
+    f_n: __m256d,
+    force_t: V,
+    spring: V,
+    hs: V,
+    ca: __m256d,
+    cb: __m256d,
+    apart: __m256d,
+    fixed: __m256d,
+    overlap: __m256d,
+    dist: __m256d,
+    r_min: __m256d,
+    note: __m256d,
+) -> Out {
+    let zero = _mm256_setzero_pd();
     let force = sub(force_t, scale(n, f_n));
     // torques (eval_pair): `nf ca + rolling (= +0.0)` on a, `nf cb - 0.0` (= nf cb) on b
     let nf = cross(n, force);

@@ -384,3 +384,50 @@ fn scenes_cover_the_branches() {
         "stick {stick} slide {slide} emptied {emptied} skipped {skipped} noted {noted} apart {apart}"
     );
 }
+
+/// The groups of four that `lanes_match_eval_pair` draws reach both ways through the lanes'
+/// Coulomb test: groups where every lane that contributes sticks (the kernel returns before
+/// the slip arithmetic) and groups where a sticking lane sits beside a sliding one (the blends
+/// choose per lane). Classified by the scalar kernel over fixed seeds, as
+/// `scenes_cover_the_branches` does for single pairs.
+#[test]
+fn groups_reach_the_all_stick_return_and_the_blends() {
+    let (mut all_stick, mut mixed) = (0, 0);
+    for seed in 0..300u64 {
+        let (mut r, p, prm) = scene(seed, 2 + (seed as usize % 14));
+        let law = LinearSpringDashpot::new();
+        let c = ctx(&law, &prm, &p, 1e-5, r.range(0.01, 1.0));
+        let view = PairView::new(&c);
+        let n = p.len();
+        for _ in 0..8 {
+            let ab = pairs(&mut r, n, 4);
+            let (mut sticks, mut slides) = (0, 0);
+            for &q in &ab {
+                let mut h = history(&mut r, &p, q);
+                let mut st = ContactStats::default();
+                let (a, b) = (q[0] as usize, q[1] as usize);
+                let d = p.position[b] - p.position[a];
+                let rs = p.radius[a] + p.radius[b];
+                if let Some(pf) = eval_pair::<D3, _, false>(&c, &view, 0, a, b, &mut h, &mut st) {
+                    let nrm = d.normalize();
+                    let f_n = -pf.force.dot(nrm);
+                    let f_t = (pf.force + nrm * f_n).length();
+                    let cap = prm[0].friction
+                        * match prm[0].cap {
+                            CoulombCap::Total => f_n.max(0.0),
+                            CoulombCap::Elastic => prm[0].kn * (rs - d.length()),
+                        };
+                    // at the cap (within rounding) it slides, below it sticks
+                    if cap > 0.0 && (f_t - cap).abs() <= 1e-9 * cap {
+                        slides += 1;
+                    } else if f_t < cap {
+                        sticks += 1;
+                    }
+                }
+            }
+            all_stick += usize::from(sticks > 0 && slides == 0);
+            mixed += usize::from(sticks > 0 && slides > 0);
+        }
+    }
+    assert!(all_stick >= 20 && mixed >= 20, "all stick {all_stick}, mixed {mixed}");
+}
