@@ -1,4 +1,4 @@
-//! A 4-lane (AVX2) pair kernel for 3D spheres under [`LinearSpringDashpot`], with the same bits
+//! A 4-lane (AVX2, or AVX-512VL where the CPU has it) pair kernel for 3D spheres under [`LinearSpringDashpot`], with the same bits
 //! as the scalar kernel.
 //!
 //! # What is vectorised
@@ -30,8 +30,8 @@
 //! # Why the bits are equal
 //! Every lane performs the scalar kernel's IEEE operations ([`crate::kernels::eval_pair`] with
 //! the law's `compute` inlined) in the same order, with the same operands: glam's `dot` is
-//! `(x x' + y y') + z z'` and its `cross` is reproduced term by term; there is no FMA (the
-//! function enables AVX2 only, and neither Rust nor LLVM contracts a multiply and an add
+//! `(x x' + y y') + z z'` and its `cross` is reproduced term by term; there is no FMA (neither
+//! Rust nor LLVM contracts a multiply and an add, even in the AVX-512 build, where FMA exists,
 //! without being asked), no reciprocal or square-root estimate (`vdivpd` and `vsqrtpd` are
 //! correctly rounded, like their scalar forms), and `min`/`max` agree with `f64::min`/`max` on
 //! every non-NaN input that can occur (`f_n.max(0)` also on NaN). Addition and multiplication
@@ -45,8 +45,10 @@
 //! [`LinearD3::new`] returns a kernel only when the law and dimension are the ones above
 //! (checked by `TypeId`, so other scenes pay one comparison per step), the CPU has AVX2
 //! (`is_x86_feature_detected!`, cached by std) and the environment variable `DEM_SIMD` is not
-//! `off` (read once; for A/B comparisons in one binary). Elsewhere, and on other
-//! architectures, the scalar loop runs.
+//! `off` (read once; for A/B comparisons in one binary). It runs the AVX-512 build ([`Isa`])
+//! where the CPU has AVX-512F and AVX-512VL, unless `DEM_SIMD=avx2`; the tests compare every
+//! build the CPU can run with the scalar kernel. Elsewhere, and on other architectures, the
+//! scalar loop runs.
 
 use crate::kernels::{ContactStats, PairCtx, PairForce};
 use dem_contact::{ContactLaw, LinearHistory, LinearParams, LinearSpringDashpot};
@@ -55,20 +57,67 @@ use glam::DVec3;
 use std::any::{Any, TypeId};
 
 #[cfg(target_arch = "x86_64")]
-mod avx2;
+#[macro_use]
+mod lanes;
 #[cfg(test)]
 mod tests;
 
+/// The kernel compiled for AVX2 (sixteen 256-bit registers).
+#[cfg(target_arch = "x86_64")]
+#[allow(clippy::needless_range_loop)] // lanes index several parallel arrays
+mod avx2 {
+    lane_kernel!("avx2");
+}
+
+/// The same kernel compiled with AVX-512F and AVX-512VL enabled as well: the same 256-bit
+/// operations (four lanes, the same IEEE operations, so the same bits), but LLVM has 32 vector
+/// registers and mask registers for the compares and blends, so far fewer spills.
+#[cfg(target_arch = "x86_64")]
+#[allow(clippy::needless_range_loop)]
+mod avx512 {
+    lane_kernel!("avx2,avx512f,avx512vl");
+}
+
+/// The instruction set a [`LinearD3`] kernel runs with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Isa {
+    /// AVX2 only.
+    Avx2,
+    /// AVX2 with AVX-512F and AVX-512VL (32 registers; still four lanes of 256 bits).
+    Avx512,
+}
+
+impl Isa {
+    /// The instruction sets this CPU can run, narrowest first.
+    fn available() -> Vec<Isa> {
+        let mut v = Vec::new();
+        #[cfg(target_arch = "x86_64")]
+        {
+            if is_x86_feature_detected!("avx2") {
+                v.push(Isa::Avx2);
+                if is_x86_feature_detected!("avx512f") && is_x86_feature_detected!("avx512vl") {
+                    v.push(Isa::Avx512);
+                }
+            }
+        }
+        v
+    }
+
+    /// The widest this CPU can run, unless `DEM_SIMD=avx2` asks for AVX2 only.
+    fn best() -> Option<Isa> {
+        let v = Self::available();
+        if dem_integrator::simd_wide_allowed() {
+            v.last().copied()
+        } else {
+            v.first().copied()
+        }
+    }
+}
+
 /// Whether the CPU has AVX2.
+#[cfg(test)]
 fn has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    !Isa::available().is_empty()
 }
 
 /// `s` as a slice of `U`, when `T` is `U`.
@@ -96,6 +145,8 @@ pub(crate) struct LinearD3<'a> {
     dt: f64,
     /// As [`crate::kernels::PairView::note_above`].
     note_above: f64,
+    /// The instruction set it runs with (one the CPU has).
+    isa: Isa,
 }
 
 /// The results of four lanes (component arrays, lane `l` at index `l`). The hot path fills
@@ -133,10 +184,13 @@ impl<'a> LinearD3<'a> {
 
     /// [`LinearD3::new`] without the `DEM_SIMD` switch.
     fn for_scene<D: Dim, L: ContactLaw<D>>(ctx: &PairCtx<'a, D, L>) -> Option<Self> {
-        if TypeId::of::<L>() != TypeId::of::<LinearSpringDashpot>()
-            || ctx.params.len() != 1
-            || !has_avx2()
-        {
+        Self::with_isa(ctx, Isa::best()?)
+    }
+
+    /// [`LinearD3::for_scene`] with the instruction set `isa`, which the CPU must have
+    /// ([`Isa::available`]).
+    fn with_isa<D: Dim, L: ContactLaw<D>>(ctx: &PairCtx<'a, D, L>, isa: Isa) -> Option<Self> {
+        if TypeId::of::<L>() != TypeId::of::<LinearSpringDashpot>() || ctx.params.len() != 1 {
             return None;
         }
         let p: &'a ParticleSet<D3> = (ctx.p as &'a dyn Any).downcast_ref()?;
@@ -151,6 +205,7 @@ impl<'a> LinearD3<'a> {
             prm: *prm,
             dt: ctx.dt,
             note_above: ctx.overlap_limit * (1.0 - 4.0 * f64::EPSILON),
+            isa,
         })
     }
 
@@ -164,8 +219,14 @@ impl<'a> LinearD3<'a> {
         assert!(a.iter().chain(b).all(|&i| i < n), "pair index out of range");
         #[cfg(target_arch = "x86_64")]
         {
-            // SAFETY: `new` checked AVX2; indices checked above against the common length
-            unsafe { avx2::eval4(self, a, b, h) }
+            // SAFETY: `with_isa`'s caller checked the CPU has `isa`; indices checked above
+            // against the common length
+            unsafe {
+                match self.isa {
+                    Isa::Avx2 => avx2::eval4(self, a, b, h),
+                    Isa::Avx512 => avx512::eval4(self, a, b, h),
+                }
+            }
         }
         #[cfg(not(target_arch = "x86_64"))]
         {
@@ -221,8 +282,21 @@ pub(crate) fn run_block<D: Dim, H: 'static>(
         force,
         torque,
     };
-    // SAFETY: `k` was built by `LinearD3::new`, which checked AVX2
-    unsafe { block_pairs(k, blk, st) }
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: `k` was built for an instruction set the CPU has (`LinearD3::with_isa`)
+        unsafe {
+            match k.isa {
+                Isa::Avx2 => avx2::block_pairs(k, blk, st),
+                Isa::Avx512 => avx512::block_pairs(k, blk, st),
+            }
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = (blk, st);
+        unreachable!("LinearD3 is only built on x86_64")
+    }
 }
 
 /// Particles whose sums [`block_pairs`] checks at a time: it checks a particle's force and
@@ -283,157 +357,6 @@ struct Queue {
     len: usize,
 }
 
-/// The block loop of the scalar kernel (`fused_forces`, pass 2), with touching pairs queued
-/// and evaluated four at a time. The pairs are read four at a time too: when none of the four
-/// is a cross pair, one 4-lane test ([`avx2::touching4`], the scalar kernel's first test with
-/// the same operations) tells which of them touch, the histories of those apart are zeroed
-/// (as the scalar kernel does) and those touching are queued, without a branch per pair; four
-/// with a cross pair among them, and the last fewer than four, are taken one by one as the
-/// scalar kernel does.
-///
-/// Returns the lowest index (within the block) of a particle with a non-finite force or
-/// torque, checked while the particle's sums are still in cache (every [`FINAL_RUN`]
-/// particles, see there) rather than in a second pass over the block.
-///
-/// Safety: the CPU has AVX2 ([`LinearD3::new`] checked it).
-#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
-unsafe fn block_pairs(
-    k: &LinearD3<'_>,
-    blk: Block<'_, D3, LinearHistory<D3>>,
-    st: &mut ContactStats,
-) -> Option<usize> {
-    let Block {
-        pairs,
-        k_lo,
-        p0,
-        phi,
-        history,
-        cross,
-        force,
-        torque,
-    } = blk;
-    let np = pairs.len();
-    let history = &mut history[..np];
-    let nb = force.len();
-    let torque = &mut torque[..nb];
-    let (pos, rad) = (k.position, &k.radius[..k.position.len()]);
-    // an internal pair has both particles in p0..phi: in range of every array below; the
-    // queue holds pair indices as u32
-    assert!(phi <= pos.len() && p0 + nb == phi, "block out of range");
-    assert!(u32::try_from(np).is_ok(), "too many pairs in a block");
-    let mut q = Queue {
-        dk: [0; BATCH + 4],
-        len: 0,
-    };
-    let mut blk = Lists {
-        pairs,
-        k_lo,
-        p0,
-        history,
-        force,
-        torque,
-    };
-    let mut c = 0;
-    let mut dk = 0;
-    // particles p0..p0 + checked are checked; the first non-finite one
-    let mut checked = 0;
-    let mut bad = None;
-    // the loop passes owner `checked + FINAL_RUN` (as a local index): check up to the owner
-    let mut next_check = p0 + FINAL_RUN;
-    while dk < np {
-        // SAFETY: dk < np = pairs.len()
-        let [i0, j0] = *pairs.get_unchecked(dk);
-        let owner = i0.min(j0) as usize;
-        if owner >= next_check {
-            check_run(k, &mut q, &mut blk, st, &mut bad, checked, owner - p0);
-            checked = owner - p0;
-            next_check = owner + FINAL_RUN;
-        }
-        #[cfg(target_arch = "x86_64")]
-        if dk + 4 <= np {
-            // SAFETY: dk + 4 <= np = pairs.len()
-            let four = &*pairs.as_ptr().add(dk).cast::<[[u32; 2]; 4]>();
-            // SAFETY: AVX2 (this function's precondition); touching4 reads the particles
-            // only when all eight indices are below phi <= pos.len() = rad.len()
-            if let Some(touch) = avx2::touching4(k, four, phi) {
-                // SAFETY: histories dk..dk + 4 < np are the block's; q.len < BATCH (below),
-                // so the four slots from q.len are in the array
-                avx2::zero_apart(blk.history.as_mut_ptr().add(dk), touch);
-                q.len += avx2::push4(q.dk.as_mut_ptr().add(q.len), dk as u32, touch);
-                if q.len >= BATCH {
-                    drain(k, &mut q, &mut blk, st, false);
-                }
-                dk += 4;
-                continue;
-            }
-        }
-        // one at a time: a cross pair among the next four, or fewer than four left
-        let end = (dk + 4).min(np);
-        for (dk, &[i, j]) in pairs.iter().enumerate().take(end).skip(dk) {
-            let (i, j) = (i as usize, j as usize);
-            if i.max(j) >= phi {
-                // cross pair: evaluated in pass 1; earlier pairs first, then our (owner) side
-                drain(k, &mut q, &mut blk, st, true);
-                let pf = &cross[c];
-                c += 1;
-                if i < j {
-                    blk.force[i - p0] += pf.force;
-                    blk.torque[i - p0] += pf.torque_a;
-                } else {
-                    blk.force[j - p0] -= pf.force;
-                    blk.torque[j - p0] += pf.torque_b;
-                }
-                continue;
-            }
-            // the scalar kernel's first test, the same operations
-            // SAFETY: i, j < phi <= pos.len() = rad.len() (asserted above)
-            let (d, rsum) = (
-                *pos.get_unchecked(j) - *pos.get_unchecked(i),
-                rad.get_unchecked(i) + rad.get_unchecked(j),
-            );
-            if d.length_squared() >= rsum * rsum {
-                blk.history[dk] = LinearHistory::default();
-                continue;
-            }
-            q.dk[q.len] = dk as u32;
-            q.len += 1;
-            if q.len >= BATCH {
-                drain(k, &mut q, &mut blk, st, false);
-            }
-        }
-        dk = end;
-    }
-    drain(k, &mut q, &mut blk, st, true);
-    if bad.is_none() {
-        bad = first_non_finite(blk.force, blk.torque, checked, nb);
-    }
-    bad
-}
-
-/// The check of [`block_pairs`] once it reaches the pairs of (local) owner `upto`: every pair
-/// owned by a particle below it is behind, so after the queued ones are flushed the particles
-/// `checked..upto` have their final sums; the first non-finite one goes to `bad` (if none is
-/// there yet). Out of line: the pair loop stays as tight as without the check.
-///
-/// Safety: as [`flush`].
-#[cold]
-#[inline(never)]
-#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
-unsafe fn check_run(
-    k: &LinearD3<'_>,
-    q: &mut Queue,
-    blk: &mut Lists<'_>,
-    st: &mut ContactStats,
-    bad: &mut Option<usize>,
-    checked: usize,
-    upto: usize,
-) {
-    drain(k, q, blk, st, true);
-    if bad.is_none() {
-        *bad = first_non_finite(blk.force, blk.torque, checked, upto);
-    }
-}
-
 /// What [`flush`] reads and writes of a block: its pairs (`k_lo..` of the list) and their
 /// histories, the forces and torques of its particles (from `p0` on).
 struct Lists<'b> {
@@ -443,97 +366,4 @@ struct Lists<'b> {
     history: &'b mut [LinearHistory<D3>],
     force: &'b mut [DVec3],
     torque: &'b mut [DVec3],
-}
-
-/// Evaluates the queued pairs four at a time in queue (= pair) order, adding them onto the
-/// particles; with `all`, also the last one to three, else those stay queued (moved to the
-/// front). Called with `all` unset only when `q.len` is `BATCH..BATCH + 4`, so its loop runs
-/// `BATCH / 4` times.
-///
-/// Safety: as [`flush`].
-#[inline]
-#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
-unsafe fn drain(
-    k: &LinearD3<'_>,
-    q: &mut Queue,
-    blk: &mut Lists<'_>,
-    st: &mut ContactStats,
-    all: bool,
-) {
-    let mut s = 0;
-    while q.len - s >= 4 {
-        let four: [u32; 4] = q.dk[s..s + 4].try_into().unwrap();
-        flush(k, &four, 4, blk, st);
-        s += 4;
-    }
-    let rest = q.len - s;
-    if all {
-        if rest > 0 {
-            let four: [u32; 4] = q.dk[s..s + 4].try_into().unwrap();
-            flush(k, &four, rest, blk, st);
-        }
-        q.len = 0;
-    } else {
-        // the rest (up to three) to the front: s + 4 <= BATCH + 4
-        q.dk.copy_within(s..s + 4, 0);
-        q.len = rest;
-    }
-}
-
-/// Evaluates the queued pairs `dk[..len]` (`1 <= len <= 4`) and adds them onto the particles
-/// in order.
-///
-/// Safety: the CPU has AVX2; the pairs are internal pairs of the block (`block_pairs` checked
-/// the range) and index its histories.
-#[allow(clippy::needless_range_loop)]
-#[inline]
-#[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2"))]
-unsafe fn flush(
-    k: &LinearD3<'_>,
-    dk0: &[u32; 4],
-    len: usize,
-    blk: &mut Lists<'_>,
-    st: &mut ContactStats,
-) {
-    let dk = [0, 1, 2, 3].map(|l| dk0[if l < len { l } else { 0 }] as usize);
-    #[cfg(target_arch = "x86_64")]
-    {
-        // SAFETY: dk < pairs.len() = the histories' length (queued from their enumeration)
-        let ab = dk.map(|dk| *blk.pairs.get_unchecked(dk));
-        let a = ab.map(|[i, _]| i as usize);
-        let b = ab.map(|[_, j]| j as usize);
-        let hp = blk.history.as_mut_ptr();
-        let h = dk.map(|dk| std::ptr::addr_of_mut!((*hp.add(dk)).shear_force));
-        // SAFETY: AVX2 (precondition); the queued pairs are internal: both particles in
-        // p0..phi, so in range of the particle arrays and, minus p0, of force and torque;
-        // lanes from len on repeat lane 0
-        let noted = avx2::flush4(
-            k,
-            &a,
-            &b,
-            &h,
-            len,
-            blk.force.as_mut_ptr(),
-            blk.torque.as_mut_ptr(),
-            blk.p0,
-            &mut st.touching,
-        );
-        if let Some(r) = noted {
-            for l in 0..len {
-                if (r.note >> l) & 1 != 0 {
-                    let ratio = if r.dist[l] == 0.0 {
-                        f64::INFINITY
-                    } else {
-                        r.overlap[l] / r.r_min[l]
-                    };
-                    st.note_overlap(ratio, blk.k_lo + dk[l], r.overlap[l]);
-                }
-            }
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        let _ = (k, dk, blk, st);
-        unreachable!("LinearD3 is only built on x86_64")
-    }
 }

@@ -178,14 +178,16 @@ proptest! {
         let (mut r, p, prm) = scene(seed, n);
         let law = LinearSpringDashpot::new();
         let c = ctx(&law, &prm, &p, dt, r.range(0.01, 1.0));
-        let Some(kern) = LinearD3::for_scene(&c) else {
-            prop_assert!(!has_avx2(), "no kernel on an AVX2 machine");
-            return Ok(());
-        };
+        // every instruction set the CPU has (none: nothing to compare)
+        let kernels: Vec<LinearD3> = Isa::available()
+            .into_iter()
+            .map(|isa| LinearD3::with_isa(&c, isa).expect("a kernel for this scene"))
+            .collect();
         let view = PairView::new(&c);
         for _ in 0..8 {
             let ab = pairs(&mut r, n, 4);
             let h0: Vec<LinearHistory<D3>> = ab.iter().map(|&q| history(&mut r, &p, q)).collect();
+            for kern in &kernels {
             let lanes = kern.eval(
                 &ab.map_lanes(|q| q[0] as usize),
                 &ab.map_lanes(|q| q[1] as usize),
@@ -206,6 +208,7 @@ proptest! {
                 }
                 prop_assert_eq!(st.worst_index == 7, (lanes.note >> l) & 1 == 1, "note, lane {}", l);
             }
+            }
         }
     }
 
@@ -220,8 +223,10 @@ proptest! {
         m in 0usize..240,
         dt in 1e-7f64..1e-4,
     ) {
-        let (s, v) = both_blocks(seed, n, m, dt, None);
-        same_block(&s, &v)?;
+        let (s, vs) = both_blocks(seed, n, m, dt, None);
+        for v in &vs {
+            same_block(&s, v)?;
+        }
     }
 }
 
@@ -229,17 +234,22 @@ proptest! {
 type BlockOut = (Vec<LinearHistory<D3>>, Vec<DVec3>, Vec<DVec3>, ContactStats);
 
 /// The block of a random scene of `n` particles and `m` pairs (seeded by `seed`) through the
-/// scalar block loop and the 4-lane one; `phi` the block's end (random when `None`: pairs
-/// reaching past it are cross pairs).
-fn both_blocks(seed: u64, n: usize, m: usize, dt: f64, phi: Option<usize>) -> (BlockOut, BlockOut) {
+/// scalar block loop and the 4-lane one of every instruction set the CPU has (none: an empty
+/// list); `phi` the block's end (random when `None`: pairs reaching past it are cross pairs).
+fn both_blocks(
+    seed: u64,
+    n: usize,
+    m: usize,
+    dt: f64,
+    phi: Option<usize>,
+) -> (BlockOut, Vec<BlockOut>) {
     let (mut r, p, prm) = scene(seed, n);
     let law = LinearSpringDashpot::new();
     let c = ctx(&law, &prm, &p, dt, r.range(0.01, 1.0));
-    let Some(kern) = LinearD3::for_scene(&c) else {
-        assert!(!has_avx2(), "no kernel on an AVX2 machine");
-        let none = || (vec![], vec![], vec![], ContactStats::default());
-        return (none(), none());
-    };
+    let kernels: Vec<LinearD3> = Isa::available()
+        .into_iter()
+        .map(|isa| LinearD3::with_isa(&c, isa).expect("a kernel for this scene"))
+        .collect();
     // the block holds particles 0..phi; pairs reaching past phi are cross pairs
     let phi = phi.unwrap_or_else(|| if r.unit() < 0.5 { n } else { 1 + r.below(n) });
     let pl: Vec<[u32; 2]> = pairs(&mut r, n, m)
@@ -256,7 +266,7 @@ fn both_blocks(seed: u64, n: usize, m: usize, dt: f64, phi: Option<usize>) -> (B
         })
         .collect();
     let start_f: Vec<DVec3> = (0..phi).map(|_| r.vec(1e-2)).collect();
-    let run = |simd: bool| {
+    let run = |simd: Option<&LinearD3>| {
         let mut h = h0.clone();
         let mut f = start_f.clone();
         let mut t = vec![DVec3::ZERO; phi];
@@ -271,14 +281,15 @@ fn both_blocks(seed: u64, n: usize, m: usize, dt: f64, phi: Option<usize>) -> (B
             force: &mut f,
             torque: &mut t,
         };
-        if simd {
-            run_block(&kern, blk, &mut st);
-        } else {
-            scalar_block(&c, blk, &mut st);
-        }
+        match simd {
+            Some(kern) => {
+                run_block(kern, blk, &mut st);
+            }
+            None => scalar_block(&c, blk, &mut st),
+        };
         (h, f, t, st)
     };
-    (run(false), run(true))
+    (run(None), kernels.iter().map(|k| run(Some(k))).collect())
 }
 
 /// Every history, force and torque and the stats of `s` and `v` have the same bits.
@@ -310,11 +321,13 @@ fn blocks_of_several_batches_match_the_scalar_block() {
     let mut long = 0;
     for seed in 0..60u64 {
         let phi = if seed % 2 == 0 { None } else { Some(40) };
-        let (s, v) = both_blocks(seed, 40, 1200, 1e-5, phi);
+        let (s, vs) = both_blocks(seed, 40, 1200, 1e-5, phi);
         if !has_avx2() {
             return;
         }
-        same_block(&s, &v).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        for v in &vs {
+            same_block(&s, v).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        }
         long += usize::from(s.3.touching > 2 * BATCH);
     }
     assert!(long >= 40, "{long} of 60 blocks with more than two batches");
@@ -429,5 +442,8 @@ fn groups_reach_the_all_stick_return_and_the_blends() {
             mixed += usize::from(sticks > 0 && slides > 0);
         }
     }
-    assert!(all_stick >= 20 && mixed >= 20, "all stick {all_stick}, mixed {mixed}");
+    assert!(
+        all_stick >= 20 && mixed >= 20,
+        "all stick {all_stick}, mixed {mixed}"
+    );
 }

@@ -40,6 +40,14 @@ pub fn simd_allowed() -> bool {
     *ON.get_or_init(|| std::env::var("DEM_SIMD").map_or(true, |v| v != "off"))
 }
 
+/// Whether the SIMD paths may use instruction sets wider than AVX2 (AVX-512) where the CPU has
+/// them: `DEM_SIMD` is neither `off` nor `avx2` (read once; `avx2` keeps every kernel on its
+/// AVX2 build, for A/B comparisons in one binary).
+pub fn simd_wide_allowed() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| std::env::var("DEM_SIMD").map_or(true, |v| v != "off" && v != "avx2"))
+}
+
 /// Whether the AVX2 body runs a pass in dimension `D` (with `rotate` orientations).
 pub(crate) fn applies<D: Dim>(rotate: bool) -> bool {
     #[cfg(target_arch = "x86_64")]

@@ -54,7 +54,7 @@ mod verlet;
 
 pub use damping::LocalDamping;
 pub use error::IntegratorError;
-pub use kick_simd::simd_allowed;
+pub use kick_simd::{simd_allowed, simd_wide_allowed};
 pub use rigid::RigidBody;
 pub use timestep::TimeStep;
 pub use verlet::{deterministic_sum, KickDrift, KickDriftArrays, VelocityVerlet, CHUNK};

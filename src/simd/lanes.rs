@@ -1,16 +1,24 @@
-//! The AVX2 body of the 4-lane linear spring-dashpot pair kernel (see [`super`]).
+//! The body of the 4-lane linear spring-dashpot pair kernel (see [`super`]), as a macro that
+//! [`super`] expands once per instruction set: AVX2 ([`super::avx2`]) and AVX2 with AVX-512F
+//! and AVX-512VL ([`super::avx512`]).
 //!
 //! Each line below is one IEEE operation of [`crate::kernels::eval_pair`] with
 //! [`dem_contact::LinearSpringDashpot::compute`] and the tangential update of `dem-contact`
 //! inlined (the energy terms left out: the fused path does not track energy), applied to four
 //! pairs at once, in the scalar code's order. Branches are computed on every lane and chosen by
 //! blends. Only `add`, `sub`, `mul`, `div`, `sqrt`, `min`, `max` and compares are used: no FMA
-//! (not enabled here, and LLVM does not contract separate multiplies and adds), no reciprocal
-//! estimates.
+//! (the AVX-512 build could use it, but LLVM does not contract separate multiplies and adds
+//! unless asked, and nothing here asks), no reciprocal estimates. Both builds run the same
+//! 256-bit operations; what AVX-512VL gives LLVM is 32 vector registers instead of 16 and mask
+//! registers for compares and blends, so the kernel spills far less (stack accesses in `flush`:
+//! 140 in the AVX2 build, 62 in the AVX-512 one).
 
-#![allow(clippy::needless_range_loop)] // lanes index several parallel arrays
-
-use super::{Lanes, LinearD3};
+/// The kernel's functions, compiled for the target features `$feat` (a module of [`super`] per
+/// instruction set: [`super::avx2`] and [`super::avx512`]).
+macro_rules! lane_kernel {
+    ($feat:literal) => {
+use super::{first_non_finite, Block, Lanes, LinearD3, Lists, Queue, BATCH, FINAL_RUN};
+use crate::kernels::ContactStats;
 use dem_contact::{CoulombCap, LinearHistory};
 use dem_core::D3;
 use glam::DVec3;
@@ -25,13 +33,13 @@ struct V {
 }
 
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 unsafe fn splat(v: f64) -> __m256d {
     _mm256_set1_pd(v)
 }
 
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 unsafe fn add(a: V, b: V) -> V {
     V {
         x: _mm256_add_pd(a.x, b.x),
@@ -41,7 +49,7 @@ unsafe fn add(a: V, b: V) -> V {
 }
 
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 unsafe fn sub(a: V, b: V) -> V {
     V {
         x: _mm256_sub_pd(a.x, b.x),
@@ -52,7 +60,7 @@ unsafe fn sub(a: V, b: V) -> V {
 
 /// `a * s` per component (glam's `DVec3 * f64`).
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 unsafe fn scale(a: V, s: __m256d) -> V {
     V {
         x: _mm256_mul_pd(a.x, s),
@@ -63,7 +71,7 @@ unsafe fn scale(a: V, s: __m256d) -> V {
 
 /// glam's `dot`: `(x x' + y y') + z z'`.
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 unsafe fn dot(a: V, b: V) -> __m256d {
     _mm256_add_pd(
         _mm256_add_pd(_mm256_mul_pd(a.x, b.x), _mm256_mul_pd(a.y, b.y)),
@@ -73,7 +81,7 @@ unsafe fn dot(a: V, b: V) -> __m256d {
 
 /// glam's `cross`: `(a.y b.z - b.y a.z, a.z b.x - b.z a.x, a.x b.y - b.x a.y)`.
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 unsafe fn cross(a: V, b: V) -> V {
     V {
         x: _mm256_sub_pd(_mm256_mul_pd(a.y, b.z), _mm256_mul_pd(b.y, a.z)),
@@ -84,7 +92,7 @@ unsafe fn cross(a: V, b: V) -> V {
 
 /// `if m { a } else { b }` per lane (`m` all ones or all zeros per lane).
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 unsafe fn pick(m: __m256d, a: V, b: V) -> V {
     V {
         x: _mm256_blendv_pd(b.x, a.x, m),
@@ -97,7 +105,7 @@ unsafe fn pick(m: __m256d, a: V, b: V) -> V {
 ///
 /// Safety: every `i[l]` is in bounds of the slice starting at `base`.
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 unsafe fn load3(base: *const DVec3, i: &[usize; 4]) -> V {
     let p = |l: usize| base.add(i[l]).cast::<f64>();
     // (x, y) of lanes 0 and 2, and of lanes 1 and 3, in the two 128-bit halves
@@ -122,7 +130,7 @@ unsafe fn load3(base: *const DVec3, i: &[usize; 4]) -> V {
 ///
 /// Safety: every `i[l]` is in bounds of the slice starting at `base`.
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 unsafe fn load1(base: *const f64, i: &[usize; 4]) -> __m256d {
     let lo = _mm_loadh_pd(_mm_load_sd(base.add(i[0])), base.add(i[1]));
     let hi = _mm_loadh_pd(_mm_load_sd(base.add(i[2])), base.add(i[3]));
@@ -131,7 +139,7 @@ unsafe fn load1(base: *const f64, i: &[usize; 4]) -> __m256d {
 
 #[cfg(test)]
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 unsafe fn store3(v: V, out: &mut [[f64; 4]; 3]) {
     _mm256_storeu_pd(out[0].as_mut_ptr(), v.x);
     _mm256_storeu_pd(out[1].as_mut_ptr(), v.y);
@@ -145,7 +153,7 @@ unsafe fn store3(v: V, out: &mut [[f64; 4]; 3]) {
 ///
 /// Safety: the CPU has AVX2, and `phi` is at most the length of the particle arrays of `k`.
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 pub(super) unsafe fn touching4(k: &LinearD3<'_>, pairs: &[[u32; 2]; 4], phi: usize) -> Option<i32> {
     // all eight below phi <=> max(index, phi - 1) == phi - 1 in every u32 lane (phi >= 1: a
     // block with pairs has particles; phi <= u32::MAX + 1 as the indices are u32)
@@ -178,7 +186,7 @@ const _: () = assert!(
 ///
 /// Safety: the CPU has AVX2; `h[0..4]` are valid for reads and writes.
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 pub(super) unsafe fn zero_apart(h: *mut LinearHistory<D3>, touch: i32) {
     let t = _mm256_set1_epi64x(i64::from(touch));
     // the lane bit of each of the twelve f64 (three per history)
@@ -222,7 +230,7 @@ const LANES: [([u32; 4], usize); 16] = {
 ///
 /// Safety: the CPU has AVX2; `out[0..4]` is valid for writes; `dk + 3` fits in a `u32`.
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 pub(super) unsafe fn push4(out: *mut u32, dk: u32, touch: i32) -> usize {
     let (lanes, count) = &LANES[(touch & 0xF) as usize];
     let v = _mm_add_epi32(
@@ -255,7 +263,7 @@ struct Out {
 /// Safety: every `a[l]`, `b[l]` is below the length of the particle arrays of `k` (which all
 /// have one length).
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 unsafe fn core(k: &LinearD3<'_>, a: &[usize; 4], b: &[usize; 4], hs: V) -> Out {
     let prm = &k.prm;
     let zero = _mm256_setzero_pd();
@@ -399,7 +407,7 @@ unsafe fn core(k: &LinearD3<'_>, a: &[usize; 4], b: &[usize; 4], hs: V) -> Out {
 
 /// Whether every lane of the mask `m` is set.
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 unsafe fn all_lanes(m: __m256d) -> bool {
     _mm256_movemask_pd(m) == 0xF
 }
@@ -408,7 +416,7 @@ unsafe fn all_lanes(m: __m256d) -> bool {
 /// the torques, the history and the flags.
 #[allow(clippy::too_many_arguments)]
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 unsafe fn finish(
     n: V,
     f_n: __m256d,
@@ -466,7 +474,7 @@ unsafe fn finish(
 /// Safety: the CPU has AVX2, and every `a[l]`, `b[l]` is below the length of the particle
 /// arrays of `k`.
 #[cfg(test)]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 pub(super) unsafe fn eval4(
     k: &LinearD3<'_>,
     a: &[usize; 4],
@@ -492,7 +500,7 @@ type Split = ([__m128d; 4], [f64; 4]);
 
 /// The four lanes of `v` as (x, y) pairs and z values.
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 unsafe fn split(v: V) -> Split {
     let t0 = _mm256_unpacklo_pd(v.x, v.y); // x0 y0 | x2 y2
     let t1 = _mm256_unpackhi_pd(v.x, v.y); // x1 y1 | x3 y3
@@ -511,7 +519,7 @@ unsafe fn split(v: V) -> Split {
 
 /// `*p += (xy, z)` (`sub`: `-=`), component by component as glam's `+=` does.
 #[inline]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 unsafe fn add_to(p: *mut DVec3, v: &Split, l: usize, sub: bool) {
     let p = p.cast::<f64>();
     let old = _mm_loadu_pd(p);
@@ -534,7 +542,7 @@ unsafe fn add_to(p: *mut DVec3, v: &Split, l: usize, sub: bool) {
 /// of `k` and, minus `p0`, of `force` and `torque`; `h[l]` are valid, and lanes from `len` on
 /// point at lane 0's history.
 #[allow(clippy::too_many_arguments)]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = $feat)]
 pub(super) unsafe fn flush4(
     k: &LinearD3<'_>,
     a: &[usize; 4],
@@ -596,4 +604,243 @@ pub(super) unsafe fn flush4(
     _mm256_storeu_pd(out.dist.as_mut_ptr(), o.dist);
     _mm256_storeu_pd(out.r_min.as_mut_ptr(), o.r_min);
     Some(out)
+}
+
+/// The block loop of the scalar kernel (`fused_forces`, pass 2), with touching pairs queued
+/// and evaluated four at a time. The pairs are read four at a time too: when none of the four
+/// is a cross pair, one 4-lane test ([`touching4`], the scalar kernel's first test with
+/// the same operations) tells which of them touch, the histories of those apart are zeroed
+/// (as the scalar kernel does) and those touching are queued, without a branch per pair; four
+/// with a cross pair among them, and the last fewer than four, are taken one by one as the
+/// scalar kernel does.
+///
+/// Returns the lowest index (within the block) of a particle with a non-finite force or
+/// torque, checked while the particle's sums are still in cache (every [`FINAL_RUN`]
+/// particles, see there) rather than in a second pass over the block.
+///
+/// Safety: the CPU has AVX2 ([`LinearD3::new`] checked it).
+#[target_feature(enable = $feat)]
+pub(super) unsafe fn block_pairs(
+    k: &LinearD3<'_>,
+    blk: Block<'_, D3, LinearHistory<D3>>,
+    st: &mut ContactStats,
+) -> Option<usize> {
+    let Block {
+        pairs,
+        k_lo,
+        p0,
+        phi,
+        history,
+        cross,
+        force,
+        torque,
+    } = blk;
+    let np = pairs.len();
+    let history = &mut history[..np];
+    let nb = force.len();
+    let torque = &mut torque[..nb];
+    let (pos, rad) = (k.position, &k.radius[..k.position.len()]);
+    // an internal pair has both particles in p0..phi: in range of every array below; the
+    // queue holds pair indices as u32
+    assert!(phi <= pos.len() && p0 + nb == phi, "block out of range");
+    assert!(u32::try_from(np).is_ok(), "too many pairs in a block");
+    let mut q = Queue {
+        dk: [0; BATCH + 4],
+        len: 0,
+    };
+    let mut blk = Lists {
+        pairs,
+        k_lo,
+        p0,
+        history,
+        force,
+        torque,
+    };
+    let mut c = 0;
+    let mut dk = 0;
+    // particles p0..p0 + checked are checked; the first non-finite one
+    let mut checked = 0;
+    let mut bad = None;
+    // the loop passes owner `checked + FINAL_RUN` (as a local index): check up to the owner
+    let mut next_check = p0 + FINAL_RUN;
+    while dk < np {
+        // SAFETY: dk < np = pairs.len()
+        let [i0, j0] = *pairs.get_unchecked(dk);
+        let owner = i0.min(j0) as usize;
+        if owner >= next_check {
+            check_run(k, &mut q, &mut blk, st, &mut bad, checked, owner - p0);
+            checked = owner - p0;
+            next_check = owner + FINAL_RUN;
+        }
+        if dk + 4 <= np {
+            // SAFETY: dk + 4 <= np = pairs.len()
+            let four = &*pairs.as_ptr().add(dk).cast::<[[u32; 2]; 4]>();
+            // SAFETY: AVX2 (this function's precondition); touching4 reads the particles
+            // only when all eight indices are below phi <= pos.len() = rad.len()
+            if let Some(touch) = touching4(k, four, phi) {
+                // SAFETY: histories dk..dk + 4 < np are the block's; q.len < BATCH (below),
+                // so the four slots from q.len are in the array
+                zero_apart(blk.history.as_mut_ptr().add(dk), touch);
+                q.len += push4(q.dk.as_mut_ptr().add(q.len), dk as u32, touch);
+                if q.len >= BATCH {
+                    drain(k, &mut q, &mut blk, st, false);
+                }
+                dk += 4;
+                continue;
+            }
+        }
+        // one at a time: a cross pair among the next four, or fewer than four left
+        let end = (dk + 4).min(np);
+        for (dk, &[i, j]) in pairs.iter().enumerate().take(end).skip(dk) {
+            let (i, j) = (i as usize, j as usize);
+            if i.max(j) >= phi {
+                // cross pair: evaluated in pass 1; earlier pairs first, then our (owner) side
+                drain(k, &mut q, &mut blk, st, true);
+                let pf = &cross[c];
+                c += 1;
+                if i < j {
+                    blk.force[i - p0] += pf.force;
+                    blk.torque[i - p0] += pf.torque_a;
+                } else {
+                    blk.force[j - p0] -= pf.force;
+                    blk.torque[j - p0] += pf.torque_b;
+                }
+                continue;
+            }
+            // the scalar kernel's first test, the same operations
+            // SAFETY: i, j < phi <= pos.len() = rad.len() (asserted above)
+            let (d, rsum) = (
+                *pos.get_unchecked(j) - *pos.get_unchecked(i),
+                rad.get_unchecked(i) + rad.get_unchecked(j),
+            );
+            if d.length_squared() >= rsum * rsum {
+                blk.history[dk] = LinearHistory::default();
+                continue;
+            }
+            q.dk[q.len] = dk as u32;
+            q.len += 1;
+            if q.len >= BATCH {
+                drain(k, &mut q, &mut blk, st, false);
+            }
+        }
+        dk = end;
+    }
+    drain(k, &mut q, &mut blk, st, true);
+    if bad.is_none() {
+        bad = first_non_finite(blk.force, blk.torque, checked, nb);
+    }
+    bad
+}
+
+/// The check of [`block_pairs`] once it reaches the pairs of (local) owner `upto`: every pair
+/// owned by a particle below it is behind, so after the queued ones are flushed the particles
+/// `checked..upto` have their final sums; the first non-finite one goes to `bad` (if none is
+/// there yet). Out of line: the pair loop stays as tight as without the check.
+///
+/// Safety: as [`flush`].
+#[cold]
+#[inline(never)]
+#[target_feature(enable = $feat)]
+unsafe fn check_run(
+    k: &LinearD3<'_>,
+    q: &mut Queue,
+    blk: &mut Lists<'_>,
+    st: &mut ContactStats,
+    bad: &mut Option<usize>,
+    checked: usize,
+    upto: usize,
+) {
+    drain(k, q, blk, st, true);
+    if bad.is_none() {
+        *bad = first_non_finite(blk.force, blk.torque, checked, upto);
+    }
+}
+
+/// Evaluates the queued pairs four at a time in queue (= pair) order, adding them onto the
+/// particles; with `all`, also the last one to three, else those stay queued (moved to the
+/// front). Called with `all` unset only when `q.len` is `BATCH..BATCH + 4`, so its loop runs
+/// `BATCH / 4` times.
+///
+/// Safety: as [`flush`].
+#[inline]
+#[target_feature(enable = $feat)]
+unsafe fn drain(
+    k: &LinearD3<'_>,
+    q: &mut Queue,
+    blk: &mut Lists<'_>,
+    st: &mut ContactStats,
+    all: bool,
+) {
+    let mut s = 0;
+    while q.len - s >= 4 {
+        let four: [u32; 4] = q.dk[s..s + 4].try_into().unwrap();
+        flush(k, &four, 4, blk, st);
+        s += 4;
+    }
+    let rest = q.len - s;
+    if all {
+        if rest > 0 {
+            let four: [u32; 4] = q.dk[s..s + 4].try_into().unwrap();
+            flush(k, &four, rest, blk, st);
+        }
+        q.len = 0;
+    } else {
+        // the rest (up to three) to the front: s + 4 <= BATCH + 4
+        q.dk.copy_within(s..s + 4, 0);
+        q.len = rest;
+    }
+}
+
+/// Evaluates the queued pairs `dk[..len]` (`1 <= len <= 4`) and adds them onto the particles
+/// in order.
+///
+/// Safety: the CPU has AVX2; the pairs are internal pairs of the block (`block_pairs` checked
+/// the range) and index its histories.
+#[allow(clippy::needless_range_loop)]
+#[inline]
+#[target_feature(enable = $feat)]
+unsafe fn flush(
+    k: &LinearD3<'_>,
+    dk0: &[u32; 4],
+    len: usize,
+    blk: &mut Lists<'_>,
+    st: &mut ContactStats,
+) {
+    let dk = [0, 1, 2, 3].map(|l| dk0[if l < len { l } else { 0 }] as usize);
+    {
+        // SAFETY: dk < pairs.len() = the histories' length (queued from their enumeration)
+        let ab = dk.map(|dk| *blk.pairs.get_unchecked(dk));
+        let a = ab.map(|[i, _]| i as usize);
+        let b = ab.map(|[_, j]| j as usize);
+        let hp = blk.history.as_mut_ptr();
+        let h = dk.map(|dk| std::ptr::addr_of_mut!((*hp.add(dk)).shear_force));
+        // SAFETY: AVX2 (precondition); the queued pairs are internal: both particles in
+        // p0..phi, so in range of the particle arrays and, minus p0, of force and torque;
+        // lanes from len on repeat lane 0
+        let noted = flush4(
+            k,
+            &a,
+            &b,
+            &h,
+            len,
+            blk.force.as_mut_ptr(),
+            blk.torque.as_mut_ptr(),
+            blk.p0,
+            &mut st.touching,
+        );
+        if let Some(r) = noted {
+            for l in 0..len {
+                if (r.note >> l) & 1 != 0 {
+                    let ratio = if r.dist[l] == 0.0 {
+                        f64::INFINITY
+                    } else {
+                        r.overlap[l] / r.r_min[l]
+                    };
+                    st.note_overlap(ratio, blk.k_lo + dk[l], r.overlap[l]);
+                }
+            }
+        }
+    }
+}
+    };
 }
