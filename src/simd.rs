@@ -357,6 +357,22 @@ struct Queue {
     len: usize,
 }
 
+/// Notes in `st` the lanes `l < len` of `r` marked in `r.note` (a lane's pair is `k_lo +
+/// dk[l]` of the list), in lane order, as the scalar kernel notes its pairs in pair order.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+fn note_lanes(st: &mut ContactStats, r: &Lanes, len: usize, k_lo: usize, dk: &[usize]) {
+    for l in 0..len {
+        if (r.note >> l) & 1 != 0 {
+            let ratio = if r.dist[l] == 0.0 {
+                f64::INFINITY
+            } else {
+                r.overlap[l] / r.r_min[l]
+            };
+            st.note_overlap(ratio, k_lo + dk[l], r.overlap[l]);
+        }
+    }
+}
+
 /// What [`flush`] reads and writes of a block: its pairs (`k_lo..` of the list) and their
 /// histories, the forces and torques of its particles (from `p0` on).
 struct Lists<'b> {

@@ -17,7 +17,9 @@
 /// instruction set: [`super::avx2`] and [`super::avx512`]).
 macro_rules! lane_kernel {
     ($feat:literal) => {
-use super::{first_non_finite, Block, Lanes, LinearD3, Lists, Queue, BATCH, FINAL_RUN};
+use super::{
+    first_non_finite, note_lanes, Block, Lanes, LinearD3, Lists, Queue, BATCH, FINAL_RUN,
+};
 use crate::kernels::ContactStats;
 use dem_contact::{CoulombCap, LinearHistory};
 use dem_core::D3;
@@ -258,13 +260,14 @@ struct Out {
 }
 
 /// The four pairs `(a[l], b[l])` with stored shear springs `hs` (lane `l`): see
-/// [`super::Lanes`].
+/// [`super::Lanes`]. `TAG` gives each caller a copy of its own: with several callers LLVM
+/// stops inlining it into them, and the hot loop then passes its vectors through memory.
 ///
 /// Safety: every `a[l]`, `b[l]` is below the length of the particle arrays of `k` (which all
 /// have one length).
 #[inline]
 #[target_feature(enable = $feat)]
-unsafe fn core(k: &LinearD3<'_>, a: &[usize; 4], b: &[usize; 4], hs: V) -> Out {
+unsafe fn core<const TAG: u8>(k: &LinearD3<'_>, a: &[usize; 4], b: &[usize; 4], hs: V) -> Out {
     let prm = &k.prm;
     let zero = _mm256_setzero_pd();
     // geometry (eval_pair)
@@ -481,7 +484,7 @@ pub(super) unsafe fn eval4(
     b: &[usize; 4],
     h: &[DVec3; 4],
 ) -> Lanes {
-    let o = core(k, a, b, load3(h.as_ptr(), &[0, 1, 2, 3]));
+    let o = core::<3>(k, a, b, load3(h.as_ptr(), &[0, 1, 2, 3]));
     let mut out = Lanes::default();
     store3(o.force, &mut out.force);
     store3(o.torque_a, &mut out.torque_a);
@@ -554,6 +557,22 @@ pub(super) unsafe fn flush4(
     p0: usize,
     touching: &mut usize,
 ) -> Option<Lanes> {
+    let o = eval_group::<0>(k, a, b, h);
+    apply_group(&o, a, b, h, len, force, torque, p0, touching)
+}
+
+/// The first half of [`flush4`]: the histories at `h` loaded, and [`core`] on the four pairs.
+/// Always inlined, and so compiled with its caller's target features (it has none of its own:
+/// `#[inline(always)]` and `#[target_feature]` do not go together).
+///
+/// Safety: as [`flush4`].
+#[inline(always)]
+unsafe fn eval_group<const TAG: u8>(
+    k: &LinearD3<'_>,
+    a: &[usize; 4],
+    b: &[usize; 4],
+    h: &[*mut DVec3; 4],
+) -> Out {
     // the histories by pointer: (x, y) and z of each lane, as `load3` does
     let hp = |l: usize| h[l].cast::<f64>().cast_const();
     let lo = _mm256_insertf128_pd::<1>(
@@ -571,7 +590,27 @@ pub(super) unsafe fn flush4(
         y: _mm256_unpackhi_pd(lo, hi),
         z: _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(z01), z23),
     };
-    let o = core(k, a, b, hs);
+    core::<TAG>(k, a, b, hs)
+}
+
+/// The second half of [`flush4`]: the histories stored, the forces and torques added lane
+/// after lane, the touching lanes counted, the overlap fields returned when a lane is noted.
+/// Always inlined, as [`eval_group`].
+///
+/// Safety: as [`flush4`].
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+unsafe fn apply_group(
+    o: &Out,
+    a: &[usize; 4],
+    b: &[usize; 4],
+    h: &[*mut DVec3; 4],
+    len: usize,
+    force: *mut DVec3,
+    torque: *mut DVec3,
+    p0: usize,
+    touching: &mut usize,
+) -> Option<Lanes> {
     // histories back, lanes in order (a repeated lane writes lane 0's value again)
     let hs = split(o.history);
     for l in 0..4 {
@@ -772,7 +811,12 @@ unsafe fn drain(
     all: bool,
 ) {
     let mut s = 0;
-    while q.len - s >= 4 {
+    while q.len - s >= 8 {
+        let eight: [u32; 8] = q.dk[s..s + 8].try_into().unwrap();
+        flush_two(k, &eight, blk, st);
+        s += 8;
+    }
+    if q.len - s >= 4 {
         let four: [u32; 4] = q.dk[s..s + 4].try_into().unwrap();
         flush(k, &four, 4, blk, st);
         s += 4;
@@ -829,16 +873,46 @@ unsafe fn flush(
             &mut st.touching,
         );
         if let Some(r) = noted {
-            for l in 0..len {
-                if (r.note >> l) & 1 != 0 {
-                    let ratio = if r.dist[l] == 0.0 {
-                        f64::INFINITY
-                    } else {
-                        r.overlap[l] / r.r_min[l]
-                    };
-                    st.note_overlap(ratio, blk.k_lo + dk[l], r.overlap[l]);
-                }
-            }
+            note_lanes(st, &r, len, blk.k_lo, &dk);
+        }
+    }
+}
+
+/// [`flush`] of eight queued pairs as two groups of four whose [`core`]s run one after the
+/// other before either group is added onto the particles (the first group first, so the sums
+/// are those of two [`flush`] calls). A group's evaluation is one long chain of dependent
+/// divisions and square roots; with the second group's chain issued before the first group's
+/// additions, the core overlaps the two chains (interleaved pairs on the 5k bed, one thread:
+/// about 8 % faster with AVX-512, 16 % with AVX2; BENCHMARKS.md, session 19). Four groups at a
+/// time were slower (their code no longer inlined).
+///
+/// Safety: as [`flush`].
+#[inline]
+#[target_feature(enable = $feat)]
+unsafe fn flush_two(
+    k: &LinearD3<'_>,
+    dk8: &[u32; 8],
+    blk: &mut Lists<'_>,
+    st: &mut ContactStats,
+) {
+    let dk = dk8.map(|d| d as usize);
+    // SAFETY: as in `flush`: queued pairs index the block's pairs and histories
+    let ab = dk.map(|dk| *blk.pairs.get_unchecked(dk));
+    let a = ab.map(|[i, _]| i as usize);
+    let b = ab.map(|[_, j]| j as usize);
+    let hp = blk.history.as_mut_ptr();
+    let h = dk.map(|dk| std::ptr::addr_of_mut!((*hp.add(dk)).shear_force));
+    let half = |v: &[usize; 8], g: usize| -> [usize; 4] { [v[g], v[g + 1], v[g + 2], v[g + 3]] };
+    let (a0, a1, b0, b1) = (half(&a, 0), half(&a, 4), half(&b, 0), half(&b, 4));
+    let (h0, h1) = ([h[0], h[1], h[2], h[3]], [h[4], h[5], h[6], h[7]]);
+    let o0 = eval_group::<1>(k, &a0, &b0, &h0);
+    let o1 = eval_group::<2>(k, &a1, &b1, &h1);
+    let (f, t, p0) = (blk.force.as_mut_ptr(), blk.torque.as_mut_ptr(), blk.p0);
+    let n0 = apply_group(&o0, &a0, &b0, &h0, 4, f, t, p0, &mut st.touching);
+    let n1 = apply_group(&o1, &a1, &b1, &h1, 4, f, t, p0, &mut st.touching);
+    for (g, noted) in [(0, n0), (4, n1)] {
+        if let Some(r) = noted {
+            note_lanes(st, &r, 4, blk.k_lo, &dk[g..g + 4]);
         }
     }
 }
