@@ -361,14 +361,14 @@ struct Queue {
 /// dk[l]` of the list), in lane order, as the scalar kernel notes its pairs in pair order.
 #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 fn note_lanes(st: &mut ContactStats, r: &Lanes, len: usize, k_lo: usize, dk: &[usize]) {
-    for l in 0..len {
+    for (l, &d) in dk.iter().enumerate().take(len) {
         if (r.note >> l) & 1 != 0 {
             let ratio = if r.dist[l] == 0.0 {
                 f64::INFINITY
             } else {
                 r.overlap[l] / r.r_min[l]
             };
-            st.note_overlap(ratio, k_lo + dk[l], r.overlap[l]);
+            st.note_overlap(ratio, k_lo + d, r.overlap[l]);
         }
     }
 }
