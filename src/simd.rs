@@ -1,5 +1,5 @@
-//! A 4-lane (AVX2, or AVX-512VL where the CPU has it) pair kernel for 3D spheres under [`LinearSpringDashpot`], with the same bits
-//! as the scalar kernel.
+//! A 4-lane pair kernel (AVX2, or AVX-512VL where the CPU has it) for 3D spheres under
+//! [`LinearSpringDashpot`], with the same bits as the scalar kernel.
 //!
 //! # What is vectorised
 //! Pass 2 of [`crate::fused`] (every block's own pairs) on the fused, non-energy-tracking path,
@@ -9,12 +9,15 @@
 //! which of the four touch; the histories of those apart are reset (as the scalar kernel does)
 //! and those touching are queued, both without a branch per pair (four with a cross pair among
 //! them, and the last fewer than four, are tested one by one in scalar code). Every four queued
-//! pairs are evaluated at once by [`avx2`]: geometry,
-//! normal spring and dashpot, the tangential spring rotated into the new tangent plane, the
+//! pairs are evaluated at once (`src/simd/lanes.rs`, built as [`avx2`] and [`avx512`]):
+//! geometry, normal spring and dashpot, the tangential spring rotated into the new tangent plane, the
 //! Coulomb cap (both [`dem_contact::CoulombCap`] modes, tension on or off, any dashpot), the
 //! torques. Branches (stick or slip, dashpot saturating the cap, a stored spring along the
-//! normal, a fixed pair) are computed on every lane and chosen by blends. The four results are
-//! then added onto the particles one pair after another in pair order, so every particle
+//! normal, a fixed pair) are computed on every lane and chosen by blends, except that a group
+//! whose lanes all stick skips the slip arithmetic. Queued pairs are evaluated eight at a time
+//! as two groups of four, both evaluated before either is added, so that the two groups' chains
+//! of divisions and square roots overlap. The results are then added onto the particles one
+//! pair after another in pair order, so every particle
 //! receives its contributions in the order of the scalar loop. The queue is flushed early (with
 //! fewer lanes) before a cross-block pair's buffered contribution is added and at the end of
 //! the block, for the same reason. Queuing touching pairs only keeps the lanes busy: about half
