@@ -110,17 +110,26 @@ unsafe fn pick(m: __m256d, a: V, b: V) -> V {
 #[target_feature(enable = $feat)]
 unsafe fn load3(base: *const DVec3, i: &[usize; 4]) -> V {
     let p = |l: usize| base.add(i[l]).cast::<f64>();
+    gather3(&[p(0), p(1), p(2), p(3)])
+}
+
+/// Four `DVec3` at the pointers `p[l]`, transposed to components.
+///
+/// Safety: every `p[l]` points at three readable `f64`.
+#[inline]
+#[target_feature(enable = $feat)]
+unsafe fn gather3(p: &[*const f64; 4]) -> V {
     // (x, y) of lanes 0 and 2, and of lanes 1 and 3, in the two 128-bit halves
     let a = _mm256_insertf128_pd::<1>(
-        _mm256_castpd128_pd256(_mm_loadu_pd(p(0))),
-        _mm_loadu_pd(p(2)),
+        _mm256_castpd128_pd256(_mm_loadu_pd(p[0])),
+        _mm_loadu_pd(p[2]),
     );
     let b = _mm256_insertf128_pd::<1>(
-        _mm256_castpd128_pd256(_mm_loadu_pd(p(1))),
-        _mm_loadu_pd(p(3)),
+        _mm256_castpd128_pd256(_mm_loadu_pd(p[1])),
+        _mm_loadu_pd(p[3]),
     );
-    let z01 = _mm_loadh_pd(_mm_load_sd(p(0).add(2)), p(1).add(2));
-    let z23 = _mm_loadh_pd(_mm_load_sd(p(2).add(2)), p(3).add(2));
+    let z01 = _mm_loadh_pd(_mm_load_sd(p[0].add(2)), p[1].add(2));
+    let z23 = _mm_loadh_pd(_mm_load_sd(p[2].add(2)), p[3].add(2));
     V {
         x: _mm256_unpacklo_pd(a, b),
         y: _mm256_unpackhi_pd(a, b),
@@ -336,6 +345,19 @@ unsafe fn core<const TAG: u8>(k: &LinearD3<'_>, a: &[usize; 4], b: &[usize; 4], 
     // tangential(cap, before, trial, vt, c_t, ks, mu, f_n, f_el, dt)
     let dash = scale(vt, _mm256_xor_pd(c_t, splat(-0.0)));
     let stick_force = add(trial, dash);
+    let g = Geometry {
+        n,
+        f_n,
+        hs,
+        ca,
+        cb,
+        apart,
+        fixed,
+        overlap,
+        dist,
+        r_min,
+        note,
+    };
     let (force_t, spring) = match prm.cap {
         CoulombCap::Total => {
             let cap = _mm256_mul_pd(splat(prm.friction), _mm256_max_pd(f_n, zero));
@@ -344,21 +366,7 @@ unsafe fn core<const TAG: u8>(k: &LinearD3<'_>, a: &[usize; 4], b: &[usize; 4], 
             let c2 = dot(capped, capped);
             let stick = _mm256_cmp_pd::<_CMP_LE_OQ>(c2, cap2);
             if all_lanes(_mm256_or_pd(stick, skip)) {
-                return finish(
-                    n,
-                    f_n,
-                    stick_force,
-                    trial,
-                    hs,
-                    ca,
-                    cb,
-                    apart,
-                    fixed,
-                    overlap,
-                    dist,
-                    r_min,
-                    note,
-                );
+                return finish(&g, stick_force, trial);
             }
             let d2 = dot(dash, dash);
             let sat = _mm256_cmp_pd::<_CMP_GE_OQ>(d2, cap2);
@@ -383,29 +391,13 @@ unsafe fn core<const TAG: u8>(k: &LinearD3<'_>, a: &[usize; 4], b: &[usize; 4], 
             let c2 = dot(trial, trial);
             let stick = _mm256_cmp_pd::<_CMP_LE_OQ>(c2, _mm256_mul_pd(cap, cap));
             if all_lanes(_mm256_or_pd(stick, skip)) {
-                return finish(
-                    n,
-                    f_n,
-                    stick_force,
-                    trial,
-                    hs,
-                    ca,
-                    cb,
-                    apart,
-                    fixed,
-                    overlap,
-                    dist,
-                    r_min,
-                    note,
-                );
+                return finish(&g, stick_force, trial);
             }
             let scaled = scale(trial, _mm256_div_pd(cap, _mm256_sqrt_pd(c2)));
             (pick(stick, stick_force, scaled), pick(stick, trial, scaled))
         }
     };
-    finish(
-        n, f_n, force_t, spring, hs, ca, cb, apart, fixed, overlap, dist, r_min, note,
-    )
+    finish(&g, force_t, spring)
 }
 
 /// Whether every lane of the mask `m` is set.
@@ -415,16 +407,11 @@ unsafe fn all_lanes(m: __m256d) -> bool {
     _mm256_movemask_pd(m) == 0xF
 }
 
-/// The end of [`core`] once the tangential force and the new spring are known: the pair force,
-/// the torques, the history and the flags.
-#[allow(clippy::too_many_arguments)]
-#[inline]
-#[target_feature(enable = $feat)]
-unsafe fn finish(
+/// What [`core`] knows of the four pairs before the tangential force, and [`finish`] needs.
+#[derive(Clone, Copy)]
+struct Geometry {
     n: V,
     f_n: __m256d,
-    force_t: V,
-    spring: V,
     hs: V,
     ca: __m256d,
     cb: __m256d,
@@ -434,29 +421,35 @@ unsafe fn finish(
     dist: __m256d,
     r_min: __m256d,
     note: __m256d,
-) -> Out {
+}
+
+/// The end of [`core`] once the tangential force and the new spring are known: the pair force,
+/// the torques, the history and the flags.
+#[inline]
+#[target_feature(enable = $feat)]
+unsafe fn finish(g: &Geometry, force_t: V, spring: V) -> Out {
     let zero = _mm256_setzero_pd();
-    let force = sub(force_t, scale(n, f_n));
+    let force = sub(force_t, scale(g.n, g.f_n));
     // torques (eval_pair): `nf ca + rolling (= +0.0)` on a, `nf cb - 0.0` (= nf cb) on b
-    let nf = cross(n, force);
+    let nf = cross(g.n, force);
     let ta = add(
-        scale(nf, ca),
+        scale(nf, g.ca),
         V {
             x: zero,
             y: zero,
             z: zero,
         },
     );
-    let tb = scale(nf, cb);
+    let tb = scale(nf, g.cb);
     // the history: zero where apart, unchanged where skipped, else the new spring
     let zv = V {
         x: zero,
         y: zero,
         z: zero,
     };
-    let hist = pick(apart, zv, pick(fixed, hs, spring));
+    let hist = pick(g.apart, zv, pick(g.fixed, g.hs, spring));
     let contrib = _mm256_andnot_pd(
-        _mm256_or_pd(apart, fixed),
+        _mm256_or_pd(g.apart, g.fixed),
         _mm256_castsi256_pd(_mm256_set1_epi64x(-1)),
     );
     Out {
@@ -464,11 +457,11 @@ unsafe fn finish(
         torque_a: ta,
         torque_b: tb,
         history: hist,
-        overlap,
-        dist,
-        r_min,
+        overlap: g.overlap,
+        dist: g.dist,
+        r_min: g.r_min,
         contributes: _mm256_movemask_pd(contrib),
-        note: _mm256_movemask_pd(note),
+        note: _mm256_movemask_pd(g.note),
     }
 }
 
@@ -573,23 +566,9 @@ unsafe fn eval_group<const TAG: u8>(
     b: &[usize; 4],
     h: &[*mut DVec3; 4],
 ) -> Out {
-    // the histories by pointer: (x, y) and z of each lane, as `load3` does
+    // the histories by pointer
     let hp = |l: usize| h[l].cast::<f64>().cast_const();
-    let lo = _mm256_insertf128_pd::<1>(
-        _mm256_castpd128_pd256(_mm_loadu_pd(hp(0))),
-        _mm_loadu_pd(hp(2)),
-    );
-    let hi = _mm256_insertf128_pd::<1>(
-        _mm256_castpd128_pd256(_mm_loadu_pd(hp(1))),
-        _mm_loadu_pd(hp(3)),
-    );
-    let z01 = _mm_loadh_pd(_mm_load_sd(hp(0).add(2)), hp(1).add(2));
-    let z23 = _mm_loadh_pd(_mm_load_sd(hp(2).add(2)), hp(3).add(2));
-    let hs = V {
-        x: _mm256_unpacklo_pd(lo, hi),
-        y: _mm256_unpackhi_pd(lo, hi),
-        z: _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(z01), z23),
-    };
+    let hs = gather3(&[hp(0), hp(1), hp(2), hp(3)]);
     core::<TAG>(k, a, b, hs)
 }
 

@@ -344,6 +344,48 @@ impl<T> MapLanes<T> for Vec<T> {
     }
 }
 
+/// How the scalar kernel leaves a touching pair's tangential force.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Tangential {
+    /// Below the Coulomb cap.
+    Stick,
+    /// At the cap (within rounding).
+    Slide,
+    /// Neither (a zero cap with no tangential force).
+    Neither,
+}
+
+/// The pair `q` through `eval_pair` (its spring `h` and `st` updated): `None` when it gives no
+/// force (apart, or skipped), else how its tangential force stands against the cap.
+fn tangential(
+    c: &PairCtx<'_, D3, LinearSpringDashpot>,
+    view: &PairView<'_, D3, LinearSpringDashpot>,
+    prm: &LinearParams,
+    q: [u32; 2],
+    h: &mut LinearHistory<D3>,
+    st: &mut ContactStats,
+) -> Option<Tangential> {
+    let (a, b) = (q[0] as usize, q[1] as usize);
+    let d = c.p.position[b] - c.p.position[a];
+    let rs = c.p.radius[a] + c.p.radius[b];
+    let pf = eval_pair::<D3, _, false>(c, view, 0, a, b, h, st)?;
+    let nrm = d.normalize();
+    let f_n = -pf.force.dot(nrm);
+    let f_t = (pf.force + nrm * f_n).length();
+    let cap = prm.friction
+        * match prm.cap {
+            CoulombCap::Total => f_n.max(0.0),
+            CoulombCap::Elastic => prm.kn * (rs - d.length()),
+        };
+    Some(if cap > 0.0 && (f_t - cap).abs() <= 1e-9 * cap {
+        Tangential::Slide
+    } else if f_t < cap {
+        Tangential::Stick
+    } else {
+        Tangential::Neither
+    })
+}
+
 /// The random scenes reach every branch the property tests are meant to cover: sticking and
 /// sliding contacts, a spring emptied by a saturating dashpot, fixed and coincident pairs,
 /// overlap notes, pairs apart. Counted over a fixed set of seeds, so a change of the generators
@@ -366,21 +408,10 @@ fn scenes_cover_the_branches() {
             let (a, b) = (q[0] as usize, q[1] as usize);
             let d = p.position[b] - p.position[a];
             let rs = p.radius[a] + p.radius[b];
-            match eval_pair::<D3, _, false>(&c, &view, 0, a, b, &mut h, &mut st) {
-                Some(pf) => {
-                    let nrm = d.normalize();
-                    let f_n = -pf.force.dot(nrm);
-                    let f_t = (pf.force + nrm * f_n).length();
-                    let cap = prm[0].friction
-                        * match prm[0].cap {
-                            CoulombCap::Total => f_n.max(0.0),
-                            CoulombCap::Elastic => prm[0].kn * (rs - d.length()),
-                        };
-                    if cap > 0.0 && (f_t - cap).abs() <= 1e-9 * cap {
-                        slide += 1;
-                    } else if f_t < cap {
-                        stick += 1;
-                    }
+            match tangential(&c, &view, &prm[0], q, &mut h, &mut st) {
+                Some(t) => {
+                    slide += usize::from(t == Tangential::Slide);
+                    stick += usize::from(t == Tangential::Stick);
                     if h0.shear_force != DVec3::ZERO && h.shear_force == DVec3::ZERO {
                         emptied += 1;
                     }
@@ -418,25 +449,9 @@ fn groups_reach_the_all_stick_return_and_the_blends() {
             for &q in &ab {
                 let mut h = history(&mut r, &p, q);
                 let mut st = ContactStats::default();
-                let (a, b) = (q[0] as usize, q[1] as usize);
-                let d = p.position[b] - p.position[a];
-                let rs = p.radius[a] + p.radius[b];
-                if let Some(pf) = eval_pair::<D3, _, false>(&c, &view, 0, a, b, &mut h, &mut st) {
-                    let nrm = d.normalize();
-                    let f_n = -pf.force.dot(nrm);
-                    let f_t = (pf.force + nrm * f_n).length();
-                    let cap = prm[0].friction
-                        * match prm[0].cap {
-                            CoulombCap::Total => f_n.max(0.0),
-                            CoulombCap::Elastic => prm[0].kn * (rs - d.length()),
-                        };
-                    // at the cap (within rounding) it slides, below it sticks
-                    if cap > 0.0 && (f_t - cap).abs() <= 1e-9 * cap {
-                        slides += 1;
-                    } else if f_t < cap {
-                        sticks += 1;
-                    }
-                }
+                let t = tangential(&c, &view, &prm[0], q, &mut h, &mut st);
+                slides += usize::from(t == Some(Tangential::Slide));
+                sticks += usize::from(t == Some(Tangential::Stick));
             }
             all_stick += usize::from(sticks > 0 && slides == 0);
             mixed += usize::from(sticks > 0 && slides > 0);
