@@ -304,6 +304,10 @@ pub(crate) struct WallContacts<H> {
     pub history: Vec<H>,
     /// Wall displacement since the candidates were built, m.
     pub moved: f64,
+    /// `(local index, candidate index)` of every candidate, sorted by local index (built by
+    /// [`WallContacts::index_locals`]): a block of particles finds its own candidates by a
+    /// binary search instead of scanning every candidate of the wall.
+    pub by_local: Vec<(u32, u32)>,
 }
 
 impl<H: Copy + Default> WallContacts<H> {
@@ -331,6 +335,26 @@ impl<H: Copy + Default> WallContacts<H> {
         self.particles = cand.iter().map(|c| c.1).collect();
         self.history = history;
         self.moved = 0.0;
+        self.index_locals();
+    }
+
+    /// Rebuilds [`WallContacts::by_local`] from [`WallContacts::particles`].
+    pub fn index_locals(&mut self) {
+        self.by_local.clear();
+        self.by_local.extend(
+            self.particles
+                .iter()
+                .enumerate()
+                .map(|(k, &i)| (i, k as u32)),
+        );
+        self.by_local.sort_unstable();
+    }
+
+    /// The candidates `(local index, candidate index)` whose particles are in `lo..hi`, in
+    /// ascending local index.
+    pub fn in_range(&self, lo: usize, hi: usize) -> &[(u32, u32)] {
+        let at = |x: usize| self.by_local.partition_point(|e| (e.0 as usize) < x);
+        &self.by_local[at(lo)..at(hi)]
     }
 }
 

@@ -724,18 +724,20 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 *sum = (wf, wt, first_bad);
             };
             // pass 2 adds each block's wall forces after its pairs, walls in order: every
-            // particle's sum in the order of the serial loop
+            // particle's sum in the order of the serial loop. A block visits only the
+            // candidates of its own particles (`in_range`); a candidate that does not touch
+            // holds a zero force and torque (`WallForce::none`), whose addition leaves a sum
+            // unchanged (sums are never -0.0: `fused` module docs), so it is added without a
+            // test
             let wall_add = |p0: usize, force: &mut [D::Vector], torque: &mut [D::AngVector]| {
                 let phi = p0 + force.len();
                 for w in 0..walls.len() {
                     // SAFETY: pass 1, which wrote these, is over; pass 2 only reads them
                     let (wc, o) = unsafe { (&wall_contacts.all()[w], &wall_out.all()[w]) };
-                    for (f, &i) in o.iter().zip(&wc.particles) {
-                        let i = i as usize;
-                        if f.touching && (p0..phi).contains(&i) {
-                            force[i - p0] += f.force;
-                            torque[i - p0] += f.torque;
-                        }
+                    for &(i, k) in wc.in_range(p0, phi) {
+                        let (i, f) = (i as usize - p0, &o[k as usize]);
+                        force[i] += f.force;
+                        torque[i] += f.torque;
                     }
                 }
             };

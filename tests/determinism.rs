@@ -8,10 +8,16 @@ use dem::dem_walls::{MeshGeometry, MeshWall};
 use dem::prelude::*;
 
 fn scene<D: Dim>() -> World<D, LinearSpringDashpot> {
+    scene_with::<D>(false)
+}
+
+/// The scene, with the energy ledger on or off.
+fn scene_with<D: Dim>(track_energy: bool) -> World<D, LinearSpringDashpot> {
     let mut mats = MaterialTable::new();
     let m = mats.add(material(1e5, 0.5, 0.5)).unwrap();
     let cfg = WorldConfig::<D> {
         local_damping: Some(LocalDamping::new(0.1).unwrap()),
+        track_energy,
         ..WorldConfig::<D>::default()
     };
     let mut w = World::new(LinearSpringDashpot::new(), mats, cfg).unwrap();
@@ -87,6 +93,36 @@ fn same_bits_on_one_and_two_threads_3d() {
 #[test]
 fn same_bits_on_one_and_two_threads_2d() {
     assert_eq!(hash_on::<D2>(1), hash_on::<D2>(2));
+}
+
+/// The fused force path (no energy ledger: pair forces summed onto the particles in blocks, each
+/// block adding the wall forces of its own candidates, found by local index) against the buffered
+/// path of the ledger (every pair force into a buffer, the gather, then the walls' serial loop
+/// over their candidates): the same per-particle sums in the same order, so the same positions
+/// and velocities, bit for bit, on 2 and 3 threads (2 and 3 blocks) as on 1. A block that missed
+/// a wall candidate of its own, or took one of another block's, would differ at the first wall
+/// contact.
+#[test]
+fn fused_path_with_walls_matches_the_ledger_path() {
+    let run = |threads: usize, track: bool| {
+        on_threads(threads, || {
+            let mut w = scene_with::<D3>(track);
+            w.run(1500).unwrap();
+            eprintln!("walls touched {}", w.touching_wall_contacts());
+            assert!(w.neighbor_rebuilds() > 1);
+            assert!(w.touching_wall_contacts() > 10);
+            let bits = |v: &[DVec3]| {
+                v.iter()
+                    .map(|x| x.to_array().map(f64::to_bits))
+                    .collect::<Vec<_>>()
+            };
+            (bits(&w.particles.position), bits(&w.particles.velocity))
+        })
+    };
+    let reference = run(1, true);
+    for threads in [1, 2, 3] {
+        assert!(run(threads, false) == reference, "{threads} threads");
+    }
 }
 
 /// Adding a particle between steps re-evaluates the forces of the current state; the contact

@@ -255,11 +255,16 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         self.wall_contacts = state
             .wall_contacts
             .into_iter()
-            .map(|w| WallContacts {
-                particles: w.particles,
-                ids: w.ids,
-                history: w.history,
-                moved: w.moved,
+            .map(|w| {
+                let mut c = WallContacts {
+                    particles: w.particles,
+                    ids: w.ids,
+                    history: w.history,
+                    moved: w.moved,
+                    by_local: Vec::new(),
+                };
+                c.index_locals();
+                c
             })
             .collect();
         self.dt = state.dt;
