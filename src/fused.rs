@@ -70,6 +70,15 @@ impl BlockPlan {
         self.particles.len().saturating_sub(1)
     }
 
+    /// The particle cuts of a valid plan of more than one block for `n` particles: block `t`
+    /// is `cuts[t]..cuts[t + 1]`. The kick-drift pass cuts the particles the same way, so that
+    /// on a team each thread moves the particles whose forces it sums (the claims of a stage
+    /// go to the same threads from step to step), and their arrays stay in that core's caches.
+    pub fn cuts(&self, n: usize) -> Option<&[usize]> {
+        (self.valid && self.blocks() > 1 && self.particles.last() == Some(&n))
+            .then_some(&self.particles[..])
+    }
+
     /// Number of cross pairs (the length of the buffer [`fused_forces`] needs).
     pub fn cross_pairs(&self) -> usize {
         self.cross.len()

@@ -1091,7 +1091,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             // the fused force evaluation of this step starts from `m g`: set it in this pass
             // (nothing between the two reads the forces)
             let start = self.can_start_forces().then_some(self.config.gravity);
-            let (bad, moved) = kick_drift_parts(&mut self.particles, step, reference, start);
+            let n = self.particles.len();
+            let cuts = self.blocks.cuts(n);
+            let (bad, moved) = kick_drift_parts(&mut self.particles, step, reference, start, cuts);
             self.forces_started = start.is_some() && bad.is_none();
             (bad, Some(moved))
         } else if self.members_only() {
@@ -1247,14 +1249,24 @@ fn kick_drift_parts<D: Dim>(
     step: KickDrift,
     reference: Option<&[D::Vector]>,
     start: Option<D::Vector>,
+    cuts: Option<&[usize]>,
 ) -> (Option<usize>, bool) {
     use crate::team::for_parts;
     use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
     let n = p.position.len();
     let reference = reference.filter(|r| r.len() == n);
-    let parts = rayon::current_num_threads()
-        .min(n.div_ceil(KICK_PART))
-        .max(1);
+    // the force blocks' cuts where there are some (`BlockPlan::cuts`), else equal parts; the
+    // pass is per particle, so any cut gives the same bits
+    let parts = match cuts {
+        Some(c) => c.len() - 1,
+        None => rayon::current_num_threads()
+            .min(n.div_ceil(KICK_PART))
+            .max(1),
+    };
+    let range = |k: usize| match cuts {
+        Some(c) => (c[k], c[k + 1]),
+        None => (k * n / parts, (k + 1) * n / parts),
+    };
     let bad = AtomicUsize::new(usize::MAX);
     let moved = AtomicBool::new(reference.is_none());
     let ParticleSet {
@@ -1278,7 +1290,7 @@ fn kick_drift_parts<D: Dim>(
     let (f, t) = (Shared::new(force), Shared::new(torque));
     let (im, ii, m) = (&inv_mass[..n], &inv_inertia[..n], &mass[..n]);
     for_parts(parts, &|k| {
-        let (lo, hi) = (k * n / parts, (k + 1) * n / parts);
+        let (lo, hi) = range(k);
         // SAFETY: the parts are disjoint ranges of the particles
         let arrays = unsafe {
             KickDriftArrays::<D> {
