@@ -17,7 +17,9 @@
 //! ascending pair index whatever the number of blocks: the result is the same bits on any number
 //! of threads, and with one block it is the plain sequential loop.
 //!
-//! The blocks are cut by work, not by particle count ([`BlockPlan`]'s `build_blocks`), the
+//! The blocks are cut by work, not by particle count ([`BlockPlan`]'s `build_blocks`), and the
+//! cuts then follow the threads' measured speeds ([`BlockPlan::rebalance`]: on a virtual machine
+//! one vCPU may run the same work slower than the other for seconds at a time), the
 //! walls run as parts of their own beside the cross pairs, and on [`crate::World`]'s step the
 //! gravity start `m g` of every force is written by the kick-drift pass before (the same
 //! operation, one pass over the force and torque arrays fewer): none of this changes a bit.
@@ -60,6 +62,13 @@ pub(crate) struct BlockPlan {
     incoming: Vec<Vec<u32>>,
     /// Number of pairs the plan was built for.
     n_pairs: usize,
+    /// Where the inner cuts fall, as fractions of the total work (ascending, one per inner
+    /// cut); empty: equal shares. Set by [`BlockPlan::rebalance`] from the blocks' measured
+    /// times, kept across rebuilds of the plan for the same number of blocks.
+    shares: Vec<f64>,
+    /// Each block's work in the units of the cut (`PAIR_WEIGHT` per owned pair, 1 per
+    /// particle), as cut.
+    work: Vec<usize>,
     /// False until built, and again after [`BlockPlan::invalidate`].
     valid: bool,
 }
@@ -77,6 +86,51 @@ impl BlockPlan {
     pub fn cuts(&self, n: usize) -> Option<&[usize]> {
         (self.valid && self.blocks() > 1 && self.particles.last() == Some(&n))
             .then_some(&self.particles[..])
+    }
+
+    /// Moves the cuts so that the blocks would have taken equal times: `nanos[b]` is the wall
+    /// time block `b`'s pass 2 took (summed over some steps), so `work[b] / nanos[b]` is the
+    /// speed of the thread that ran it, and the blocks' new shares of the work are in
+    /// proportion to those speeds (halfway there from the old shares, for steadiness). A
+    /// two-thread step waits for its slower block; on a host whose two vCPUs run at unequal
+    /// speeds the faster one thus takes more particles. The cuts change no bit (module docs),
+    /// only who does what. Returns whether the cuts moved (the plan is then stale: rebuild it
+    /// with [`BlockPlan::build`]).
+    pub fn rebalance(&mut self, nanos: &[u64]) -> bool {
+        let t = self.blocks();
+        if t < 2 || nanos.len() != t || self.work.len() != t || nanos.contains(&0) {
+            return false;
+        }
+        let speed: Vec<f64> = self
+            .work
+            .iter()
+            .zip(nanos)
+            .map(|(&w, &ns)| w as f64 / ns as f64)
+            .collect();
+        let sum: f64 = speed.iter().sum();
+        let old: Vec<f64> = if self.shares.len() + 1 == t {
+            self.shares.clone()
+        } else {
+            (1..t).map(|b| b as f64 / t as f64).collect()
+        };
+        let mut acc = 0.0;
+        let mut moved = 0.0f64;
+        let mut new = Vec::with_capacity(t - 1);
+        for b in 0..t - 1 {
+            acc += speed[b] / sum;
+            // no block below a quarter of an equal share
+            let lo = (b as f64 + 0.25) / t as f64;
+            let hi = (b as f64 + 1.75) / t as f64;
+            let x = (0.5 * (old[b] + acc)).clamp(lo, hi);
+            moved = moved.max((x - old[b]).abs());
+            new.push(x);
+        }
+        if moved < MIN_SHIFT {
+            return false;
+        }
+        self.shares = new;
+        self.valid = false;
+        true
     }
 
     /// Number of cross pairs (the length of the buffer [`fused_forces`] needs).
@@ -135,8 +189,13 @@ impl BlockPlan {
         let total = PAIR_WEIGHT * pairs.len() + n;
         self.particles.clear();
         self.particles.push(0);
+        let even = self.shares.len() + 1 != t;
         for b in 1..t {
-            let target = total * b / t;
+            let target = if even {
+                total * b / t
+            } else {
+                (total as f64 * self.shares[b - 1]) as usize
+            };
             // the first i whose cost reaches the target (cost is increasing in i), kept above
             // the last cut so that no block is empty
             let (mut lo, mut hi) = (0, n);
@@ -152,6 +211,13 @@ impl BlockPlan {
             self.particles.push(lo.clamp(prev + 1, n - (t - b)));
         }
         self.particles.push(n);
+        let work_to = |i: usize| PAIR_WEIGHT * pairs.partition_point(|p| owner(p) < i) + i;
+        self.work.clear();
+        self.work.extend(
+            self.particles
+                .windows(2)
+                .map(|c| work_to(c[1]) - work_to(c[0])),
+        );
         self.pairs.clear();
         self.pairs.extend(
             self.particles
@@ -199,6 +265,11 @@ const PAIR_WEIGHT: usize = 16;
 /// `cost + extra / 2` reaches half the total.
 const CROSS_HALF_WEIGHT: usize = 5;
 
+/// The least move of a cut, as a fraction of the total work, that [`BlockPlan::rebalance`]
+/// acts on (a smaller one is within the timings' noise and would only cost a rebuild of the
+/// plan).
+const MIN_SHIFT: f64 = 0.01;
+
 /// Blocks for `n` particles on `workers` threads.
 fn block_count(n: usize, workers: usize) -> usize {
     (n / MIN_BLOCK).clamp(1, workers.max(1))
@@ -234,6 +305,7 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
     side_parts: usize,
     side: &(dyn Fn(usize) + Sync),
     finish: &Finish<'_, D>,
+    nanos: &mut [u64],
 ) -> (ContactStats, Option<(usize, bool)>) {
     let t = plan.blocks();
     let stats = Mutex::new(ContactStats::default());
@@ -278,7 +350,10 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
     let bad = AtomicUsize::new(usize::MAX);
     let simd = LinearD3::new(ctx);
     let (fs, ts) = (Shared::new(force), Shared::new(torque));
+    let timed = nanos.len() == t && t > 1;
+    let clock = Shared::new(nanos);
     for_parts(t, &|b| {
+        let began = timed.then(std::time::Instant::now);
         let (p0, phi) = (plan.particles[b], plan.particles[b + 1]);
         let (k_lo, k_hi) = (plan.pairs[b], plan.pairs[b + 1]);
         // SAFETY: blocks own disjoint particle and pair ranges
@@ -336,6 +411,10 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
         }
         finish(p0, &mut force[..], &mut torque[..]);
         note(st);
+        if let Some(t0) = began {
+            // SAFETY: one part per block, each adds to its own entry
+            unsafe { *clock.at(b) += t0.elapsed().as_nanos() as u64 };
+        }
     });
     let bad = match bad.into_inner() {
         usize::MAX => None,
@@ -432,6 +511,44 @@ mod tests {
         assert_eq!(plan.cross_pairs(), want);
     }
 
+    /// `rebalance` moves the cut toward equal times: a chain of 4096 particles (17 units of
+    /// work each), cut in two at 2048; block 0 took twice as long per unit of work as block 1,
+    /// so its thread's speed is half the other's and its balanced share a third; halfway from a
+    /// half, 5/12 of the work: the cut moves to about 4096 x 5/12 = 1707. Equal speeds move
+    /// nothing, a missing timing moves nothing, and no block falls below a quarter of an equal
+    /// share however slow its thread.
+    #[test]
+    fn rebalance_moves_the_cut_toward_equal_times() {
+        let n = 4096u32;
+        let pairs: Vec<[u32; 2]> = (0..n - 1).map(|i| [i, i + 1]).collect();
+        let mut plan = BlockPlan::default();
+        plan.build(n as usize, &pairs, 2);
+        let cut = plan.particles[1];
+        assert!((2040..2056).contains(&cut), "even cut at {cut}");
+        let w = plan.work.clone();
+        let per = |k: f64, b: usize| (k * w[b] as f64) as u64;
+        assert!(!plan.rebalance(&[per(1.0, 0), per(1.0, 1)]));
+        assert!(!plan.rebalance(&[0, per(1.0, 1)]));
+        assert!(plan.fits(n as usize, pairs.len(), 2));
+        assert!(plan.rebalance(&[per(2.0, 0), per(1.0, 1)]));
+        assert!(!plan.fits(n as usize, pairs.len(), 2));
+        plan.build(n as usize, &pairs, 2);
+        let cut = plan.particles[1];
+        assert!((1690..1725).contains(&cut), "rebalanced cut at {cut}");
+        assert_eq!(
+            plan.work.iter().sum::<usize>(),
+            16 * pairs.len() + n as usize
+        );
+        // a thread a thousand times slower: held at a quarter of an equal share (1/8)
+        for _ in 0..20 {
+            let w = plan.work.clone();
+            plan.rebalance(&[(1000.0 * w[0] as f64) as u64, w[1] as u64]);
+            plan.build(n as usize, &pairs, 2);
+        }
+        let cut = plan.particles[1];
+        assert!((500..530).contains(&cut), "floor at {cut}");
+    }
+
     /// The fused kernel on 1 to 5 blocks gives the bits of the buffered kernel plus gather.
     #[test]
     fn fused_matches_buffered_for_any_block_count() {
@@ -508,6 +625,7 @@ mod tests {
                 0,
                 &|_| (),
                 &|_, _, _| (),
+                &mut [],
             )
         };
         let mut reference = p.clone();

@@ -60,6 +60,10 @@ pub struct World<D: Dim, L: ContactLaw<D>> {
     cross_out: Vec<PairForce<D>>,
     pair_stats: Vec<ContactStats>,
     blocks: BlockPlan,
+    /// Wall time of each block's pass 2 (ns), summed over the last `block_steps` steps of the
+    /// fused path, for [`BlockPlan::rebalance`].
+    block_nanos: Vec<u64>,
+    block_steps: u32,
     damp_force: Vec<D::Vector>,
     damp_torque: Vec<D::AngVector>,
     dt: Option<f64>,
@@ -127,6 +131,8 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             cross_out: Vec::new(),
             pair_stats: Vec::new(),
             blocks: BlockPlan::default(),
+            block_nanos: Vec::new(),
+            block_steps: 0,
             damp_force: Vec::new(),
             damp_torque: Vec::new(),
             dt: None,
@@ -660,6 +666,10 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 self.blocks.build(n, self.contacts.pairs(), workers);
                 self.cross_out
                     .resize(self.blocks.cross_pairs(), PairForce::default());
+                // the blocks' work changed: time the new cut afresh
+                self.block_nanos.clear();
+                self.block_nanos.resize(self.blocks.blocks(), 0);
+                self.block_steps = 0;
             }
             let mut force = std::mem::take(&mut self.particles.force);
             let mut torque = std::mem::take(&mut self.particles.torque);
@@ -755,9 +765,17 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 walls.len(),
                 &wall_part,
                 &wall_add,
+                &mut self.block_nanos,
             );
             self.particles.force = force;
             self.particles.torque = torque;
+            self.block_steps += 1;
+            if self.block_steps == REBALANCE_STEPS {
+                // the cuts follow the threads' measured speeds (no bit depends on them)
+                self.blocks.rebalance(&self.block_nanos);
+                self.block_nanos.fill(0);
+                self.block_steps = 0;
+            }
             let bad =
                 bad.map(|(i, force_finite)| (i, if force_finite { "torque" } else { "force" }));
             (stats, bad)
@@ -1234,6 +1252,11 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
 
 /// Particles per part of the kick-drift stage, at least.
 const KICK_PART: usize = 1024;
+
+/// Steps of the fused path between two [`BlockPlan::rebalance`]s of the force blocks' cuts
+/// (a few milliseconds of timing at 5k on two threads, enough to average out the scheduler's
+/// noise; the re-cut costs a pass over the pairs, about one step's neighbour-list work).
+const REBALANCE_STEPS: u32 = 200;
 
 /// Scenes with fewer particles step on one thread ([`World::serial_scene`]): below it the pair
 /// forces, most of a step, are one block of the fused pass (it has two blocks of at least
