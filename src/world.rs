@@ -1254,8 +1254,9 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
 const KICK_PART: usize = 1024;
 
 /// Steps of the fused path between two [`BlockPlan::rebalance`]s of the force blocks' cuts
-/// (a few milliseconds of timing at 5k on two threads, enough to average out the scheduler's
-/// noise; the re-cut costs a pass over the pairs, about one step's neighbour-list work).
+/// (about 50 ms of timing at 5k on two threads, enough to average out the scheduler's noise;
+/// 50 steps followed it and lost at 5k: BENCHMARKS.md, "Session 20"). A re-cut costs the cut's
+/// binary search over the pairs, a fraction of one step.
 const REBALANCE_STEPS: u32 = 200;
 
 /// Scenes with fewer particles step on one thread ([`World::serial_scene`]): below it the pair
