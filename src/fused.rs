@@ -31,7 +31,7 @@
 
 use crate::kernels::{eval_pair, ContactStats, PairCtx, PairForce, PairView};
 use crate::simd::{run_block, Block, LinearD3};
-use crate::team::{for_parts, Shared};
+use crate::team::{for_parts, for_parts_homed, Shared};
 use dem_contact::ContactLaw;
 use dem_core::{Dim, VecOps};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -314,7 +314,8 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
     if t > 1 {
         // pass 1: the cross pairs, into the buffer; the parts of `side` as more parts
         let buf = Shared::new(out);
-        for_parts(t + side_parts, &|b| {
+        // the blocks' parts on their home threads, the walls' to whoever is free
+        for_parts_homed(t + side_parts, t, &|b| {
             if b >= t {
                 side(b - t);
                 return;
@@ -342,7 +343,7 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
             note(st);
         });
     } else {
-        for_parts(side_parts, side);
+        for_parts_homed(side_parts, 0, side);
     }
     // pass 2: every block sums its particles
     let out_ro: &[PairForce<D>] = out;

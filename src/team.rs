@@ -46,7 +46,14 @@ struct JobRef {
     /// Valid while the leader's [`Team::parallel`] call that wrote it runs.
     f: *const Job<'static>,
     parts: usize,
+    /// Parts `0..homed` each have a home member (`k % members`), which claims them first.
+    homed: usize,
 }
+
+/// Stages of at most this many parts are claimed by a bit mask of their parts (each member
+/// first takes its own homed parts, then the unhomed ones, then the others' homed ones);
+/// larger stages by a counter, in order.
+const MASK_PARTS: usize = 32;
 
 /// See the module documentation.
 pub(crate) struct Team {
@@ -58,6 +65,8 @@ pub(crate) struct Team {
     stop: AtomicBool,
     /// The leader's epoch counter (only the leader touches it).
     epoch: Cell<u64>,
+    /// Members (leader and helpers).
+    members: usize,
     /// Members (leader and helpers) under the static schedule; 0: claim parts dynamically.
     fixed: usize,
 }
@@ -81,29 +90,62 @@ impl Team {
         let f: &Job<'static> = &noop;
         Self {
             state: AtomicU64::new(0),
-            job: UnsafeCell::new(JobRef { f, parts: 0 }),
+            job: UnsafeCell::new(JobRef {
+                f,
+                parts: 0,
+                homed: 0,
+            }),
             readers: AtomicUsize::new(0),
             done: AtomicUsize::new(0),
             panicked: AtomicBool::new(false),
             stop: AtomicBool::new(false),
             epoch: Cell::new(0),
+            members: members.max(1),
             fixed: if static_schedule() { members } else { 0 },
         }
     }
 
-    /// Claims the next part of epoch `e` (of `parts`), if any is left.
+    /// The claim order of `member` for `job`: `(own, unhomed)`, bit masks of its homed parts
+    /// and of the parts with no home (meaningful for a stage of at most [`MASK_PARTS`] parts).
+    fn preference(&self, job: JobRef, member: usize) -> (u64, u64) {
+        if job.parts > MASK_PARTS {
+            return (0, 0);
+        }
+        let homed = job.homed.min(job.parts);
+        let own = (member..homed)
+            .step_by(self.members)
+            .fold(0u64, |m, k| m | 1 << k);
+        let unhomed = ((1u64 << job.parts) - 1) & !((1u64 << homed) - 1);
+        (own, unhomed)
+    }
+
+    /// Claims a part of epoch `e`, if any is left: in a stage of at most [`MASK_PARTS`] parts
+    /// (the low bits of `state` mark the claimed parts) the lowest unclaimed of `member`'s own
+    /// parts, else of the unhomed ones, else of any (`pref` from [`Team::preference`]); in a
+    /// larger stage (the low bits count the claimed parts) the next in order.
     #[inline]
-    fn claim(&self, e: u64, parts: usize) -> Option<usize> {
+    fn claim(&self, e: u64, parts: usize, pref: (u64, u64)) -> Option<usize> {
+        let masked = parts <= MASK_PARTS;
         let mut s = self.state.load(Acquire);
         loop {
             if s >> EPOCH_SHIFT != e || s & READY == 0 {
                 return None;
             }
-            let k = (s & PART) as usize;
-            if k >= parts {
-                return None;
-            }
-            match self.state.compare_exchange_weak(s, s + 1, AcqRel, Acquire) {
+            let (k, next) = if masked {
+                let free = ((1u64 << parts) - 1) & !(s & PART);
+                let pick = [free & pref.0, free & pref.1, free]
+                    .into_iter()
+                    .find(|&m| m != 0)?;
+                let k = pick.trailing_zeros() as usize;
+                (k, s | 1 << k)
+            } else {
+                let k = (s & PART) as usize;
+                if k >= parts {
+                    return None;
+                }
+                (k, s + 1)
+            };
+            match self.state.compare_exchange_weak(s, next, AcqRel, Acquire) {
                 Ok(_) => return Some(k),
                 Err(now) => s = now,
             }
@@ -126,7 +168,8 @@ impl Team {
             }
             return;
         }
-        while let Some(k) = self.claim(e, job.parts) {
+        let pref = self.preference(job, member);
+        while let Some(k) = self.claim(e, job.parts, pref) {
             // SAFETY: a claim of epoch `e` succeeded, so the leader is inside the
             // `parallel` call of epoch `e` and waits for this part: the job is alive.
             let f = unsafe { &*job.f };
@@ -137,9 +180,10 @@ impl Team {
         }
     }
 
-    /// Runs `f(k)` for every `k` in `0..parts` on the team, returning when all are done.
+    /// Runs `f(k)` for every `k` in `0..parts` on the team, returning when all are done; parts
+    /// `0..homed` go first to their home member `k % members` (see [`for_parts_homed`]).
     /// Leader only (the thread of [`with_team`]).
-    pub(crate) fn parallel(&self, parts: usize, f: &Job<'_>) {
+    pub(crate) fn parallel(&self, parts: usize, homed: usize, f: &Job<'_>) {
         if parts <= 1 {
             if parts == 1 {
                 f(0);
@@ -158,7 +202,11 @@ impl Team {
         let f_static = unsafe {
             std::mem::transmute::<*const Job<'_>, *const Job<'static>>(f as *const Job<'_>)
         };
-        let job = JobRef { f: f_static, parts };
+        let job = JobRef {
+            f: f_static,
+            parts,
+            homed,
+        };
         // SAFETY: no reader (checked above, and none can enter before `READY` is set)
         unsafe { *self.job.get() = job };
         self.done.store(0, Relaxed);
@@ -261,8 +309,22 @@ pub(crate) fn with_team<R>(team: &Team, f: impl FnOnce() -> R) -> R {
 }
 
 /// Runs `f(k)` for every `k` in `0..parts`, in parallel: on the team this thread leads, or
-/// else on the rayon pool. The parts must not depend on each other.
+/// else on the rayon pool. The parts must not depend on each other. Every part has a home
+/// member (see [`for_parts_homed`]).
 pub(crate) fn for_parts(parts: usize, f: &(dyn Fn(usize) + Sync)) {
+    for_parts_homed(parts, parts, f);
+}
+
+/// [`for_parts`] where only the parts `0..homed` have a home member on a team: member
+/// `k % members` (the leader is member 0) claims part `k` before any other part, and the
+/// others take it only once they have run out of their own and of the unhomed parts (a late or
+/// absent helper never holds a stage up). Stages cut the same way, part `k` being the same
+/// particles from stage to stage (a block of the force passes and of the kick-drift pass), so
+/// run on the same thread, and the particles' arrays stay in that core's caches: with the parts
+/// going to whichever member came first, the leader and the helper swapped blocks from one stage
+/// to the next about as often as not (counted on the 5k bed), and each swap moves a block's
+/// arrays between the cores. Which thread runs a part changes no result.
+pub(crate) fn for_parts_homed(parts: usize, homed: usize, f: &(dyn Fn(usize) + Sync)) {
     if SERIAL.with(|c| c.get()) {
         (0..parts).for_each(f);
         return;
@@ -280,7 +342,7 @@ pub(crate) fn for_parts(parts: usize, f: &(dyn Fn(usize) + Sync)) {
     // a stage run from inside a stage goes to rayon, not to the busy team
     let _inside = with_null();
     // SAFETY: CURRENT holds a team only inside `with_team`, which borrows it
-    unsafe { &*team }.parallel(parts, f);
+    unsafe { &*team }.parallel(parts, homed, f);
 }
 
 /// Clears [`CURRENT`] until the guard drops.
@@ -377,10 +439,11 @@ mod tests {
                     }
                     with_team(&team, || {
                         for stage in 0..2000usize {
-                            let parts = 1 + stage % 5;
+                            // masked claims up to 32 parts, counted ones beyond
+                            let parts = 1 + stage % 5 + 30 * (stage % 3 == 2) as usize;
                             let hits: Vec<AtomicUsize> =
                                 (0..parts).map(|_| AtomicUsize::new(0)).collect();
-                            for_parts(parts, &|k| {
+                            for_parts_homed(parts, stage % 4, &|k| {
                                 hits[k].fetch_add(k + stage, Relaxed);
                             });
                             for (k, h) in hits.iter().enumerate() {
@@ -392,5 +455,42 @@ mod tests {
                 });
             });
         }
+    }
+
+    /// The claim order: a member's own homed parts first (lowest first), then the unhomed ones,
+    /// then the other members' homed ones; a claim of another epoch, or of a stage not ready,
+    /// fails. Three members, seven parts, the first five homed (member 0: parts 0 and 3;
+    /// member 1: 1 and 4; member 2: 2), 5 and 6 unhomed.
+    #[test]
+    fn claims_go_home_first() {
+        let team = Team::new(3);
+        let f: &Job<'static> = &noop;
+        let job = JobRef {
+            f,
+            parts: 7,
+            homed: 5,
+        };
+        let e = 5u64;
+        team.state.store(e << EPOCH_SHIFT | READY, SeqCst);
+        let pref = |m: usize| team.preference(job, m);
+        assert_eq!(pref(0), (0b01001, 0b1100000));
+        assert_eq!(pref(2), (0b00100, 0b1100000));
+        assert_eq!(team.claim(e + 1, 7, pref(1)), None);
+        let order: Vec<Option<usize>> = [1, 1, 1, 0, 1, 1, 2, 1]
+            .iter()
+            .map(|&m| team.claim(e, 7, pref(m)))
+            .collect();
+        assert_eq!(
+            order,
+            [Some(1), Some(4), Some(5), Some(0), Some(6), Some(2), Some(3), None]
+        );
+        team.state.store(e << EPOCH_SHIFT, SeqCst);
+        assert_eq!(team.claim(e, 7, pref(0)), None);
+        // a stage of more than MASK_PARTS parts: in order, whoever asks
+        team.state.store(e << EPOCH_SHIFT | READY, SeqCst);
+        let big = JobRef { parts: 40, ..job };
+        assert_eq!(team.preference(big, 1), (0, 0));
+        assert_eq!(team.claim(e, 40, (0, 0)), Some(0));
+        assert_eq!(team.claim(e, 40, (0, 0)), Some(1));
     }
 }
