@@ -482,7 +482,16 @@ mod tests {
             .collect();
         assert_eq!(
             order,
-            [Some(1), Some(4), Some(5), Some(0), Some(6), Some(2), Some(3), None]
+            [
+                Some(1),
+                Some(4),
+                Some(5),
+                Some(0),
+                Some(6),
+                Some(2),
+                Some(3),
+                None
+            ]
         );
         team.state.store(e << EPOCH_SHIFT, SeqCst);
         assert_eq!(team.claim(e, 7, pref(0)), None);
