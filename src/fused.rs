@@ -30,7 +30,7 @@
 //! the gather) agree bit for bit.
 
 use crate::kernels::{eval_pair, ContactStats, PairCtx, PairForce, PairView};
-use crate::simd::{run_block, Block, LinearD3};
+use crate::simd::{run_block, run_cross, Block, LinearD3};
 use crate::team::{for_parts, for_parts_homed, Shared};
 use dem_contact::ContactLaw;
 use dem_core::{Dim, VecOps};
@@ -311,6 +311,7 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
     let stats = Mutex::new(ContactStats::default());
     let note = |st: ContactStats| stats.lock().unwrap_or_else(|e| e.into_inner()).merge(&st);
     let hist = Shared::new(history);
+    let simd = LinearD3::new(ctx);
     if t > 1 {
         // pass 1: the cross pairs, into the buffer; the parts of `side` as more parts
         let buf = Shared::new(out);
@@ -325,6 +326,11 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
             // SAFETY: blocks own disjoint pair and cross-pair ranges
             let (out, history) = unsafe { (buf.range(c0, c1), hist.range(k0, k1)) };
             let mut st = ContactStats::default();
+            if let Some(kern) = &simd {
+                run_cross(kern, pairs, &plan.cross[c0..c1], k0, history, out, &mut st);
+                note(st);
+                return;
+            }
             let view = PairView::new(ctx);
             for (o, &k) in out.iter_mut().zip(&plan.cross[c0..c1]) {
                 let k = k as usize;
@@ -349,7 +355,6 @@ pub(crate) fn fused_forces<D: Dim, L: ContactLaw<D>>(
     let out_ro: &[PairForce<D>] = out;
     let mass = &ctx.p.mass;
     let bad = AtomicUsize::new(usize::MAX);
-    let simd = LinearD3::new(ctx);
     let (fs, ts) = (Shared::new(force), Shared::new(torque));
     let timed = nanos.len() == t && t > 1;
     let clock = Shared::new(nanos);

@@ -302,6 +302,54 @@ pub(crate) fn run_block<D: Dim, H: 'static>(
     }
 }
 
+/// Evaluates the cross pairs `ks` (indices into `pairs`, whose histories are `history[k -
+/// k0]`) with the 4-lane kernel into `out` (one entry per cross pair), as pass 1 of
+/// [`crate::fused::fused_forces`] does with the scalar kernel: the same bits, and the same
+/// stats (touching count, worst noted overlap).
+///
+/// Panics if the types are not the kernel's (see [`run_block`]), if `out` and `ks` differ in
+/// length, or if a pair's index or history is out of range.
+pub(crate) fn run_cross<D: Dim, H: 'static>(
+    k: &LinearD3<'_>,
+    pairs: &[[u32; 2]],
+    ks: &[u32],
+    k0: usize,
+    history: &mut [H],
+    out: &mut [PairForce<D>],
+    st: &mut ContactStats,
+) {
+    let (Some(history), Some(out)) = (
+        same_mut::<H, LinearHistory<D3>>(history),
+        same_mut::<PairForce<D>, PairForce<D3>>(out),
+    ) else {
+        panic!("the 4-lane kernel runs a 3D linear spring-dashpot scene only");
+    };
+    assert_eq!(out.len(), ks.len(), "one output per cross pair");
+    let n = k.position.len();
+    for &q in ks {
+        let [i, j] = pairs[q as usize];
+        assert!(
+            (i.max(j) as usize) < n && (q as usize).wrapping_sub(k0) < history.len(),
+            "cross pair {q} out of range"
+        );
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: `k` was built for an instruction set the CPU has; indices checked above
+        unsafe {
+            match k.isa {
+                Isa::Avx2 => avx2::cross_pairs(k, pairs, ks, k0, history, out, st),
+                Isa::Avx512 => avx512::cross_pairs(k, pairs, ks, k0, history, out, st),
+            }
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = (pairs, ks, k0, history, out, st);
+        unreachable!("LinearD3 is only built on x86_64")
+    }
+}
+
 /// Particles whose sums [`block_pairs`] checks at a time: it checks a particle's force and
 /// torque once every pair that adds to them is added, i.e. once the loop has passed the pairs
 /// it owns (pairs are sorted by owner, the lower index, and a pair adds only to particles at

@@ -20,7 +20,7 @@ macro_rules! lane_kernel {
 use super::{
     first_non_finite, note_lanes, Block, Lanes, LinearD3, Lists, Queue, BATCH, FINAL_RUN,
 };
-use crate::kernels::ContactStats;
+use crate::kernels::{ContactStats, PairForce};
 use dem_contact::{CoulombCap, LinearHistory};
 use dem_core::D3;
 use glam::DVec3;
@@ -892,6 +892,77 @@ unsafe fn flush_two(
     for (g, noted) in [(0, n0), (4, n1)] {
         if let Some(r) = noted {
             note_lanes(st, &r, 4, blk.k_lo, &dk[g..g + 4]);
+        }
+    }
+}
+
+/// Pass 1 of [`crate::fused::fused_forces`] with four lanes: the cross pairs `ks` (indices into
+/// `pairs`) evaluated into `out` (entry `c` for `ks[c]`: the pair's force and torques where it
+/// contributes, else zero, as the scalar loop's `eval_pair(..).unwrap_or_default()`), their
+/// histories `history[ks[c] - k0]` updated, the touching ones counted and the deep overlaps
+/// noted, four pairs at a time in order (a last group of fewer repeats its first pair in the
+/// unused lanes, whose results are dropped).
+///
+/// Safety: the CPU has AVX2; both indices of every pair `ks[c]` are below the length of the
+/// particle arrays of `k`; every `ks[c] - k0` is below `history.len()`; `out.len() ==
+/// ks.len()`.
+#[target_feature(enable = $feat)]
+pub(super) unsafe fn cross_pairs(
+    k: &LinearD3<'_>,
+    pairs: &[[u32; 2]],
+    ks: &[u32],
+    k0: usize,
+    history: &mut [LinearHistory<D3>],
+    out: &mut [PairForce<D3>],
+    st: &mut ContactStats,
+) {
+    let hp = history.as_mut_ptr();
+    for (c0, group) in ks.chunks(4).enumerate().map(|(g, q)| (4 * g, q)) {
+        let len = group.len();
+        let kk: [usize; 4] = std::array::from_fn(|l| group[if l < len { l } else { 0 }] as usize);
+        let a = kk.map(|q| pairs[q][0] as usize);
+        let b = kk.map(|q| pairs[q][1] as usize);
+        let h = kk.map(|q| std::ptr::addr_of_mut!((*hp.add(q - k0)).shear_force));
+        let o = eval_group::<4>(k, &a, &b, &h);
+        // histories back, lanes in order (a repeated lane writes lane 0's value again)
+        let hs = split(o.history);
+        for l in 0..4 {
+            let p = h[l].cast::<f64>();
+            _mm_storeu_pd(p, hs.0[l]);
+            *p.add(2) = hs.1[l];
+        }
+        let live = (1i32 << len) - 1;
+        let contrib = o.contributes & live;
+        st.touching += contrib.count_ones() as usize;
+        let comp = |v: V| {
+            let mut x = [[0.0f64; 4]; 3];
+            _mm256_storeu_pd(x[0].as_mut_ptr(), v.x);
+            _mm256_storeu_pd(x[1].as_mut_ptr(), v.y);
+            _mm256_storeu_pd(x[2].as_mut_ptr(), v.z);
+            x
+        };
+        let (f, ta, tb) = (comp(o.force), comp(o.torque_a), comp(o.torque_b));
+        let lane = |x: &[[f64; 4]; 3], l: usize| DVec3::new(x[0][l], x[1][l], x[2][l]);
+        for l in 0..len {
+            out[c0 + l] = if (contrib >> l) & 1 == 1 {
+                PairForce {
+                    force: lane(&f, l),
+                    torque_a: lane(&ta, l),
+                    torque_b: lane(&tb, l),
+                }
+            } else {
+                PairForce::default()
+            };
+        }
+        if o.note & live != 0 {
+            let mut r = Lanes {
+                note: (o.note & live) as u8,
+                ..Lanes::default()
+            };
+            _mm256_storeu_pd(r.overlap.as_mut_ptr(), o.overlap);
+            _mm256_storeu_pd(r.dist.as_mut_ptr(), o.dist);
+            _mm256_storeu_pd(r.r_min.as_mut_ptr(), o.r_min);
+            note_lanes(st, &r, len, 0, &kk);
         }
     }
 }

@@ -230,6 +230,59 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// Pass 1's cross pairs through the 4-lane kernel ([`run_cross`]) against the scalar loop
+    /// of `fused_forces` (`eval_pair(..).unwrap_or_default()` in order): every output, history
+    /// and stat bit for bit. The cross pairs are a random ascending subset of a pair range
+    /// `k0..` (so any count, including fewer than four and none).
+    #[test]
+    fn cross_pairs_match_the_scalar_loop(
+        seed in any::<u64>(),
+        n in 2usize..40,
+        m in 1usize..120,
+        dt in 1e-7f64..1e-4,
+    ) {
+        let (mut r, p, prm) = scene(seed, n);
+        let law = LinearSpringDashpot::new();
+        let c = ctx(&law, &prm, &p, dt, r.range(0.01, 1.0));
+        let all = pairs(&mut r, n, m);
+        let k0 = r.below(m);
+        let ks: Vec<u32> = (k0..m).filter(|_| r.unit() < 0.6).map(|k| k as u32).collect();
+        let h0: Vec<LinearHistory<D3>> =
+            all[k0..].iter().map(|&q| history(&mut r, &p, q)).collect();
+        let view = PairView::new(&c);
+        let mut hs = h0.clone();
+        let mut ss = ContactStats::default();
+        let want: Vec<PairForce<D3>> = ks
+            .iter()
+            .map(|&k| {
+                let [i, j] = all[k as usize];
+                eval_pair::<D3, _, false>(&c, &view, k as usize, i as usize, j as usize,
+                    &mut hs[k as usize - k0], &mut ss)
+                .unwrap_or_default()
+            })
+            .collect();
+        for isa in Isa::available() {
+            let kern = LinearD3::with_isa(&c, isa).expect("a kernel for this scene");
+            let mut hv = h0.clone();
+            let mut sv = ContactStats::default();
+            let mut out = vec![PairForce::<D3>::default(); ks.len()];
+            run_cross(&kern, &all, &ks, k0, &mut hv, &mut out, &mut sv);
+            for (q, (w, o)) in want.iter().zip(&out).enumerate() {
+                prop_assert_eq!(bits(w.force), bits(o.force), "force of cross pair {}", q);
+                prop_assert_eq!(bits(w.torque_a), bits(o.torque_a), "torque_a {}", q);
+                prop_assert_eq!(bits(w.torque_b), bits(o.torque_b), "torque_b {}", q);
+            }
+            for (q, (w, v)) in hs.iter().zip(&hv).enumerate() {
+                prop_assert_eq!(bits(w.shear_force), bits(v.shear_force), "history {}", q);
+            }
+            prop_assert_eq!(stat_bits(&ss), stat_bits(&sv), "{:?}", isa);
+        }
+    }
+}
+
 /// What a block loop leaves: the histories, forces, torques and stats.
 type BlockOut = (Vec<LinearHistory<D3>>, Vec<DVec3>, Vec<DVec3>, ContactStats);
 
