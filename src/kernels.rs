@@ -369,7 +369,7 @@ pub(crate) struct WallForce<D: Dim> {
 
 impl<D: Dim> WallForce<D> {
     /// No contact for the candidate at `x`.
-    fn none(x: D::Vector) -> Self {
+    pub(crate) fn none(x: D::Vector) -> Self {
         Self {
             force: D::Vector::ZERO,
             torque: D::AngVector::ZERO,

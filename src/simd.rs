@@ -53,9 +53,10 @@
 //! build the CPU can run with the scalar kernel. Elsewhere, and on other architectures, the
 //! scalar loop runs.
 
-use crate::kernels::{ContactStats, PairCtx, PairForce};
+use crate::kernels::{ContactStats, PairCtx, PairForce, WallContacts, WallForce};
 use dem_contact::{ContactLaw, LinearHistory, LinearParams, LinearSpringDashpot};
 use dem_core::{Dim, ParticleSet, D3};
+use dem_walls::{Wall, WallShape};
 use glam::DVec3;
 use std::any::{Any, TypeId};
 
@@ -144,6 +145,8 @@ pub(crate) struct LinearD3<'a> {
     omega: &'a [DVec3],
     radius: &'a [f64],
     inv_mass: &'a [f64],
+    /// Read by the wall kernel only (its effective mass).
+    mass: &'a [f64],
     prm: LinearParams,
     dt: f64,
     /// As [`crate::kernels::PairView::note_above`].
@@ -205,6 +208,7 @@ impl<'a> LinearD3<'a> {
             omega: &p.omega[..n],
             radius: &p.radius[..n],
             inv_mass: &p.inv_mass[..n],
+            mass: &p.mass[..n],
             prm: *prm,
             dt: ctx.dt,
             note_above: ctx.overlap_limit * (1.0 - 4.0 * f64::EPSILON),
@@ -346,6 +350,64 @@ pub(crate) fn run_cross<D: Dim, H: 'static>(
     #[cfg(not(target_arch = "x86_64"))]
     {
         let _ = (pairs, ks, k0, history, out, st);
+        unreachable!("LinearD3 is only built on x86_64")
+    }
+}
+
+/// The contacts of one wall with its candidates through the 4-lane wall kernel, when it
+/// applies: a plane wall of a 3D scene under [`LinearSpringDashpot`] whose particles are all of
+/// one material (`params` of length 1). Otherwise returns `false` and touches nothing (the
+/// caller runs the scalar [`crate::kernels::wall_forces`]). Computes what `wall_forces` computes
+/// without the energy ledger, into `out` (resized to one entry per candidate) and `st`, with the
+/// same bits: plane walls are the walls of most bins, boxes and benchmark beds, where the
+/// scalar loop took 36 ns per candidate (11 % of a one-thread step of the 5k bed).
+#[allow(clippy::ptr_arg)] // `out` is resized, as a `Vec<WallForce<D3>>` (through `Any`)
+pub(crate) fn run_plane_wall<D: Dim, L: ContactLaw<D>>(
+    k: &LinearD3<'_>,
+    params: &[L::Params],
+    wall: &Wall<D>,
+    wc: &mut WallContacts<L::History>,
+    out: &mut Vec<WallForce<D>>,
+    st: &mut ContactStats,
+) -> bool {
+    let Some(wall) = (wall as &dyn Any).downcast_ref::<Wall<D3>>() else {
+        return false;
+    };
+    let WallShape::Plane { point, normal } = wall.shape else {
+        return false;
+    };
+    let (Some([prm]), Some(history), Some(out)) = (
+        same_ref::<L::Params, LinearParams>(params),
+        same_mut::<L::History, LinearHistory<D3>>(&mut wc.history),
+        (out as &mut dyn Any).downcast_mut::<Vec<WallForce<D3>>>(),
+    ) else {
+        return false;
+    };
+    let n = k.position.len();
+    if history.len() != wc.particles.len() || wc.particles.iter().any(|&i| i as usize >= n) {
+        return false;
+    }
+    out.clear();
+    out.resize(wc.particles.len(), WallForce::none(DVec3::ZERO));
+    #[cfg(target_arch = "x86_64")]
+    {
+        let parts = &wc.particles;
+        let v = wall.velocity;
+        // SAFETY: `k` was built for an instruction set the CPU has; indices and lengths
+        // checked above
+        unsafe {
+            match k.isa {
+                Isa::Avx2 => avx2::plane_wall(k, prm, point, normal, v, parts, history, out, st),
+                Isa::Avx512 => {
+                    avx512::plane_wall(k, prm, point, normal, v, parts, history, out, st)
+                }
+            }
+        }
+        true
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = (prm, point, normal, history, out, st);
         unreachable!("LinearD3 is only built on x86_64")
     }
 }

@@ -6,6 +6,7 @@ use crate::kernels::{
     WallForce, PAIR_CHUNK,
 };
 use crate::machines::Machines;
+use crate::simd::run_plane_wall;
 use crate::team::Shared;
 use crate::{ClumpSet, EnergyLedger, SimulationError, WorldConfig};
 use dem_broadphase::{ContactStore, NeighborList};
@@ -690,6 +691,7 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             let wall_stats = Shared::new(&mut self.wall_stats);
             let wall_sums = Shared::new(&mut self.wall_sums);
             let particles = &self.particles;
+            let wall_lanes = crate::simd::LinearD3::new(&ctx);
             // the wall contacts read positions and velocities only: they run beside the
             // cross-block pairs, one part per wall (so the team shares them out); each part also
             // sums its wall's load (force and torque on the wall, in candidate order, as the
@@ -706,16 +708,22 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                     )
                 };
                 *st = ContactStats::default();
-                wall_forces::<D, L, TRACK>(
-                    law,
-                    &wall_params[w],
-                    &walls[w],
-                    wc,
-                    particles,
-                    dt,
-                    o,
-                    st,
-                );
+                // a plane wall of the benchmark's kind through the 4-lane kernel (the same bits)
+                let lanes = wall_lanes.as_ref().filter(|_| !TRACK);
+                if !lanes.is_some_and(|k| {
+                    run_plane_wall::<D, L>(k, &wall_params[w], &walls[w], wc, o, st)
+                }) {
+                    wall_forces::<D, L, TRACK>(
+                        law,
+                        &wall_params[w],
+                        &walls[w],
+                        wc,
+                        particles,
+                        dt,
+                        o,
+                        st,
+                    );
+                }
                 let origin = walls[w].torque_origin;
                 let mut wf = D::Vector::ZERO;
                 let mut wt = D::AngVector::ZERO;

@@ -20,8 +20,8 @@ macro_rules! lane_kernel {
 use super::{
     first_non_finite, note_lanes, Block, Lanes, LinearD3, Lists, Queue, BATCH, FINAL_RUN,
 };
-use crate::kernels::{ContactStats, PairForce};
-use dem_contact::{CoulombCap, LinearHistory};
+use crate::kernels::{ContactStats, PairForce, WallForce};
+use dem_contact::{CoulombCap, LinearHistory, LinearParams};
 use dem_core::D3;
 use glam::DVec3;
 use std::arch::x86_64::*;
@@ -315,6 +315,44 @@ unsafe fn core<const TAG: u8>(k: &LinearD3<'_>, a: &[usize; 4], b: &[usize; 4], 
     let arm = add(scale(wa, ca), scale(wb, cb));
     let rel_v = add(sub(va, vb), cross(arm, n));
     let m = _mm256_div_pd(splat(1.0), ims);
+    let (force_t, spring, f_n) = law4::<TAG>(prm, k.dt, n, overlap, rel_v, m, hs, skip);
+    let g = Geometry {
+        n,
+        f_n,
+        hs,
+        ca,
+        cb,
+        apart,
+        fixed,
+        overlap,
+        dist,
+        r_min,
+        note,
+    };
+    finish(&g, force_t, spring)
+}
+
+/// The law of [`core`] ([`dem_contact::LinearSpringDashpot::compute`] after the geometry: the
+/// normal spring and dashpot, the stored spring rotated into the tangent plane, the Coulomb
+/// cap) on four lanes with unit normals `n`, overlaps, relative contact velocities `rel_v`,
+/// effective masses `m` and stored springs `hs`; `skip` marks the lanes whose tangential force
+/// is not used. Returns the tangential force, the new spring and the normal force magnitude.
+/// Shared by the pair kernel and the wall kernel ([`wall4`]); `TAG` gives each caller a copy of
+/// its own (see [`core`]).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+#[target_feature(enable = $feat)]
+unsafe fn law4<const TAG: u8>(
+    prm: &LinearParams,
+    dt: f64,
+    n: V,
+    overlap: __m256d,
+    rel_v: V,
+    m: __m256d,
+    hs: V,
+    skip: __m256d,
+) -> (V, V, __m256d) {
+    let zero = _mm256_setzero_pd();
     // the law (LinearSpringDashpot::compute)
     let vn = dot(rel_v, n);
     let vt = sub(rel_v, scale(n, vn));
@@ -341,23 +379,10 @@ unsafe fn core<const TAG: u8>(k: &LinearD3<'_>, a: &[usize; 4], b: &[usize; 4], 
     let s2 = dot(hs, hs);
     let keep = _mm256_cmp_pd::<_CMP_GT_OQ>(l2, _mm256_mul_pd(splat(1e-24), s2));
     let before = pick(keep, scale(p, _mm256_sqrt_pd(_mm256_div_pd(s2, l2))), p);
-    let trial = sub(before, scale(vt, splat(prm.ks * k.dt)));
+    let trial = sub(before, scale(vt, splat(prm.ks * dt)));
     // tangential(cap, before, trial, vt, c_t, ks, mu, f_n, f_el, dt)
     let dash = scale(vt, _mm256_xor_pd(c_t, splat(-0.0)));
     let stick_force = add(trial, dash);
-    let g = Geometry {
-        n,
-        f_n,
-        hs,
-        ca,
-        cb,
-        apart,
-        fixed,
-        overlap,
-        dist,
-        r_min,
-        note,
-    };
     let (force_t, spring) = match prm.cap {
         CoulombCap::Total => {
             let cap = _mm256_mul_pd(splat(prm.friction), _mm256_max_pd(f_n, zero));
@@ -366,7 +391,7 @@ unsafe fn core<const TAG: u8>(k: &LinearD3<'_>, a: &[usize; 4], b: &[usize; 4], 
             let c2 = dot(capped, capped);
             let stick = _mm256_cmp_pd::<_CMP_LE_OQ>(c2, cap2);
             if all_lanes(_mm256_or_pd(stick, skip)) {
-                return finish(&g, stick_force, trial);
+                return (stick_force, trial, f_n);
             }
             let d2 = dot(dash, dash);
             let sat = _mm256_cmp_pd::<_CMP_GE_OQ>(d2, cap2);
@@ -391,13 +416,13 @@ unsafe fn core<const TAG: u8>(k: &LinearD3<'_>, a: &[usize; 4], b: &[usize; 4], 
             let c2 = dot(trial, trial);
             let stick = _mm256_cmp_pd::<_CMP_LE_OQ>(c2, _mm256_mul_pd(cap, cap));
             if all_lanes(_mm256_or_pd(stick, skip)) {
-                return finish(&g, stick_force, trial);
+                return (stick_force, trial, f_n);
             }
             let scaled = scale(trial, _mm256_div_pd(cap, _mm256_sqrt_pd(c2)));
             (pick(stick, stick_force, scaled), pick(stick, trial, scaled))
         }
     };
-    finish(&g, force_t, spring)
+    (force_t, spring, f_n)
 }
 
 /// Whether every lane of the mask `m` is set.
@@ -963,6 +988,153 @@ pub(super) unsafe fn cross_pairs(
             _mm256_storeu_pd(r.dist.as_mut_ptr(), o.dist);
             _mm256_storeu_pd(r.r_min.as_mut_ptr(), o.r_min);
             note_lanes(st, &r, len, 0, &kk);
+        }
+    }
+}
+
+/// Four contacts of the particles `idx[l]` with a plane wall through `point` with unit normal
+/// `normal` (towards the particles' side), moving at `wv`, with stored springs `hs`: the scalar
+/// `wall_forces` with the plane's `WallShape::contact` and the law inlined, its operations in
+/// its order (`d = (x - point) . normal`, apart when `d >= r`, contact normal `-normal`,
+/// overlap `r - d`, lever `-normal (r - overlap / 2)`, relative velocity `(v + w x lever) -
+/// wv`, effective mass `m`). Returns the force, the torque `lever x F + 0`, the contact point
+/// `x + lever`, the new history (zero apart, unchanged for a fixed particle), the overlap
+/// ratio `overlap / r`, the overlap, and the masks of the lanes that touch and that contribute.
+///
+/// Safety: the CPU has AVX2, and every `idx[l]` is below the length of the particle arrays of
+/// `k`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+#[target_feature(enable = $feat)]
+unsafe fn wall4(
+    k: &LinearD3<'_>,
+    prm: &LinearParams,
+    idx: &[usize; 4],
+    point: DVec3,
+    normal: DVec3,
+    wv: DVec3,
+    hs: V,
+) -> WallOut {
+    let zero = _mm256_setzero_pd();
+    let sp = |v: DVec3| V {
+        x: splat(v.x),
+        y: splat(v.y),
+        z: splat(v.z),
+    };
+    let x = load3(k.position.as_ptr(), idx);
+    let r = load1(k.radius.as_ptr(), idx);
+    let d = dot(sub(x, sp(point)), sp(normal));
+    // apart unless `d < r` (a NaN touches, as in the scalar branch)
+    let apart = _mm256_cmp_pd::<_CMP_GE_OQ>(d, r);
+    let n = sp(-normal);
+    let overlap = _mm256_sub_pd(r, d);
+    let fixed = _mm256_cmp_pd::<_CMP_EQ_OQ>(load1(k.inv_mass.as_ptr(), idx), zero);
+    let skip = _mm256_or_pd(apart, fixed);
+    let lever = scale(n, _mm256_sub_pd(r, _mm256_mul_pd(splat(0.5), overlap)));
+    let w = load3(k.omega.as_ptr(), idx);
+    let rel_v = sub(add(load3(k.velocity.as_ptr(), idx), cross(w, lever)), sp(wv));
+    let m = load1(k.mass.as_ptr(), idx);
+    let (force_t, spring, f_n) = law4::<9>(prm, k.dt, n, overlap, rel_v, m, hs, skip);
+    let force = sub(force_t, scale(n, f_n));
+    let zv = V {
+        x: zero,
+        y: zero,
+        z: zero,
+    };
+    let contrib = _mm256_andnot_pd(skip, _mm256_castsi256_pd(_mm256_set1_epi64x(-1)));
+    WallOut {
+        force,
+        torque: add(cross(lever, force), zv),
+        point: add(x, lever),
+        x,
+        history: pick(apart, zv, pick(fixed, hs, spring)),
+        ratio: _mm256_div_pd(overlap, r),
+        overlap,
+        touching: !_mm256_movemask_pd(apart) & 0xF,
+        contributes: _mm256_movemask_pd(contrib),
+    }
+}
+
+/// The results of [`wall4`], in registers.
+#[derive(Copy, Clone)]
+struct WallOut {
+    force: V,
+    torque: V,
+    point: V,
+    /// The particles' centres (the point of a lane without a force).
+    x: V,
+    history: V,
+    ratio: __m256d,
+    overlap: __m256d,
+    touching: i32,
+    contributes: i32,
+}
+
+/// The contacts of a plane wall (through `point`, unit normal `normal`, velocity `wv`, law
+/// parameters `prm`) with its candidates `particles` (candidate `c` is the particle
+/// `particles[c]`, its spring `history[c]`), four at a time in candidate order, into `out`
+/// (one entry per candidate), as the scalar `wall_forces` does without the energy ledger: the
+/// same bits, the same touching count and the same worst overlap (every touching candidate
+/// noted, in candidate order).
+///
+/// Safety: the CPU has AVX2; every `particles[c]` is below the length of the particle arrays of
+/// `k`; `history` and `out` have the length of `particles`.
+#[allow(clippy::too_many_arguments)]
+#[target_feature(enable = $feat)]
+pub(super) unsafe fn plane_wall(
+    k: &LinearD3<'_>,
+    prm: &LinearParams,
+    point: DVec3,
+    normal: DVec3,
+    wv: DVec3,
+    particles: &[u32],
+    history: &mut [LinearHistory<D3>],
+    out: &mut [WallForce<D3>],
+    st: &mut ContactStats,
+) {
+    let hp = history.as_mut_ptr();
+    for (c0, group) in particles.chunks(4).enumerate().map(|(g, q)| (4 * g, q)) {
+        let len = group.len();
+        let lane = |l: usize| if l < len { l } else { 0 };
+        let idx: [usize; 4] = std::array::from_fn(|l| group[lane(l)] as usize);
+        let h: [*mut f64; 4] =
+            std::array::from_fn(|l| std::ptr::addr_of_mut!((*hp.add(c0 + lane(l))).shear_force).cast());
+        let hs = gather3(&[h[0].cast_const(), h[1].cast_const(), h[2].cast_const(), h[3].cast_const()]);
+        let o = wall4(k, prm, &idx, point, normal, wv, hs);
+        let hist = split(o.history);
+        for l in 0..len {
+            _mm_storeu_pd(h[l], hist.0[l]);
+            *h[l].add(2) = hist.1[l];
+        }
+        let live = (1i32 << len) - 1;
+        let contrib = o.contributes & live;
+        st.touching += contrib.count_ones() as usize;
+        let comp = |v: V| {
+            let mut x = [[0.0f64; 4]; 3];
+            _mm256_storeu_pd(x[0].as_mut_ptr(), v.x);
+            _mm256_storeu_pd(x[1].as_mut_ptr(), v.y);
+            _mm256_storeu_pd(x[2].as_mut_ptr(), v.z);
+            x
+        };
+        let at = |x: &[[f64; 4]; 3], l: usize| DVec3::new(x[0][l], x[1][l], x[2][l]);
+        let (f, t, pt, xs) = (comp(o.force), comp(o.torque), comp(o.point), comp(o.x));
+        let (mut ratio, mut overlap) = ([0.0f64; 4], [0.0f64; 4]);
+        _mm256_storeu_pd(ratio.as_mut_ptr(), o.ratio);
+        _mm256_storeu_pd(overlap.as_mut_ptr(), o.overlap);
+        for l in 0..len {
+            if (o.touching >> l) & 1 == 1 {
+                st.note_overlap(ratio[l], c0 + l, overlap[l]);
+            }
+            out[c0 + l] = if (contrib >> l) & 1 == 1 {
+                WallForce {
+                    force: at(&f, l),
+                    torque: at(&t, l),
+                    point: at(&pt, l),
+                    touching: true,
+                }
+            } else {
+                WallForce::none(at(&xs, l))
+            };
         }
     }
 }

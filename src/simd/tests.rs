@@ -11,6 +11,7 @@ use crate::fused::block_pairs as scalar_block;
 use crate::kernels::{eval_pair, PairView};
 use dem_contact::{CoulombCap, DashpotSpec};
 use dem_core::{Material, MaterialId};
+use dem_walls::Wall;
 use proptest::prelude::*;
 
 /// A small linear congruential generator: the scene is a function of the proptest seed.
@@ -276,6 +277,73 @@ proptest! {
                 prop_assert_eq!(bits(w.torque_b), bits(o.torque_b), "torque_b {}", q);
             }
             for (q, (w, v)) in hs.iter().zip(&hv).enumerate() {
+                prop_assert_eq!(bits(w.shear_force), bits(v.shear_force), "history {}", q);
+            }
+            prop_assert_eq!(stat_bits(&ss), stat_bits(&sv), "{:?}", isa);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// A plane wall's candidates through the 4-lane wall kernel ([`run_plane_wall`]) against
+    /// the scalar `wall_forces` without the ledger: every force, torque, contact point, touching
+    /// flag and history, and the stats, bit for bit. The plane has a random point, direction
+    /// and velocity and cuts through the particles (some apart, some overlapping deeply, some
+    /// fixed); the candidates are a random selection, in any order, of any count.
+    #[test]
+    fn plane_wall_matches_wall_forces(
+        seed in any::<u64>(),
+        n in 1usize..40,
+        m in 0usize..60,
+        dt in 1e-7f64..1e-4,
+    ) {
+        let (mut r, p, prm) = scene(seed, n);
+        let law = LinearSpringDashpot::new();
+        let c = ctx(&law, &prm, &p, dt, r.range(0.01, 1.0));
+        let mut normal = r.vec(1.0);
+        if normal.length() < 1e-3 {
+            normal = DVec3::Z;
+        }
+        let shape = dem_walls::WallShape::plane(r.vec(1e-3), normal).unwrap();
+        let mut wall = Wall::new(shape, MaterialId(0));
+        if r.unit() < 0.5 {
+            wall.velocity = r.vec(0.5);
+        }
+        let mut wc = crate::kernels::WallContacts::<LinearHistory<D3>>::default();
+        for _ in 0..m {
+            let i = r.below(n);
+            wc.particles.push(i as u32);
+            let h = match r.below(3) {
+                0 => DVec3::ZERO,
+                1 => r.vec(1e-3),
+                _ => r.vec(10.0),
+            };
+            wc.history.push(LinearHistory { shear_force: h });
+        }
+        let mut want_wc = wc.clone();
+        let mut want = Vec::new();
+        let mut ss = ContactStats::default();
+        crate::kernels::wall_forces::<D3, _, false>(
+            &law, &prm, &wall, &mut want_wc, &p, dt, &mut want, &mut ss,
+        );
+        for isa in Isa::available() {
+            let kern = LinearD3::with_isa(&c, isa).expect("a kernel for this scene");
+            let mut vc = wc.clone();
+            let mut out = Vec::new();
+            let mut sv = ContactStats::default();
+            prop_assert!(run_plane_wall::<D3, LinearSpringDashpot>(
+                &kern, &prm, &wall, &mut vc, &mut out, &mut sv
+            ));
+            prop_assert_eq!(out.len(), want.len());
+            for (q, (w, o)) in want.iter().zip(&out).enumerate() {
+                prop_assert_eq!(w.touching, o.touching, "touching, candidate {}", q);
+                prop_assert_eq!(bits(w.force), bits(o.force), "force, candidate {}", q);
+                prop_assert_eq!(bits(w.torque), bits(o.torque), "torque, candidate {}", q);
+                prop_assert_eq!(bits(w.point), bits(o.point), "point, candidate {}", q);
+            }
+            for (q, (w, v)) in want_wc.history.iter().zip(&vc.history).enumerate() {
                 prop_assert_eq!(bits(w.shear_force), bits(v.shear_force), "history {}", q);
             }
             prop_assert_eq!(stat_bits(&ss), stat_bits(&sv), "{:?}", isa);
