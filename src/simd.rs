@@ -26,9 +26,13 @@
 //! lower index) can be checked for a non-finite force or torque while still in cache, instead
 //! of in a second pass over the block's arrays (`check_run`).
 //!
-//! Not vectorised: the cross-block pairs (pass 1, a few per cent), the energy-tracking buffered
-//! path ([`crate::kernels::pair_forces`]), walls, other laws, 2D, scenes of several materials.
-//! They run the scalar kernel as before.
+//! Also through the lanes, since session 21: pass 1's cross-block pairs ([`run_cross`], four at a
+//! time in order, into the buffer) and the contacts of plane walls ([`run_plane_wall`]: the
+//! plane's geometry, then the same law lanes, [`lanes`]' `law4`, as the pairs).
+//!
+//! Not vectorised: the energy-tracking buffered path ([`crate::kernels::pair_forces`]), walls
+//! other than planes (segments, meshes), other laws, 2D, scenes of several materials. They run
+//! the scalar kernel as before.
 //!
 //! # Why the bits are equal
 //! Every lane performs the scalar kernel's IEEE operations ([`crate::kernels::eval_pair`] with

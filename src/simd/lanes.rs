@@ -148,6 +148,17 @@ unsafe fn load1(base: *const f64, i: &[usize; 4]) -> __m256d {
     _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(lo), hi)
 }
 
+/// The four lanes of `v` as component arrays (`[x, y, z][lane]`).
+#[inline]
+#[target_feature(enable = $feat)]
+unsafe fn comps(v: V) -> [[f64; 4]; 3] {
+    let mut x = [[0.0f64; 4]; 3];
+    _mm256_storeu_pd(x[0].as_mut_ptr(), v.x);
+    _mm256_storeu_pd(x[1].as_mut_ptr(), v.y);
+    _mm256_storeu_pd(x[2].as_mut_ptr(), v.z);
+    x
+}
+
 #[cfg(test)]
 #[inline]
 #[target_feature(enable = $feat)]
@@ -959,14 +970,7 @@ pub(super) unsafe fn cross_pairs(
         let live = (1i32 << len) - 1;
         let contrib = o.contributes & live;
         st.touching += contrib.count_ones() as usize;
-        let comp = |v: V| {
-            let mut x = [[0.0f64; 4]; 3];
-            _mm256_storeu_pd(x[0].as_mut_ptr(), v.x);
-            _mm256_storeu_pd(x[1].as_mut_ptr(), v.y);
-            _mm256_storeu_pd(x[2].as_mut_ptr(), v.z);
-            x
-        };
-        let (f, ta, tb) = (comp(o.force), comp(o.torque_a), comp(o.torque_b));
+        let (f, ta, tb) = (comps(o.force), comps(o.torque_a), comps(o.torque_b));
         let lane = |x: &[[f64; 4]; 3], l: usize| DVec3::new(x[0][l], x[1][l], x[2][l]);
         for l in 0..len {
             out[c0 + l] = if (contrib >> l) & 1 == 1 {
@@ -1109,15 +1113,8 @@ pub(super) unsafe fn plane_wall(
         let live = (1i32 << len) - 1;
         let contrib = o.contributes & live;
         st.touching += contrib.count_ones() as usize;
-        let comp = |v: V| {
-            let mut x = [[0.0f64; 4]; 3];
-            _mm256_storeu_pd(x[0].as_mut_ptr(), v.x);
-            _mm256_storeu_pd(x[1].as_mut_ptr(), v.y);
-            _mm256_storeu_pd(x[2].as_mut_ptr(), v.z);
-            x
-        };
         let at = |x: &[[f64; 4]; 3], l: usize| DVec3::new(x[0][l], x[1][l], x[2][l]);
-        let (f, t, pt, xs) = (comp(o.force), comp(o.torque), comp(o.point), comp(o.x));
+        let (f, t, pt, xs) = (comps(o.force), comps(o.torque), comps(o.point), comps(o.x));
         let (mut ratio, mut overlap) = ([0.0f64; 4], [0.0f64; 4]);
         _mm256_storeu_pd(ratio.as_mut_ptr(), o.ratio);
         _mm256_storeu_pd(overlap.as_mut_ptr(), o.overlap);
