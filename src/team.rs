@@ -14,7 +14,8 @@
 //! is busy elsewhere) only leaves more parts to the leader. So a team cannot deadlock, and with
 //! no helper it is the serial loop.
 //!
-//! Protocol (all on the `state` word: epoch, a ready bit, the next unclaimed part): the leader
+//! Protocol (all on the `state` word: epoch, a ready bit, and the parts claimed, as a bit mask
+//! for a stage of up to 32 parts, else as a count; see [`for_parts_homed`]): the leader
 //! marks a new epoch *not ready*, waits until no helper is still reading the previous job,
 //! writes the job, marks it ready, claims parts, and waits until every part is done. A helper
 //! that sees a ready epoch it has not served registers as a reader, checks the epoch is still
