@@ -1261,6 +1261,12 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
 /// Particles per part of the kick-drift stage, at least.
 const KICK_PART: usize = 1024;
 
+/// Particles per chunk of a kick-drift part, which takes its chunks from the last to the first.
+/// The force pass before it walked the particles upwards, so its last particles are the ones
+/// still in cache, and the kick-drift's last, the first particles, are the ones the next force
+/// pass starts with (each particle is updated on its own: the order changes no bit).
+const KICK_CHUNK: usize = 512;
+
 /// Steps of the fused path between two [`BlockPlan::rebalance`]s of the force blocks' cuts
 /// (about 50 ms of timing at 5k on two threads, enough to average out the scheduler's noise;
 /// 50 steps followed it and lost at 5k: BENCHMARKS.md, "Session 20"). A re-cut costs the cut's
@@ -1322,27 +1328,33 @@ fn kick_drift_parts<D: Dim>(
     let (f, t) = (Shared::new(force), Shared::new(torque));
     let (im, ii, m) = (&inv_mass[..n], &inv_inertia[..n], &mass[..n]);
     for_parts(parts, &|k| {
-        let (lo, hi) = range(k);
-        // SAFETY: the parts are disjoint ranges of the particles
-        let arrays = unsafe {
-            KickDriftArrays::<D> {
-                position: x.range(lo, hi),
-                velocity: v.range(lo, hi),
-                force: f.range(lo, hi),
-                inv_mass: &im[lo..hi],
-                orientation: q.range(lo, hi),
-                omega: w.range(lo, hi),
-                torque: t.range(lo, hi),
-                inv_inertia: &ii[lo..hi],
-                reset: start.map(|g| (&m[lo..hi], g)),
+        let (lo0, hi0) = range(k);
+        // the part's chunks from its last to its first (`KICK_CHUNK`)
+        let mut hi = hi0;
+        while hi > lo0 {
+            let lo = hi.saturating_sub(KICK_CHUNK).max(lo0);
+            // SAFETY: the parts are disjoint ranges of the particles, their chunks too
+            let arrays = unsafe {
+                KickDriftArrays::<D> {
+                    position: x.range(lo, hi),
+                    velocity: v.range(lo, hi),
+                    force: f.range(lo, hi),
+                    inv_mass: &im[lo..hi],
+                    orientation: q.range(lo, hi),
+                    omega: w.range(lo, hi),
+                    torque: t.range(lo, hi),
+                    inv_inertia: &ii[lo..hi],
+                    reset: start.map(|g| (&m[lo..hi], g)),
+                }
+            };
+            let (b, far) = step.run(arrays, reference.map(|r| &r[lo..hi]));
+            if far {
+                moved.store(true, Ordering::Relaxed);
             }
-        };
-        let (b, far) = step.run(arrays, reference.map(|r| &r[lo..hi]));
-        if far {
-            moved.store(true, Ordering::Relaxed);
-        }
-        if let Some(b) = b {
-            bad.fetch_min(lo + b, Ordering::Relaxed);
+            if let Some(b) = b {
+                bad.fetch_min(lo + b, Ordering::Relaxed);
+            }
+            hi = lo;
         }
     });
     let bad = match bad.into_inner() {
