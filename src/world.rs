@@ -1363,3 +1363,96 @@ fn kick_drift_parts<D: Dim>(
     };
     (bad, moved.into_inner())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dem_core::{Material, D3};
+    use glam::DVec3;
+
+    /// The kick-drift stage (parts cut at `cuts`, each taken in chunks from its last particle
+    /// to its first) against one forward pass of [`KickDrift::run`] over all particles: every
+    /// array bit for bit, the lowest particle with a non-finite position, and the stale flag.
+    /// 1500 particles: chunks that do not divide the parts, two non-finite particles (the lower
+    /// one must be named) and one particle past the displacement limit.
+    #[test]
+    fn kick_drift_parts_match_one_forward_pass() {
+        let mat = Material::new("m", 2500.0).unwrap();
+        let mut p = ParticleSet::<D3>::new();
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let n = 1500;
+        for _ in 0..n {
+            let x = DVec3::new(rnd(), rnd(), rnd());
+            let v = DVec3::new(rnd(), rnd(), rnd());
+            p.add_ball(x, v, 0.01 + 0.001 * rnd(), &mat, MaterialId(0))
+                .unwrap();
+        }
+        for k in 0..n {
+            p.force[k] = DVec3::new(rnd(), rnd(), rnd());
+            p.torque[k] = DVec3::new(rnd(), rnd(), rnd()) * 1e-6;
+            p.omega[k] = DVec3::new(rnd(), rnd(), rnd());
+        }
+        p.velocity[1300].y = f64::NAN;
+        p.velocity[700].x = f64::INFINITY;
+        let mut reference = p.position.clone();
+        reference[1100].z += 0.5;
+        let step = KickDrift {
+            pre: 2e-5,
+            h: 2e-5,
+            dt: 4e-5,
+            limit_sq: 1e-4,
+            rotate: false,
+        };
+        let g = DVec3::new(0.0, 0.0, -9.81);
+        let mut want = p.clone();
+        let arrays = KickDriftArrays::<D3> {
+            position: &mut want.position,
+            velocity: &mut want.velocity,
+            force: &mut want.force,
+            inv_mass: &want.inv_mass,
+            orientation: &mut want.orientation,
+            omega: &mut want.omega,
+            torque: &mut want.torque,
+            inv_inertia: &want.inv_inertia,
+            reset: Some((&want.mass, g)),
+        };
+        let (want_bad, want_far) = step.run(arrays, Some(&reference));
+        assert_eq!(want_bad, Some(700));
+        assert!(want_far);
+        let cut = [0, 800, 1500];
+        for cuts in [None, Some(&cut[..])] {
+            let mut got = p.clone();
+            let (bad, far) = kick_drift_parts(&mut got, step, Some(&reference), Some(g), cuts);
+            assert_eq!((bad, far), (want_bad, want_far), "cuts {cuts:?}");
+            let bits = |v: &[DVec3]| -> Vec<[u64; 3]> {
+                v.iter()
+                    .map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()])
+                    .collect()
+            };
+            for (name, a, b) in [
+                ("position", &got.position, &want.position),
+                ("velocity", &got.velocity, &want.velocity),
+                ("force", &got.force, &want.force),
+                ("omega", &got.omega, &want.omega),
+                ("torque", &got.torque, &want.torque),
+            ] {
+                let (a, b) = (bits(a), bits(b));
+                let first = (0..n).find(|&k| a[k] != b[k]);
+                assert_eq!(first, None, "{name} differs, cuts {cuts:?}");
+            }
+        }
+        // all finite and none past the limit (a non-finite position counts as far): not stale
+        let mut q = p.clone();
+        q.velocity[1300].y = 0.0;
+        q.velocity[700].x = 0.0;
+        let reference = q.position.clone();
+        let (bad, far) = kick_drift_parts(&mut q, step, Some(&reference), Some(g), Some(&cut));
+        assert_eq!((bad, far), (None, false));
+    }
+}
