@@ -13,7 +13,8 @@ use dem_broadphase::{ContactStore, NeighborList};
 use dem_contact::ContactLaw;
 use dem_core::{check_vector, Dim, Material, MaterialId, MaterialTable, ParticleSet, VecOps};
 use dem_integrator::{
-    deterministic_sum, KickDrift, KickDriftArrays, LocalDamping, TimeStep, VelocityVerlet,
+    deterministic_sum, KickDrift, KickDriftArrays, KickDriftSummary, LocalDamping, TimeStep,
+    VelocityVerlet,
 };
 use dem_walls::Wall;
 
@@ -97,6 +98,90 @@ pub struct World<D: Dim, L: ContactLaw<D>> {
     /// the wall, and the first candidate with a non-finite contact force.
     #[allow(clippy::type_complexity)]
     wall_sums: Vec<(D::Vector, D::AngVector, Option<usize>)>,
+    /// Within one [`World::run`], a bound on how far any particle has moved since the neighbour
+    /// list's last build, while it lets steps skip the displacement test ([`Travel`]); `None`:
+    /// the next step tests.
+    travel: Option<Travel>,
+    /// Steps whose kick-drift pass read the reference positions for the displacement test.
+    displacement_tests: u64,
+}
+
+/// An upper bound on the displacement of every particle since the neighbour list's last build,
+/// kept from step to step inside one [`World::run`] (nothing else moves the particles there:
+/// the calls between runs may, so every run and every [`World::step`] starts without one).
+///
+/// The displacement test of the sphere path reads the positions saved at the build, 24 bytes
+/// per particle per step (at 80 000 spheres a sixth of what the kick-drift pass streams). A step
+/// moves a particle by at most `|v| dt` plus the rounding of `x + v dt`, so the sum of
+/// `max |v| dt` over the steps since a test that found every particle within `d` of its
+/// reference, plus `d`, bounds every displacement; while that sum stays below half the skin no
+/// particle can have tripped the test, and the step need not read the reference. When the next
+/// step could cross (`Travel::clear`), its pass tests as before; when a step crosses
+/// unforeseen, a separate pass tests. Either way the test runs on every step where it could
+/// answer "stale", so the rebuilds fall on the same steps as with a test every step: the same
+/// bits (test `travel_bound_gives_the_same_steps_and_bits`).
+#[derive(Clone, Copy, Debug)]
+struct Travel {
+    /// The bound, m.
+    bound: f64,
+    /// The last step's part of it, m (0: unknown), to foresee the next step's.
+    last: f64,
+    /// The largest absolute position component at the last test, m: with the bound it bounds
+    /// the positions since, for the rounding of their drifts.
+    x_max: f64,
+}
+
+impl Travel {
+    /// Relative margin on the bound for the rounding of the squares, roots and sums that
+    /// compute it (each a few ulps; 1e-9 is millions of them).
+    const MARGIN: f64 = 1e-9;
+
+    /// After a test that found every squared displacement at most `d2_max` (m^2) and every
+    /// position component within `x_max` (m) of zero; `last` (m) the last step's part of the
+    /// bound before it (0: unknown).
+    fn tested(d2_max: f64, x_max: f64, last: f64) -> Self {
+        Travel {
+            // + 1e-150: a displacement whose square underflowed
+            bound: d2_max.sqrt() * (1.0 + Self::MARGIN) + 1e-150,
+            last,
+            x_max,
+        }
+    }
+
+    /// No bound (the next step tests), but the last step's part of one, m, is known.
+    fn untested(last: f64) -> Self {
+        Travel {
+            bound: f64::INFINITY,
+            last,
+            x_max: f64::INFINITY,
+        }
+    }
+
+    /// Whether the next step, moving no further than twice this one, stays below `half` (m):
+    /// then it need not test.
+    fn clear(&self, half: f64) -> bool {
+        // false for an infinite bound (`Travel::untested`)
+        self.bound + 2.0 * self.last < half * (1.0 - 1e-6)
+    }
+
+    /// The bound after a drift by `dt` (s) at speeds up to `sqrt(v2_max)` (m/s): `|v| dt` with
+    /// the margin, and the rounding of `x + v dt`, at most an ulp of the new position per
+    /// component (`4 eps |x|` with the positions bounded by `x_max` and twice the bound).
+    fn drifted(&self, v2_max: f64, dt: f64) -> Self {
+        let speed = v2_max.sqrt() * dt * (1.0 + Self::MARGIN);
+        let rounding = 4.0 * f64::EPSILON * (self.x_max + 2.0 * self.bound + 2.0 * speed);
+        let step = speed + rounding;
+        Travel {
+            bound: (self.bound + step) * (1.0 + 4.0 * f64::EPSILON),
+            last: step,
+            x_max: self.x_max,
+        }
+    }
+
+    /// Whether no particle can be further than `half` (m) from its reference.
+    fn within(&self, half: f64) -> bool {
+        self.bound < half * (1.0 - 1e-6)
+    }
 }
 
 impl<D: Dim, L: ContactLaw<D>> World<D, L> {
@@ -154,6 +239,8 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             deferred_kick: 0.0,
             forces_started: false,
             wall_sums: Vec::new(),
+            travel: None,
+            displacement_tests: 0,
         })
     }
 
@@ -283,6 +370,15 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     /// Number of neighbour-list rebuilds so far.
     pub fn neighbor_rebuilds(&self) -> u64 {
         self.neighbors.rebuild_count()
+    }
+
+    /// Number of steps so far (of scenes of spheres without the energy ledger's damping path)
+    /// whose kick-drift pass tested the displacements against the neighbour list's reference
+    /// positions. Inside one [`World::run`] a step skips the test while a bound on every
+    /// particle's travel shows it cannot answer "stale", with the same rebuilds as testing every
+    /// step; a diagnostic of how often the test ran.
+    pub fn displacement_tests(&self) -> u64 {
+        self.displacement_tests
     }
 
     /// Particle pairs touching at the last force evaluation.
@@ -546,6 +642,8 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     }
 
     fn rebuild_neighbors(&mut self) {
+        // the reference positions are now the present ones: the next step tests (`Travel`)
+        self.travel = None;
         if self.config.spatial_sort && self.particles.len() > 1 {
             let cell = 2.0 * self.particles.max_radius() + self.skin;
             if let Ok(order) = dem_broadphase::spatial_order::<D>(&self.particles.position, cell) {
@@ -1049,6 +1147,8 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     /// evaluation, or (an error found in the kick-drift pass, before it) the `m g` that pass
     /// starts them from.
     pub fn step(&mut self) -> Result<(), SimulationError> {
+        // the particles may have been moved since the last step (`Travel`)
+        self.travel = None;
         if self.serial_scene() {
             crate::team::serially(|| self.step_impl(false))
         } else {
@@ -1113,15 +1213,53 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
                 limit_sq: half * half,
                 rotate,
             };
-            let reference = self.neighbors.reference_positions();
+            // the displacement test in this pass, unless the travel bound shows the step
+            // cannot need it (`Travel`)
+            let prior = self.travel.take();
+            let last = prior.map_or(0.0, |t| t.last);
+            let travel = prior.filter(|t| t.clear(half));
+            let n = self.particles.len();
+            let reference = match travel {
+                Some(_) => None,
+                // a list of another length is stale
+                None => self
+                    .neighbors
+                    .reference_positions()
+                    .filter(|r| r.len() == n),
+            };
             // the fused force evaluation of this step starts from `m g`: set it in this pass
             // (nothing between the two reads the forces)
             let start = self.can_start_forces().then_some(self.config.gravity);
-            let n = self.particles.len();
             let cuts = self.blocks.cuts(n);
-            let (bad, moved) = kick_drift_parts(&mut self.particles, step, reference, start, cuts);
-            self.forces_started = start.is_some() && bad.is_none();
-            (bad, Some(moved))
+            let tested = reference.is_some();
+            let built = tested || travel.is_some();
+            let s = kick_drift_parts(&mut self.particles, step, reference, start, cuts);
+            self.forces_started = start.is_some() && s.bad.is_none();
+            let moved = match travel {
+                // not built (or reordered): stale
+                None if !built => true,
+                None => {
+                    self.displacement_tests += 1;
+                    if !s.far {
+                        self.travel = Some(Travel::tested(s.d2_max, s.x_max, last));
+                    }
+                    s.far
+                }
+                Some(t) => {
+                    let t = t.drifted(s.v2_max, dt);
+                    if t.within(half) {
+                        self.travel = Some(t);
+                        false
+                    } else {
+                        // crossed unforeseen: the test in a pass of its own (the next step
+                        // tests in its pass)
+                        self.displacement_tests += 1;
+                        self.travel = Some(Travel::untested(t.last));
+                        self.neighbors.needs_rebuild(&self.particles.position)
+                    }
+                }
+            };
+            (s.bad, Some(moved))
         } else if self.members_only() {
             // every particle is a clump member: `clump_kick_drift` sets all that the particle
             // pass would write (positions, velocities, orientations, spins), so it is skipped
@@ -1198,6 +1336,8 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
     /// under a microsecond rather than after a wake-up, and meanwhile run any other pending
     /// work of the pool. Results are the same bits on any number of threads.
     pub fn run(&mut self, n: u64) -> Result<(), SimulationError> {
+        // the particles may have been moved since the last step (`Travel`)
+        self.travel = None;
         let threads = rayon::current_num_threads();
         let steps = |w: &mut Self| {
             for k in 0..n {
@@ -1280,17 +1420,18 @@ const SERIAL_BELOW: usize = 2 * crate::fused::MIN_BLOCK;
 
 /// The kick-drift pass of [`World::step_impl`] in one stage of [`crate::team::for_parts`]:
 /// contiguous parts, one per thread (each particle is updated on its own, so the cut does not
-/// change the bits). Returns the first index with a non-finite position and whether the
-/// neighbour list is stale.
+/// change the bits). Returns the parts' [`KickDriftSummary`] combined: the first index with a
+/// non-finite position, whether some particle is far from its reference (false without one),
+/// and the maxima over all particles.
 fn kick_drift_parts<D: Dim>(
     p: &mut ParticleSet<D>,
     step: KickDrift,
     reference: Option<&[D::Vector]>,
     start: Option<D::Vector>,
     cuts: Option<&[usize]>,
-) -> (Option<usize>, bool) {
+) -> KickDriftSummary {
     use crate::team::for_parts;
-    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
     let n = p.position.len();
     let reference = reference.filter(|r| r.len() == n);
     // the force blocks' cuts where there are some (`BlockPlan::cuts`), else equal parts; the
@@ -1306,7 +1447,10 @@ fn kick_drift_parts<D: Dim>(
         None => (k * n / parts, (k + 1) * n / parts),
     };
     let bad = AtomicUsize::new(usize::MAX);
-    let moved = AtomicBool::new(reference.is_none());
+    let moved = AtomicBool::new(false);
+    // the maxima, as the bits of non-negative f64 (ordered as the numbers; a NaN is caught
+    // by the finite test)
+    let maxima = [AtomicU64::new(0), AtomicU64::new(0), AtomicU64::new(0)];
     let ParticleSet {
         position,
         velocity,
@@ -1347,12 +1491,15 @@ fn kick_drift_parts<D: Dim>(
                     reset: start.map(|g| (&m[lo..hi], g)),
                 }
             };
-            let (b, far) = step.run(arrays, reference.map(|r| &r[lo..hi]));
-            if far {
+            let s = step.run_summary(arrays, reference.map(|r| &r[lo..hi]));
+            if s.far {
                 moved.store(true, Ordering::Relaxed);
             }
-            if let Some(b) = b {
+            if let Some(b) = s.bad {
                 bad.fetch_min(lo + b, Ordering::Relaxed);
+            }
+            for (m, x) in maxima.iter().zip([s.d2_max, s.x_max, s.v2_max]) {
+                m.fetch_max(x.to_bits(), Ordering::Relaxed);
             }
             hi = lo;
         }
@@ -1361,7 +1508,14 @@ fn kick_drift_parts<D: Dim>(
         usize::MAX => None,
         i => Some(i),
     };
-    (bad, moved.into_inner())
+    let [d2, x, v2] = maxima.map(|m| f64::from_bits(m.into_inner()));
+    KickDriftSummary {
+        bad,
+        far: moved.into_inner(),
+        d2_max: d2,
+        x_max: x,
+        v2_max: v2,
+    }
 }
 
 #[cfg(test)]
@@ -1428,8 +1582,8 @@ mod tests {
         let cut = [0, 800, 1500];
         for cuts in [None, Some(&cut[..])] {
             let mut got = p.clone();
-            let (bad, far) = kick_drift_parts(&mut got, step, Some(&reference), Some(g), cuts);
-            assert_eq!((bad, far), (want_bad, want_far), "cuts {cuts:?}");
+            let s = kick_drift_parts(&mut got, step, Some(&reference), Some(g), cuts);
+            assert_eq!((s.bad, s.far), (want_bad, want_far), "cuts {cuts:?}");
             let bits = |v: &[DVec3]| -> Vec<[u64; 3]> {
                 v.iter()
                     .map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()])
@@ -1452,7 +1606,108 @@ mod tests {
         q.velocity[1300].y = 0.0;
         q.velocity[700].x = 0.0;
         let reference = q.position.clone();
-        let (bad, far) = kick_drift_parts(&mut q, step, Some(&reference), Some(g), Some(&cut));
-        assert_eq!((bad, far), (None, false));
+        let mut r = q.clone();
+        let s = kick_drift_parts(&mut q, step, Some(&reference), Some(g), Some(&cut));
+        assert_eq!((s.bad, s.far), (None, false));
+        // the maxima over all parts: the squared displacements and position components with
+        // a reference, the squared drift speeds without
+        let d2 = (0..n).map(|k| (q.position[k] - reference[k]).length_squared());
+        let x = q.position.iter().map(|x| x.abs().max_element());
+        let v2 = q.velocity.iter().map(|v| v.length_squared());
+        let max = |it: &mut dyn Iterator<Item = f64>| it.fold(0.0, f64::max);
+        assert_eq!(
+            (s.d2_max, s.x_max, s.v2_max),
+            (max(&mut { d2 }), max(&mut { x }), 0.0)
+        );
+        let s = kick_drift_parts(&mut r, step, None, Some(g), Some(&cut));
+        assert_eq!((s.bad, s.far, s.d2_max, s.x_max), (None, false, 0.0, 0.0));
+        assert_eq!(s.v2_max, max(&mut { v2 }));
+    }
+
+    /// A box of 4 mm spheres thrown about under gravity (the benchmark's law and walls, 1728
+    /// spheres on a lattice with random velocities up to 0.6 m/s): the neighbour list is rebuilt
+    /// every few dozen steps.
+    fn tumbling_bed() -> World<D3, dem_contact::LinearSpringDashpot> {
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut bed = Vec::new();
+        for i in 0..12 {
+            for j in 0..12 {
+                for k in 0..12 {
+                    let x = DVec3::new(i as f64, j as f64, k as f64) * 0.0043 + 0.0025;
+                    bed.push((x, 0.002 * (1.0 + 0.05 * rnd())));
+                }
+            }
+        }
+        let mut w = crate::bench_scene::settled_bed_world(&bed, 0.06, 0.06).unwrap();
+        for v in w.particles.velocity.iter_mut() {
+            *v = DVec3::new(rnd(), rnd(), rnd()) * 1.2;
+        }
+        w
+    }
+
+    /// Within one `run`, steps skip the displacement test while the travel bound allows
+    /// (`Travel`): the rebuilds must fall on the same steps as with a test every step (single
+    /// `step` calls, which test every step), so the same bits, and most steps must not test.
+    #[test]
+    fn travel_bound_gives_the_same_steps_and_bits() {
+        let steps = 600;
+        let mut a = tumbling_bed();
+        let mut b = tumbling_bed();
+        a.run(steps).unwrap();
+        for _ in 0..steps {
+            b.step().unwrap();
+        }
+        assert_eq!(
+            b.displacement_tests(),
+            steps,
+            "single steps test every step"
+        );
+        assert!(
+            b.neighbor_rebuilds() > 5,
+            "{} rebuilds",
+            b.neighbor_rebuilds()
+        );
+        assert_eq!(a.neighbor_rebuilds(), b.neighbor_rebuilds());
+        assert_eq!(a.state_hash(), b.state_hash());
+        // the bed moves fast: the tests run in the last few steps before each rebuild
+        let tests = a.displacement_tests();
+        assert!(tests < steps / 2, "{tests} tests in {steps} steps");
+    }
+
+    /// The travel bound is an upper bound: after every step of a run it is at least the
+    /// largest distance of a particle from its position at the last neighbour build.
+    #[test]
+    fn travel_bound_bounds_every_displacement() {
+        let mut w = tumbling_bed();
+        w.prepare().unwrap();
+        let mut bounded = 0;
+        for _ in 0..400 {
+            w.step_impl(false).unwrap();
+            let Some(t) = w.travel else { continue };
+            let Some(r) = w.neighbors.reference_positions() else {
+                continue;
+            };
+            let far = (0..w.particles.len())
+                .map(|k| (w.particles.position[k] - r[k]).length())
+                .fold(0.0, f64::max);
+            assert!(
+                t.bound >= far,
+                "step {}: bound {} < {far}",
+                w.steps,
+                t.bound
+            );
+            // not loose by more than the fastest particle's lead
+            if t.bound.is_finite() {
+                bounded += 1;
+                assert!(t.bound < 0.5 * w.skin, "{} past half the skin", t.bound);
+            }
+        }
+        assert!(bounded > 300, "{bounded} steps bounded");
     }
 }

@@ -137,13 +137,30 @@ pub(crate) struct Steps {
     pub limit_sq: f64,
 }
 
+/// What [`run`] found in the particles it ran.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Found {
+    /// How many particles it ran (a multiple of four).
+    pub done: usize,
+    /// All their new positions are finite.
+    pub ok: bool,
+    /// One of them is far from its reference (or at a NaN displacement).
+    pub far: bool,
+    /// With a reference: the largest squared displacement, m^2 (else 0).
+    pub d2_max: f64,
+    /// With a reference: the largest absolute position component, m (else 0).
+    pub x_max: f64,
+    /// Without a reference: the largest squared velocity of the drift, m^2/s^2 (else 0).
+    pub v2_max: f64,
+}
+
 /// Runs the first `4 floor(n / 4)` particles of `a` (`n` = `im.len()`); returns how many it ran,
-/// whether all their new positions are finite, and whether one of them is far from its
-/// reference.
+/// whether all their new positions are finite, whether one of them is far from its reference,
+/// and the maxima of [`Found`].
 ///
 /// Panics if the arrays' lengths disagree (three `f64` per particle, one for `im`, `ii` and the
 /// masses).
-pub(crate) fn run(s: Steps, mut a: Flat<'_>) -> (usize, bool, bool) {
+pub(crate) fn run(s: Steps, mut a: Flat<'_>) -> Found {
     let n = a.im.len();
     let n3 = 3 * n;
     assert!(
@@ -161,17 +178,21 @@ pub(crate) fn run(s: Steps, mut a: Flat<'_>) -> (usize, bool, bool) {
     {
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: AVX2 checked; the lengths asserted above
-            let (ok, far) = unsafe { avx2::run(s, &mut a, n / 4) };
-            return (4 * (n / 4), ok, far);
+            let mut found = unsafe { avx2::run(s, &mut a, n / 4) };
+            found.done = 4 * (n / 4);
+            return found;
         }
     }
     let _ = s;
-    (0, true, false)
+    Found {
+        ok: true,
+        ..Found::default()
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::{Flat, Steps};
+    use super::{Flat, Found, Steps};
     use std::arch::x86_64::*;
 
     /// `[s0 s0 s0 s1] [s1 s1 s2 s2] [s2 s3 s3 s3]`: particle `l`'s scalar at its three
@@ -240,11 +261,20 @@ mod avx2 {
         _mm256_add_pd(_mm256_add_pd(xs, ys), zs)
     }
 
-    /// The first `4 m` particles of `a`; returns (all positions finite, one far).
+    /// The largest of the four lanes of `m` (all non-negative and not NaN).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn max4(m: __m256d) -> f64 {
+        let mut l = [0.0; 4];
+        _mm256_storeu_pd(l.as_mut_ptr(), m);
+        l[0].max(l[1]).max(l[2].max(l[3]))
+    }
+
+    /// The first `4 m` particles of `a`; returns what [`Found`] holds (`done` left 0).
     ///
     /// Safety: the CPU has AVX2; `a`'s arrays hold at least `4 m` particles (`12 m` flat).
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn run(s: Steps, a: &mut Flat<'_>, m: usize) -> (bool, bool) {
+    pub(super) unsafe fn run(s: Steps, a: &mut Flat<'_>, m: usize) -> Found {
         let (x, v, f) = (a.x.as_mut_ptr(), a.v.as_mut_ptr(), a.f.as_mut_ptr());
         let (w, t) = (a.w.as_mut_ptr(), a.t.as_mut_ptr());
         let (im, ii) = (a.im.as_ptr(), a.ii.as_ptr());
@@ -268,6 +298,8 @@ mod avx2 {
         let reference = a.reference.map(<[f64]>::as_ptr);
         let mut finite = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
         let mut far = zero;
+        // the maxima of `Found` (NaN lanes are caught by `finite` and `far`)
+        let (mut dmax, mut xmax, mut vmax) = (zero, zero, zero);
         for b in 0..m {
             let (p, o) = (4 * b, 12 * b);
             let fv = load(f.add(o));
@@ -284,6 +316,14 @@ mod avx2 {
             store(v.add(o), vv);
             let xv = kick(load(x.add(o)), vv, [dt; 3]);
             store(x.add(o), xv);
+            if reference.is_none() {
+                let v2 = sum3([
+                    _mm256_mul_pd(vv[0], vv[0]),
+                    _mm256_mul_pd(vv[1], vv[1]),
+                    _mm256_mul_pd(vv[2], vv[2]),
+                ]);
+                vmax = _mm256_max_pd(vmax, v2);
+            }
             for c in xv {
                 let fin = _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_andnot_pd(sign, c), inf);
                 finite = _mm256_and_pd(finite, fin);
@@ -307,6 +347,10 @@ mod avx2 {
                     _mm256_cmp_pd::<_CMP_UNORD_Q>(d2, d2),
                 );
                 far = _mm256_or_pd(far, out);
+                dmax = _mm256_max_pd(dmax, d2);
+                for c in xv {
+                    xmax = _mm256_max_pd(xmax, _mm256_andnot_pd(sign, c));
+                }
             }
             if let (Some(g), Some(mass)) = (g, mass) {
                 let ms = spread(_mm256_loadu_pd(mass.add(p)));
@@ -319,9 +363,13 @@ mod avx2 {
                 store(t.add(o), [zero; 3]);
             }
         }
-        (
-            _mm256_movemask_pd(finite) == 0xF,
-            _mm256_movemask_pd(far) != 0,
-        )
+        Found {
+            done: 0,
+            ok: _mm256_movemask_pd(finite) == 0xF,
+            far: _mm256_movemask_pd(far) != 0,
+            d2_max: max4(dmax),
+            x_max: max4(xmax),
+            v2_max: max4(vmax),
+        }
     }
 }

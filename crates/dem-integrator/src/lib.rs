@@ -57,7 +57,9 @@ pub use error::IntegratorError;
 pub use kick_simd::{simd_allowed, simd_wide_allowed};
 pub use rigid::RigidBody;
 pub use timestep::TimeStep;
-pub use verlet::{deterministic_sum, KickDrift, KickDriftArrays, VelocityVerlet, CHUNK};
+pub use verlet::{
+    deterministic_sum, KickDrift, KickDriftArrays, KickDriftSummary, VelocityVerlet, CHUNK,
+};
 
 /// The items most programs need.
 pub mod prelude {

@@ -290,6 +290,27 @@ pub struct KickDrift {
     pub rotate: bool,
 }
 
+/// What one piece of a kick-drift pass found ([`KickDrift::run_summary`]): besides the first
+/// non-finite position and the displacement test, the maxima a caller needs to bound how far
+/// any particle can have moved without reading the reference positions again (`dem`'s
+/// `World::run` skips the displacement test while such a bound stays below half the skin).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct KickDriftSummary {
+    /// The first index (within the piece) whose new position is not finite.
+    pub bad: Option<usize>,
+    /// Some particle ended further than `sqrt(limit_sq)` from its reference (or at a NaN
+    /// displacement); false without a reference.
+    pub far: bool,
+    /// With a reference: the largest squared displacement from it, m^2 (0 without one).
+    pub d2_max: f64,
+    /// With a reference: the largest absolute component of a new position, m (0 without
+    /// one).
+    pub x_max: f64,
+    /// Without a reference: the largest squared velocity a particle drifted with, m^2/s^2
+    /// (0 with one).
+    pub v2_max: f64,
+}
+
 impl KickDrift {
     /// Updates the piece `a`; `reference`, when given, holds the positions of the same
     /// particles at the last neighbour build. Returns the first index (within the piece) whose
@@ -301,17 +322,29 @@ impl KickDrift {
         a: KickDriftArrays<'_, D>,
         reference: Option<&[D::Vector]>,
     ) -> (Option<usize>, bool) {
+        let s = self.run_with(a, reference, true);
+        (s.bad, s.far)
+    }
+
+    /// [`KickDrift::run`], returning also the maxima of [`KickDriftSummary`] (the same
+    /// updates, the same bits).
+    #[inline]
+    pub fn run_summary<D: Dim>(
+        &self,
+        a: KickDriftArrays<'_, D>,
+        reference: Option<&[D::Vector]>,
+    ) -> KickDriftSummary {
         self.run_with(a, reference, true)
     }
 
-    /// [`KickDrift::run`]; `simd = false` keeps to the scalar loop (for the tests).
+    /// [`KickDrift::run_summary`]; `simd = false` keeps to the scalar loop (for the tests).
     #[inline]
     fn run_with<D: Dim>(
         &self,
         a: KickDriftArrays<'_, D>,
         reference: Option<&[D::Vector]>,
         simd: bool,
-    ) -> (Option<usize>, bool) {
+    ) -> KickDriftSummary {
         let KickDriftArrays {
             position: x,
             velocity: v,
@@ -345,6 +378,7 @@ impl KickDrift {
         let reference = reference.map(|r| &r[..n]);
         let mut ok = true;
         let mut far = false;
+        let (mut d2_max, mut x_max, mut v2_max) = (0.0f64, 0.0f64, 0.0f64);
         // 3D without orientations: the first multiple of four particles in AVX2 lanes, the
         // same operations (`kick_simd`'s module docs); the rest below
         let mut start = 0;
@@ -366,7 +400,9 @@ impl KickDrift {
                     dt,
                     limit_sq: self.limit_sq,
                 };
-                (start, ok, far) = crate::kick_simd::run(steps, a);
+                let found = crate::kick_simd::run(steps, a);
+                (start, ok, far) = (found.done, found.ok, found.far);
+                (d2_max, x_max, v2_max) = (found.d2_max, found.x_max, found.v2_max);
             }
         }
         for k in start..n {
@@ -384,6 +420,12 @@ impl KickDrift {
             if let Some(r) = reference {
                 let d2 = (x[k] - r[k]).length_squared();
                 far |= d2 > self.limit_sq || d2.is_nan();
+                d2_max = d2_max.max(d2);
+                for c in 0..D::Vector::COMPONENTS {
+                    x_max = x_max.max(x[k].get(c).abs());
+                }
+            } else {
+                v2_max = v2_max.max(v[k].length_squared());
             }
             if reset {
                 f[k] = g * mass[k] + D::Vector::ZERO;
@@ -395,7 +437,13 @@ impl KickDrift {
         } else {
             Some(x.iter().position(|x| !x.is_finite_vec()).unwrap_or(0))
         };
-        (bad, far)
+        KickDriftSummary {
+            bad,
+            far,
+            d2_max,
+            x_max,
+            v2_max,
+        }
     }
 }
 
@@ -552,11 +600,42 @@ mod tests {
                                 with_reference.then_some(&reference[..]),
                                 simd,
                             );
-                            (out, bits(&x), bits(&v), bits(&f), bits(&w), bits(&t))
+                            // the maxima, recomputed from the pass's output
+                            let mut want = (0.0f64, 0.0f64, 0.0f64);
+                            for k in 0..n {
+                                if with_reference {
+                                    want.0 = want.0.max((x[k] - reference[k]).length_squared());
+                                    want.1 = want.1.max(x[k].abs().max_element());
+                                } else {
+                                    want.2 = want.2.max(v[k].length_squared());
+                                }
+                            }
+                            let got = (out.d2_max, out.x_max, out.v2_max);
+                            let flags = (out.bad, out.far);
+                            (
+                                flags,
+                                got,
+                                want,
+                                bits(&x),
+                                bits(&v),
+                                bits(&f),
+                                bits(&w),
+                                bits(&t),
+                            )
                         };
                         let (a, b) = (run(true), run(false));
                         let case = format!("pre {pre} reset {with_reset} far {far_at:?} bad {bad}");
-                        assert_eq!(a, b, "{case}");
+                        // the maxima skip NaN lanes in their own ways: compared when all finite
+                        assert_eq!(
+                            (a.0, &a.3, &a.4, &a.5, &a.6, &a.7),
+                            (b.0, &b.3, &b.4, &b.5, &b.6, &b.7),
+                            "{case}"
+                        );
+                        if !bad {
+                            assert_eq!(a.1, a.2, "{case}: the maxima (AVX2 body)");
+                            assert_eq!(b.1, b.2, "{case}: the maxima (scalar loop)");
+                            assert!(a.1 .0 > 0.0 || a.1 .2 > 0.0, "{case}: maxima found");
+                        }
                         // a non-finite position counts as far
                         let far = far_at.is_some() || (bad && with_reference);
                         assert_eq!(a.0 .1, far, "{case}: the far flag");
