@@ -124,6 +124,7 @@ fn main() {
             progress.set_position(done);
         }
         let rebuilds_before = world.neighbor_rebuilds();
+        let tests_before = world.displacement_tests();
         // mesh contacts after each block of 100 timed steps (read between blocks, not timed)
         let mut mesh_contacts = Vec::new();
         let cpu0 = process_cpu_seconds();
@@ -157,6 +158,12 @@ fn main() {
             .metric(
                 "timed_neighbor_rebuilds",
                 (world.neighbor_rebuilds() - rebuilds_before) as f64,
+            )
+            // steps of the timed run whose kick-drift read the neighbour list's reference
+            // positions (`World::displacement_tests`; the first of every 100-step `run` does)
+            .metric(
+                "timed_displacement_tests",
+                (world.displacement_tests() - tests_before) as f64,
             )
             .metric("wall_contacts", world.touching_wall_contacts() as f64)
             .metric("neighbor_pairs", world.neighbor_pairs() as f64);
