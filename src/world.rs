@@ -1625,8 +1625,8 @@ mod tests {
     }
 
     /// A box of 4 mm spheres thrown about under gravity (the benchmark's law and walls, 1728
-    /// spheres on a lattice with random velocities up to 0.6 m/s): the neighbour list is rebuilt
-    /// every few dozen steps.
+    /// spheres on a lattice with random velocity components up to 0.6 m/s): the neighbour list
+    /// is rebuilt every few dozen steps.
     fn tumbling_bed() -> World<D3, dem_contact::LinearSpringDashpot> {
         let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
         let mut rnd = || {
