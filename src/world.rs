@@ -1524,6 +1524,16 @@ mod tests {
     use dem_core::{Material, D3};
     use glam::DVec3;
 
+    /// A fixed pseudo-random sequence (xorshift64 from `seed`) mapped to [-0.5, 0.5).
+    fn xorshift(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        }
+    }
+
     /// The kick-drift stage (parts cut at `cuts`, each taken in chunks from its last particle
     /// to its first) against one forward pass of [`KickDrift::run`] over all particles: every
     /// array bit for bit, the lowest particle with a non-finite position, and the stale flag.
@@ -1533,13 +1543,7 @@ mod tests {
     fn kick_drift_parts_match_one_forward_pass() {
         let mat = Material::new("m", 2500.0).unwrap();
         let mut p = ParticleSet::<D3>::new();
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rnd = xorshift(0x2545_f491_4f6c_dd1d);
         let n = 1500;
         for _ in 0..n {
             let x = DVec3::new(rnd(), rnd(), rnd());
@@ -1628,13 +1632,7 @@ mod tests {
     /// spheres on a lattice with random velocity components up to 0.6 m/s): the neighbour list
     /// is rebuilt every few dozen steps.
     fn tumbling_bed() -> World<D3, dem_contact::LinearSpringDashpot> {
-        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rnd = xorshift(0x9e37_79b9_7f4a_7c15);
         let mut bed = Vec::new();
         for i in 0..12 {
             for j in 0..12 {
