@@ -1232,12 +1232,11 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
             let start = self.can_start_forces().then_some(self.config.gravity);
             let cuts = self.blocks.cuts(n);
             let tested = reference.is_some();
-            let built = tested || travel.is_some();
             let s = kick_drift_parts(&mut self.particles, step, reference, start, cuts);
             self.forces_started = start.is_some() && s.bad.is_none();
             let moved = match travel {
-                // not built (or reordered): stale
-                None if !built => true,
+                // no reference to test against: not built (or of another length), stale
+                None if !tested => true,
                 None => {
                     self.displacement_tests += 1;
                     if !s.far {
