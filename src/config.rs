@@ -1,6 +1,7 @@
 //! Scene-wide settings.
 
 use crate::SimulationError;
+use dem_broadphase::CellOrder;
 use dem_core::{check_positive, check_range, check_vector, Dim, VecOps};
 use dem_integrator::{LocalDamping, TimeStep};
 
@@ -27,10 +28,15 @@ pub struct WorldConfig<D: Dim> {
     /// Default time step = this x the stable limit, in (0, 1]. Default 0.1
     /// ([`TimeStep::DEFAULT_SAFETY`]).
     pub safety_factor: f64,
-    /// Reorder the particle storage in space-filling (Morton) order at every neighbour-list
+    /// Reorder the particle storage in cell order (`cell_order`) at every neighbour-list
     /// rebuild, for cache locality. Ids stay with their particles, but *indices change*: find a
     /// particle by `particles.id`. Default false, so indices stay as the user added them.
     pub spatial_sort: bool,
+    /// The order of the cells when `spatial_sort` is on: [`CellOrder::Slabs`] (the default:
+    /// slabs across the longest axis of the particles' box, as LAMMPS sorts its atoms by bins)
+    /// or [`CellOrder::Morton`]. Either gives the same bits on any number of threads; the two
+    /// orders give different bits from each other (the sums run in another order).
+    pub cell_order: CellOrder,
     /// Out-of-plane depth of 2D discs, m (sets their mass and inertia). Default 1 m. Unused in 3D.
     pub depth: f64,
     /// Integrate the orientation (`particles.orientation`) of single spheres and discs, those
@@ -54,6 +60,7 @@ impl<D: Dim> Default for WorldConfig<D> {
             expected_overlap_fraction: 0.01,
             safety_factor: TimeStep::DEFAULT_SAFETY,
             spatial_sort: false,
+            cell_order: CellOrder::Slabs,
             depth: 1.0,
             sphere_orientation: false,
         }

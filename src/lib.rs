@@ -62,6 +62,7 @@ mod world_machines;
 
 pub use clumps::ClumpSet;
 pub use config::WorldConfig;
+pub use dem_broadphase::CellOrder;
 pub use error::SimulationError;
 pub use ledger::EnergyLedger;
 pub use machines::{

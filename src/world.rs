@@ -646,7 +646,11 @@ impl<D: Dim, L: ContactLaw<D>> World<D, L> {
         self.travel = None;
         if self.config.spatial_sort && self.particles.len() > 1 {
             let cell = 2.0 * self.particles.max_radius() + self.skin;
-            if let Ok(order) = dem_broadphase::spatial_order::<D>(&self.particles.position, cell) {
+            if let Ok(order) = dem_broadphase::spatial_order::<D>(
+                &self.particles.position,
+                cell,
+                self.config.cell_order,
+            ) {
                 self.particles.permute(&order);
                 if !self.clumps.is_empty() {
                     self.clumps.refresh_index(&self.particles);

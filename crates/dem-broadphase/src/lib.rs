@@ -7,7 +7,7 @@
 //! | --- | --- |
 //! | [`NeighborList`] | Verlet half list with a skin over a hierarchical cell grid |
 //! | [`ContactStore`] | the pairs plus one history value per pair, carried across rebuilds by global id; pair-to-particle incidence for a deterministic force gather |
-//! | [`spatial_order`] | a Morton (Z-order) permutation for storing particles in cell order |
+//! | [`spatial_order`] | a permutation for storing particles in cell order: slabs ([`CellOrder`]'s default) or Morton |
 //!
 //! ## The neighbour list
 //!
@@ -112,9 +112,9 @@ mod spatial_order;
 pub use contact_store::ContactStore;
 pub use error::BroadphaseError;
 pub use neighbor_list::{NeighborList, NeighborState, MAX_LEVELS};
-pub use spatial_order::spatial_order;
+pub use spatial_order::{spatial_order, CellOrder};
 
 /// The items most programs need.
 pub mod prelude {
-    pub use crate::{spatial_order, BroadphaseError, ContactStore, NeighborList};
+    pub use crate::{spatial_order, BroadphaseError, CellOrder, ContactStore, NeighborList};
 }

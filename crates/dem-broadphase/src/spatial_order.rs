@@ -1,4 +1,5 @@
-//! A cell-ordered (Morton / Z-order) permutation of the particles, for reordering storage.
+//! A cell-ordered permutation of the particles (slabs or Morton / Z-order), for reordering
+//! storage.
 
 use crate::grid::Aabb;
 use crate::BroadphaseError;
@@ -29,12 +30,30 @@ fn spread2(v: u64) -> u64 {
     x
 }
 
-/// A permutation `perm` of `0..positions.len()` that lists the particles in Morton (Z-order) of
-/// the cells of width `cell_size` (m) over their bounding box: `perm[new] = old`. Particles in
-/// one cell keep their relative order; particles with a non-finite position go last. Storing
+/// The order in which [`spatial_order`] lists the cells of its grid.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash)]
+pub enum CellOrder {
+    /// Lexicographic order of the cells, the bounding box's longest axis slowest and its
+    /// shortest fastest (ties: the lower axis slower): the particles come in slabs across the
+    /// longest axis, and within a slab in rows. This is the order of LAMMPS's `atom_modify sort`
+    /// bins, with the axes ranked by extent. A particle's neighbours of higher index are then in
+    /// its own row, the next rows and the next slab, so the force loop's reads of them advance
+    /// through memory as a few steady streams, and the cut between two threads' blocks is a
+    /// plane across the longest axis, the smallest cross-section. The default: on the peer
+    /// bench's beds it ran 1.01-1.07 times as fast as [`CellOrder::Morton`] on one thread and
+    /// 1.15 times on two (BENCHMARKS.md, "Session 24").
+    #[default]
+    Slabs,
+    /// Morton (Z-order) of the cells: recursively by octants (quadrants in 2D).
+    Morton,
+}
+
+/// A permutation `perm` of `0..positions.len()` that lists the particles in `order` of the
+/// cells of width `cell_size` (m) over their bounding box: `perm[new] = old`. Particles in one
+/// cell keep their relative order; particles with a non-finite position go last. Storing
 /// particles in this order makes neighbours close in memory, which speeds up the neighbour
 /// search and the force loop (a cell size near the largest diameter plus the skin is a good
-/// choice). When the box spans more than 2^21 (3D) or 2^32 (2D) cells per axis, cells are
+/// choice). When the box spans more than 2^21 (3D) or 2^31 (2D) cells per axis, cells are
 /// widened to fit.
 ///
 /// # Errors
@@ -42,6 +61,7 @@ fn spread2(v: u64) -> u64 {
 pub fn spatial_order<D: Dim>(
     positions: &[D::Vector],
     cell_size: f64,
+    order: CellOrder,
 ) -> Result<Vec<u32>, BroadphaseError> {
     check_positive("cell_size", cell_size)?;
     assert!(
@@ -61,7 +81,8 @@ pub fn spatial_order<D: Dim>(
             },
         )
         .reduce(|| Aabb::EMPTY, Aabb::union);
-    let bits = if D::N == 3 { 21 } else { 32 };
+    // 2D: 31 bits, so that no finite particle's code is u64::MAX, the non-finite ones' key
+    let bits = if D::N == 3 { 21 } else { 31 };
     let max_c = ((1u64 << bits) - 1) as f64;
     let mut cell = cell_size;
     if !bb.is_empty() {
@@ -70,6 +91,19 @@ pub fn spatial_order<D: Dim>(
         }
     }
     let inv = 1.0 / cell;
+    // cell counts per axis (at most 2^21 or 2^32 each, so a 3D product of them fits a u64),
+    // and the axes from slowest to fastest for the slabs
+    let mut axes: Vec<(u64, usize)> = (0..D::N)
+        .map(|k| {
+            let span = if bb.is_empty() {
+                0.0
+            } else {
+                bb.max[k] - bb.min[k]
+            };
+            ((span * inv).floor().clamp(0.0, max_c) as u64 + 1, k)
+        })
+        .collect();
+    axes.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
     let mut keyed: Vec<(u64, u32)> = positions
         .par_iter()
         .enumerate()
@@ -78,15 +112,19 @@ pub fn spatial_order<D: Dim>(
             if !x.is_finite_vec() {
                 return (u64::MAX, i as u32);
             }
-            let mut code = 0u64;
-            for k in 0..D::N {
-                let c = ((x.get(k) - bb.min[k]) * inv).floor().clamp(0.0, max_c) as u64;
-                code |= if D::N == 3 {
-                    spread3(c) << k
-                } else {
-                    spread2(c) << k
-                };
-            }
+            let c = |k: usize| ((x.get(k) - bb.min[k]) * inv).floor().clamp(0.0, max_c) as u64;
+            let code = match order {
+                CellOrder::Slabs => axes
+                    .iter()
+                    .fold(0u64, |code, &(n, k)| code * n + c(k).min(n - 1)),
+                CellOrder::Morton => (0..D::N).fold(0u64, |code, k| {
+                    code | if D::N == 3 {
+                        spread3(c(k)) << k
+                    } else {
+                        spread2(c(k)) << k
+                    }
+                }),
+            };
             (code, i as u32)
         })
         .collect();
@@ -115,7 +153,35 @@ mod tests {
             DVec2::new(0.5, 1.5),
             DVec2::new(1.5, 0.5),
         ];
-        assert_eq!(spatial_order::<D2>(&x, 1.0).unwrap(), vec![1, 3, 2, 0]);
+        assert_eq!(
+            spatial_order::<D2>(&x, 1.0, CellOrder::Morton).unwrap(),
+            vec![1, 3, 2, 0]
+        );
+    }
+
+    #[test]
+    fn slabs_run_across_the_longest_axis_then_rows() {
+        // a box 10 x 3 x 5 cells: x slowest, then z, then y fastest; cell width 1
+        let mut x: Vec<DVec3> = (0..600u64)
+            .map(|i| {
+                let h =
+                    |s: u64| ((i.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> s) % 1000) as f64 / 1000.0;
+                DVec3::new(10.0 * h(3), 3.0 * h(23), 5.0 * h(43))
+            })
+            .collect();
+        x[0] = DVec3::ZERO;
+        x[1] = DVec3::new(9.999, 2.999, 4.999);
+        x[2] = DVec3::new(f64::INFINITY, 0.0, 0.0);
+        let perm = spatial_order::<D3>(&x, 1.0, CellOrder::Slabs).unwrap();
+        assert_eq!(*perm.last().unwrap(), 2);
+        let key = |p: DVec3| (p.x.floor() as i64, p.z.floor() as i64, p.y.floor() as i64);
+        for w in perm[..perm.len() - 1].windows(2) {
+            let (a, b) = (x[w[0] as usize], x[w[1] as usize]);
+            assert!(key(a) <= key(b), "{a:?} before {b:?}");
+            if key(a) == key(b) {
+                assert!(w[0] < w[1], "a cell's particles keep their order");
+            }
+        }
     }
 
     #[test]
@@ -128,12 +194,14 @@ mod tests {
             .collect();
         x[17] = DVec3::new(f64::NAN, 0.0, 0.0);
         x[500] = DVec3::new(1e9, -1e9, 0.0);
-        let perm = spatial_order::<D3>(&x, 0.004).unwrap();
-        assert_eq!(*perm.last().unwrap(), 17);
-        let mut seen = perm.clone();
-        seen.sort_unstable();
-        assert_eq!(seen, (0..1000).collect::<Vec<u32>>());
-        assert!(spatial_order::<D3>(&x, 0.0).is_err());
-        assert!(spatial_order::<D3>(&[], 1.0).unwrap().is_empty());
+        for order in [CellOrder::Slabs, CellOrder::Morton] {
+            let perm = spatial_order::<D3>(&x, 0.004, order).unwrap();
+            assert_eq!(*perm.last().unwrap(), 17);
+            let mut seen = perm.clone();
+            seen.sort_unstable();
+            assert_eq!(seen, (0..1000).collect::<Vec<u32>>());
+            assert!(spatial_order::<D3>(&x, 0.0, order).is_err());
+            assert!(spatial_order::<D3>(&[], 1.0, order).unwrap().is_empty());
+        }
     }
 }

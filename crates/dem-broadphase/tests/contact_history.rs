@@ -4,7 +4,7 @@
 mod common;
 
 use common::{scene, Rng};
-use dem_broadphase::{spatial_order, ContactStore, NeighborList};
+use dem_broadphase::{spatial_order, CellOrder, ContactStore, NeighborList};
 use dem_core::{Dim, ParticleId, D2, D3};
 use proptest::prelude::*;
 use std::collections::HashMap;
@@ -75,7 +75,7 @@ fn run<D: Dim>(seed: u64, n: usize, ratio: f64) {
     for xi in x.iter_mut() {
         *xi += rng.vector::<D>(2.0 * skin);
     }
-    let perm = spatial_order::<D>(&x, 4e-3).unwrap();
+    let perm = spatial_order::<D>(&x, 4e-3, CellOrder::default()).unwrap();
     x = perm.iter().map(|&p| x[p as usize]).collect();
     r = perm.iter().map(|&p| r[p as usize]).collect();
     ids = perm.iter().map(|&p| ids[p as usize]).collect();

@@ -4,7 +4,7 @@
 mod common;
 
 use common::Rng;
-use dem_broadphase::{spatial_order, ContactStore, NeighborList};
+use dem_broadphase::{spatial_order, CellOrder, ContactStore, NeighborList};
 use dem_core::{Dim, ParticleId, D3};
 use std::time::Instant;
 
@@ -30,7 +30,7 @@ fn bed_of_80k_spheres() {
     let ids: Vec<ParticleId> = (0..x.len() as u64).map(ParticleId).collect();
     for sorted in [false, true] {
         let xs: Vec<_> = if sorted {
-            spatial_order::<D3>(&x, 4.8e-3)
+            spatial_order::<D3>(&x, 4.8e-3, CellOrder::default())
                 .unwrap()
                 .iter()
                 .map(|&p| x[p as usize])
@@ -81,7 +81,7 @@ fn polydisperse_ratio_10() {
     for ratio in [1.0, 5.0, 10.0] {
         let s = common::scene::<D3>(5, 80_000, ratio, false, 0.0, 0.0);
         let mut nl = NeighborList::<D3>::new(0.2e-3).unwrap();
-        let perm = spatial_order::<D3>(&s.x, 4e-3).unwrap();
+        let perm = spatial_order::<D3>(&s.x, 4e-3, CellOrder::default()).unwrap();
         let x: Vec<_> = perm.iter().map(|&p| s.x[p as usize]).collect();
         let r: Vec<_> = perm.iter().map(|&p| s.r[p as usize]).collect();
         nl.build(&x, &r, x.len(), &[]);
