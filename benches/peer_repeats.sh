@@ -21,6 +21,7 @@ if [ -z "$bin" ]; then
   cargo build --release -q -p dem-experiments --example bench_settled_bed
   bin=${CARGO_TARGET_DIR:-target}/release/examples/bench_settled_bed
 fi
+bin=$(realpath "$bin") # ours runs from the peer-bench directory
 peer=../shared/peer-bench/run-peer.sh
 out=$(mktemp -d)
 mkdir -p "$(dirname "$csv")"
