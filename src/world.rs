@@ -1524,6 +1524,7 @@ fn kick_drift_parts<D: Dim>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dem_broadphase::CellOrder;
     use dem_core::{Material, D3};
     use glam::DVec3;
 
@@ -1710,5 +1711,69 @@ mod tests {
             }
         }
         assert!(bounded > 300, "{bounded} steps bounded");
+    }
+
+    /// The storage order is a relabelling: the bed stored in slabs, in Morton order and as
+    /// added gives the same motion by id, to the rounding of sums taken in another order (the
+    /// orders do differ: the slab and Morton runs differ in their low bits), through the
+    /// neighbour rebuilds of a tumbling bed.
+    #[test]
+    fn cell_orders_relabel_the_same_physics() {
+        let steps = 150;
+        let run = |sort: bool, order: CellOrder| {
+            let mut w = tumbling_bed();
+            w.config.spatial_sort = sort;
+            w.config.cell_order = order;
+            w.run(steps).unwrap();
+            assert!(
+                w.neighbor_rebuilds() >= 3,
+                "{} rebuilds",
+                w.neighbor_rebuilds()
+            );
+            let mut by_id: Vec<_> = (0..w.particles.len())
+                .map(|k| {
+                    (
+                        w.particles.id[k],
+                        w.particles.position[k],
+                        w.particles.omega[k],
+                    )
+                })
+                .collect();
+            by_id.sort_unstable_by_key(|e| e.0);
+            let moved = (0..w.particles.len()).any(|k| w.particles.id[k].0 as usize != k);
+            (by_id, moved)
+        };
+        let (slabs, moved_s) = run(true, CellOrder::Slabs);
+        let (morton, moved_m) = run(true, CellOrder::Morton);
+        let (added, moved_a) = run(false, CellOrder::Slabs);
+        assert!(
+            moved_s && moved_m && !moved_a,
+            "storage reordered only when asked"
+        );
+        let mut differ = false;
+        for other in [&morton, &added] {
+            for (a, b) in slabs.iter().zip(other.iter()) {
+                assert_eq!(a.0, b.0);
+                // measured: at most 1.7e-18 m and 1.3e-13 rad/s apart (rounding, grown
+                // through the contacts), against positions of ~0.05 m;
+                // a particle given another's state would be millimetres off
+                assert!(
+                    (a.1 - b.1).length() < 1e-12,
+                    "{:?}: {} vs {}",
+                    a.0,
+                    a.1,
+                    b.1
+                );
+                assert!(
+                    (a.2 - b.2).length() < 1e-8,
+                    "{:?}: spin {} vs {}",
+                    a.0,
+                    a.2,
+                    b.2
+                );
+                differ |= std::ptr::eq(other, &morton) && (a.1 != b.1 || a.2 != b.2);
+            }
+        }
+        assert!(differ, "slabs and Morton should sum in different orders");
     }
 }
