@@ -19,6 +19,7 @@ macro_rules! lane_kernel {
     ($feat:literal) => {
 use super::{
     first_non_finite, note_lanes, Block, Lanes, LinearD3, Lists, Queue, BATCH, FINAL_RUN,
+    NTA_PAIRS,
 };
 use crate::kernels::{ContactStats, PairForce, WallForce};
 use dem_contact::{CoulombCap, LinearHistory, LinearParams};
@@ -717,6 +718,7 @@ pub(super) unsafe fn block_pairs(
     let mut bad = None;
     // the loop passes owner `checked + FINAL_RUN` (as a local index): check up to the owner
     let mut next_check = p0 + FINAL_RUN;
+    let nta = np >= NTA_PAIRS;
     while dk < np {
         // SAFETY: dk < np = pairs.len()
         let [i0, j0] = *pairs.get_unchecked(dk);
@@ -727,6 +729,15 @@ pub(super) unsafe fn block_pairs(
             next_check = owner + FINAL_RUN;
         }
         if dk + 4 <= np {
+            // a stream too big to stay in cache goes around it (`NTA_PAIRS`): one line of
+            // pairs and three of histories every eight pairs, 128 pairs ahead
+            // (every address below is within the arrays: dk + 134 < np)
+            if nta && dk % 8 == 0 && dk + 135 < np {
+                _mm_prefetch::<_MM_HINT_NTA>(pairs.as_ptr().add(dk + 128).cast());
+                _mm_prefetch::<_MM_HINT_NTA>(blk.history.as_ptr().add(dk + 128).cast());
+                _mm_prefetch::<_MM_HINT_NTA>(blk.history.as_ptr().add(dk + 131).cast());
+                _mm_prefetch::<_MM_HINT_NTA>(blk.history.as_ptr().add(dk + 134).cast());
+            }
             // SAFETY: dk + 4 <= np = pairs.len()
             let four = &*pairs.as_ptr().add(dk).cast::<[[u32; 2]; 4]>();
             // SAFETY: AVX2 (this function's precondition); touching4 reads the particles

@@ -454,6 +454,19 @@ fn blocks_of_several_batches_match_the_scalar_block() {
     assert!(long >= 40, "{long} of 60 blocks with more than two batches");
 }
 
+/// A block of more than [`NTA_PAIRS`] pairs, whose pair and history streams the lane loop
+/// fetches ahead (to within six pairs of the end), against the scalar block loop bit for bit.
+#[test]
+fn a_block_with_prefetched_streams_matches_the_scalar_block() {
+    let m = NTA_PAIRS + 1003;
+    let (s, vs) = both_blocks(7, 20_000, m, 1e-5, Some(20_000));
+    assert_eq!(s.0.len(), m, "every pair in the block");
+    assert!(s.3.touching > 1000, "{} touching", s.3.touching);
+    for v in &vs {
+        same_block(&s, v).unwrap();
+    }
+}
+
 /// `[T; 4]` lanes from the first four elements of a slice.
 trait MapLanes<T> {
     fn map_lanes<U>(&self, f: impl Fn(&T) -> U) -> [U; 4];
