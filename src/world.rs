@@ -1757,20 +1757,9 @@ mod tests {
                 // measured: at most 1.7e-18 m and 1.3e-13 rad/s apart (rounding, grown
                 // through the contacts), against positions of ~0.05 m;
                 // a particle given another's state would be millimetres off
-                assert!(
-                    (a.1 - b.1).length() < 1e-12,
-                    "{:?}: {} vs {}",
-                    a.0,
-                    a.1,
-                    b.1
-                );
-                assert!(
-                    (a.2 - b.2).length() < 1e-8,
-                    "{:?}: spin {} vs {}",
-                    a.0,
-                    a.2,
-                    b.2
-                );
+                for (what, x, y, tol) in [("position", a.1, b.1, 1e-12), ("spin", a.2, b.2, 1e-8)] {
+                    assert!((x - y).length() < tol, "{:?}: {what} {x} vs {y}", a.0);
+                }
                 differ |= std::ptr::eq(other, &morton) && (a.1 != b.1 || a.2 != b.2);
             }
         }
