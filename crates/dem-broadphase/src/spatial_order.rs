@@ -41,7 +41,7 @@ pub enum CellOrder {
     /// through memory as a few steady streams, and the cut between two threads' blocks is a
     /// plane across the longest axis, the smallest cross-section. The default: on the peer
     /// bench's beds it ran 1.01-1.07 times as fast as [`CellOrder::Morton`] on one thread and
-    /// 1.15 times on two (BENCHMARKS.md, "Session 24").
+    /// 1.08-1.15 times on two (BENCHMARKS.md, "Session 24").
     #[default]
     Slabs,
     /// Morton (Z-order) of the cells: recursively by octants (quadrants in 2D).
@@ -91,7 +91,7 @@ pub fn spatial_order<D: Dim>(
         }
     }
     let inv = 1.0 / cell;
-    // cell counts per axis (at most 2^21 or 2^32 each, so a 3D product of them fits a u64),
+    // cell counts per axis (at most 2^21 in 3D, 2^31 in 2D, so their product is below u64::MAX),
     // and the axes from slowest to fastest for the slabs
     let mut axes: Vec<(u64, usize)> = (0..D::N)
         .map(|k| {
