@@ -428,9 +428,9 @@ const FINAL_RUN: usize = 256;
 /// while the particle arrays are read again in the next kick-drift and force pass. 131 072
 /// pairs are 4 MiB of stream: the 80k peer bed's 336 k pairs (10.7 MB beside 12 MB of particle
 /// arrays, above this machine's 16 MiB L3) take it, and it ran 1.04-1.05 times as fast on one
-/// thread and 1.01-1.02 on two (interleaved pairs); the 5k and 20k beds (0.6 and 2.5 MB, whose whole step
-/// stays in the L3) were within 1 % either way with it, so they do not (BENCHMARKS.md,
-/// "Session 24").
+/// thread and 1.01-1.02 on two (interleaved pairs); the 5k and 20k beds (0.6 and 2.5 MB, whose
+/// whole step stays in the L3) were within 1 % either way with it, so they do not
+/// (BENCHMARKS.md, "Session 24").
 const NTA_PAIRS: usize = 1 << 17;
 
 // `first_non_finite` reads a DVec3 as three f64

@@ -455,7 +455,7 @@ fn blocks_of_several_batches_match_the_scalar_block() {
 }
 
 /// A block of more than [`NTA_PAIRS`] pairs, whose pair and history streams the lane loop
-/// fetches ahead (to within six pairs of the end), against the scalar block loop bit for bit.
+/// fetches ahead (up to the arrays' last elements), against the scalar block loop bit for bit.
 #[test]
 fn a_block_with_prefetched_streams_matches_the_scalar_block() {
     let m = NTA_PAIRS + 1003;
